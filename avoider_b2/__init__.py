@@ -1,0 +1,1 @@
+"""B2, the avoider (Jetson Xavier NX, aarch64): certainty grid and numba VFH+ behind a ROUTER."""

@@ -1,0 +1,50 @@
+"""The B1-B2 wire contract, protocol v1: typed messages, validated msgpack frames, ZeroMQ sockets.
+
+Pure standard library plus ``msgpack`` and ``pyzmq``: both boards import it, and B1 (ARMv7,
+Debian armhf) has nothing else. See :mod:`protocol.messages` for the conventions.
+"""
+
+from protocol.codec import ProtocolError, decode, encode, float32_value
+from protocol.messages import (
+    ERROR_CODES,
+    MAX_FRAME_BYTES,
+    MODES,
+    PROTOCOL_VERSION,
+    SEQ_MODULO,
+    TYPE_NAMES,
+    UNKNOWN_RANGE_M,
+    Decide,
+    Error,
+    Heading,
+    Heartbeat,
+    Hello,
+    Message,
+    Ranges,
+    Welcome,
+    float32_array,
+    no_echo_m,
+)
+
+__all__ = [
+    "ERROR_CODES",
+    "MAX_FRAME_BYTES",
+    "MODES",
+    "PROTOCOL_VERSION",
+    "SEQ_MODULO",
+    "TYPE_NAMES",
+    "UNKNOWN_RANGE_M",
+    "Decide",
+    "Error",
+    "Heading",
+    "Heartbeat",
+    "Hello",
+    "Message",
+    "ProtocolError",
+    "Ranges",
+    "Welcome",
+    "decode",
+    "encode",
+    "float32_array",
+    "float32_value",
+    "no_echo_m",
+]

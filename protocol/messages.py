@@ -1,0 +1,168 @@
+"""Wire messages of protocol v1 between B1 (controller) and B2 (avoider).
+
+Conventions, the same on the wire, in the cores and in files:
+
+* World frame: x east, y north, metres; the survey area's origin is its south-west corner.
+* Headings and bearings: degrees clockwise from north, in [0, 360).
+* ``stamp_ns``: the sender's ``time.monotonic_ns()``; only differences on one host mean anything.
+* ``seq``: uint32 per sender, wrapping; a reply names the ``seq`` it answers in ``answers``.
+* Ranges: metres, little-endian float32 on the wire. The values follow MAVLink
+  OBSTACLE_DISTANCE where the two overlap, in our unit: ``0`` means touching,
+  ``max_range_m + 1`` means no echo within the maximum range (:func:`no_echo_m`), and ``65535``
+  (0xFFFF) means unknown (:data:`UNKNOWN_RANGE_M`). "No echo" is never encoded as 0.
+
+Every message is a frozen dataclass; :mod:`protocol.codec` turns them into one msgpack map per
+ZeroMQ frame and back, validating every field.
+"""
+
+from __future__ import annotations
+
+import array
+from dataclasses import dataclass
+from typing import Union
+
+PROTOCOL_VERSION = 1
+MAX_FRAME_BYTES = 64 * 1024
+SEQ_MODULO = 2**32
+
+UNKNOWN_RANGE_M = 65535.0
+"""Range value for "unknown / not measured" (MAVLink's UINT16_MAX). B2 skips such pings."""
+
+MODES = ("free", "avoiding", "blocked")
+"""HEADING modes: ``free`` the target bearing itself is safe; ``avoiding`` VFH+ picked another
+safe heading; ``blocked`` no sector is free, there is no heading and B1 must hover and sweep."""
+
+
+def no_echo_m(max_range_m: float) -> float:
+    """The range value meaning "no echo within ``max_range_m``" (MAVLink's max_distance + 1)."""
+    return float(max_range_m) + 1.0
+
+
+def float32_array(values: object = ()) -> array.array:
+    """A float32 ``array.array`` (the in-memory form of a wire range/bearing array)."""
+    return array.array("f", values)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class Hello:
+    """B1 -> B2: open (or reopen) a session. B2 answers WELCOME, or ERROR saying why it refuses.
+
+    B2 starts a fresh certainty grid and VFH+ state for the sender on every HELLO.
+    """
+
+    seq: int
+    stamp_ns: int
+    client: str
+    vehicle_radius_m: float
+    safety_distance_m: float
+    sonar_max_range_m: float
+    sectors: int
+    max_yaw_rate_dps: float
+
+
+@dataclass(frozen=True)
+class Welcome:
+    """B2 -> B1: the handshake answer, with the VFH+ parameters B2 will use for this session."""
+
+    seq: int
+    stamp_ns: int
+    answers: int
+    params: dict[str, float]
+
+
+@dataclass(frozen=True)
+class Ranges:
+    """B1 -> B2: pings taken at one vehicle pose, to fuse into the certainty grid. No reply.
+
+    ``bearings_deg[i]`` is the world bearing of ping i, ``ranges_m[i]`` its range (see the module
+    docstring for "no echo" and "unknown"). Both are float32 arrays of the same length.
+    """
+
+    seq: int
+    stamp_ns: int
+    x_m: float
+    y_m: float
+    heading_deg: float
+    max_range_m: float
+    bearings_deg: array.array
+    ranges_m: array.array
+
+
+@dataclass(frozen=True)
+class Decide:
+    """B1 -> B2: ask for a safe desired heading towards the target waypoint from this pose.
+
+    ``histograms`` asks B2 to add the stage outputs to the HEADING (for plots and logs).
+    """
+
+    seq: int
+    stamp_ns: int
+    x_m: float
+    y_m: float
+    heading_deg: float
+    target_x_m: float
+    target_y_m: float
+    speed_mps: float
+    histograms: bool = False
+
+
+@dataclass(frozen=True)
+class Heading:
+    """B2 -> B1: the answer to the DECIDE whose seq is ``answers``.
+
+    ``heading_deg`` is None exactly when ``mode == "blocked"``. ``compute_us`` is B2's kernel time
+    for this decision. ``primary`` (float32 per sector), ``binary`` and ``masked`` (one byte per
+    sector, 1 = blocked) are present only when the DECIDE asked for histograms.
+    """
+
+    seq: int
+    stamp_ns: int
+    answers: int
+    heading_deg: float | None
+    mode: str
+    compute_us: float
+    primary: array.array | None = None
+    binary: bytes | None = None
+    masked: bytes | None = None
+
+
+@dataclass(frozen=True)
+class Heartbeat:
+    """Either way: I am alive. Carries nothing else."""
+
+    seq: int
+    stamp_ns: int
+
+
+@dataclass(frozen=True)
+class Error:
+    """Either way: a request was refused. ``answers`` is the refused frame's seq when it could be
+    read, else None. ``code`` is one of :data:`ERROR_CODES`; ``message`` is for humans."""
+
+    seq: int
+    stamp_ns: int
+    answers: int | None
+    code: str
+    message: str
+
+
+ERROR_CODES = (
+    "bad_frame",  # not a protocol frame: not msgpack, too large, wrong field types or values
+    "bad_version",  # a protocol version this side does not speak
+    "no_session",  # RANGES/DECIDE before a successful HELLO
+    "refused",  # HELLO with parameters B2 will not work with
+    "unexpected",  # a well-formed message this side does not take (e.g. HEADING sent to B2)
+    "internal",  # a fault inside B2 while serving a valid request; B2 keeps serving
+)
+
+Message = Union[Hello, Welcome, Ranges, Decide, Heading, Heartbeat, Error]
+
+TYPE_NAMES: dict[type, str] = {
+    Hello: "HELLO",
+    Welcome: "WELCOME",
+    Ranges: "RANGES",
+    Decide: "DECIDE",
+    Heading: "HEADING",
+    Heartbeat: "HEARTBEAT",
+    Error: "ERROR",
+}

@@ -1,0 +1,1 @@
+"""Host-only tools: the simulated world, sonar and vehicle, the SIL orchestrator, benchmarks."""
