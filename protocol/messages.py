@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import array
 from dataclasses import dataclass
-from typing import Union
 
 PROTOCOL_VERSION = 1
 MAX_FRAME_BYTES = 64 * 1024
@@ -155,7 +154,7 @@ ERROR_CODES = (
     "internal",  # a fault inside B2 while serving a valid request; B2 keeps serving
 )
 
-Message = Union[Hello, Welcome, Ranges, Decide, Heading, Heartbeat, Error]
+Message = Hello | Welcome | Ranges | Decide | Heading | Heartbeat | Error
 
 TYPE_NAMES: dict[type, str] = {
     Hello: "HELLO",
