@@ -46,6 +46,25 @@ class Ping:
     range_m: float | None
 
 
+@dataclass(frozen=True)
+class MissionSpec:
+    """What to do, as the backend (the simulator's scenario, or a mission file) states it.
+
+    ``area_points``: the survey polygon, counter-clockwise, world metres. ``target``: when set, a
+    point-to-point leg from the start to it instead of an area sweep (paper section 3.2).
+    ``swath_m`` is the one-side swath w; ``overlap`` is eta (lane spacing 2(1 - eta)w).
+    """
+
+    name: str
+    area_points: tuple[tuple[float, float], ...]
+    start_x_m: float
+    start_y_m: float
+    start_heading_deg: float
+    target: tuple[float, float] | None
+    swath_m: float
+    overlap: float
+
+
 @runtime_checkable
 class Vehicle(Protocol):
     """The vehicle's motion interface: surge speed and desired heading, or hover."""
@@ -86,6 +105,7 @@ class Backend(Protocol):
 
     vehicle: Vehicle
     sonar: EchoSounder
+    mission: MissionSpec
 
     def now_s(self) -> float:
         """The backend's clock in seconds (simulated time for the simulator)."""
