@@ -1,0 +1,321 @@
+"""protocol.codec: round trips, every malformed case with its exact message, and properties."""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import msgpack
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import protocol
+from protocol import (
+    Decide,
+    Error,
+    Heading,
+    Heartbeat,
+    Hello,
+    ProtocolError,
+    Ranges,
+    Welcome,
+    decode,
+    encode,
+    float32_array,
+    no_echo_m,
+)
+
+
+def _ranges(**overrides: object) -> Ranges:
+    values: dict[str, object] = {
+        "seq": 7,
+        "stamp_ns": 123_456_789,
+        "x_m": 10.5,
+        "y_m": -3.25,
+        "heading_deg": 359.5,
+        "max_range_m": 15.0,
+        "bearings_deg": float32_array([0.0, 1.0, 2.0, 3.0]),
+        "ranges_m": float32_array([0.0, 14.5, no_echo_m(15.0), protocol.UNKNOWN_RANGE_M]),
+    }
+    values.update(overrides)
+    return Ranges(**values)  # type: ignore[arg-type]
+
+
+EXAMPLES = [
+    Hello(1, 10, "auh-b1", 1.0, 5.0, 15.0, 360, 30.0),
+    Welcome(2, 11, 1, {"sectors": 360.0, "tau_low": 2.5}),
+    _ranges(),
+    Decide(3, 12, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8),
+    Decide(4, 13, 1.0, 2.0, 90.0, 5.0, 6.0, 0.0, histograms=True),
+    Heading(5, 14, 4, 267.5, "avoiding", 12.5),
+    Heading(6, 15, 4, None, "blocked", 3.0),
+    Heading(7, 16, 4, 0.0, "free", 1.0, float32_array([0.0, 2.5]), b"\x00\x01", b"\x01\x01"),
+    Heartbeat(8, 17),
+    Error(9, 18, 3, "bad_frame", "RANGES.x_m: expected a finite number, got nan"),
+    Error(10, 19, None, "bad_frame", "frame: not msgpack (FormatError)"),
+]
+
+
+@pytest.mark.parametrize("message", EXAMPLES, ids=lambda m: type(m).__name__)
+def test_round_trip_every_type(message: protocol.Message) -> None:
+    """GIVEN a valid message WHEN encoded and decoded THEN the same message comes back."""
+    assert decode(encode(message)) == message
+
+
+def test_type_names_are_the_public_ones() -> None:
+    """Tools outside the project speak to B2 with exactly these `t` values."""
+    names = {msgpack.unpackb(encode(m))["t"] for m in EXAMPLES}
+    assert names == {"HELLO", "WELCOME", "RANGES", "DECIDE", "HEADING", "HEARTBEAT", "ERROR"}
+
+
+def test_ranges_travel_as_little_endian_float32_bytes() -> None:
+    raw = msgpack.unpackb(encode(_ranges()))
+    assert raw["ranges_m"] == struct.pack("<4f", 0.0, 14.5, 16.0, 65535.0)
+    assert raw["bearings_deg"] == struct.pack("<4f", 0.0, 1.0, 2.0, 3.0)
+    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (1, "RANGES", 7, 123_456_789)
+
+
+def _frame(**raw: object) -> bytes:
+    base: dict[str, object] = {
+        "v": 1,
+        "t": "DECIDE",
+        "seq": 3,
+        "stamp_ns": 1,
+        "x_m": 0.0,
+        "y_m": 0.0,
+        "heading_deg": 0.0,
+        "target_x_m": 0.0,
+        "target_y_m": 10.0,
+        "speed_mps": 0.5,
+    }
+    base.update(raw)
+    return msgpack.packb({k: v for k, v in base.items() if v is not _DROP}, use_bin_type=True)
+
+
+_DROP = object()
+
+
+@pytest.mark.parametrize(
+    ("frame", "message"),
+    [
+        (b"\xc1", "frame: not msgpack (FormatError)"),
+        (b"\x93\x01\x02", "frame: not msgpack (ValueError)"),
+        (msgpack.packb([1, 2]), "frame: expected a msgpack map, got list"),
+        (b"\x00" * (64 * 1024 + 1), "frame: 65537 bytes, over the 65536-byte limit"),
+        (_frame(v=2), "v: protocol version 2, this side speaks 1"),
+        (_frame(v=_DROP), "v: missing"),
+        (_frame(v="1"), "v: expected an integer protocol version, got '1'"),
+        (_frame(t="STEER"), "t: unknown message type 'STEER'"),
+        (_frame(t=5), "t: unknown message type 5"),
+        (_frame(x_m=math.nan), "DECIDE.x_m: expected a finite number, got nan"),
+        (_frame(y_m=math.inf), "DECIDE.y_m: expected a finite number, got inf"),
+        (_frame(x_m="1.0"), "DECIDE.x_m: expected a finite number, got '1.0'"),
+        (_frame(heading_deg=360.0), "DECIDE.heading_deg: expected degrees in [0, 360), got 360.0"),
+        (_frame(speed_mps=-0.1), "DECIDE.speed_mps: expected a number >= 0, got -0.1"),
+        (_frame(seq=-1), "DECIDE.seq: expected an unsigned 32-bit integer, got -1"),
+        (_frame(seq=2**32), "DECIDE.seq: expected an unsigned 32-bit integer, got 4294967296"),
+        (_frame(seq=True), "DECIDE.seq: expected an unsigned 32-bit integer, got True"),
+        (_frame(target_x_m=_DROP), "DECIDE.target_x_m: missing"),
+        (_frame(steer=1), "DECIDE: unknown field 'steer'"),
+        (_frame(histograms=1), "DECIDE.histograms: expected true or false, got 1"),
+    ],
+)
+def test_malformed_frames_name_the_field(frame: bytes, message: str) -> None:
+    """GIVEN a bad frame WHEN decoded THEN ProtocolError with exactly this message."""
+    with pytest.raises(ProtocolError) as caught:
+        decode(frame)
+    assert str(caught.value) == message
+
+
+def test_bad_version_has_its_own_code_and_keeps_the_seq() -> None:
+    with pytest.raises(ProtocolError) as caught:
+        decode(_frame(v=2, seq=41))
+    assert (caught.value.code, caught.value.seq, caught.value.field) == ("bad_version", 41, "v")
+
+
+def _ranges_frame(bearings: list[float], ranges: list[float], max_range_m: float = 15.0) -> bytes:
+    return msgpack.packb(
+        {
+            "v": 1,
+            "t": "RANGES",
+            "seq": 9,
+            "stamp_ns": 1,
+            "x_m": 0.0,
+            "y_m": 0.0,
+            "heading_deg": 0.0,
+            "max_range_m": max_range_m,
+            "bearings_deg": float32_array(bearings).tobytes(),
+            "ranges_m": float32_array(ranges).tobytes(),
+        },
+        use_bin_type=True,
+    )
+
+
+@pytest.mark.parametrize(
+    ("bearings", "ranges", "message"),
+    [
+        ([0.0, 1.0], [3.0], "RANGES.ranges_m: 1 ranges for 2 bearings"),
+        (
+            [0.0, 1.0],
+            [3.0, math.nan],
+            "RANGES.ranges_m[1]: expected metres in [0, 15], 16 (no echo) or 65535 (unknown), "
+            "got nan",
+        ),
+        (
+            [0.0],
+            [-0.5],
+            "RANGES.ranges_m[0]: expected metres in [0, 15], 16 (no echo) or 65535 (unknown), "
+            "got -0.5",
+        ),
+        (
+            [0.0, 1.0],
+            [3.0, 15.5],
+            "RANGES.ranges_m[1]: expected metres in [0, 15], 16 (no echo) or 65535 (unknown), "
+            "got 15.5",
+        ),
+        (
+            [0.0],
+            [math.inf],
+            "RANGES.ranges_m[0]: expected metres in [0, 15], 16 (no echo) or 65535 (unknown), "
+            "got inf",
+        ),
+        (
+            [0.0, 360.0],
+            [3.0, 3.0],
+            "RANGES.bearings_deg[1]: expected degrees in [0, 360), got 360.0",
+        ),
+        ([math.nan], [3.0], "RANGES.bearings_deg[0]: expected degrees in [0, 360), got nan"),
+    ],
+)
+def test_bad_ranges_and_bearings(bearings: list[float], ranges: list[float], message: str) -> None:
+    with pytest.raises(ProtocolError) as caught:
+        decode(_ranges_frame(bearings, ranges))
+    assert str(caught.value) == message
+    assert caught.value.seq == 9
+
+
+def test_odd_byte_count_is_not_float32() -> None:
+    frame = msgpack.packb(
+        {**msgpack.unpackb(_ranges_frame([0.0], [1.0])), "ranges_m": b"\x00\x00\x00"},
+        use_bin_type=True,
+    )
+    with pytest.raises(ProtocolError, match=r"^RANGES.ranges_m: expected a multiple of 4 bytes"):
+        decode(frame)
+
+
+def test_zero_is_touching_and_no_echo_is_not_zero() -> None:
+    """MAVLink OBSTACLE_DISTANCE semantics: 0 = touching, max+1 = nothing within range."""
+    message = decode(_ranges_frame([0.0, 90.0], [0.0, 16.0]))
+    assert isinstance(message, Ranges)
+    assert list(message.ranges_m) == [0.0, no_echo_m(15.0)]
+    assert no_echo_m(15.0) == 16.0
+
+
+def test_heading_must_be_nil_exactly_when_blocked() -> None:
+    with pytest.raises(ProtocolError, match=r"^HEADING.heading_deg: must be nil exactly when"):
+        encode(Heading(1, 1, 1, None, "avoiding", 1.0))
+    with pytest.raises(ProtocolError, match=r"^HEADING.heading_deg: must be nil exactly when"):
+        encode(Heading(1, 1, 1, 10.0, "blocked", 1.0))
+
+
+def test_encode_refuses_what_decode_would_refuse() -> None:
+    with pytest.raises(ProtocolError) as caught:
+        encode(Decide(3, 1, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0))
+    assert str(caught.value) == "DECIDE.x_m: expected a finite number, got nan"
+
+
+def test_deep_nesting_and_huge_declared_lengths_are_refused_cheaply() -> None:
+    deep = b"\x91" * 5000 + b"\x00"
+    with pytest.raises(ProtocolError, match=r"^frame: not msgpack"):
+        decode(deep)
+    huge_bin = b"\xc6\xff\xff\xff\xf0" + b"\x00" * 16  # bin32 claiming ~4 GiB
+    with pytest.raises(ProtocolError, match=r"^frame: not msgpack"):
+        decode(huge_bin)
+
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+angle = st.floats(min_value=0.0, max_value=359.99, allow_nan=False)
+uint32 = st.integers(min_value=0, max_value=2**32 - 1)
+uint64 = st.integers(min_value=0, max_value=2**64 - 1)
+
+
+@st.composite
+def ranges_messages(draw: st.DrawFn) -> Ranges:
+    max_range = draw(st.floats(min_value=0.5, max_value=200.0, width=32))
+    count = draw(st.integers(min_value=0, max_value=64))
+    bearings = draw(st.lists(st.floats(0.0, 359.5, width=32), min_size=count, max_size=count))
+    echo = st.floats(0.0, max_range, width=32)
+    special = st.sampled_from([no_echo_m(max_range), protocol.UNKNOWN_RANGE_M])
+    ranges = draw(st.lists(echo | special, min_size=count, max_size=count))
+    return Ranges(
+        draw(uint32),
+        draw(uint64),
+        draw(finite),
+        draw(finite),
+        draw(angle),
+        max_range,
+        float32_array(bearings),
+        float32_array(ranges),
+    )
+
+
+messages = st.one_of(
+    ranges_messages(),
+    st.builds(
+        Decide,
+        uint32,
+        uint64,
+        finite,
+        finite,
+        angle,
+        finite,
+        finite,
+        st.floats(0.0, 10.0),
+        st.booleans(),
+    ),
+    st.builds(Heartbeat, uint32, uint64),
+    st.builds(
+        Heading,
+        uint32,
+        uint64,
+        uint32,
+        angle,
+        st.sampled_from(["free", "avoiding"]),
+        st.floats(0.0, 1e6),
+    ),
+    st.builds(
+        Error,
+        uint32,
+        uint64,
+        st.none() | uint32,
+        st.sampled_from(protocol.ERROR_CODES),
+        st.text(max_size=200),
+    ),
+    st.builds(
+        Hello,
+        uint32,
+        uint64,
+        st.text(max_size=50),
+        st.floats(0.01, 10.0),
+        st.floats(0.0, 20.0),
+        st.floats(0.1, 500.0),
+        st.integers(1, 3600),
+        st.floats(0.1, 720.0),
+    ),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(messages)
+def test_property_encode_then_decode_is_identity(message: protocol.Message) -> None:
+    assert decode(encode(message)) == message
+
+
+@settings(max_examples=1000, deadline=None)
+@given(st.binary(max_size=512))
+def test_property_random_bytes_give_only_protocol_error(data: bytes) -> None:
+    try:
+        decode(data)
+    except ProtocolError as exc:
+        assert str(exc)
