@@ -1,10 +1,118 @@
-"""``auh-b1``: the B1 controller process."""
+"""``auh-b1``: the B1 controller process.
+
+    auh-b1 --config b1.toml --backend sim --scenario paper-case2 [--connect tcp://HOST:PORT]
+           [--telemetry DIR] [--seed N] [--realtime] [--log-level LEVEL]
+
+Command-line options override the config file. Exit status: 0 when the mission is done or the
+process was stopped (SIGTERM/SIGINT: it holds the vehicle, closes its sockets and exits), 2 for a
+bad config or backend, 1 for an unexpected fault.
+"""
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
+import logging
 import sys
+
+from controller_b1.config import B1Config, ConfigError, load_config
+from controller_b1.drivers import BackendError, load_backend
+from controller_b1.link import B2Link, HelloParams
+from controller_b1.loop import ControlLoop
+from controller_b1.telemetry import Telemetry
+from protocol.sdnotify import Notifier
+
+log = logging.getLogger("auh-b1")
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="auh-b1", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--config", help="B1 config file (TOML); defaults apply without one")
+    parser.add_argument("--backend", help='drivers: "sim" or module:factory')
+    parser.add_argument("--scenario", help="sim backend: built-in scenario name or TOML file")
+    parser.add_argument("--connect", help="B2 endpoint, e.g. tcp://127.0.0.1:5555")
+    parser.add_argument("--telemetry", help="directory for trajectory.csv and friends")
+    parser.add_argument("--seed", type=int, help="sim backend: RNG seed")
+    parser.add_argument("--realtime", action="store_true", help="pace the loop by the wall clock")
+    parser.add_argument(
+        "--log-level", default="info", choices=("debug", "info", "warning", "error")
+    )
+    return parser.parse_args(argv)
+
+
+def apply_overrides(config: B1Config, args: argparse.Namespace) -> B1Config:
+    changes: dict[str, object] = {}
+    for option, key in (
+        ("backend", "backend"),
+        ("scenario", "scenario"),
+        ("connect", "connect"),
+        ("telemetry", "telemetry_dir"),
+        ("seed", "seed"),
+    ):
+        value = getattr(args, option)
+        if value is not None:
+            changes[key] = value
+    if args.realtime:
+        changes["realtime"] = True
+    return dataclasses.replace(config, **changes) if changes else config
+
+
+def setup_logging(level: str) -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("auh-b1 %(levelname)s %(message)s"))
+    root = logging.getLogger("auh-b1")
+    root.handlers[:] = [handler]
+    root.setLevel(level.upper())
+    root.propagate = False
 
 
 def main(argv: list[str] | None = None) -> int:
-    print("auh-b1: the B1 controller loop is not built yet", file=sys.stderr)
-    return 2
+    args = parse_args(argv)
+    setup_logging(args.log_level)
+    try:
+        config = apply_overrides(load_config(args.config), args)
+    except (ConfigError, ValueError) as exc:
+        log.error("config: %s", exc)
+        return 2
+    seed = None if config.seed < 0 else config.seed
+    options: dict[str, object] = {}
+    if config.backend == "sim":
+        options = {
+            "scenario": config.scenario,
+            "seed": seed,
+            "out_dir": config.telemetry_dir or None,
+        }
+    try:
+        backend = load_backend(config.backend, **options)
+    except (BackendError, ConfigError, ValueError, OSError) as exc:
+        log.error("backend: %s", exc)
+        return 2
+    vehicle = backend.vehicle
+    hello = HelloParams(
+        vehicle_radius_m=getattr(vehicle, "radius_m", config.vehicle.radius_m),
+        safety_distance_m=config.vehicle.safety_distance_m,
+        sonar_max_range_m=backend.sonar.max_range_m,
+        sectors=config.vehicle.sectors,
+        max_yaw_rate_dps=vehicle.max_yaw_rate_dps,
+    )
+    link = B2Link(config.connect, hello)
+    telemetry = Telemetry(config.telemetry_dir or None)
+    loop = ControlLoop(
+        config,
+        backend,
+        link,
+        telemetry,
+        Notifier(),
+        scenario_name=config.scenario if config.backend == "sim" else "",
+        seed=seed,
+    )
+    loop.install_signal_handlers()
+    try:
+        return loop.run()
+    except Exception:
+        log.exception("unexpected fault: holding and exiting")
+        return 1
+    finally:
+        telemetry.close()
+        link.close()
+        backend.close()

@@ -1,0 +1,200 @@
+"""B1's end of the link to B2: a DEALER that sends HELLO, RANGES, DECIDE and HEARTBEAT and hands
+back whatever valid messages arrive. The shell around the failsafe: it owns the socket, never
+blocks on a send (a full queue is counted, not waited on), and never raises on a bad frame from
+the peer (it is counted and logged).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import zmq
+
+from protocol import (
+    SEQ_MODULO,
+    Decide,
+    Heartbeat,
+    Hello,
+    Message,
+    ProtocolError,
+    Ranges,
+    Welcome,
+    decode,
+    encode,
+    float32_array,
+    float32_value,
+)
+from protocol.transport import LinkOptions, dealer
+
+log = logging.getLogger("auh-b1")
+
+
+@dataclass(frozen=True)
+class HelloParams:
+    """What B1 tells B2 about the vehicle in HELLO."""
+
+    vehicle_radius_m: float
+    safety_distance_m: float
+    sonar_max_range_m: float
+    sectors: int
+    max_yaw_rate_dps: float
+    client: str = "auh-b1"
+
+
+@dataclass
+class LinkCounters:
+    sent: int = 0
+    unsent: int = 0  # the send queue was full (B2 away): dropped, never waited on
+    received: int = 0
+    bad_frames: int = 0
+    errors: int = 0  # ERROR messages from B2
+    extra: dict[str, int] = field(default_factory=dict)
+
+
+def wire_bearing(bearing_deg: float) -> float:
+    """A bearing that stays inside [0, 360) once rounded to float32 (359.99999 would round up)."""
+    value = bearing_deg % 360.0
+    return 0.0 if float32_value(value) >= 360.0 else value
+
+
+class B2Link:
+    """The DEALER to B2 plus the session bookkeeping (our seq, the latest HELLO, the WELCOME)."""
+
+    def __init__(
+        self,
+        endpoint: str,
+        hello: HelloParams,
+        context: zmq.Context | None = None,
+        options: LinkOptions = LinkOptions(),
+        clock_ns: Callable[[], int] = time.monotonic_ns,
+    ) -> None:
+        self.endpoint = endpoint
+        self.hello_params = hello
+        self._own_context = context is None
+        self._context = context or zmq.Context()
+        self._sock = dealer(self._context, endpoint, options)
+        self._clock_ns = clock_ns
+        self._seq = 0
+        self.hello_seq: int | None = None
+        self.welcome: Welcome | None = None
+        self.counters = LinkCounters()
+
+    @property
+    def welcomed(self) -> bool:
+        return self.welcome is not None
+
+    def _next_seq(self) -> int:
+        self._seq = (self._seq + 1) % SEQ_MODULO
+        return self._seq
+
+    def _send(self, message: Message) -> bool:
+        try:
+            self._sock.send(encode(message), zmq.NOBLOCK)
+        except zmq.Again:
+            self.counters.unsent += 1
+            return False
+        self.counters.sent += 1
+        return True
+
+    def hello(self) -> int:
+        """(Re)open the session; B2 answers WELCOME. Forgets any previous WELCOME."""
+        p = self.hello_params
+        seq = self._next_seq()
+        self.hello_seq = seq
+        self.welcome = None
+        self._send(
+            Hello(
+                seq,
+                self._clock_ns(),
+                p.client,
+                p.vehicle_radius_m,
+                p.safety_distance_m,
+                p.sonar_max_range_m,
+                p.sectors,
+                p.max_yaw_rate_dps,
+            )
+        )
+        return seq
+
+    def ranges(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_deg: float,
+        max_range_m: float,
+        bearings_deg: Sequence[float],
+        ranges_m: Sequence[float],
+    ) -> bool:
+        """Stream pings taken at one pose. No reply is expected."""
+        return self._send(
+            Ranges(
+                self._next_seq(),
+                self._clock_ns(),
+                x_m,
+                y_m,
+                wire_bearing(heading_deg),
+                max_range_m,
+                float32_array([wire_bearing(b) for b in bearings_deg]),
+                float32_array(ranges_m),
+            )
+        )
+
+    def decide(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_deg: float,
+        target: tuple[float, float],
+        speed_mps: float,
+        histograms: bool = False,
+    ) -> tuple[int, int]:
+        """Ask for a heading. Returns (seq, sent_ns) for the failsafe."""
+        seq = self._next_seq()
+        sent_ns = self._clock_ns()
+        self._send(
+            Decide(
+                seq,
+                sent_ns,
+                x_m,
+                y_m,
+                wire_bearing(heading_deg),
+                target[0],
+                target[1],
+                max(0.0, speed_mps),
+                histograms,
+            )
+        )
+        return seq, sent_ns
+
+    def heartbeat(self) -> bool:
+        return self._send(Heartbeat(self._next_seq(), self._clock_ns()))
+
+    def receive(self, timeout_s: float) -> list[Message]:
+        """Every valid message that arrives within ``timeout_s`` (0: only those already here).
+        Returns as soon as at least one frame has been read."""
+        out: list[Message] = []
+        if not self._sock.poll(max(0, int(timeout_s * 1000))):
+            return out
+        while True:
+            try:
+                frame = self._sock.recv(zmq.NOBLOCK)
+            except zmq.Again:
+                return out
+            self.counters.received += 1
+            try:
+                message = decode(frame)
+            except ProtocolError as exc:
+                self.counters.bad_frames += 1
+                log.warning("bad frame from B2 refused: %s", exc)
+                continue
+            if isinstance(message, Welcome) and message.answers == self.hello_seq:
+                self.welcome = message
+            out.append(message)
+
+    def close(self) -> None:
+        self._sock.close(0)
+        if self._own_context:
+            self._context.term()

@@ -1,0 +1,493 @@
+"""B1's control loop: the shell that owns the backend, the link to B2, clocks, telemetry and
+systemd notifications, and drives the pure cores (mission, pilot, failsafe) one control step at a
+time.
+
+One step: read the pose; advance the mission; let the pilot command the vehicle; let the backend's
+time pass one control period; ping if the pilot asks and the sounder is due, stream the ping to
+B2; ask B2 to DECIDE when the pilot wants a heading, and act only on a fresh answer to the latest
+DECIDE. In lockstep (SIL, not realtime) the loop blocks on B2's answer up to the deadline, so the
+simulation runs as fast as B2 answers; otherwise it only polls and hovers meanwhile.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from types import FrameType
+from typing import Any
+
+from controller_b1 import coverage
+from controller_b1.config import B1Config
+from controller_b1.drivers import Backend, MissionSpec, Ping, VehicleState
+from controller_b1.failsafe import Pending, accept, expired
+from controller_b1.geo import bearing_deg, distance_m
+from controller_b1.link import B2Link
+from controller_b1.mission import Mission
+from controller_b1.pilot import Pilot
+from controller_b1.telemetry import Telemetry
+from protocol import Error, Heading, Heartbeat, Welcome, no_echo_m
+from protocol.sdnotify import Notifier
+
+log = logging.getLogger("auh-b1")
+
+
+@dataclass
+class LoopStats:
+    steps: int = 0
+    decisions: int = 0
+    timeouts: int = 0
+    holds: int = 0
+    sensor_faults: int = 0
+    dropouts: int = 0
+    stale_replies: int = 0
+    rtts_us: list[float] = field(default_factory=list)
+
+
+def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[tuple[float, float], ...]:
+    """The waypoints of the mission: boustrophedon lanes over the area, or a straight leg."""
+    start = (spec.start_x_m, spec.start_y_m)
+    if spec.target is not None:
+        legs = coverage.straight_leg(start, spec.target, config.mission.transit_spacing_m)
+        return tuple((w.x_m, w.y_m) for w in legs)
+    plan = coverage.plan_coverage(
+        spec.area_points, swath_m=spec.swath_m, overlap=spec.overlap, start=start
+    )
+    return tuple((w.x_m, w.y_m) for w in plan.waypoints)
+
+
+def valid_range(ping: Ping, max_range_m: float) -> bool:
+    """A driver reading B1 may forward: no echo, or a finite range in [0, max]."""
+    r = ping.range_m
+    return r is None or (isinstance(r, float) and math.isfinite(r) and 0.0 <= r <= max_range_m)
+
+
+def percentiles(values: list[float]) -> dict[str, float | None]:
+    """p50, p99 and max by exact sort (nearest rank)."""
+    if not values:
+        return {"p50": None, "p99": None, "max": None}
+    ordered = sorted(values)
+
+    def rank(q: float) -> float:
+        return ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))]
+
+    return {"p50": rank(0.50), "p99": rank(0.99), "max": ordered[-1]}
+
+
+class ControlLoop:
+    """One mission. :meth:`run` returns the exit status (0 when done or stopped cleanly)."""
+
+    def __init__(
+        self,
+        config: B1Config,
+        backend: Backend,
+        link: B2Link,
+        telemetry: Telemetry,
+        notifier: Notifier | None = None,
+        wall_ns: Callable[[], int] = time.monotonic_ns,
+        scenario_name: str = "",
+        seed: int | None = None,
+    ) -> None:
+        self.config = config
+        self.backend = backend
+        self.link = link
+        self.telemetry = telemetry
+        self.notifier = notifier or Notifier({})
+        self.wall_ns = wall_ns
+        self.scenario_name = scenario_name
+        self.seed = seed
+        spec = backend.mission
+        self.spec = spec
+        self.waypoints = plan_waypoints(spec, config)
+        self.start_xy = (spec.start_x_m, spec.start_y_m)
+        self.mission = Mission(
+            self.waypoints,
+            self.start_xy,
+            config.motion.cruise_speed_mps,
+            config.mission,
+            backend.now_s(),
+        )
+        self.pilot = Pilot(config.motion, config.sweep)
+        self.stats = LoopStats()
+        self.stop = threading.Event()
+        self.pending: Pending | None = None
+        self._pending_meta: tuple[float, tuple[float, float, float], tuple[float, float]] | None
+        self._pending_meta = None
+        self._last_decide_ns = 0
+        self._last_hello_ns = 0
+        self._last_heartbeat_ns = 0
+        self._last_watchdog_ns = 0
+        self._last_progress_s = -math.inf
+        self._waiting_logged_ns = 0
+        self._mode_logged = ""
+        self._started = False
+        self._had_session = False
+        self._next_ping_s = -math.inf
+
+    # --- B2 messages ----------------------------------------------------------------------------
+
+    def _handle(self, messages: list[Any], state: VehicleState) -> Heading | None:
+        """Process what B2 sent; return a HEADING only if it is a fresh answer to our latest
+        DECIDE (the failsafe's rule)."""
+        fresh: Heading | None = None
+        now = self.wall_ns()
+        for message in messages:
+            if isinstance(message, Welcome):
+                if message.answers == self.link.hello_seq:
+                    self._on_welcome(state)
+            elif isinstance(message, Heading):
+                if accept(message, self.pending, now, self.config.failsafe.decide_deadline_s):
+                    fresh = message
+                else:
+                    self.stats.stale_replies += 1
+                    log.debug(
+                        "ignored HEADING answering %d (stale or not the latest)", message.answers
+                    )
+            elif isinstance(message, Error):
+                self.link.counters.errors += 1
+                if message.code == "no_session":
+                    if self.link.welcomed:
+                        log.warning("B2 lost our session (restarted?): handshaking again")
+                    self.link.welcome = None
+                else:
+                    log.warning(
+                        "B2 refused %s: %s %s", message.answers, message.code, message.message
+                    )
+            elif isinstance(message, Heartbeat):
+                pass
+        return fresh
+
+    def _on_welcome(self, state: VehicleState) -> None:
+        assert self.link.welcome is not None
+        log.info(
+            "B2 welcomed us at %s (%s)",
+            self.link.endpoint,
+            ", ".join(f"{k}={v:g}" for k, v in sorted(self.link.welcome.params.items())),
+        )
+        if not self._started:
+            self._started = True
+            self.pilot.start()
+        elif self.pilot.mode in ("hold", "sweep", "blocked", "avoid"):
+            # A new session means an empty grid: gather fresh ranges before the next decision.
+            self.pending = None
+            self.pilot.restart_sweep(state, self._target(state))
+        self._had_session = True
+
+    def _keep_session(self, now_ns: int) -> None:
+        period_ns = int(self.config.failsafe.hello_period_s * 1e9)
+        if not self.link.welcomed and now_ns - self._last_hello_ns >= period_ns:
+            self.link.hello()
+            self._last_hello_ns = now_ns
+            if now_ns - self._waiting_logged_ns >= 10 * period_ns or not self._waiting_logged_ns:
+                log.warning("waiting for B2 at %s: holding", self.link.endpoint)
+                self._waiting_logged_ns = now_ns
+        if self.link.welcomed and now_ns - self._last_heartbeat_ns >= 1_000_000_000:
+            self.link.heartbeat()
+            self._last_heartbeat_ns = now_ns
+
+    # --- one step ---------------------------------------------------------------------------------
+
+    def _target(self, state: VehicleState) -> tuple[float, float]:
+        return self.mission.guidance_target(state.x_m, state.y_m)
+
+    def _advance_mission(self, state: VehicleState) -> None:
+        event = self.mission.update(state.t_s, state.x_m, state.y_m)
+        if event is not None:
+            index = self.mission.progress.index - 1
+            log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
+            self._progress(state, force=True)
+        if self.mission.done and self.pilot.mode != "done":
+            self.pilot.finish()
+
+    def _progress(self, state: VehicleState, force: bool = False) -> None:
+        if force or state.t_s - self._last_progress_s >= self.config.progress_period_s:
+            self._last_progress_s = state.t_s
+            done = min(
+                self.mission.progress.index + (0 if self.mission.done else 1), len(self.waypoints)
+            )
+            log.info(
+                "progress waypoint=%d/%d mode=%s t_s=%.1f",
+                done,
+                len(self.waypoints),
+                self.pilot.mode,
+                state.t_s,
+            )
+
+    def _ping(self, state: VehicleState, target: tuple[float, float]) -> None:
+        sonar = self.backend.sonar
+        if state.t_s + 1e-9 < self._next_ping_s:
+            return
+        self._next_ping_s = state.t_s + sonar.ping_period_s
+        ping = sonar.ping()
+        if ping is None:
+            self.stats.dropouts += 1
+        elif not valid_range(ping, sonar.max_range_m):
+            self.stats.sensor_faults += 1
+            log.warning(
+                "sonar fault refused: range %r at bearing %.1f", ping.range_m, ping.bearing_deg
+            )
+            ping = None
+        elif self.link.welcomed:
+            value = no_echo_m(sonar.max_range_m) if ping.range_m is None else ping.range_m
+            self.link.ranges(
+                state.x_m,
+                state.y_m,
+                state.heading_deg,
+                sonar.max_range_m,
+                (ping.bearing_deg,),
+                (value,),
+            )
+        self.pilot.observe(ping, state, target)
+        if (
+            ping is not None
+            and ping.range_m is not None
+            and self.mission.behind_obstacle(
+                state.x_m,
+                state.y_m,
+                ping.bearing_deg,
+                ping.range_m,
+                self.config.sweep.danger_range_m,
+            )
+        ):
+            log.info(
+                "waypoint %d lies inside or behind an obstacle: attempted",
+                self.mission.progress.index,
+            )
+            self.mission.attempt_current(state.t_s, state.x_m, state.y_m)
+
+    def _decide(self, state: VehicleState, target: tuple[float, float]) -> None:
+        now = self.wall_ns()
+        retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
+        if self.pending is None and (
+            self.pilot.mode != "hold" or now - self._last_decide_ns >= retry_ns
+        ):
+            if not self.link.welcomed:
+                if self.pilot.mode != "hold":
+                    self.pilot.on_hold("no session with B2")
+                return
+            histograms = self.pilot.episode_decisions < self.config.histogram_decisions
+            seq, sent_ns = self.link.decide(
+                state.x_m, state.y_m, state.heading_deg, target, state.speed_mps, histograms
+            )
+            self.pending = Pending(seq, sent_ns)
+            self._pending_meta = (state.t_s, (state.x_m, state.y_m, state.heading_deg), target)
+            self._last_decide_ns = now
+        if self.pending is None:
+            return
+        deadline_s = self.config.failsafe.decide_deadline_s
+        while True:
+            now = self.wall_ns()
+            if expired(self.pending, now, deadline_s):
+                self._expire()
+                return
+            remaining_s = deadline_s - (now - self.pending.sent_ns) / 1e9
+            wait_s = 0.0 if self.config.realtime else max(0.0, remaining_s)
+            reply = self._handle(self.link.receive(wait_s), state)
+            if reply is not None:
+                self._answered(reply, state)
+                return
+            if self.config.realtime or self.stop.is_set() or self.pending is None:
+                return
+
+    def _answered(self, reply: Heading, state: VehicleState) -> None:
+        assert self.pending is not None and self._pending_meta is not None
+        rtt_us = (self.wall_ns() - self.pending.sent_ns) / 1e3
+        self.stats.rtts_us.append(rtt_us)
+        self.stats.decisions += 1
+        t_s, pose, target = self._pending_meta
+        self.telemetry.decision(
+            reply.answers, t_s, pose, target, reply.heading_deg, reply.mode, rtt_us
+        )
+        if reply.primary is not None:
+            self._record_histograms(reply, pose, target)
+        log.debug(
+            "decision seq=%d answer=%s mode=%s rtt_us=%.0f",
+            reply.answers,
+            "none" if reply.heading_deg is None else f"{reply.heading_deg:.1f}",
+            reply.mode,
+            rtt_us,
+        )
+        self.pending = None
+        self._pending_meta = None
+        self.pilot.on_answer(reply.heading_deg, reply.mode, state)
+
+    def _record_histograms(
+        self, reply: Heading, pose: tuple[float, float, float], target: tuple[float, float]
+    ) -> None:
+        params = dict(self.link.welcome.params) if self.link.welcome else {}
+        self.telemetry.histograms(
+            {
+                "decision": self.stats.decisions,
+                "episode": self.pilot.episode,
+                "seq": reply.answers,
+                "x_m": pose[0],
+                "y_m": pose[1],
+                "heading_deg": pose[2],
+                "target_deg": bearing_deg(pose[0], pose[1], *target),
+                "answer_heading_deg": reply.heading_deg,
+                "mode": reply.mode,
+                "primary": [round(v, 4) for v in reply.primary or ()],
+                "binary": list(reply.binary or b""),
+                "masked": list(reply.masked or b""),
+                "params": params,
+            }
+        )
+
+    def _expire(self) -> None:
+        assert self.pending is not None and self._pending_meta is not None
+        t_s, pose, target = self._pending_meta
+        self.telemetry.decision(self.pending.seq, t_s, pose, target, None, "timeout", None)
+        self.stats.timeouts += 1
+        if self.pilot.mode != "hold":
+            self.stats.holds += 1
+            log.warning(
+                "no fresh HEADING for DECIDE %d within %.0f ms: holding",
+                self.pending.seq,
+                self.config.failsafe.decide_deadline_s * 1e3,
+            )
+        self.pilot.on_hold("no fresh HEADING")
+        self.pilot.decision_wanted = True
+        self.pending = None
+        self._pending_meta = None
+
+    def _command(self, state: VehicleState, target: tuple[float, float]) -> float | None:
+        current = self.mission.current
+        near = distance_m(state.x_m, state.y_m, *current) if current else 0.0
+        command = self.pilot.command(state, target, near)
+        vehicle = self.backend.vehicle
+        if command.heading_deg is None:
+            vehicle.hold()
+        else:
+            vehicle.command(command.speed_mps, command.heading_deg)
+        self._wants_ping = command.ping
+        return command.heading_deg
+
+    def _log_mode(self, state: VehicleState) -> None:
+        if self.pilot.mode != self._mode_logged:
+            log.debug(
+                "mode %s -> %s t_s=%.2f", self._mode_logged or "start", self.pilot.mode, state.t_s
+            )
+            self._mode_logged = self.pilot.mode
+
+    def _watchdog(self, now_ns: int) -> None:
+        interval = self.notifier.watchdog_s
+        if interval and now_ns - self._last_watchdog_ns >= int(interval * 5e8):
+            self.notifier.watchdog()
+            self._last_watchdog_ns = now_ns
+
+    def step(self) -> None:
+        """One control step."""
+        period = self.config.control_period_s
+        now = self.wall_ns()
+        self._handle(self.link.receive(0.0), self.backend.vehicle.state())
+        self._keep_session(now)
+        state = self.backend.vehicle.state()
+        self._advance_mission(state)
+        target = self._target(state)
+        self._command(state, target)
+        self.backend.advance(period)
+        state = self.backend.vehicle.state()
+        if self._wants_ping and self._started and self.pilot.mode not in ("hold", "done"):
+            self._ping(state, target)
+        if self.pilot.decision_wanted:
+            self._decide(state, target)
+        self._log_mode(state)
+        desired = (
+            self.pilot.desired_deg if self.pilot.mode in ("cruise", "survey", "avoid") else None
+        )
+        self.telemetry.step(
+            state.t_s, state.x_m, state.y_m, state.heading_deg, self.pilot.mode, desired
+        )
+        self.stats.steps += 1
+        self._progress(state)
+        self._watchdog(self.wall_ns())
+
+    def run(self) -> int:
+        self._wants_ping = False
+        period_ns = int(self.config.control_period_s * 1e9)
+        cpu_start = time.process_time()
+        wall_start = self.wall_ns()
+        self.link.hello()
+        self._last_hello_ns = wall_start
+        self.notifier.ready("holding until B2 answers")
+        log.info(
+            "READY mission=%s waypoints=%d connect=%s",
+            self.spec.name,
+            len(self.waypoints),
+            self.link.endpoint,
+        )
+        tick = wall_start
+        try:
+            while not self.stop.is_set():
+                if self.pilot.mode == "done":
+                    break
+                self.step()
+                if self.config.realtime or not self._started:
+                    # Unpaced holding would spin the simulated clock while B2 is away.
+                    tick += period_ns
+                    delay = (tick - self.wall_ns()) / 1e9
+                    if delay > 0:
+                        time.sleep(delay)
+                    else:
+                        tick = self.wall_ns()
+        finally:
+            self.backend.vehicle.hold()
+            self.notifier.stopping()
+        state = self.backend.vehicle.state()
+        cpu_s = time.process_time() - cpu_start
+        summary = self.summary(state, cpu_s)
+        self.telemetry.finish(summary)
+        log.info(
+            "done completed=%s waypoints=%d attempted=%d decisions=%d holds=%d mission_time_s=%.1f",
+            str(summary["completed"]).lower(),
+            len(self.waypoints),
+            len(self.mission.progress.attempted),
+            self.stats.decisions,
+            self.stats.holds,
+            state.t_s,
+        )
+        return 0
+
+    def summary(self, state: VehicleState, cpu_s: float) -> dict[str, Any]:
+        progress = self.mission.progress
+        welcome = self.link.welcome.params if self.link.welcome else {}
+        return {
+            "scenario": self.scenario_name or self.spec.name,
+            "seed": self.seed,
+            "completed": self.mission.done,
+            "start": list(self.start_xy),
+            "waypoints": [list(w) for w in self.waypoints],
+            "planned_length_m": coverage.planned_length_m(self.waypoints, self.start_xy),
+            "reached": list(progress.reached),
+            "attempted_waypoints": [list(self.waypoints[i]) for i in progress.attempted],
+            "attempted_indices": list(progress.attempted),
+            "decisions": self.stats.decisions,
+            "timeouts": self.stats.timeouts,
+            "holds": self.stats.holds,
+            "stale_replies": self.stats.stale_replies,
+            "sensor_faults": self.stats.sensor_faults,
+            "dropouts": self.stats.dropouts,
+            "mission_time_s": state.t_s,
+            "steps": self.stats.steps,
+            "cpu_per_step_us": cpu_s / self.stats.steps * 1e6 if self.stats.steps else None,
+            "b2_rtt_us": percentiles(self.stats.rtts_us),
+            "link": {
+                "sent": self.link.counters.sent,
+                "unsent": self.link.counters.unsent,
+                "bad_frames": self.link.counters.bad_frames,
+                "errors": self.link.counters.errors,
+            },
+            "welcome": welcome,
+        }
+
+    def install_signal_handlers(self) -> None:
+        def on_signal(signum: int, frame: FrameType | None) -> None:
+            log.info("signal %d: holding and stopping", signum)
+            self.stop.set()
+
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)

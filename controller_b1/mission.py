@@ -1,0 +1,164 @@
+"""Mission progress: the waypoint sequencer, attempted waypoints and the guidance target. Pure.
+
+The vehicle follows the planned polyline leg by leg (start -> waypoint 0 -> waypoint 1 ...). Its
+guidance target is a look-ahead point on the current leg (pure pursuit), not the leg's end, so
+that after a detour round an obstacle it rejoins its lane instead of cutting across the area:
+what rejoins the lane is what keeps the swath coverage complete.
+
+A waypoint is *reached* inside the capture radius. It is *attempted* (marked and skipped, the
+triangles of the paper's Figure 12) when either
+* it is close (inside the danger range) and an echo along the bearing to it is nearer than the
+  waypoint itself: it lies inside or right behind an obstacle; or
+* its leg has taken longer than a budget that scales with the leg's length.
+The mission is done when every waypoint is reached or attempted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg
+from protocol.tomlconf import field
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """Waypoint sequencing. None of these come from the paper: each is our documented choice."""
+
+    capture_radius_m: float = field(0.5, min=0.05, max=20.0)
+    """A waypoint counts as reached inside this distance (small, so lanes end where planned)."""
+    lookahead_m: float = field(4.0, min=0.1, max=100.0)
+    """Pure-pursuit look-ahead along the current leg."""
+    leg_time_factor: float = field(4.0, min=1.0)
+    """A leg may take this many times its length at cruise speed..."""
+    leg_time_slack_s: float = field(240.0, min=0.0)
+    """...plus this much (sweeps and detours cost time), before its waypoint is attempted."""
+    transit_spacing_m: float = field(10.0, min=1.0)
+    """Point-to-point legs get an intermediate waypoint every this many metres (paper 3.2)."""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Where the mission stands: ``index`` is the waypoint being flown to."""
+
+    index: int
+    reached: tuple[int, ...]
+    attempted: tuple[int, ...]
+    leg_started_s: float
+    leg_from: tuple[float, float]
+
+    @property
+    def done_count(self) -> int:
+        return len(self.reached) + len(self.attempted)
+
+
+class Mission:
+    """The waypoint sequencer. Call :meth:`update` every control step with the time and pose."""
+
+    def __init__(
+        self,
+        waypoints: tuple[tuple[float, float], ...],
+        start: tuple[float, float],
+        cruise_speed_mps: float,
+        config: MissionConfig,
+        t_s: float = 0.0,
+    ) -> None:
+        if not waypoints:
+            raise ValueError("waypoints: the mission needs at least one")
+        self.waypoints = waypoints
+        self.config = config
+        self.cruise_speed_mps = cruise_speed_mps
+        self.progress = Progress(0, (), (), t_s, start)
+
+    @property
+    def done(self) -> bool:
+        return self.progress.index >= len(self.waypoints)
+
+    @property
+    def current(self) -> tuple[float, float] | None:
+        return None if self.done else self.waypoints[self.progress.index]
+
+    def leg_budget_s(self) -> float:
+        """How long the current leg may take before its waypoint is attempted."""
+        current = self.current
+        if current is None:
+            return 0.0
+        length = distance_m(*self.progress.leg_from, *current)
+        return self.config.leg_time_factor * length / self.cruise_speed_mps + (
+            self.config.leg_time_slack_s
+        )
+
+    def update(self, t_s: float, x_m: float, y_m: float) -> str | None:
+        """Advance past the current waypoint if it is reached or over budget.
+
+        Returns "reached", "attempted" or None.
+        """
+        current = self.current
+        if current is None:
+            return None
+        if distance_m(x_m, y_m, *current) <= self.config.capture_radius_m:
+            self._advance(t_s, reached=True)
+            return "reached"
+        if t_s - self.progress.leg_started_s > self.leg_budget_s():
+            self._advance(t_s, reached=False, position=(x_m, y_m))
+            return "attempted"
+        return None
+
+    def attempt_current(self, t_s: float, x_m: float, y_m: float) -> None:
+        """Mark the current waypoint attempted (it lies inside or right behind an obstacle)."""
+        if not self.done:
+            self._advance(t_s, reached=False, position=(x_m, y_m))
+
+    def _advance(
+        self, t_s: float, reached: bool, position: tuple[float, float] | None = None
+    ) -> None:
+        old = self.progress
+        index = old.index
+        # After an attempted waypoint the next leg starts from where the vehicle is, so the
+        # vehicle does not first fly back towards the waypoint it could not reach.
+        leg_from = self.waypoints[index] if reached or position is None else position
+        self.progress = Progress(
+            index + 1,
+            old.reached + ((index,) if reached else ()),
+            old.attempted + (() if reached else (index,)),
+            t_s,
+            leg_from,
+        )
+
+    def restore(self, progress: Progress) -> None:
+        """Resume from a persisted progress record."""
+        if not 0 <= progress.index <= len(self.waypoints):
+            raise ValueError(f"progress.index: {progress.index} outside 0..{len(self.waypoints)}")
+        self.progress = progress
+
+    def guidance_target(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """The pure-pursuit point: ``lookahead_m`` beyond the vehicle's projection on the leg,
+        clipped to the leg's end (the waypoint itself)."""
+        current = self.current
+        if current is None:
+            return (x_m, y_m)
+        ax, ay = self.progress.leg_from
+        bx, by = current
+        dx, dy = bx - ax, by - ay
+        length = math.hypot(dx, dy)
+        if length < 1e-9:
+            return current
+        along = ((x_m - ax) * dx + (y_m - ay) * dy) / length
+        ahead = min(length, max(0.0, along) + self.config.lookahead_m)
+        if length - along <= self.config.lookahead_m:
+            return current
+        return (ax + dx * ahead / length, ay + dy * ahead / length)
+
+    def behind_obstacle(
+        self, x_m: float, y_m: float, echo_bearing_deg: float, echo_range_m: float, danger_m: float
+    ) -> bool:
+        """True when an echo along the bearing to the (close) current waypoint is nearer than the
+        waypoint: the waypoint lies inside or right behind an obstacle."""
+        current = self.current
+        if current is None:
+            return False
+        dist = distance_m(x_m, y_m, *current)
+        if dist > danger_m or echo_range_m >= dist:
+            return False
+        return abs(signed_diff_deg(echo_bearing_deg, bearing_deg(x_m, y_m, *current))) <= 2.0

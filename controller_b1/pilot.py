@@ -1,0 +1,217 @@
+"""The pilot: sensing and avoidance as a state machine (paper section 2.3 and Algorithm 1). Pure:
+time, pose, pings and B2's answers are arguments; it returns motion commands.
+
+Modes (they appear in ``trajectory.csv``):
+
+``cruise``   go to the guidance target at cruise speed, pinging along the heading.
+``survey``   an echo inside the detection range: slow down and sweep the fan left and right while
+             moving on, streaming every ping (the paper's steps 5-13, information gathered before
+             avoidance triggers). A fan with no echo inside the detection range returns to cruise.
+``sweep``    an echo inside the danger range: hover and complete the sweep, then ask B2 to DECIDE
+             and hover until it answers.
+``avoid``    move on B2's desired heading for ``avoid_step_m``, pinging ahead, then sweep and
+             decide again. When B2 answers ``free`` (the target bearing itself is safe) and the
+             ping along it shows nothing inside the danger range, the target is directly
+             reachable: back to cruise.
+``blocked``  B2 found no free sector: hover, sweep the whole circle, and ask again. Never guess.
+``hold``     the failsafe (set by the loop): no fresh answer; hover and ask again.
+``done``     every waypoint reached or attempted; hover.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from controller_b1.drivers import Ping, VehicleState
+from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg
+from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
+from protocol.tomlconf import field
+
+MODES = ("cruise", "survey", "sweep", "avoid", "blocked", "hold", "done")
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    cruise_speed_mps: float = field(0.8, min=0.01, max=5.0)
+    """Table 1 "velocity"."""
+    survey_speed_mps: float = field(0.3, min=0.0, max=5.0)
+    """Our choice: the paper says only that the vehicle "slows down" once it detects an obstacle."""
+    avoid_speed_mps: float = field(0.4, min=0.01, max=5.0)
+    """Our choice: speed on a VFH+ heading between two decisions."""
+    avoid_step_m: float = field(2.0, min=0.1, max=50.0)
+    """Our choice: distance flown on one VFH+ heading before the next sweep and decision (the
+    paper decides once per simulation step, about a metre)."""
+    brake_decel_mps2: float = field(0.1, min=0.01, max=10.0)
+    """Our choice: planned deceleration into a waypoint, so lanes end where they are planned."""
+    turn_in_place_deg: float = field(30.0, min=1.0, max=180.0)
+    """Our choice: with a larger heading error the vehicle hovers and turns on the spot first."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """What the pilot wants this step: surge speed and heading, and whether to ping now."""
+
+    speed_mps: float
+    heading_deg: float | None
+    ping: bool
+
+
+class Pilot:
+    """One instance per mission. Feed it with :meth:`command` (before the step),
+    :meth:`observe` (after each ping), and :meth:`on_answer` / :meth:`on_hold` from the loop."""
+
+    def __init__(self, motion: MotionConfig, sweep: SweepConfig) -> None:
+        self.motion = motion
+        self.sweep = sweep
+        self.mode = "hold"
+        self.desired_deg: float | None = None
+        self.decision_wanted = False
+        self.episode = 0
+        self.episode_decisions = 0
+        self._bearings: tuple[float, ...] = ()
+        self._index = 0
+        self._fan_saw_echo = False
+        self._avoid_from: tuple[float, float] = (0.0, 0.0)
+        self._answer_free = False
+        self._hold_reason = "waiting for B2"
+
+    # --- mode changes -----------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Leave the initial hold (B2 has welcomed us): cruise."""
+        self._set_cruise()
+
+    def _set_cruise(self) -> None:
+        self.mode = "cruise"
+        self.desired_deg = None
+        self.decision_wanted = False
+
+    def _start_sweep(self, mode: str, bearings: tuple[float, ...]) -> None:
+        if self.mode in ("cruise", "survey"):
+            self.episode += 1
+            self.episode_decisions = 0
+        self.mode = mode
+        self._bearings = bearings
+        self._index = 0
+        self.decision_wanted = False
+
+    def restart_sweep(self, state: VehicleState, target: tuple[float, float]) -> None:
+        """Sweep again before the next decision (e.g. B2 restarted and lost its grid)."""
+        course = bearing_deg(state.x_m, state.y_m, *target)
+        self._start_sweep("sweep", sweep_bearings(state.heading_deg, course, self.sweep))
+
+    def on_hold(self, reason: str) -> None:
+        """The failsafe fired (no fresh HEADING), or B2 is gone: hover until answered."""
+        if self.mode != "done":
+            self.mode = "hold"
+            self._hold_reason = reason
+
+    def finish(self) -> None:
+        self.mode = "done"
+        self.desired_deg = None
+        self.decision_wanted = False
+
+    def on_answer(self, heading_deg: float | None, mode: str, state: VehicleState) -> None:
+        """B2's fresh answer to the latest DECIDE."""
+        self.decision_wanted = False
+        self.episode_decisions += 1
+        if heading_deg is None:
+            self.desired_deg = None
+            self._start_sweep("blocked", full_circle(state.heading_deg, self.sweep))
+            return
+        self.mode = "avoid"
+        self.desired_deg = heading_deg
+        self._answer_free = mode == "free"
+        self._avoid_from = (state.x_m, state.y_m)
+
+    # --- per step ----------------------------------------------------------------------------
+
+    def command(self, state: VehicleState, target: tuple[float, float], near_m: float) -> Command:
+        """The command for this step. ``near_m``: distance to the current waypoint (for braking
+        into it)."""
+        if self.mode in ("hold", "done"):
+            return Command(0.0, None, False)
+        if self.mode in ("sweep", "blocked", "survey"):
+            if self.decision_wanted:
+                return Command(0.0, None, False)
+            aim = self._bearings[self._index]
+            speed = 0.0
+            if self.mode == "survey":
+                speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
+            return Command(speed, aim, self._aimed(state, aim))
+        if self.mode == "avoid":
+            assert self.desired_deg is not None
+            travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
+            if travelled >= self.motion.avoid_step_m:
+                self.restart_sweep(state, target)
+                return self.command(state, target, near_m)
+            speed = self._speed(state, self.desired_deg, self.motion.avoid_speed_mps, math.inf)
+            aimed = self._aimed(state, self.desired_deg)
+            return Command(speed, self.desired_deg, aimed)
+        course = bearing_deg(state.x_m, state.y_m, *target)
+        self.desired_deg = course
+        speed = self._speed(state, course, self.motion.cruise_speed_mps, near_m)
+        return Command(speed, course, True)
+
+    def observe(self, ping: Ping | None, state: VehicleState, target: tuple[float, float]) -> None:
+        """Update the mode from one ping (None: a dropout, which tells nothing, so a sweep aims
+        at the same bearing again)."""
+        if ping is None or self.mode in ("hold", "done"):
+            return
+        kind = classify(ping.range_m, self.sweep)
+        course = bearing_deg(state.x_m, state.y_m, *target)
+        if self.mode in ("sweep", "blocked"):
+            self._next_bearing(state, target)
+            return
+        if kind == "danger":
+            self._start_sweep("sweep", sweep_bearings(state.heading_deg, course, self.sweep))
+            return
+        if self.mode == "survey":
+            self._fan_saw_echo |= kind == "detected"
+            self._next_bearing(state, target)
+            return
+        if self.mode == "avoid":
+            if self._answer_free and self._aimed(state, self.desired_deg or 0.0):
+                self._set_cruise()
+            return
+        if kind == "detected":  # cruising
+            self.mode = "survey"
+            # The fan must see the obstacle itself: one stray echo costs one fan, no more.
+            self._fan_saw_echo = False
+            self._bearings = fan(course, self.sweep.half_width_deg, self.sweep.angle_step_deg)
+            self._index = 0
+
+    def _next_bearing(self, state: VehicleState, target: tuple[float, float]) -> None:
+        self._index += 1
+        if self._index >= len(self._bearings):
+            self._bearings_done(state, target)
+
+    def _bearings_done(self, state: VehicleState, target: tuple[float, float]) -> None:
+        if self.mode == "survey":
+            if self._fan_saw_echo:
+                course = bearing_deg(state.x_m, state.y_m, *target)
+                self._fan_saw_echo = False
+                self._bearings = fan(course, self.sweep.half_width_deg, self.sweep.angle_step_deg)
+                self._index = 0
+            else:
+                self._bearings = ()
+                self._set_cruise()
+            return
+        self.decision_wanted = True
+
+    def _aimed(self, state: VehicleState, aim_deg: float) -> bool:
+        return abs(signed_diff_deg(aim_deg, state.heading_deg)) <= self.sweep.aim_tolerance_deg
+
+    def _speed(self, state: VehicleState, aim_deg: float, limit: float, near_m: float) -> float:
+        """Full speed when aligned, slower with the heading error, zero beyond the turn-in-place
+        angle; and no faster than lets the vehicle brake into the waypoint."""
+        error = abs(signed_diff_deg(aim_deg, state.heading_deg))
+        if error > self.motion.turn_in_place_deg:
+            return 0.0
+        brake = math.sqrt(2.0 * self.motion.brake_decel_mps2 * max(near_m, 0.0))
+        return max(0.0, min(limit, brake) * math.cos(math.radians(error)))
+
+    @property
+    def hold_reason(self) -> str:
+        return self._hold_reason

@@ -1,0 +1,87 @@
+"""Single-beam sensing: which bearings to ping, and what an echo means (paper section 2.3,
+Figure 4, Algorithm 1). Pure: no clocks, no sockets.
+
+The echo sounder is fixed to the body, so pinging a bearing means turning the vehicle to it. The
+AUH can turn on the spot, so a sweep is a fan of bearings ``angle_step_deg`` apart that the
+vehicle turns through, pinging once at each.
+
+How we read Table 1's "detection number" (15): it is ``n`` of Algorithm 1, the number of
+directions pinged on each side, counting the heading itself (lines 13 and 27 loop ``i = 2..n``
+once to each side). With the 1 deg angle step this gives the paper's narrow fan of
+2n - 1 = 29 directions over heading +-14 deg. The fan's half-width is ``(n - 1) * angle_step_deg``;
+both numbers are configurable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from controller_b1.geo import signed_diff_deg, wrap_deg
+from protocol.tomlconf import field
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """Sensing parameters. Defaults from the paper's Table 1 unless said otherwise."""
+
+    angle_step_deg: float = field(1.0, min=0.1, max=30.0)
+    """Table 1 "angle step": the turn between two pings of a sweep."""
+    detection_number: int = field(15, min=1, max=181)
+    """Table 1 "detection number": directions per side of a sweep, the heading included."""
+    detection_range_m: float = field(15.0, min=0.5, min_exclusive=True)
+    """Table 1 "detection range": an echo nearer than this slows the vehicle and starts sweeping."""
+    danger_range_m: float = field(5.0, min=0.1)
+    """Table 1 "danger range": an echo nearer than this makes the vehicle hover, complete a sweep
+    and ask B2 for a heading (VFH+)."""
+    blocked_step_deg: float = field(5.0, min=0.5, max=45.0)
+    """Our choice: when B2 answers "blocked" the vehicle sweeps the whole circle in these steps
+    before asking again (72 pings), since the narrow fan saw too little to find a way out."""
+    aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
+    """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
+
+    @property
+    def half_width_deg(self) -> float:
+        return (self.detection_number - 1) * self.angle_step_deg
+
+
+def fan(center_deg: float, half_width_deg: float, step_deg: float) -> tuple[float, ...]:
+    """Bearings from ``center - half_width`` to ``center + half_width`` in ``step_deg`` steps,
+    left (anticlockwise) to right, wrapped into [0, 360).
+
+    A half-width of 180 deg or more gives the whole circle once, starting at the left end.
+    """
+    if step_deg <= 0.0:
+        raise ValueError(f"step_deg: must be > 0, got {step_deg}")
+    if half_width_deg >= 180.0:
+        count = max(1, round(360.0 / step_deg))
+        start = center_deg - 180.0
+        return tuple(wrap_deg(start + i * 360.0 / count) for i in range(count))
+    per_side = math.floor(half_width_deg / step_deg + 1e-9)
+    return tuple(wrap_deg(center_deg + i * step_deg) for i in range(-per_side, per_side + 1))
+
+
+def sweep_bearings(heading_deg: float, target_deg: float, config: SweepConfig) -> tuple[float, ...]:
+    """The danger-range sweep: the paper's fan around the heading, and, when the target lies
+    outside it, a second fan around the bearing to the target, so VFH+ has ranges both where the
+    vehicle points and where it wants to go. Ordered so the vehicle turns one way through each."""
+    width, step = config.half_width_deg, config.angle_step_deg
+    first = fan(heading_deg, width, step)
+    if abs(signed_diff_deg(target_deg, heading_deg)) <= width + step:
+        return first
+    return first + fan(target_deg, width, step)
+
+
+def full_circle(heading_deg: float, config: SweepConfig) -> tuple[float, ...]:
+    """The sweep after a "blocked" answer: the whole circle in ``blocked_step_deg`` steps."""
+    return fan(heading_deg, 180.0, config.blocked_step_deg)
+
+
+def classify(range_m: float | None, config: SweepConfig) -> str:
+    """What one echo means: "danger" inside the danger range, "detected" inside the detection
+    range, "clear" otherwise (including no echo)."""
+    if range_m is None or range_m >= config.detection_range_m:
+        return "clear"
+    if range_m < config.danger_range_m:
+        return "danger"
+    return "detected"

@@ -1,0 +1,45 @@
+"""controller_b1.mission: sequencing, attempted waypoints, guidance target."""
+
+from __future__ import annotations
+
+import pytest
+
+from controller_b1.mission import Mission, MissionConfig
+
+
+def _mission(**config: float) -> Mission:
+    return Mission(((0.0, 10.0), (10.0, 10.0)), (0.0, 0.0), 0.8, MissionConfig(**config))
+
+
+def test_waypoints_are_reached_inside_the_capture_radius_only() -> None:
+    mission = _mission(capture_radius_m=0.5)
+    assert mission.update(1.0, 0.0, 9.49) is None
+    assert mission.update(2.0, 0.0, 9.5) == "reached"
+    assert mission.current == (10.0, 10.0)
+    assert mission.update(3.0, 10.0, 10.0) == "reached"
+    assert mission.done and mission.progress.reached == (0, 1)
+
+
+def test_a_leg_over_its_budget_is_attempted_and_the_mission_goes_on() -> None:
+    mission = _mission(leg_time_factor=2.0, leg_time_slack_s=10.0)
+    budget = 2.0 * 10.0 / 0.8 + 10.0
+    assert mission.leg_budget_s() == pytest.approx(budget)
+    assert mission.update(budget - 0.1, 0.0, 2.0) is None
+    assert mission.update(budget + 0.1, 0.0, 2.0) == "attempted"
+    assert mission.progress.attempted == (0,)
+    # The next leg starts where the vehicle gave up, not at the unreached waypoint.
+    assert mission.progress.leg_from == (0.0, 2.0)
+
+
+def test_the_guidance_target_runs_ahead_on_the_leg_and_stops_at_its_end() -> None:
+    mission = _mission(lookahead_m=4.0)
+    assert mission.guidance_target(3.0, 2.0) == pytest.approx((0.0, 6.0))
+    assert mission.guidance_target(0.0, 7.0) == (0.0, 10.0)
+
+
+def test_a_close_waypoint_behind_an_echo_is_behind_an_obstacle() -> None:
+    mission = _mission()
+    assert mission.behind_obstacle(0.0, 6.0, 0.0, 2.0, danger_m=5.0)
+    assert not mission.behind_obstacle(0.0, 6.0, 0.0, 4.5, danger_m=5.0)  # echo beyond it
+    assert not mission.behind_obstacle(0.0, 6.0, 90.0, 2.0, danger_m=5.0)  # another bearing
+    assert not mission.behind_obstacle(0.0, 0.0, 0.0, 2.0, danger_m=5.0)  # still far away

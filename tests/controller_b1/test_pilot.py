@@ -1,0 +1,138 @@
+"""controller_b1.pilot: the sensing and avoidance state machine, stepped by hand."""
+
+from __future__ import annotations
+
+import pytest
+
+from controller_b1.drivers import Ping, VehicleState
+from controller_b1.pilot import MotionConfig, Pilot
+from controller_b1.sweep import SweepConfig
+
+TARGET = (0.0, 100.0)
+
+
+def _state(x: float = 0.0, y: float = 0.0, heading: float = 0.0) -> VehicleState:
+    return VehicleState(0.0, x, y, heading, 0.0, 0.0)
+
+
+def _pilot() -> Pilot:
+    pilot = Pilot(MotionConfig(), SweepConfig())
+    pilot.start()
+    return pilot
+
+
+def _complete_sweep(pilot: Pilot, echo_m: float | None = 12.0) -> int:
+    """Point the vehicle exactly where the pilot asks and ping until it wants a decision."""
+    pings = 0
+    while not pilot.decision_wanted:
+        command = pilot.command(_state(), TARGET, 100.0)
+        assert command.speed_mps == 0.0 and command.heading_deg is not None
+        aimed = _state(heading=command.heading_deg)
+        assert pilot.command(aimed, TARGET, 100.0).ping
+        pilot.observe(Ping(0.0, command.heading_deg, echo_m), aimed, TARGET)
+        pings += 1
+        assert pings < 1000
+    return pings
+
+
+def test_cruise_heads_for_the_target_at_cruise_speed() -> None:
+    command = _pilot().command(_state(), TARGET, 100.0)
+    assert command.heading_deg == 0.0
+    assert command.speed_mps == pytest.approx(0.8)
+    assert command.ping
+
+
+def test_a_large_heading_error_turns_on_the_spot_first() -> None:
+    command = _pilot().command(_state(heading=90.0), TARGET, 100.0)
+    assert command.speed_mps == 0.0 and command.heading_deg == 0.0
+
+
+def test_speed_brakes_into_the_waypoint() -> None:
+    command = _pilot().command(_state(), TARGET, 0.2)
+    assert command.speed_mps == pytest.approx((2 * 0.1 * 0.2) ** 0.5)
+
+
+def test_an_echo_in_detection_range_slows_down_and_sweeps() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 10.0), _state(), TARGET)
+    assert pilot.mode == "survey"
+    command = pilot.command(_state(), TARGET, 100.0)
+    assert command.heading_deg == pytest.approx(346.0)
+    assert 0.0 < command.speed_mps <= 0.3
+
+
+def test_a_survey_fan_without_echoes_returns_to_cruise() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 10.0), _state(), TARGET)
+    for _ in range(29):
+        command = pilot.command(_state(), TARGET, 100.0)
+        assert command.heading_deg is not None
+        pilot.observe(
+            Ping(0.0, command.heading_deg, None), _state(heading=command.heading_deg), TARGET
+        )
+    pilot.command(_state(), TARGET, 100.0)
+    assert pilot.mode == "cruise"
+
+
+def test_danger_range_hovers_sweeps_29_directions_then_asks_for_a_decision() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    assert pilot.mode == "sweep" and pilot.episode == 1
+    assert _complete_sweep(pilot) == 29
+    assert pilot.command(_state(), TARGET, 100.0).speed_mps == 0.0
+
+
+def test_a_dropout_pings_the_same_bearing_again() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    first = pilot.command(_state(), TARGET, 100.0).heading_deg
+    pilot.observe(None, _state(heading=first or 0.0), TARGET)
+    assert pilot.command(_state(), TARGET, 100.0).heading_deg == first
+
+
+def test_an_answer_is_flown_for_one_step_then_the_pilot_decides_again() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(267.5, "avoiding", _state())
+    assert pilot.mode == "avoid"
+    command = pilot.command(_state(heading=267.5), TARGET, 100.0)
+    assert command.heading_deg == 267.5 and command.speed_mps == pytest.approx(0.4)
+    pilot.command(_state(x=-2.0, heading=267.5), TARGET, 100.0)
+    assert pilot.mode == "sweep" and not pilot.decision_wanted
+    assert pilot.episode == 1  # still the same avoidance
+
+
+def test_blocked_hovers_and_sweeps_the_whole_circle_before_asking_again() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(None, "blocked", _state())
+    assert pilot.mode == "blocked" and pilot.desired_deg is None
+    assert _complete_sweep(pilot) == 72
+
+
+def test_a_free_answer_with_a_clear_beam_returns_to_cruise() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(0.0, "free", _state(heading=300.0))
+    pilot.observe(Ping(0.0, 0.0, None), _state(heading=0.0), TARGET)
+    assert pilot.mode == "cruise"
+
+
+def test_a_free_answer_with_danger_ahead_sweeps_again() -> None:
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(0.0, "free", _state(heading=300.0))
+    pilot.observe(Ping(0.0, 0.0, 3.0), _state(heading=0.0), TARGET)
+    assert pilot.mode == "sweep"
+
+
+def test_hold_hovers_with_no_heading() -> None:
+    pilot = _pilot()
+    pilot.on_hold("no fresh HEADING")
+    command = pilot.command(_state(), TARGET, 100.0)
+    assert (command.speed_mps, command.heading_deg, command.ping) == (0.0, None, False)
+    assert pilot.hold_reason == "no fresh HEADING"

@@ -1,0 +1,54 @@
+"""controller_b1.sweep: fans of bearings and what an echo means (paper section 2.3)."""
+
+from __future__ import annotations
+
+import pytest
+
+from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
+
+
+def test_table1_detection_number_gives_the_narrow_fan_of_29_directions() -> None:
+    """GIVEN Table 1 (step 1 deg, detection number 15) WHEN sweeping around north
+    THEN 29 bearings from 346 to 14 deg, left to right, wrapped across 0/360."""
+    config = SweepConfig()
+    bearings = fan(0.0, config.half_width_deg, config.angle_step_deg)
+    assert len(bearings) == 29
+    assert bearings[0] == pytest.approx(346.0) and bearings[-1] == pytest.approx(14.0)
+    assert bearings[14] == 0.0
+    assert all(0.0 <= b < 360.0 for b in bearings)
+
+
+def test_the_target_outside_the_fan_gets_its_own_fan() -> None:
+    config = SweepConfig()
+    inside = sweep_bearings(0.0, 10.0, config)
+    assert len(inside) == 29
+    both = sweep_bearings(0.0, 90.0, config)
+    assert len(both) == 58
+    assert both[29] == pytest.approx(76.0) and both[-1] == pytest.approx(104.0)
+
+
+def test_blocked_sweep_covers_the_whole_circle_once() -> None:
+    bearings = full_circle(90.0, SweepConfig(blocked_step_deg=5.0))
+    assert len(bearings) == 72
+    assert len(set(round(b, 6) for b in bearings)) == 72
+    assert bearings[0] == pytest.approx(270.0)
+
+
+@pytest.mark.parametrize(
+    ("range_m", "kind"),
+    [
+        (None, "clear"),
+        (15.0, "clear"),
+        (14.999, "detected"),
+        (5.0, "detected"),
+        (4.999, "danger"),
+        (0.0, "danger"),
+    ],
+)
+def test_classify_at_the_boundaries(range_m: float | None, kind: str) -> None:
+    assert classify(range_m, SweepConfig()) == kind
+
+
+def test_fan_refuses_a_zero_step() -> None:
+    with pytest.raises(ValueError, match=r"step_deg: must be > 0, got 0\.0"):
+        fan(0.0, 10.0, 0.0)
