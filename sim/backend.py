@@ -1,0 +1,280 @@
+"""The simulator as a B1 backend (``controller_b1.drivers.Backend``): world, vehicle, sonar and a
+simulated clock, loaded from a scenario.
+
+B1 builds it by name (``load_backend("sim", scenario=..., seed=..., out_dir=...)``) and sees only
+the driver interfaces. Physics runs at a fixed internal step (``step_s``, 0.02 s by default):
+``advance(dt_s)`` integrates whole steps up to the requested time, and after every step the
+vehicle's clearance is checked against every obstacle, so a collision cannot slip between two
+control cycles. A ping asked for before its slot (the sonar's ``ping_period_s``) runs the clock
+on to that slot first.
+
+``close()`` writes, into ``out_dir`` when given:
+
+- ``truth.json``: ``{"collisions": int, "min_clearance_m": float, "sim_time_s": float,
+  "pings": int, "dropouts": int}``; ``collisions`` counts separate contact episodes (clearance
+  going below 0), ``min_clearance_m`` is the smallest clearance over all steps (``Infinity``,
+  as Python's json writes it, in a world without obstacles);
+- ``truth_track.csv``: the true pose every 0.1 s of simulated time
+  (``t_s,x_m,y_m,heading_deg,speed_mps,clearance_m``), for coverage metrics and plots.
+
+``python -m sim.backend`` prints the measured cost of one control cycle (:func:`benchmark`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from controller_b1.drivers import MissionSpec
+from protocol.tomlconf import ConfigError, build
+from sim.scenario import Scenario, check_place, load_scenario
+from sim.sonar import SimSonar, SonarConfig
+from sim.vehicle import SimVehicle, VehicleConfig
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+DEFAULT_STEP_S = 0.02
+"""Our choice: 50 Hz physics. At 0.8 m/s the vehicle moves 1.6 cm and turns at most 0.6 deg per
+step, fine against the 1 deg sweep step and any obstacle the sonar can resolve."""
+
+TRACK_PERIOD_S = 0.1
+"""Spacing of the recorded true track (8 cm of path at full speed)."""
+
+TRACK_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "speed_mps", "clearance_m")
+"""The columns of ``truth_track.csv``, in order."""
+
+
+class SimBackend:
+    """A scenario brought to life. Attributes ``vehicle``, ``sonar``, ``mission`` as the
+    ``Backend`` protocol asks, plus ``scenario``, ``seed`` and the running truth records."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        seed: int = 0,
+        out_dir: str | Path | None = None,
+        step_s: float = DEFAULT_STEP_S,
+    ) -> None:
+        if not (math.isfinite(step_s) and step_s > 0.0):
+            raise ValueError(f"step_s: must be > 0, got {step_s}")
+        self.scenario = scenario
+        self.seed = seed
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.step_s = step_s
+        self.world = scenario.world
+        self.mission: MissionSpec = scenario.mission_spec()
+        self.vehicle = SimVehicle(
+            scenario.vehicle, scenario.start_x_m, scenario.start_y_m, scenario.start_heading_deg
+        )
+        self.sonar = SimSonar(
+            self.world, self.vehicle, scenario.sonar, seed, self.now_s, self._wait_until
+        )
+        self._steps = 0
+        self._requested_s = 0.0
+        self._track_every = max(1, round(TRACK_PERIOD_S / step_s))
+        self._closed = False
+        distance = self.world.signed_distance_m(scenario.start_x_m, scenario.start_y_m)
+        self._min_distance_m = distance
+        self._in_contact = distance < self.vehicle.radius_m
+        self.collisions = int(self._in_contact)
+        self.track: list[tuple[float, float, float, float, float, float]] = []
+        self._record(distance - self.vehicle.radius_m)
+
+    def now_s(self) -> float:
+        """Simulated time in seconds: whole physics steps since the start."""
+        return self._steps * self.step_s
+
+    def advance(self, dt_s: float) -> None:
+        """Let ``dt_s`` seconds of simulated time pass, integrating whole physics steps; a
+        remainder under one step carries over to the next call."""
+        if not (math.isfinite(dt_s) and dt_s >= 0.0):
+            raise ValueError(f"advance: dt_s must be >= 0, got {dt_s}")
+        if self._closed:
+            raise RuntimeError("advance: the simulator is closed")
+        self._requested_s += dt_s
+        self._run_to_step(math.floor(self._requested_s / self.step_s + 1e-6))
+
+    def close(self) -> None:
+        """Hover the vehicle and write the truth records (once; later calls do nothing)."""
+        if self._closed:
+            return
+        self._closed = True
+        self.vehicle.hold()
+        if self.out_dir is not None:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            (self.out_dir / "truth.json").write_text(json.dumps(self.truth(), indent=2) + "\n")
+            rows = [",".join(TRACK_COLUMNS)]
+            rows += [",".join(repr(v) for v in row) for row in self.track]
+            (self.out_dir / "truth_track.csv").write_text("\n".join(rows) + "\n")
+
+    @property
+    def min_clearance_m(self) -> float:
+        """The smallest clearance (disk edge to nearest obstacle) over every step so far."""
+        return self._min_distance_m - self.vehicle.radius_m
+
+    def truth(self) -> dict[str, Any]:
+        """The ground truth so far: what ``truth.json`` holds."""
+        return {
+            "collisions": self.collisions,
+            "min_clearance_m": self.min_clearance_m,
+            "sim_time_s": self.now_s(),
+            "pings": self.sonar.pings,
+            "dropouts": self.sonar.dropouts,
+        }
+
+    def _wait_until(self, t_s: float) -> None:
+        """Run the clock on to ``t_s`` (rounded up to a whole step) for a ping that must wait."""
+        self._run_to_step(math.ceil(t_s / self.step_s - 1e-6))
+        self._requested_s = max(self._requested_s, self.now_s())
+
+    def _run_to_step(self, target_step: int) -> None:
+        """Integrate up to physics step ``target_step``, checking the clearance after every step
+        (a collision is clearance < 0; one episode per entry into contact)."""
+        vehicle, world, radius, step_s = (
+            self.vehicle,
+            self.world,
+            self.vehicle.radius_m,
+            self.step_s,
+        )
+        while self._steps < target_step:
+            self._steps += 1
+            k = vehicle.step(step_s, self._steps * step_s)
+            record = self._steps % self._track_every == 0
+            # Exact only where it can matter: a new minimum, a contact, or a track sample.
+            cutoff = math.inf if record else max(self._min_distance_m, radius)
+            distance = world.signed_distance_m(k.x_m, k.y_m, cutoff)
+            if distance < self._min_distance_m:
+                self._min_distance_m = distance
+            contact = distance < radius
+            if contact and not self._in_contact:
+                self.collisions += 1
+            self._in_contact = contact
+            if record:
+                self._record(distance - radius)
+
+    def _record(self, clearance_m: float) -> None:
+        """Append the present true pose to the track."""
+        k = self.vehicle.kinematics
+        self.track.append((self.now_s(), k.x_m, k.y_m, k.heading_deg, k.speed_mps, clearance_m))
+
+
+def read_track(path: str | Path) -> dict[str, list[float]]:
+    """``truth_track.csv`` (or the directory holding it) as one list of floats per column."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "truth_track.csv"
+    lines = path.read_text().splitlines()
+    if not lines or tuple(lines[0].split(",")) != TRACK_COLUMNS:
+        raise ValueError(
+            f"{path}: not a truth track (expected the header {','.join(TRACK_COLUMNS)})"
+        )
+    columns: dict[str, list[float]] = {name: [] for name in TRACK_COLUMNS}
+    for line in lines[1:]:
+        for name, value in zip(TRACK_COLUMNS, line.split(","), strict=True):
+            columns[name].append(float(value))
+    return columns
+
+
+def _override_value(value: Any) -> Any:
+    """A string from a command line read as a TOML value ("0.1" -> 0.1, "true" -> True)."""
+    if not isinstance(value, str):
+        return value
+    try:
+        return tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        return value
+
+
+def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[Scenario, float]:
+    """The scenario with ``[vehicle]``/``[sonar]`` settings replaced, and the physics step.
+
+    Keys: ``vehicle`` or ``sonar`` (a mapping of that table's keys), ``vehicle.<key>`` or
+    ``sonar.<key>`` (one value), ``step_s``. Values are checked as in a scenario file; strings
+    are read as TOML values so command-line options work.
+    """
+    tables: dict[str, dict[str, Any]] = {
+        "vehicle": dataclasses.asdict(scenario.vehicle),
+        "sonar": dataclasses.asdict(scenario.sonar),
+    }
+    step_s = DEFAULT_STEP_S
+    for key, value in overrides.items():
+        section, dot, name = key.partition(".")
+        if key == "step_s":
+            step_s = _override_value(value)
+            if isinstance(step_s, bool) or not isinstance(step_s, (int, float)) or step_s <= 0:
+                raise ConfigError(f"overrides: step_s: must be a number > 0, got {value!r}")
+            step_s = float(step_s)
+        elif section in tables and not dot:
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"overrides: {key}: expected a table, got {value!r}")
+            tables[section].update({k: _override_value(v) for k, v in value.items()})
+        elif section in tables and name:
+            tables[section][name] = _override_value(value)
+        else:
+            raise ConfigError(f"overrides: {key}: unknown key")
+    vehicle = build(VehicleConfig, tables["vehicle"], "overrides", "vehicle")
+    sonar = build(SonarConfig, tables["sonar"], "overrides", "sonar")
+    if vehicle.radius_m != scenario.vehicle.radius_m:
+        check_place(
+            scenario.world,
+            scenario.start_x_m,
+            scenario.start_y_m,
+            vehicle.radius_m,
+            "overrides",
+            "start",
+        )
+    return dataclasses.replace(scenario, vehicle=vehicle, sonar=sonar), step_s
+
+
+def make_backend(
+    scenario: str, seed: int | None = None, out_dir: str | None = None, **overrides: Any
+) -> SimBackend:
+    """B1's factory for ``--backend sim``: load ``scenario`` (a built-in name or a TOML path),
+    apply ``overrides`` (see :func:`apply_overrides`) and start the simulation at t = 0.
+
+    The seed is ``seed`` if given, else the scenario's ``seed``, else 0: the same scenario and
+    seed give bit-identical pings and states.
+    """
+    loaded, step_s = apply_overrides(load_scenario(scenario), overrides)
+    if seed is None:
+        seed = loaded.seed if loaded.seed is not None else 0
+    return SimBackend(loaded, seed=int(seed), out_dir=out_dir, step_s=step_s)
+
+
+def benchmark(scenario: str = "paper-case1", cycles: int = 20000) -> dict[str, float]:
+    """Median cost in microseconds of one control cycle, ``advance(0.1)`` plus one ``ping()``,
+    with the vehicle cruising and turning through the scenario (wall clock; not a test)."""
+    backend = make_backend(scenario)
+    samples = []
+    heading = backend.mission.start_heading_deg
+    for i in range(cycles):
+        if i % 200 == 0:
+            heading = (heading + 97.0) % 360.0
+        backend.vehicle.command(backend.vehicle.max_speed_mps, heading)
+        start = time.perf_counter_ns()
+        backend.advance(0.1)
+        backend.sonar.ping()
+        samples.append(time.perf_counter_ns() - start)
+    samples.sort()
+    backend.close()
+    return {
+        "cycles": float(cycles),
+        "median_us": samples[len(samples) // 2] / 1000.0,
+        "p90_us": samples[int(len(samples) * 0.9)] / 1000.0,
+        "p99_us": samples[int(len(samples) * 0.99)] / 1000.0,
+        "sim_s_per_wall_s": 0.1e9 / samples[len(samples) // 2],
+    }
+
+
+if __name__ == "__main__":
+    for name in ("open", "paper-p2p", "paper-case1", "paper-case2"):
+        print(name, benchmark(name))
