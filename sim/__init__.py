@@ -1,1 +1,19 @@
-"""Host-only tools: the simulated world, sonar and vehicle, the SIL orchestrator, benchmarks."""
+"""Host-only tools: the simulated world, sonar and vehicle, the SIL orchestrator, benchmarks.
+
+``sim.load_scenario(name_or_path)`` loads a scenario (see :mod:`sim.scenario`); it is imported on
+first use, so ``import sim`` stays cheap for the tools that do not need it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["load_scenario"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "load_scenario":
+        from sim.scenario import load_scenario
+
+        return load_scenario
+    raise AttributeError(f"module 'sim' has no attribute {name!r}")
