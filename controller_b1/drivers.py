@@ -53,6 +53,7 @@ class MissionSpec:
     ``area_points``: the survey polygon, counter-clockwise, world metres. ``target``: when set, a
     point-to-point leg from the start to it instead of an area sweep (paper section 3.2).
     ``swath_m`` is the one-side swath w; ``overlap`` is eta (lane spacing 2(1 - eta)w).
+    ``lane_heading_deg``: the lane direction, or None for along the area's longer side.
     """
 
     name: str
@@ -63,6 +64,7 @@ class MissionSpec:
     target: tuple[float, float] | None
     swath_m: float
     overlap: float
+    lane_heading_deg: float | None = None
 
 
 @runtime_checkable

@@ -18,10 +18,11 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import FrameType
 from typing import Any
 
-from controller_b1 import coverage
+from controller_b1 import coverage, progress
 from controller_b1.config import B1Config
 from controller_b1.drivers import Backend, MissionSpec, Ping, VehicleState
 from controller_b1.failsafe import Pending, accept, expired
@@ -48,16 +49,19 @@ class LoopStats:
     rtts_us: list[float] = field(default_factory=list)
 
 
-def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[tuple[float, float], ...]:
+def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoint, ...]:
     """The waypoints of the mission: boustrophedon lanes over the area, or a straight leg."""
     start = (spec.start_x_m, spec.start_y_m)
     if spec.target is not None:
-        legs = coverage.straight_leg(start, spec.target, config.mission.transit_spacing_m)
-        return tuple((w.x_m, w.y_m) for w in legs)
+        return coverage.straight_leg(start, spec.target, config.mission.transit_spacing_m)
     plan = coverage.plan_coverage(
-        spec.area_points, swath_m=spec.swath_m, overlap=spec.overlap, start=start
+        spec.area_points,
+        swath_m=spec.swath_m,
+        overlap=spec.overlap,
+        start=start,
+        lane_heading_deg=spec.lane_heading_deg,
     )
-    return tuple((w.x_m, w.y_m) for w in plan.waypoints)
+    return plan.waypoints
 
 
 def valid_range(ping: Ping, max_range_m: float) -> bool:
@@ -91,6 +95,8 @@ class ControlLoop:
         wall_ns: Callable[[], int] = time.monotonic_ns,
         scenario_name: str = "",
         seed: int | None = None,
+        progress_path: Path | None = None,
+        fresh: bool = False,
     ) -> None:
         self.config = config
         self.backend = backend
@@ -102,7 +108,8 @@ class ControlLoop:
         self.seed = seed
         spec = backend.mission
         self.spec = spec
-        self.waypoints = plan_waypoints(spec, config)
+        self.plan = plan_waypoints(spec, config)
+        self.waypoints = tuple((w.x_m, w.y_m) for w in self.plan)
         self.start_xy = (spec.start_x_m, spec.start_y_m)
         self.mission = Mission(
             self.waypoints,
@@ -112,6 +119,11 @@ class ControlLoop:
             backend.now_s(),
         )
         self.pilot = Pilot(config.motion, config.sweep)
+        self.progress_path = progress_path
+        self.mission_id = progress.fingerprint(spec.name, self.waypoints)
+        self.resumed_at: int | None = None
+        if progress_path is not None:
+            self._resume(progress_path, fresh)
         self.stats = LoopStats()
         self.stop = threading.Event()
         self.pending: Pending | None = None
@@ -127,6 +139,38 @@ class ControlLoop:
         self._started = False
         self._had_session = False
         self._next_ping_s = -math.inf
+
+    # --- mission progress ------------------------------------------------------------------------
+
+    def _resume(self, path: Path, fresh: bool) -> None:
+        """Pick up a persisted mission (raises ProgressError for a corrupt or foreign record,
+        unless ``fresh`` asks to start over)."""
+        if fresh:
+            path.unlink(missing_ok=True)
+            log.info("starting the mission over (--fresh): %s removed", path)
+            return
+        saved = progress.read(path, self.mission_id, len(self.waypoints))
+        if saved is None:
+            return
+        self.mission.restore(saved.progress)
+        resume_at = getattr(self.backend, "resume_at", None)
+        if resume_at is not None:
+            resume_at(*saved.pose, saved.t_s)
+        self.resumed_at = saved.progress.index
+        log.info(
+            "resuming the mission at waypoint %d/%d from %s",
+            saved.progress.index + 1,
+            len(self.waypoints),
+            path,
+        )
+
+    def _save_progress(self, state: VehicleState) -> None:
+        if self.progress_path is None:
+            return
+        saved = progress.Saved(
+            self.mission.progress, (state.x_m, state.y_m, state.heading_deg), state.t_s
+        )
+        progress.write(self.progress_path, saved, self.mission_id)
 
     # --- B2 messages ----------------------------------------------------------------------------
 
@@ -199,6 +243,7 @@ class ControlLoop:
         if event is not None:
             index = self.mission.progress.index - 1
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
+            self._save_progress(state)
             self._progress(state, force=True)
         if self.mission.done and self.pilot.mode != "done":
             self.pilot.finish()
@@ -390,6 +435,8 @@ class ControlLoop:
         target = self._target(state)
         self._command(state, target)
         self.backend.advance(period)
+        if self.pilot.mode == "hold":
+            self.mission.pause(period)
         state = self.backend.vehicle.state()
         if self._wants_ping and self._started and self.pilot.mode not in ("hold", "done"):
             self._ping(state, target)
@@ -461,7 +508,7 @@ class ControlLoop:
             "completed": self.mission.done,
             "start": list(self.start_xy),
             "waypoints": [list(w) for w in self.waypoints],
-            "planned_length_m": coverage.planned_length_m(self.waypoints, self.start_xy),
+            "planned_length_m": coverage.planned_length_m(self.plan, self.start_xy),
             "reached": list(progress.reached),
             "attempted_waypoints": [list(self.waypoints[i]) for i in progress.attempted],
             "attempted_indices": list(progress.attempted),
@@ -482,6 +529,7 @@ class ControlLoop:
                 "errors": self.link.counters.errors,
             },
             "welcome": welcome,
+            "resumed_at": self.resumed_at,
         }
 
     def install_signal_handlers(self) -> None:

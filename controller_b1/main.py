@@ -14,7 +14,9 @@ import argparse
 import dataclasses
 import logging
 import sys
+from pathlib import Path
 
+from controller_b1 import progress
 from controller_b1.config import B1Config, ConfigError, load_config
 from controller_b1.drivers import BackendError, load_backend
 from controller_b1.link import B2Link, HelloParams
@@ -34,6 +36,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--telemetry", help="directory for trajectory.csv and friends")
     parser.add_argument("--seed", type=int, help="sim backend: RNG seed")
     parser.add_argument("--realtime", action="store_true", help="pace the loop by the wall clock")
+    parser.add_argument("--state-dir", help="persist mission progress here and resume from it")
+    parser.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start the mission over, discarding any persisted progress",
+    )
     parser.add_argument(
         "--log-level", default="info", choices=("debug", "info", "warning", "error")
     )
@@ -97,15 +105,25 @@ def main(argv: list[str] | None = None) -> int:
     )
     link = B2Link(config.connect, hello)
     telemetry = Telemetry(config.telemetry_dir or None)
-    loop = ControlLoop(
-        config,
-        backend,
-        link,
-        telemetry,
-        Notifier(),
-        scenario_name=config.scenario if config.backend == "sim" else "",
-        seed=seed,
-    )
+    progress_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
+    try:
+        loop = ControlLoop(
+            config,
+            backend,
+            link,
+            telemetry,
+            Notifier(),
+            scenario_name=config.scenario if config.backend == "sim" else "",
+            seed=seed,
+            progress_path=progress_path,
+            fresh=args.fresh,
+        )
+    except progress.ProgressError as exc:
+        log.error("mission progress refused: %s", exc)
+        telemetry.close()
+        link.close()
+        backend.close()
+        return 2
     loop.install_signal_handlers()
     try:
         return loop.run()

@@ -105,6 +105,14 @@ class Mission:
             return "attempted"
         return None
 
+    def pause(self, dt_s: float) -> None:
+        """Stop the leg's clock for ``dt_s`` (the vehicle is holding: waiting for B2 must not
+        use up a waypoint's time budget)."""
+        old = self.progress
+        self.progress = Progress(
+            old.index, old.reached, old.attempted, old.leg_started_s + dt_s, old.leg_from
+        )
+
     def attempt_current(self, t_s: float, x_m: float, y_m: float) -> None:
         """Mark the current waypoint attempted (it lies inside or right behind an obstacle)."""
         if not self.done:

@@ -103,6 +103,8 @@ class CoverageConfig:
     """One-side swath w. Our choice (the paper gives no number): 5 m, lanes 8 m apart."""
     overlap: float = field(0.2, min=0.0, max=0.95)
     """eta: the paper's 20 % overlap (section 3.1, w_t = 2 (1 - eta) w)."""
+    lane_heading_deg: float | None = field(None, min=0.0, max=360.0)
+    """Lane direction, degrees clockwise from north; absent: along the area's longer side."""
 
     @property
     def lane_spacing_m(self) -> float:
@@ -186,6 +188,7 @@ class Scenario:
             target=self.target,
             swath_m=self.coverage.swath_m,
             overlap=self.coverage.overlap,
+            lane_heading_deg=self.coverage.lane_heading_deg,
         )
 
 
@@ -352,7 +355,9 @@ def _toml_value(value: Any) -> str:
 def _toml_table(name: str, config: Any) -> list[str]:
     lines = [f"[{name}]"]
     for f in dataclasses.fields(config):
-        lines.append(f"{f.name} = {_toml_value(getattr(config, f.name))}")
+        value = getattr(config, f.name)
+        if value is not None:  # TOML has no null: an absent key is the None default
+            lines.append(f"{f.name} = {_toml_value(value)}")
     return [*lines, ""]
 
 

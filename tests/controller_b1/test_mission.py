@@ -43,3 +43,11 @@ def test_a_close_waypoint_behind_an_echo_is_behind_an_obstacle() -> None:
     assert not mission.behind_obstacle(0.0, 6.0, 0.0, 4.5, danger_m=5.0)  # echo beyond it
     assert not mission.behind_obstacle(0.0, 6.0, 90.0, 2.0, danger_m=5.0)  # another bearing
     assert not mission.behind_obstacle(0.0, 0.0, 0.0, 2.0, danger_m=5.0)  # still far away
+
+
+def test_holding_does_not_use_up_the_leg_budget() -> None:
+    mission = _mission(leg_time_factor=2.0, leg_time_slack_s=10.0)
+    budget = mission.leg_budget_s()
+    mission.pause(100.0)
+    assert mission.update(budget + 50.0, 0.0, 2.0) is None
+    assert mission.update(budget + 100.1, 0.0, 2.0) == "attempted"
