@@ -1,10 +1,103 @@
-"""``auh-bench``: the benchmarks."""
+"""``auh-bench``: the benchmarks. Each prints a human table; ``--json FILE`` also saves the JSON.
+
+* ``auh-bench latency``: the decision round trip over loopback TCP against the raw-socket and
+  pyzmq floors (see :mod:`sim.benchmarks.latency`).
+* ``auh-bench vfh``: the numba VFH+ stages against the numpy reference, and the pure service
+  time (see :mod:`sim.benchmarks.vfh`).
+* ``auh-bench sil``: a whole SIL mission's real-time factor, start-up times and footprint (see
+  :mod:`sim.benchmarks.silbench`).
+"""
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
+from pathlib import Path
+
+from sim.benchmarks.procs import PIN_MODES, ChildError
+from sim.benchmarks.table import json_safe
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return value
+
+
+def _count(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="auh-bench",
+        description="The benchmarks: each prints a table; --json FILE also saves the JSON.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    latency = sub.add_parser("latency", help="decision latency against the loopback floor")
+    latency.add_argument("--seconds", type=_positive, default=10.0, help="open loop per pair")
+    latency.add_argument("--rate", type=_positive, default=100.0, help="open-loop rate, Hz")
+    latency.add_argument("--pin", choices=PIN_MODES, default="same", help="CPU pinning")
+    latency.add_argument(
+        "--closed-seconds", type=_positive, default=2.0, help="closed-loop window per pair"
+    )
+    latency.add_argument("--warmup", type=_count, default=100, help="cycles before measuring")
+    latency.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    vfh = sub.add_parser("vfh", help="numba VFH+ against the numpy reference")
+    vfh.add_argument("--repeats", type=_count, default=2000, help="timed calls per case")
+    vfh.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    sil = sub.add_parser("sil", help="SIL mission throughput, start-up and footprint")
+    sil.add_argument("--scenario", default="paper-case2", help="built-in scenario or TOML file")
+    sil.add_argument("--alone-seconds", type=_positive, default=5.0, help="B1-alone loop duration")
+    sil.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+    return parser
+
+
+def _run(args: argparse.Namespace) -> tuple[dict, str]:
+    if args.command == "latency":
+        from sim.benchmarks import latency
+
+        options = latency.LatencyOptions(
+            seconds=args.seconds,
+            rate_hz=args.rate,
+            pin=args.pin,
+            closed_seconds=args.closed_seconds,
+            warmup=args.warmup,
+        )
+        result = latency.run(options)
+        return result, latency.report(result)
+    if args.command == "vfh":
+        from sim.benchmarks import vfh
+
+        result = vfh.run(repeats=args.repeats)
+        return result, vfh.report(result)
+    from sim.benchmarks import silbench
+
+    result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
+    return result, silbench.report(result)
 
 
 def main(argv: list[str] | None = None) -> int:
-    print("auh-bench: the benchmarks: not built yet", file=sys.stderr)
-    return 2
+    args = _parser().parse_args(argv)
+    try:
+        result, text = _run(args)
+    except (ChildError, ValueError, OSError) as exc:
+        print(f"auh-bench {args.command}: {exc}", file=sys.stderr)
+        return 1
+    print(text)
+    if args.json is not None:
+        args.json.write_text(json.dumps(json_safe(result), indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,213 @@
+"""``auh-bench latency``: the decision round trip against the loopback floor.
+
+Three pairs of processes, one after the other, all with the same payload (:mod:`.payload`):
+``raw_tcp`` (plain sockets, the machine's floor), ``zmq_echo`` (DEALER -> ROUTER, our stack's
+floor) and ``decision`` (B1's protocol flow against a real ``auh-b2``). Each pair gets a fresh
+server and a fresh client process, pinned as ``--pin`` says.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from protocol.transport import free_tcp_port
+from sim.benchmarks import context, procs, stats
+from sim.benchmarks.table import render
+
+KINDS: tuple[tuple[str, str], ...] = (
+    ("raw_tcp", "raw"),
+    ("zmq_echo", "zmq"),
+    ("decision", "decision"),
+)
+"""JSON section name and client kind, in the order they run."""
+
+DECISION_P50_BUDGET_US = 40.0
+"""Goal: decision p50 no more than the zmq_echo p50 plus this."""
+DECISION_P999_BUDGET_US = 1000.0
+"""Goal: decision p99.9 under 1 ms at 100 Hz."""
+
+
+@dataclass(frozen=True)
+class LatencyOptions:
+    """How long and how fast to run each pair."""
+
+    seconds: float = 10.0
+    rate_hz: float = 100.0
+    pin: str = "same"
+    closed_seconds: float = 2.0
+    warmup: int = 100
+    timeout_s: float = 1.0
+    ready_timeout_s: float = 120.0
+
+
+def _server_argv(kind: str) -> tuple[list[str], str | None]:
+    """argv of the server of ``kind``, and its endpoint when known before it starts."""
+    if kind == "decision":
+        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
+        return procs.python_module("avoider_b2", "--bind", endpoint), endpoint
+    return procs.python_module("sim.benchmarks.echo", kind), None
+
+
+def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: Path) -> dict:
+    """Start the server, run the client against it, stop both; the client's raw results plus
+    the server's footprint."""
+    argv, endpoint = _server_argv(kind)
+    log = workdir / f"{kind}-server.log"
+    server = procs.spawn(argv, log_path=log, cpus=plan.server)
+    try:
+        ready_s, line = procs.wait_ready(server, log, timeout_s=options.ready_timeout_s)
+        if endpoint is None:
+            endpoint = line.split("READY", 1)[1].split()[0]
+        client_log = workdir / f"{kind}-client.log"
+        client = procs.spawn(
+            procs.python_module(
+                "sim.benchmarks.client",
+                kind,
+                endpoint,
+                "--rate",
+                repr(options.rate_hz),
+                "--seconds",
+                repr(options.seconds),
+                "--closed-seconds",
+                repr(options.closed_seconds),
+                "--warmup",
+                str(options.warmup),
+                "--timeout",
+                repr(options.timeout_s),
+            ),
+            log_path=client_log,
+            cpus=plan.client,
+            stdout=subprocess.PIPE,
+        )
+        budget_s = options.warmup * options.timeout_s + options.seconds * 2 + 60.0
+        try:
+            out, _ = client.communicate(timeout=budget_s + options.closed_seconds)
+        except subprocess.TimeoutExpired:
+            client.kill()
+            client.communicate()
+            raise procs.ChildError(f"{kind} client ran over {budget_s:g} s") from None
+        if client.returncode != 0:
+            raise procs.ChildError(
+                f"{kind} client exited with {client.returncode}:\n{procs.log_tail(client_log)}"
+            )
+        result = json.loads(out)
+    finally:
+        usage = procs.stop(server)
+    result["server_ready_s"] = ready_s
+    result["server_peak_rss_mb"] = usage.peak_rss_mb
+    result["server_cpu_s"] = usage.cpu_s
+    return result
+
+
+def section(raw: dict, options: LatencyOptions) -> dict:
+    """One JSON section: the statistics first, then the counts and the closed-loop figure."""
+    out: dict[str, object] = dict(stats.latency_stats(raw["latencies_ns"]))
+    closed_answered = raw["closed_cycles"] - raw["closed_timeouts"]
+    elapsed_ns = raw["closed_elapsed_ns"]
+    out.update(
+        {
+            "cycles": raw["cycles"],
+            "timeouts": raw["timeouts"],
+            "late_starts": raw["late_starts"],
+            "rate_hz": options.rate_hz,
+            "seconds": options.seconds,
+            "closed_loop_cycles_per_s": closed_answered * 1e9 / elapsed_ns if elapsed_ns else 0.0,
+            "closed_loop_cycles": raw["closed_cycles"],
+            "closed_loop_timeouts": raw["closed_timeouts"],
+            "payload_bytes": raw["payload_bytes"],
+            "server_peak_rss_mb": raw["server_peak_rss_mb"],
+            "client_cpus": raw["client_cpus"],
+        }
+    )
+    if raw.get("modes"):
+        out["modes"] = raw["modes"]
+    if raw.get("send_ns"):
+        out["b1_send_p50_us"] = stats.latency_stats(raw["send_ns"])["p50_us"]
+    if raw.get("compute_us"):
+        out["b2_compute_p50_us"] = stats.median(raw["compute_us"])
+    return out
+
+
+def run(options: LatencyOptions) -> dict:
+    """All three pairs, the ratios and the context: the ``auh-bench latency`` JSON."""
+    plan = procs.pin_plan(options.pin, os.sched_getaffinity(0))
+    result: dict[str, object] = {}
+    with tempfile.TemporaryDirectory(prefix="auh-bench-") as tmp:
+        for name, kind in KINDS:
+            result[name] = section(run_pair(kind, plan, options, Path(tmp)), options)
+    result["ratios"] = stats.floor_ratios(
+        result["decision"],  # type: ignore[arg-type]
+        result["raw_tcp"],  # type: ignore[arg-type]
+        result["zmq_echo"],  # type: ignore[arg-type]
+    )
+    result["context"] = context.capture(plan.describe())
+    return result
+
+
+def goals(result: dict) -> list[tuple[str, float, float, bool]]:
+    """The latency goals as (name, measured us, limit us, met): decision p50 within
+    zmq_echo p50 + 40 us, and decision p99.9 under 1 ms."""
+    decision, zmq_echo = result["decision"], result["zmq_echo"]
+    p50_limit = zmq_echo["p50_us"] + DECISION_P50_BUDGET_US
+    return [
+        (
+            "decision p50 <= zmq_echo p50 + 40 us",
+            decision["p50_us"],
+            p50_limit,
+            decision["p50_us"] <= p50_limit,
+        ),
+        (
+            "decision p99.9 < 1000 us",
+            decision["p999_us"],
+            DECISION_P999_BUDGET_US,
+            decision["p999_us"] < DECISION_P999_BUDGET_US,
+        ),
+    ]
+
+
+def report(result: dict) -> str:
+    """The human table of a latency result, with the ratios and the goals."""
+    rows = []
+    for name, _ in KINDS:
+        s = result[name]
+        rows.append(
+            [
+                name,
+                s["n"],
+                s["timeouts"],
+                s["p50_us"],
+                s["p90_us"],
+                s["p99_us"],
+                s["p999_us"],
+                s["max_us"],
+                s["closed_loop_cycles_per_s"],
+            ]
+        )
+    head = ["", "n", "lost", "p50 us", "p90 us", "p99 us", "p99.9 us", "max us", "closed c/s"]
+    ctx = result["context"]
+    pin = ctx["pinning"]
+    decision = result["decision"]
+    goal_rows = [[name, measured, limit, met] for name, measured, limit, met in goals(result)]
+    lines = [
+        f"latency, open loop at {decision['rate_hz']:g} Hz for {decision['seconds']:g} s per pair, "
+        f"payload {decision['payload_bytes']} B, pin {pin['mode']} "
+        f"(server {pin['server_cpus']}, client {pin['client_cpus']})",
+        render(head, rows),
+        f"decision p50 parts: B1 builds, encodes and queues RANGES + DECIDE in "
+        f"{decision.get('b1_send_p50_us', math.nan):.1f} us; B2's stages 1-4 take "
+        f"{decision.get('b2_compute_p50_us', math.nan):.1f} us",
+        "",
+        render(["ratio", "value"], [[k, v] for k, v in result["ratios"].items()], digits=2),
+        "",
+        render(["goal", "measured us", "limit us", "met"], goal_rows),
+        f"machine: {ctx['cpu_model']}, {ctx['cpu_count']} CPUs"
+        f"{' (virtual machine)' if ctx['virtualized'] else ''}, Python {ctx['python']}, "
+        f"pyzmq {ctx['versions']['pyzmq']} / libzmq {ctx['versions']['libzmq']}",
+    ]
+    return "\n".join(lines)
