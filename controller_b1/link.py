@@ -54,9 +54,15 @@ class LinkCounters:
     extra: dict[str, int] = field(default_factory=dict)
 
 
+_ROUNDS_UP_FROM = 359.9999
+"""Below this a float64 bearing stays below 360 as float32 (float32 steps are 3e-5 there)."""
+
+
 def wire_bearing(bearing_deg: float) -> float:
     """A bearing that stays inside [0, 360) once rounded to float32 (359.99999 would round up)."""
     value = bearing_deg % 360.0
+    if value < _ROUNDS_UP_FROM:
+        return value
     return 0.0 if float32_value(value) >= 360.0 else value
 
 
@@ -70,6 +76,7 @@ class B2Link:
         context: zmq.Context | None = None,
         options: LinkOptions = LinkOptions(),
         clock_ns: Callable[[], int] = time.monotonic_ns,
+        send_timeout_s: float = 0.0,
     ) -> None:
         self.endpoint = endpoint
         self.hello_params = hello
@@ -77,6 +84,10 @@ class B2Link:
         self._context = context or zmq.Context()
         self._sock = dealer(self._context, endpoint, options)
         self._clock_ns = clock_ns
+        # 0: drop what the full queue cannot take (real time: stale pings are worth nothing).
+        # > 0: wait that long for room (lockstep SIL: every ping must reach B2, in order, or
+        # the run would depend on how fast B2 happened to be).
+        self.send_timeout_ms = int(send_timeout_s * 1000)
         self._seq = 0
         self.hello_seq: int | None = None
         self.welcome: Welcome | None = None
@@ -91,11 +102,18 @@ class B2Link:
         return self._seq
 
     def _send(self, message: Message) -> bool:
+        frame = encode(message)
         try:
-            self._sock.send(encode(message), zmq.NOBLOCK)
+            self._sock.send(frame, zmq.NOBLOCK)
         except zmq.Again:
-            self.counters.unsent += 1
-            return False
+            if not (self.send_timeout_ms and self._sock.poll(self.send_timeout_ms, zmq.POLLOUT)):
+                self.counters.unsent += 1
+                return False
+            try:
+                self._sock.send(frame, zmq.NOBLOCK)
+            except zmq.Again:
+                self.counters.unsent += 1
+                return False
         self.counters.sent += 1
         return True
 
@@ -137,7 +155,7 @@ class B2Link:
                 y_m,
                 wire_bearing(heading_deg),
                 max_range_m,
-                float32_array([wire_bearing(b) for b in bearings_deg]),
+                float32_array(map(wire_bearing, bearings_deg)),
                 float32_array(ranges_m),
             )
         )

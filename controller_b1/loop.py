@@ -117,6 +117,10 @@ class ControlLoop:
             config.motion.cruise_speed_mps,
             config.mission,
             backend.now_s(),
+            clearance_m=backend.vehicle.radius_m + config.vehicle.safety_distance_m,
+            pass_through=tuple(
+                w.kind == coverage.TRANSIT and spec.target is not None for w in self.plan
+            ),
         )
         self.pilot = Pilot(config.motion, config.sweep)
         self.progress_path = progress_path
@@ -245,6 +249,7 @@ class ControlLoop:
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
             self._save_progress(state)
             self._progress(state, force=True)
+            self._skip_unreachable(state)
         if self.mission.done and self.pilot.mode != "done":
             self.pilot.finish()
 
@@ -287,22 +292,23 @@ class ControlLoop:
                 (value,),
             )
         self.pilot.observe(ping, state, target)
-        if (
-            ping is not None
-            and ping.range_m is not None
-            and self.mission.behind_obstacle(
-                state.x_m,
-                state.y_m,
-                ping.bearing_deg,
-                ping.range_m,
-                self.config.sweep.danger_range_m,
-            )
-        ):
+        if ping is not None and ping.range_m is not None:
+            bearing = math.radians(ping.bearing_deg)
+            hit_x = state.x_m + ping.range_m * math.sin(bearing)
+            hit_y = state.y_m + ping.range_m * math.cos(bearing)
+            if self.mission.note_echo(hit_x, hit_y):
+                self._skip_unreachable(state)
+
+    def _skip_unreachable(self, state: VehicleState) -> None:
+        """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""
+        while self.mission.current is not None and self.mission.current_unreachable():
             log.info(
-                "waypoint %d lies inside or behind an obstacle: attempted",
+                "waypoint %d lies inside or against an obstacle: attempted",
                 self.mission.progress.index,
             )
             self.mission.attempt_current(state.t_s, state.x_m, state.y_m)
+            self._save_progress(state)
+            self._progress(state, force=True)
 
     def _decide(self, state: VehicleState, target: tuple[float, float]) -> None:
         now = self.wall_ns()
@@ -316,10 +322,10 @@ class ControlLoop:
                 return
             histograms = self.pilot.episode_decisions < self.config.histogram_decisions
             seq, sent_ns = self.link.decide(
-                state.x_m, state.y_m, state.heading_deg, target, state.speed_mps, histograms
+                state.x_m, state.y_m, self.pilot.travel_deg, target, state.speed_mps, histograms
             )
             self.pending = Pending(seq, sent_ns)
-            self._pending_meta = (state.t_s, (state.x_m, state.y_m, state.heading_deg), target)
+            self._pending_meta = (state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
             self._last_decide_ns = now
         if self.pending is None:
             return

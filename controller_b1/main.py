@@ -103,7 +103,12 @@ def main(argv: list[str] | None = None) -> int:
         sectors=config.vehicle.sectors,
         max_yaw_rate_dps=vehicle.max_yaw_rate_dps,
     )
-    link = B2Link(config.connect, hello)
+    lockstep = config.backend == "sim" and not config.realtime
+    link = B2Link(
+        config.connect,
+        hello,
+        send_timeout_s=config.failsafe.decide_deadline_s if lockstep else 0.0,
+    )
     telemetry = Telemetry(config.telemetry_dir or None)
     progress_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
     try:

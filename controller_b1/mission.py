@@ -5,10 +5,13 @@ guidance target is a look-ahead point on the current leg (pure pursuit), not the
 that after a detour round an obstacle it rejoins its lane instead of cutting across the area:
 what rejoins the lane is what keeps the swath coverage complete.
 
-A waypoint is *reached* inside the capture radius. It is *attempted* (marked and skipped, the
+A waypoint is *reached* inside the capture radius; a pass-through waypoint (the intermediate
+points of a point-to-point leg) also once the vehicle is beyond the line through it square to its
+leg, as ArduPilot's waypoint navigation does, so that a detour round an obstacle never has to come
+back for a point on the straight line. It is *attempted* (marked and skipped, the
 triangles of the paper's Figure 12) when either
-* it is close (inside the danger range) and an echo along the bearing to it is nearer than the
-  waypoint itself: it lies inside or right behind an obstacle; or
+* an obstacle point the sounder found lies within the VFH+ clearance r_rs = r_r + d_s of it:
+  it lies inside or against an obstacle, where VFH+ will never let the vehicle go; or
 * its leg has taken longer than a budget that scales with the leg's length.
 The mission is done when every waypoint is reached or attempted.
 """
@@ -16,9 +19,10 @@ The mission is done when every waypoint is reached or attempted.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
-from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg
+from controller_b1.geo import distance_m
 from protocol.tomlconf import field
 
 
@@ -36,6 +40,9 @@ class MissionConfig:
     """...plus this much (sweeps and detours cost time), before its waypoint is attempted."""
     transit_spacing_m: float = field(10.0, min=1.0)
     """Point-to-point legs get an intermediate waypoint every this many metres (paper 3.2)."""
+    echo_memory: int = field(4000, min=0, max=1_000_000)
+    """Obstacle points remembered for the unreachable-waypoint rule (bounded: a few minutes of
+    pings; memory must not grow with the survey)."""
 
 
 @dataclass(frozen=True)
@@ -63,9 +70,16 @@ class Mission:
         cruise_speed_mps: float,
         config: MissionConfig,
         t_s: float = 0.0,
+        clearance_m: float = 0.0,
+        pass_through: tuple[bool, ...] = (),
     ) -> None:
         if not waypoints:
             raise ValueError("waypoints: the mission needs at least one")
+        self.clearance_m = clearance_m
+        self.pass_through = pass_through or (False,) * len(waypoints)
+        if len(self.pass_through) != len(waypoints):
+            raise ValueError("pass_through: one flag per waypoint")
+        self._echoes: deque[tuple[float, float]] = deque(maxlen=config.echo_memory)
         self.waypoints = waypoints
         self.config = config
         self.cruise_speed_mps = cruise_speed_mps
@@ -97,13 +111,21 @@ class Mission:
         current = self.current
         if current is None:
             return None
-        if distance_m(x_m, y_m, *current) <= self.config.capture_radius_m:
+        if distance_m(x_m, y_m, *current) <= self.config.capture_radius_m or (
+            self.pass_through[self.progress.index] and self._passed(x_m, y_m)
+        ):
             self._advance(t_s, reached=True)
             return "reached"
         if t_s - self.progress.leg_started_s > self.leg_budget_s():
             self._advance(t_s, reached=False, position=(x_m, y_m))
             return "attempted"
         return None
+
+    def _passed(self, x_m: float, y_m: float) -> bool:
+        """True once the vehicle is beyond the line through the waypoint square to its leg."""
+        ax, ay = self.progress.leg_from
+        bx, by = self.waypoints[self.progress.index]
+        return (x_m - bx) * (bx - ax) + (y_m - by) * (by - ay) >= 0.0
 
     def pause(self, dt_s: float) -> None:
         """Stop the leg's clock for ``dt_s`` (the vehicle is holding: waiting for B2 must not
@@ -158,15 +180,18 @@ class Mission:
             return current
         return (ax + dx * ahead / length, ay + dy * ahead / length)
 
-    def behind_obstacle(
-        self, x_m: float, y_m: float, echo_bearing_deg: float, echo_range_m: float, danger_m: float
-    ) -> bool:
-        """True when an echo along the bearing to the (close) current waypoint is nearer than the
-        waypoint: the waypoint lies inside or right behind an obstacle."""
+    def note_echo(self, x_m: float, y_m: float) -> bool:
+        """Remember an obstacle point the sounder found (world metres). True when it makes the
+        current waypoint unreachable: it lies within ``clearance_m`` of the waypoint, where
+        VFH+'s enlarged obstacles never let the vehicle go."""
+        self._echoes.append((x_m, y_m))
+        current = self.current
+        return current is not None and distance_m(x_m, y_m, *current) < self.clearance_m
+
+    def current_unreachable(self) -> bool:
+        """True when a remembered obstacle point lies within ``clearance_m`` of the current
+        waypoint (checked once per new waypoint: it scans the whole memory)."""
         current = self.current
         if current is None:
             return False
-        dist = distance_m(x_m, y_m, *current)
-        if dist > danger_m or echo_range_m >= dist:
-            return False
-        return abs(signed_diff_deg(echo_bearing_deg, bearing_deg(x_m, y_m, *current))) <= 2.0
+        return any(distance_m(x, y, *current) < self.clearance_m for x, y in self._echoes)

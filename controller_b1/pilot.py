@@ -66,12 +66,15 @@ class Pilot:
         self.sweep = sweep
         self.mode = "hold"
         self.desired_deg: float | None = None
+        self.travel_deg = 0.0
+        """The heading to tell B2 in DECIDE: where the vehicle was going before it swept."""
         self.decision_wanted = False
         self.episode = 0
         self.episode_decisions = 0
         self._bearings: tuple[float, ...] = ()
         self._index = 0
         self._fan_saw_echo = False
+        self._fan_center = 0.0
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
@@ -87,7 +90,11 @@ class Pilot:
         self.desired_deg = None
         self.decision_wanted = False
 
-    def _start_sweep(self, mode: str, bearings: tuple[float, ...]) -> None:
+    def _start_sweep(
+        self, mode: str, bearings: tuple[float, ...], travel_deg: float | None = None
+    ) -> None:
+        if travel_deg is not None:
+            self.travel_deg = travel_deg
         if self.mode in ("cruise", "survey"):
             self.episode += 1
             self.episode_decisions = 0
@@ -99,7 +106,17 @@ class Pilot:
     def restart_sweep(self, state: VehicleState, target: tuple[float, float]) -> None:
         """Sweep again before the next decision (e.g. B2 restarted and lost its grid)."""
         course = bearing_deg(state.x_m, state.y_m, *target)
-        self._start_sweep("sweep", sweep_bearings(state.heading_deg, course, self.sweep))
+        heading = self._travel_now(state)
+        self._start_sweep("sweep", sweep_bearings(heading, course, self.sweep), heading)
+
+    def _travel_now(self, state: VehicleState) -> float:
+        """The direction the vehicle is travelling in: B2's heading while avoiding, else the
+        body heading (a sweep turns the body, so the heading at the end of one is not it)."""
+        if self.mode == "avoid" and self.desired_deg is not None:
+            return self.desired_deg
+        if self.mode == "survey":
+            return self._fan_center
+        return state.heading_deg
 
     def on_hold(self, reason: str) -> None:
         """The failsafe fired (no fresh HEADING), or B2 is gone: hover until answered."""
@@ -165,7 +182,8 @@ class Pilot:
             self._next_bearing(state, target)
             return
         if kind == "danger":
-            self._start_sweep("sweep", sweep_bearings(state.heading_deg, course, self.sweep))
+            heading = self._travel_now(state)
+            self._start_sweep("sweep", sweep_bearings(heading, course, self.sweep), heading)
             return
         if self.mode == "survey":
             self._fan_saw_echo |= kind == "detected"
@@ -179,6 +197,7 @@ class Pilot:
             self.mode = "survey"
             # The fan must see the obstacle itself: one stray echo costs one fan, no more.
             self._fan_saw_echo = False
+            self._fan_center = course
             self._bearings = fan(course, self.sweep.half_width_deg, self.sweep.angle_step_deg)
             self._index = 0
 
@@ -192,6 +211,7 @@ class Pilot:
             if self._fan_saw_echo:
                 course = bearing_deg(state.x_m, state.y_m, *target)
                 self._fan_saw_echo = False
+                self._fan_center = course
                 self._bearings = fan(course, self.sweep.half_width_deg, self.sweep.angle_step_deg)
                 self._index = 0
             else:

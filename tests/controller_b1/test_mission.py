@@ -37,12 +37,18 @@ def test_the_guidance_target_runs_ahead_on_the_leg_and_stops_at_its_end() -> Non
     assert mission.guidance_target(0.0, 7.0) == (0.0, 10.0)
 
 
-def test_a_close_waypoint_behind_an_echo_is_behind_an_obstacle() -> None:
-    mission = _mission()
-    assert mission.behind_obstacle(0.0, 6.0, 0.0, 2.0, danger_m=5.0)
-    assert not mission.behind_obstacle(0.0, 6.0, 0.0, 4.5, danger_m=5.0)  # echo beyond it
-    assert not mission.behind_obstacle(0.0, 6.0, 90.0, 2.0, danger_m=5.0)  # another bearing
-    assert not mission.behind_obstacle(0.0, 0.0, 0.0, 2.0, danger_m=5.0)  # still far away
+def test_a_waypoint_against_a_sensed_obstacle_is_unreachable() -> None:
+    """GIVEN a clearance r_rs = 3 m WHEN an echo lands 2.9 m from the current waypoint THEN the
+    waypoint is unreachable; an echo 3.1 m away does not make it so."""
+    mission = Mission(
+        ((0.0, 10.0), (10.0, 10.0)), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0
+    )
+    assert not mission.note_echo(0.0, 13.1)
+    assert not mission.current_unreachable()
+    assert mission.note_echo(2.9, 10.0)
+    assert mission.current_unreachable()
+    mission.attempt_current(5.0, 0.0, 5.0)
+    assert not mission.current_unreachable()  # the next waypoint is clear of both echoes
 
 
 def test_holding_does_not_use_up_the_leg_budget() -> None:
@@ -51,3 +57,14 @@ def test_holding_does_not_use_up_the_leg_budget() -> None:
     mission.pause(100.0)
     assert mission.update(budget + 50.0, 0.0, 2.0) is None
     assert mission.update(budget + 100.1, 0.0, 2.0) == "attempted"
+
+
+def test_a_pass_through_waypoint_counts_once_the_vehicle_is_beyond_it() -> None:
+    """GIVEN the intermediate point (0, 10) of a leg from (0, 0) WHEN the vehicle detours 6 m to
+    the side THEN the point counts as reached once the vehicle is beyond y = 10, not before."""
+    mission = Mission(
+        ((0.0, 10.0), (0.0, 20.0)), (0.0, 0.0), 0.8, MissionConfig(), pass_through=(True, False)
+    )
+    assert mission.update(1.0, -6.0, 9.9) is None
+    assert mission.update(2.0, -6.0, 10.0) == "reached"
+    assert mission.update(3.0, 3.0, 20.5) is None  # the last one must really be reached
