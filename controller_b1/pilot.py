@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass
 
 from controller_b1.drivers import Ping, VehicleState
-from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg
+from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg, wrap_deg
 from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
 from protocol.tomlconf import field
 
@@ -46,6 +46,14 @@ class MotionConfig:
     """Our choice: planned deceleration into a waypoint, so lanes end where they are planned."""
     turn_in_place_deg: float = field(30.0, min=1.0, max=180.0)
     """Our choice: with a larger heading error the vehicle hovers and turns on the spot first."""
+    cruise_weave_deg: float = field(9.0, min=0.0, max=45.0)
+    """Our addition to the paper: while cruising the heading weaves up to this far either side
+    of the course, one ``cruise_weave_step_deg`` per ping, so the single beam also samples the
+    vehicle's own 2 m wide corridor. Pinging straight ahead only (0 here, the paper's rule)
+    misses a rock whose edge grazes the vehicle's side: the beam at +-9 deg sees 1 m to the side
+    from 6.4 m away, before the danger range. The path lengthens by under 1 %."""
+    cruise_weave_step_deg: float = field(3.0, min=0.1, max=45.0)
+    """Weave step per ping (3 deg per 0.1 s stays inside a 30 deg/s yaw-rate limit)."""
 
 
 @dataclass(frozen=True)
@@ -75,6 +83,7 @@ class Pilot:
         self._index = 0
         self._fan_saw_echo = False
         self._fan_center = 0.0
+        self._weave_index = 0
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
@@ -168,8 +177,22 @@ class Pilot:
             return Command(speed, self.desired_deg, aimed)
         course = bearing_deg(state.x_m, state.y_m, *target)
         self.desired_deg = course
-        speed = self._speed(state, course, self.motion.cruise_speed_mps, near_m)
-        return Command(speed, course, True)
+        aim = wrap_deg(course + self._weave_offset())
+        speed = self._speed(state, aim, self.motion.cruise_speed_mps, near_m)
+        return Command(speed, aim, True)
+
+    def _weave_offset(self) -> float:
+        """A triangle wave over [-weave, +weave] in weave steps, advanced once per ping."""
+        amplitude, step = self.motion.cruise_weave_deg, self.motion.cruise_weave_step_deg
+        if amplitude <= 0.0:
+            return 0.0
+        quarter = max(1, round(amplitude / step))
+        phase = self._weave_index % (4 * quarter)
+        if phase <= quarter:
+            return phase * step
+        if phase <= 3 * quarter:
+            return (2 * quarter - phase) * step
+        return (phase - 4 * quarter) * step
 
     def observe(self, ping: Ping | None, state: VehicleState, target: tuple[float, float]) -> None:
         """Update the mode from one ping (None: a dropout, which tells nothing, so a sweep aims
@@ -193,6 +216,7 @@ class Pilot:
             if self._answer_free and self._aimed(state, self.desired_deg or 0.0):
                 self._set_cruise()
             return
+        self._weave_index += 1
         if kind == "detected":  # cruising
             self.mode = "survey"
             # The fan must see the obstacle itself: one stray echo costs one fan, no more.

@@ -136,3 +136,19 @@ def test_hold_hovers_with_no_heading() -> None:
     command = pilot.command(_state(), TARGET, 100.0)
     assert (command.speed_mps, command.heading_deg, command.ping) == (0.0, None, False)
     assert pilot.hold_reason == "no fresh HEADING"
+
+
+def test_cruise_weaves_the_beam_across_the_corridor() -> None:
+    """GIVEN a clear sea WHEN cruising north THEN successive pings aim 0, 3, 6, 9, 6, ... -9 deg
+    off the course, so the beam samples the vehicle's own width ahead."""
+    pilot = _pilot()
+    offsets = []
+    for _ in range(13):
+        command = pilot.command(_state(), TARGET, 100.0)
+        assert command.heading_deg is not None
+        offsets.append(round((command.heading_deg + 180.0) % 360.0 - 180.0, 6))
+        pilot.observe(Ping(0.0, command.heading_deg, None), _state(), TARGET)
+    assert offsets == [0, 3, 6, 9, 6, 3, 0, -3, -6, -9, -6, -3, 0]
+    straight = Pilot(MotionConfig(cruise_weave_deg=0.0), SweepConfig())
+    straight.start()
+    assert straight.command(_state(), TARGET, 100.0).heading_deg == 0.0
