@@ -36,6 +36,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--telemetry", help="directory for trajectory.csv and friends")
     parser.add_argument("--seed", type=int, help="sim backend: RNG seed")
     parser.add_argument("--realtime", action="store_true", help="pace the loop by the wall clock")
+    parser.add_argument(
+        "--sim-set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="sim backend: override a scenario value, e.g. sonar.dropout_prob=0.05",
+    )
     parser.add_argument("--state-dir", help="persist mission progress here and resume from it")
     parser.add_argument(
         "--fresh",
@@ -85,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     seed = None if config.seed < 0 else config.seed
     options: dict[str, object] = {}
     if config.backend == "sim":
+        overrides = dict(item.partition("=")[::2] for item in args.sim_set)
         options = {
+            **overrides,
             "scenario": config.scenario,
             "seed": seed,
             "out_dir": config.telemetry_dir or None,

@@ -103,6 +103,17 @@ class SimBackend:
         self._requested_s += dt_s
         self._run_to_step(math.floor(self._requested_s / self.step_s + 1e-6))
 
+    def resume_at(self, x_m: float, y_m: float, heading_deg: float, t_s: float) -> None:
+        """Continue a mission a previous B1 persisted: the vehicle hovers at its last pose and
+        the clock reads its last time (B1 calls this when it resumes from its progress record;
+        on hardware the vehicle simply is where it is)."""
+        if not (math.isfinite(t_s) and t_s >= 0.0):
+            raise ValueError(f"resume_at: t_s must be >= 0, got {t_s}")
+        self._steps = round(t_s / self.step_s)
+        self._requested_s = self._steps * self.step_s
+        self.vehicle.place(x_m, y_m, heading_deg, self.now_s())
+        self._record(self.world.signed_distance_m(x_m, y_m) - self.vehicle.radius_m)
+
     def close(self) -> None:
         """Hover the vehicle and write the truth records (once; later calls do nothing)."""
         if self._closed:

@@ -56,6 +56,10 @@ class SonarConfig:
     """Probability that a ping gives no reading at all; 0 as in the paper."""
     spurious_prob: float = field(0.0, min=0.0, max=1.0)
     """Probability of a false echo at a uniform range in (0, max_range_m]; 0 as in the paper."""
+    fault_prob: float = field(0.0, min=0.0, max=1.0)
+    """Probability that the driver reports garbage instead of a reading (NaN, a negative, an
+    infinite or a beyond-maximum range, in turn): a faulty sounder, to exercise B1's refusal of
+    bad readings. 0 by default."""
     boundary_echo: bool = False
     """Whether the area's edge echoes like a wall. Off: real survey areas have no walls."""
     mount_bearing_deg: float = field(0.0, min=-180.0, max=180.0)
@@ -120,6 +124,10 @@ def corrupt(
     return False, reading
 
 
+_GARBAGE = (math.nan, -0.01, math.inf, 2.0)
+"""Faulty readings, as multiples of the maximum range: NaN, negative, infinite, beyond."""
+
+
 class _Draws:
     """One seeded stream of uniform or standard-normal floats, drawn from numpy in blocks (a
     scalar numpy call per ping would cost more than the ray casting)."""
@@ -173,11 +181,14 @@ class SimSonar:
         self._wait_until = wait_until
         self._offsets = beam_offsets_deg(config)
         self._next_ping_s = -math.inf
-        streams = np.random.SeedSequence(seed).spawn(4)
+        streams = np.random.SeedSequence(seed).spawn(5)
         self._dropout = _Draws(np.random.default_rng(streams[0]), normal=False)
         self._spurious = _Draws(np.random.default_rng(streams[1]), normal=False)
         self._spurious_range = _Draws(np.random.default_rng(streams[2]), normal=False)
         self._noise = _Draws(np.random.default_rng(streams[3]), normal=True)
+        # A fifth stream, spawned after the first four, leaves their patterns unchanged.
+        self._fault = _Draws(np.random.default_rng(streams[4]), normal=False)
+        self.faults = 0
 
     def ping(self) -> Ping | None:
         """Fire one ping along the heading (plus the mount angle); None on a dropout."""
@@ -208,4 +219,7 @@ class SimSonar:
         if dropped:
             self.dropouts += 1
             return None
+        if self._fault.next() < cfg.fault_prob:
+            reading = _GARBAGE[self.faults % len(_GARBAGE)] * (cfg.max_range_m or 1.0)
+            self.faults += 1
         return Ping(t_s, bearing, reading)

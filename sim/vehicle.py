@@ -106,6 +106,14 @@ class SimVehicle:
         self._command_speed_mps = 0.0
         self._command_heading_deg = self._now.heading_deg
 
+    def place(self, x_m: float, y_m: float, heading_deg: float, t_s: float) -> None:
+        """Put the vehicle, hovering, at a pose and time (a restarted B1 resuming a mission finds
+        the vehicle where it left it)."""
+        self._now = Kinematics(float(x_m), float(y_m), wrap_deg(heading_deg), 0.0, 0.0)
+        self._t_s = float(t_s)
+        self._command_speed_mps = 0.0
+        self._command_heading_deg = self._now.heading_deg
+
     def state(self) -> VehicleState:
         """The current pose and rates (``speed_mps``: surge through the water, without the
         current's drift)."""
