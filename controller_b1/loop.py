@@ -246,8 +246,8 @@ class ControlLoop:
         event = self.mission.update(state.t_s, state.x_m, state.y_m)
         if event is not None:
             index = self.mission.progress.index - 1
+            self._save_progress(state)  # first: a kill after the log line must find it saved
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
-            self._save_progress(state)
             self._progress(state, force=True)
             self._skip_unreachable(state)
         if self.mission.done and self.pilot.mode != "done":

@@ -63,6 +63,7 @@ def apply_overrides(config: B1Config, args: argparse.Namespace) -> B1Config:
         ("connect", "connect"),
         ("telemetry", "telemetry_dir"),
         ("seed", "seed"),
+        ("state_dir", "state_dir"),
     ):
         value = getattr(args, option)
         if value is not None:

@@ -1,0 +1,79 @@
+"""A faulty link: a proxy between B1 and B2 that drops, delays, duplicates and reorders frames."""
+
+from __future__ import annotations
+
+import csv
+import random
+import sys
+from pathlib import Path
+
+import pytest
+from faultrun import run_b1, start_and_wait, stop
+
+from sim.faultproxy import LinkFaults, schedule
+
+pytestmark = [pytest.mark.fault]
+
+
+def test_the_schedule_drops_delays_duplicates_and_reorders_at_the_configured_rates() -> None:
+    faults = LinkFaults(drop_prob=0.2, delay_s=0.1, duplicate_prob=0.05, reorder_prob=0.05)
+    rng = random.Random(7)
+    outcomes = [schedule(faults, rng, 0.0) for _ in range(20000)]
+    dropped = sum(1 for times, _ in outcomes if not times) / len(outcomes)
+    kept = [(times, reordered) for times, reordered in outcomes if times]
+    duplicated = sum(1 for times, _ in kept if len(times) == 2) / len(kept)
+    reordered = sum(1 for _, r in kept if r) / len(kept)
+    assert abs(dropped - 0.2) < 0.01
+    assert abs(duplicated - 0.05) < 0.006 and abs(reordered - 0.05) < 0.006
+    assert min(t for times, _ in kept for t in times) == pytest.approx(0.1)
+
+
+@pytest.mark.slow
+def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
+    b2_endpoint: str, tmp_path: Path
+) -> None:
+    """GIVEN 20% loss and 100 ms delay each way, plus duplicated and reordered frames
+    WHEN B1 flies paper-p2p through the proxy
+    THEN it reaches the target with 0 collisions, and every HEADING it acted on answered its
+    latest DECIDE within the 500 ms deadline (lost ones were waited out holding, and asked again).
+    """
+    proxy, match = start_and_wait(
+        [
+            sys.executable,
+            "-m",
+            "sim.faultproxy",
+            "--listen",
+            "tcp://127.0.0.1:0",
+            "--upstream",
+            b2_endpoint,
+            "--drop",
+            "0.2",
+            "--delay-ms",
+            "100",
+            "--duplicate",
+            "0.05",
+            "--reorder",
+            "0.05",
+            "--seed",
+            "11",
+        ],
+        r"READY listen=(\S+)",
+    )
+    try:
+        run = run_b1(match.group(1), tmp_path, "--scenario", "paper-p2p")
+    finally:
+        stop(proxy)
+    assert run.returncode == 0, run.log[-2000:]
+    assert run.truth["collisions"] == 0
+    mission = run.mission
+    assert mission["completed"] is True
+    assert mission["attempted_waypoints"] != mission["waypoints"]
+    with open(tmp_path / "decisions.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    acted = [r for r in rows if r["mode"] != "timeout"]
+    assert acted, "no decision got through"
+    assert all(float(r["rtt_us"]) <= 500_000 for r in acted)
+    # 100 ms each way: nothing acted on can have come back faster than the added delay.
+    assert min(float(r["rtt_us"]) for r in acted) >= 200_000
+    seqs = [int(r["seq"]) for r in rows]
+    assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)

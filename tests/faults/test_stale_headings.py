@@ -1,0 +1,86 @@
+"""B1 never acts on a HEADING that does not answer its latest DECIDE, or that comes too late."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import zmq
+from faultrun import stop
+
+import protocol
+from protocol import transport
+
+pytestmark = [pytest.mark.fault, pytest.mark.slow]
+
+
+def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
+    """GIVEN a B2 stand-in (a real ROUTER) that answers every DECIDE twice, once naming the
+    previous seq at once and once naming the right seq 600 ms later (past the 500 ms deadline)
+    WHEN B1 flies paper-p2p against it until it needs its first decision
+    THEN every DECIDE times out, B1 holds, and the vehicle never moves from where it asked."""
+    context = zmq.Context()
+    server = transport.router(context, "tcp://127.0.0.1:0")
+    endpoint = transport.bound_endpoint(server)
+    b1 = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "controller_b1",
+            "--scenario",
+            "paper-p2p",
+            "--connect",
+            endpoint,
+            "--telemetry",
+            str(tmp_path),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    late: list[tuple[float, bytes, int]] = []
+    decides: list[int] = []
+    seq = 0
+    try:
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline and len(decides) < 6:
+            now = time.monotonic()
+            for due, peer, answers in [item for item in late if item[0] <= now]:
+                late.remove((due, peer, answers))
+                seq += 1
+                reply = protocol.Heading(seq, 0, answers, 90.0, "avoiding", 1.0)
+                server.send_multipart([peer, protocol.encode(reply)])
+            if not server.poll(20):
+                continue
+            peer, frame = server.recv_multipart()
+            message = protocol.decode(frame)
+            seq += 1
+            if isinstance(message, protocol.Hello):
+                server.send_multipart(
+                    [peer, protocol.encode(protocol.Welcome(seq, 0, message.seq, {}))]
+                )
+            elif isinstance(message, protocol.Decide):
+                decides.append(message.seq)
+                wrong = protocol.Heading(seq, 0, message.seq - 1, 270.0, "avoiding", 1.0)
+                server.send_multipart([peer, protocol.encode(wrong)])
+                late.append((time.monotonic() + 0.6, peer, message.seq))
+        assert len(decides) >= 6, "B1 never asked for enough decisions"
+    finally:
+        stop(b1)
+        server.close()
+        context.term()
+    with open(tmp_path / "decisions.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert rows and {r["mode"] for r in rows} == {"timeout"}
+    with open(tmp_path / "trajectory.csv") as handle:
+        steps = list(csv.DictReader(handle))
+    first_ask = next(i for i, s in enumerate(steps) if s["mode"] == "hold" and i > 10)
+    held = steps[first_ask:]
+    x0, y0 = float(held[0]["x_m"]), float(held[0]["y_m"])
+    assert all(abs(float(s["x_m"]) - x0) < 0.05 and abs(float(s["y_m"]) - y0) < 0.05 for s in held)
+    assert {s["mode"] for s in held} <= {"hold", "sweep"}
