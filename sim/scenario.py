@@ -27,6 +27,7 @@ The format, in full (every table but ``[area]`` and ``[start]`` is optional; the
     [coverage]
     swath_m = 5.0             # one-side swath w; lanes 2 (1 - overlap) w apart
     overlap = 0.2             # eta, the paper's 20 %
+    # lane_heading_deg = 0.0  # lane direction; absent: along the area's longer side
 
     [vehicle]
     radius_m = 1.0            # Table 1: diameter 2 m
@@ -44,6 +45,7 @@ The format, in full (every table but ``[area]`` and ``[start]`` is optional; the
     range_noise_sd_m = 0.0
     dropout_prob = 0.0
     spurious_prob = 0.0
+    fault_prob = 0.0          # garbage readings (NaN, negative, inf, beyond max), for tests
     boundary_echo = false     # does the area's edge echo?
     mount_bearing_deg = 0.0   # beam angle from the heading, clockwise
     mount_forward_m = 0.0     # transducer offset from the centre
