@@ -1,0 +1,282 @@
+"""The mission's pictures, as the paper draws them: ``map.png`` (Figures 5b, 11, 12),
+``heading.png`` (Figures 9, 13) and ``polar_<n>.png`` (Figure 8).
+
+Host only: matplotlib through its Agg canvas (no pyplot, no display, no global state), imported
+by ``auh-sil`` after the run, never by the simulator backend B1 loads. Each figure is built by a
+function that returns the :class:`~matplotlib.figure.Figure`, so its axes can be checked without
+looking at pixels; :func:`draw_all` saves them. Headings on the polar plots follow the paper:
+0 deg at the top (north), clockwise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Polygon as PolygonPatch
+
+from sim.metrics import Coverage
+from sim.report import RunRecord, Trajectory, heading_for_plot
+from sim.scenario import Scenario
+from sim.world import CircleObstacle
+
+LARBOARD_RGB = (0.565, 0.933, 0.565)
+"""Green for the larboard swath, as the paper's Figure 5b."""
+STARBOARD_RGB = (1.0, 0.855, 0.725)
+"""Peachpuff for the starboard swath, as the paper's Figure 5b."""
+OBSTACLE_COLOUR = "0.35"
+LOG_RADIUS_ABOVE = 20.0
+"""The primary histogram's radius turns logarithmic when its peak exceeds this many tau_low."""
+DPI = 110
+
+
+def _figure(width_in: float, height_in: float) -> Figure:
+    figure = Figure(figsize=(width_in, height_in), dpi=DPI)
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def swath_image(coverage: Coverage) -> np.ndarray:
+    """RGBA image (rows from the south) of the swept cells: starboard in peachpuff, larboard in
+    green, cells swept on both sides (by different legs) in their mix; unswept transparent."""
+    rows, cols = coverage.raster.shape
+    image = np.zeros((rows, cols, 4), dtype=np.float64)
+    larboard = coverage.larboard
+    starboard = coverage.starboard
+    both = larboard & starboard
+    image[starboard, :3] = STARBOARD_RGB
+    image[larboard, :3] = LARBOARD_RGB
+    image[both, :3] = [(a + b) / 2.0 for a, b in zip(LARBOARD_RGB, STARBOARD_RGB, strict=True)]
+    image[larboard | starboard, 3] = 1.0
+    return image
+
+
+def map_size_in(area: Sequence[tuple[float, float]]) -> tuple[float, float]:
+    """Figure size in inches for a map of ``area``: 6.5 in of plot across, the legend beside
+    it, and about the height that keeps metres square (3.5 to 10 in)."""
+    xs = [p[0] for p in area]
+    ys = [p[1] for p in area]
+    aspect = (max(ys) - min(ys) + 4.0) / (max(xs) - min(xs) + 4.0)
+    # Whole half inches: exact in binary, so the PNG is exactly size x dpi pixels.
+    return 9.0, min(10.0, max(3.5, round(2.0 * (6.5 * aspect + 1.0)) / 2.0))
+
+
+def map_figure(
+    scenario: Scenario,
+    trajectory: Trajectory,
+    mission: dict[str, Any],
+    coverage: Coverage | None,
+) -> Figure:
+    """The area, the obstacles, the planned boustrophedon path (start and waypoints), the real
+    path, the swath shaded larboard against starboard, and attempted waypoints as triangles."""
+    figure = _figure(*map_size_in(scenario.world.area))
+    ax = figure.add_subplot()
+    if coverage is not None:
+        ax.imshow(
+            swath_image(coverage),
+            origin="lower",
+            extent=coverage.raster.extent(),
+            interpolation="nearest",
+            zorder=0,
+        )
+    area = np.asarray(scenario.world.area)
+    ax.add_patch(PolygonPatch(area, closed=True, fill=False, edgecolor="black", lw=1.2, zorder=1))
+    for obstacle in scenario.world.obstacles:
+        if isinstance(obstacle, CircleObstacle):
+            patch: Patch = Circle(obstacle.center, obstacle.radius_m)
+        else:
+            patch = PolygonPatch(np.asarray(obstacle.points), closed=True)
+        patch.set(facecolor=OBSTACLE_COLOUR, edgecolor="black", zorder=2)
+        ax.add_patch(patch)
+    planned = np.asarray([mission["start"], *mission["waypoints"]], dtype=np.float64)
+    ax.plot(
+        *planned.T,
+        "--",
+        color="tab:blue",
+        lw=1.0,
+        marker=".",
+        ms=5,
+        zorder=3,
+        label="initial BM planned path",
+    )
+    start = np.asarray(mission["start"], dtype=np.float64)
+    real = np.vstack([start, trajectory.xy_m])
+    ax.plot(*real.T, "-", color="tab:red", lw=1.3, zorder=4, label="real path")
+    attempted = np.asarray(mission["attempted_waypoints"], dtype=np.float64).reshape(-1, 2)
+    ax.plot(
+        *attempted.T,
+        linestyle="none",
+        marker="^",
+        ms=10,
+        mfc="none",
+        mec="black",
+        mew=1.5,
+        zorder=5,
+        label="attempted waypoint",
+    )
+    ax.plot(*start, marker="o", color="black", ms=6, linestyle="none", zorder=5, label="start")
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [
+        Patch(facecolor=OBSTACLE_COLOUR, edgecolor="black", label="obstacle"),
+        Patch(facecolor=LARBOARD_RGB, label="larboard swath"),
+        Patch(facecolor=STARBOARD_RGB, label="starboard swath"),
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    xs = np.concatenate([area[:, 0], real[:, 0]])
+    ys = np.concatenate([area[:, 1], real[:, 1]])
+    margin = 2.0
+    ax.set_xlim(xs.min() - margin, xs.max() + margin)
+    ax.set_ylim(ys.min() - margin, ys.max() + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    title = scenario.name
+    if coverage is not None:
+        title += f": coverage {coverage.fraction:.1%}"
+    ax.set_title(title)
+    figure.subplots_adjust(left=0.08, right=0.75, bottom=0.09, top=0.93)
+    return figure
+
+
+def break_at_wraps(steps: np.ndarray, heading_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The line through (step, heading) with a gap (NaN) wherever the heading jumps by more than
+    180 deg between steps, so crossing -180/180 draws no vertical stroke across the plot."""
+    jumps = np.flatnonzero(np.abs(np.diff(heading_deg)) > 180.0) + 1
+    return (
+        np.insert(steps.astype(np.float64), jumps, np.nan),
+        np.insert(heading_deg, jumps, np.nan),
+    )
+
+
+def heading_figure(trajectory: Trajectory, title: str) -> Figure:
+    """The desired heading against the control step (Figures 9 and 13), with (180, 360] drawn
+    as (-180, 0]; the vehicle's heading in grey behind it. Steps with no desired heading (hold,
+    sweep, blocked) leave gaps."""
+    figure = _figure(9.0, 4.0)
+    ax = figure.add_subplot()
+    steps = np.arange(1, len(trajectory) + 1)
+    actual = heading_for_plot(trajectory.heading_deg)
+    desired = heading_for_plot(trajectory.desired_heading_deg)
+    ax.plot(*break_at_wraps(steps, actual), color="0.7", lw=0.8, label="heading")
+    ax.plot(*break_at_wraps(steps, desired), color="tab:blue", lw=1.3, label="desired heading")
+    ax.set_xlim(0, max(1, len(trajectory)))
+    ax.set_ylim(-185.0, 185.0)  # keeps a southbound lane (180 deg) off the frame
+    ax.set_yticks(np.arange(-180.0, 181.0, 45.0))
+    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.set_xlabel("control step")
+    ax.set_ylabel("heading [deg], (180, 360] as (-180, 0]")
+    ax.set_title(title)
+    ax.legend(loc="lower right", fontsize=8)
+    figure.tight_layout()
+    return figure
+
+
+def sector_centres_deg(sectors: int) -> np.ndarray:
+    """Bearing of each VFH+ sector as B2 defines them: sector k is the direction k alpha, with
+    alpha = 360 / sectors (a bar of width alpha is drawn centred on it)."""
+    return np.arange(sectors) * (360.0 / sectors)
+
+
+def _polar_axes(figure: Figure, position: int, title: str) -> Any:
+    ax = figure.add_subplot(1, 2, position, projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    ax.set_title(title, fontsize=10, pad=14)
+    return ax
+
+
+def _bearing_marks(ax: Any, record: dict[str, Any], radius: float) -> None:
+    for key, colour, label in (
+        ("target_deg", "tab:green", "target"),
+        ("answer_heading_deg", "tab:red", "desired heading"),
+    ):
+        value = record.get(key)
+        if value is not None:
+            theta = math.radians(float(value))
+            ax.plot([theta, theta], [0.0, radius], color=colour, lw=1.6, label=label)
+
+
+def polar_figure(record: dict[str, Any]) -> Figure:
+    """One decision's histograms (Figure 8): the primary polar histogram H_k with the stage-2
+    thresholds tau_low and tau_high as circles, and the masked histogram (1 = blocked), both
+    with the target bearing and B2's answer."""
+    primary = np.asarray(record["primary"], dtype=np.float64)
+    masked = np.asarray(record["masked"], dtype=np.float64)
+    sectors = primary.shape[0]
+    theta = np.radians(sector_centres_deg(sectors))
+    width = 2.0 * math.pi / sectors
+    params = record.get("params", {})
+    figure = _figure(10.0, 5.2)
+    tau_low = params.get("tau_low")
+    peak = float(primary.max()) if primary.size else 0.0
+    # A near obstacle gives H a hundred times the thresholds; on a linear radius the threshold
+    # circles would shrink to a dot, so the radius turns logarithmic above tau_low.
+    log_radius = tau_low is not None and tau_low > 0 and peak > LOG_RADIUS_ABOVE * tau_low
+    title = "primary polar histogram" + (" (log radius above tau_low)" if log_radius else "")
+    ax = _polar_axes(figure, 1, title)
+    if log_radius:
+        ax.set_rscale("symlog", linthresh=float(tau_low))
+    ax.bar(theta, primary, width=width, color="tab:blue", alpha=0.8, lw=0)
+    ring = np.linspace(0.0, 2.0 * math.pi, 361)
+    top = float(primary.max()) if primary.size else 0.0
+    for key, style in (("tau_low", ":"), ("tau_high", "--")):
+        if key in params:
+            tau = float(params[key])
+            ax.plot(
+                ring,
+                np.full_like(ring, tau),
+                style,
+                color="black",
+                lw=1.0,
+                label=f"{key} = {tau:g}",
+            )
+            top = max(top, tau)
+    top = top * 1.1 if top > 0 else 1.0
+    _bearing_marks(ax, record, top)
+    ax.set_ylim(0.0, top)
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.18), fontsize=7)
+    ax = _polar_axes(figure, 2, "masked polar histogram (1 = blocked)")
+    ax.bar(theta, masked, width=width, color="tab:orange", alpha=0.85, lw=0)
+    _bearing_marks(ax, record, 1.2)
+    ax.set_ylim(0.0, 1.2)
+    ax.set_yticks([1.0])
+    answer = record.get("answer_heading_deg")
+    figure.suptitle(
+        f"decision {record.get('decision', '?')} (seq {record.get('seq', '?')}) at "
+        f"({float(record['x_m']):.1f}, {float(record['y_m']):.1f}) m, heading "
+        f"{float(record['heading_deg']):.1f} deg -> "
+        + ("blocked" if answer is None else f"{float(answer):.1f} deg"),
+        fontsize=10,
+    )
+    figure.subplots_adjust(left=0.05, right=0.97, top=0.82, bottom=0.12, wspace=0.35)
+    return figure
+
+
+def draw_all(
+    out_dir: Path, scenario: Scenario, run: RunRecord, coverage: Coverage | None
+) -> list[Path]:
+    """Save map.png, heading.png and one polar_<n>.png per recorded decision (n from 1, in the
+    order B1 recorded them) into ``out_dir``; stale polar pictures of an earlier run go first.
+    Returns the paths written."""
+    for old in out_dir.glob("polar_*.png"):
+        old.unlink()
+    written = []
+    figures: Sequence[tuple[str, Figure]] = [
+        ("map.png", map_figure(scenario, run.trajectory, run.mission, coverage)),
+        ("heading.png", heading_figure(run.trajectory, f"{scenario.name}: desired heading")),
+    ]
+    for name, figure in figures:
+        path = out_dir / name
+        figure.savefig(path)
+        written.append(path)
+    for n, record in enumerate(run.histograms, start=1):
+        path = out_dir / f"polar_{n}.png"
+        polar_figure(record).savefig(path)
+        written.append(path)
+    return written

@@ -1,0 +1,508 @@
+"""The mission report: B1's telemetry and the simulator's truth, scored as the design page says.
+
+Inputs, all in the telemetry directory B1 wrote (see ``controller_b1``'s telemetry writer):
+``trajectory.csv`` (one row per control step), ``decisions.csv`` (one row per DECIDE),
+``histograms.jsonl`` (stage histograms of the first decisions of each avoidance), ``mission.json``
+(B1's summary) and ``truth.json`` (the simulator's ground truth: collisions, clearance). Output:
+``report.json``. The readers check every header and value and name the file and line of anything
+wrong; the scoring functions are pure (arrays in, numbers out).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim import metrics
+from sim.metrics import Coverage
+from sim.scenario import Scenario
+from sim.world import CircleObstacle, Obstacle, World
+
+TRAJECTORY_HEADER = ("t_s", "x_m", "y_m", "heading_deg", "mode", "desired_heading_deg")
+DECISIONS_HEADER = (
+    "seq",
+    "t_s",
+    "x_m",
+    "y_m",
+    "heading_deg",
+    "target_x_m",
+    "target_y_m",
+    "answer_heading_deg",
+    "mode",
+    "rtt_us",
+)
+LEG_STEP_M = 0.1
+"""Sampling step along a planned leg when measuring its clearance from an obstacle."""
+AVOIDING_MODES = ("avoiding", "blocked")
+"""HEADING modes that mean B2 is steering round something (``free`` is the target bearing)."""
+
+
+class ReportError(ValueError):
+    """Telemetry that cannot be scored; the message names the file, the line and the problem."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """``trajectory.csv`` as arrays: sim seconds, world metres, degrees clockwise from north.
+
+    ``desired_heading_deg`` is NaN at steps with no desired heading.
+    """
+
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_deg: np.ndarray
+    mode: tuple[str, ...]
+    desired_heading_deg: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t_s.shape[0])
+
+    @property
+    def xy_m(self) -> np.ndarray:
+        """Positions as an (n, 2) array of (x east, y north) metres."""
+        return np.column_stack([self.x_m, self.y_m])
+
+
+@dataclass(frozen=True)
+class Decisions:
+    """``decisions.csv`` as arrays. ``answer_heading_deg`` and ``rtt_us`` are NaN where there was
+    no answer (``blocked`` has no heading; ``timeout`` has neither)."""
+
+    seq: np.ndarray
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_deg: np.ndarray
+    target_x_m: np.ndarray
+    target_y_m: np.ndarray
+    answer_heading_deg: np.ndarray
+    mode: tuple[str, ...]
+    rtt_us: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.seq.shape[0])
+
+
+def _float(text: str, where: str, column: str, optional: bool = False) -> float:
+    if text == "" and optional:
+        return math.nan
+    try:
+        value = float(text)
+    except ValueError:
+        raise ReportError(f"{where}: {column}: not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise ReportError(f"{where}: {column}: not finite: {text!r}")
+    return value
+
+
+def _rows(path: Path, header: Sequence[str]) -> list[tuple[int, list[str]]]:
+    """The CSV's data rows with their line numbers, after checking the header is exactly
+    ``header``."""
+    if not path.exists():
+        raise ReportError(f"{path}: missing")
+    with open(path, newline="", encoding="utf-8") as handle:
+        reader = csv.reader(handle)
+        first = next(reader, None)
+        if first is None or tuple(first) != tuple(header):
+            raise ReportError(
+                f"{path}: line 1: expected the header {','.join(header)}, got {first}"
+            )
+        rows = []
+        for row in reader:
+            if len(row) != len(header):
+                raise ReportError(
+                    f"{path}: line {reader.line_num}: expected {len(header)} fields, got {len(row)}"
+                )
+            rows.append((reader.line_num, row))
+    return rows
+
+
+def read_trajectory(path: Path) -> Trajectory:
+    """Read and check ``trajectory.csv`` (header ``t_s,x_m,y_m,heading_deg,mode,
+    desired_heading_deg``). Raises ReportError naming the line of a bad value."""
+    columns: list[list[float]] = [[], [], [], [], []]
+    modes: list[str] = []
+    for line, row in _rows(path, TRAJECTORY_HEADER):
+        where = f"{path}: line {line}"
+        for k, name in enumerate(TRAJECTORY_HEADER[:4]):
+            columns[k].append(_float(row[k], where, name))
+        modes.append(row[4])
+        columns[4].append(_float(row[5], where, "desired_heading_deg", optional=True))
+    t_s, x_m, y_m, heading_deg, desired = (np.asarray(c, dtype=np.float64) for c in columns)
+    return Trajectory(t_s, x_m, y_m, heading_deg, tuple(modes), desired)
+
+
+def read_decisions(path: Path) -> Decisions:
+    """Read and check ``decisions.csv``; a missing file (a mission that never decided) is an
+    error, an empty one is not."""
+    numeric = [c for c in DECISIONS_HEADER if c != "mode"]
+    values: dict[str, list[float]] = {c: [] for c in numeric}
+    modes: list[str] = []
+    optional = {"answer_heading_deg", "rtt_us"}
+    for line, row in _rows(path, DECISIONS_HEADER):
+        where = f"{path}: line {line}"
+        for name, text in zip(DECISIONS_HEADER, row, strict=True):
+            if name == "mode":
+                modes.append(text)
+            else:
+                values[name].append(_float(text, where, name, optional=name in optional))
+    arrays = {name: np.asarray(v, dtype=np.float64) for name, v in values.items()}
+    arrays["seq"] = arrays["seq"].astype(np.int64)
+    return Decisions(mode=tuple(modes), **arrays)
+
+
+def read_histograms(path: Path) -> list[dict[str, Any]]:
+    """Read ``histograms.jsonl``: one object per line with ``primary``, ``binary``, ``masked``
+    (one value per sector) and ``params``. A missing file means no avoidance was recorded."""
+    if not path.exists():
+        return []
+    records = []
+    with open(path, encoding="utf-8") as handle:
+        for number, text in enumerate(handle, start=1):
+            if not text.strip():
+                continue
+            try:
+                record = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise ReportError(f"{path}: line {number}: not JSON ({exc.msg})") from None
+            sectors = len(record.get("primary", ()))
+            for key in ("primary", "binary", "masked"):
+                if len(record.get(key, ())) != sectors or sectors == 0:
+                    raise ReportError(
+                        f"{path}: line {number}: {key}: expected one value per sector"
+                    )
+            records.append(record)
+    return records
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    """Read a JSON object file (``mission.json``, ``truth.json``), naming the file on failure."""
+    if not path.exists():
+        raise ReportError(f"{path}: missing")
+    try:
+        with open(path, encoding="utf-8") as handle:
+            value = json.load(handle)
+    except json.JSONDecodeError as exc:
+        raise ReportError(f"{path}: not JSON ({exc.msg})") from None
+    if not isinstance(value, dict):
+        raise ReportError(f"{path}: expected a JSON object")
+    return value
+
+
+def polyline_length_m(xy_m: np.ndarray) -> float:
+    """Length in metres of the polyline through the (n, 2) points."""
+    if xy_m.shape[0] < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(xy_m, axis=0).T).sum())
+
+
+def rtt_summary_us(rtt_us: np.ndarray) -> dict[str, float | None]:
+    """p50, p99 and max of B2's round-trip times in microseconds, by nearest rank (the same rule
+    as B1's mission.json). NaN entries, decisions with no answer, are left out."""
+    answered = np.sort(rtt_us[np.isfinite(rtt_us)])
+    n = int(answered.size)
+    if n == 0:
+        return {"p50": None, "p99": None, "max": None}
+
+    def rank(q: float) -> float:
+        return float(answered[min(n - 1, max(0, math.ceil(q * n) - 1))])
+
+    return {"p50": rank(0.50), "p99": rank(0.99), "max": float(answered[-1])}
+
+
+def heading_for_plot(heading_deg: np.ndarray) -> np.ndarray:
+    """Headings in [0, 360] with (180, 360] drawn as (-180, 0], as the paper's Figure 13 does.
+    NaN (no heading) stays NaN."""
+    values = np.asarray(heading_deg, dtype=np.float64)
+    return np.where(values > 180.0, values - 360.0, values)
+
+
+@dataclass(frozen=True)
+class Pass:
+    """How the vehicle first went past one obstacle.
+
+    ``side`` is ``"left"`` or ``"right"`` of the obstacle's centre, seen along the lane in the
+    direction of travel; ``offset_m`` is the signed cross-lane distance from the centre at that
+    moment (positive = left); ``t_s`` is when the path crossed the centre's line across the lane.
+    """
+
+    obstacle: int
+    side: str
+    offset_m: float
+    t_s: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "obstacle": self.obstacle,
+            "side": self.side,
+            "offset_m": round(self.offset_m, 3),
+            "t_s": round(self.t_s, 2),
+        }
+
+
+def lane_of_target(
+    target: tuple[float, float],
+    start: tuple[float, float],
+    waypoints: Sequence[Sequence[float]],
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The planned leg (from, to) that a DECIDE's target lies on: B1 steers at a point on the
+    current leg (its look-ahead, or the waypoint itself), so this is the leg nearest the target,
+    the earliest one on a tie (a target at a waypoint belongs to the leg that ends there). The
+    first leg runs from the start to the first waypoint."""
+    if not waypoints:
+        raise ValueError("no waypoints")
+    points = [start, *((float(w[0]), float(w[1])) for w in waypoints)]
+    best, best_gap = 0, math.inf
+    for i in range(len(points) - 1):
+        (ax, ay), (bx, by) = points[i], points[i + 1]
+        ex, ey = bx - ax, by - ay
+        length2 = ex * ex + ey * ey
+        s = 0.0 if length2 == 0.0 else ((target[0] - ax) * ex + (target[1] - ay) * ey) / length2
+        s = min(1.0, max(0.0, s))
+        gap = math.hypot(target[0] - ax - s * ex, target[1] - ay - s * ey)
+        if gap < best_gap - 1e-9:
+            best, best_gap = i, gap
+    return points[best], points[best + 1]
+
+
+def side_of_pass(
+    trajectory: Trajectory,
+    centre: tuple[float, float],
+    lane: tuple[tuple[float, float], tuple[float, float]],
+    after_t_s: float,
+    max_offset_m: float,
+) -> tuple[str, float, float] | None:
+    """Which side of ``centre`` the path passes, along ``lane`` = (from, to) in its direction.
+
+    Stage: from ``after_t_s`` on, find the first step where the path's along-lane coordinate
+    (relative to the centre) goes from behind (< 0) to level or beyond (>= 0) while the path is
+    within ``max_offset_m`` of the centre across the lane. The sign of the cross-lane coordinate
+    there says the side: positive is left of the direction of travel. Returns (side, offset_m,
+    t_s), or None if the path never passes the centre.
+    """
+    (x0, y0), (x1, y1) = lane
+    length = math.hypot(x1 - x0, y1 - y0)
+    if length == 0.0:
+        return None
+    ux, uy = (x1 - x0) / length, (y1 - y0) / length
+    dx = trajectory.x_m - centre[0]
+    dy = trajectory.y_m - centre[1]
+    along = dx * ux + dy * uy
+    cross = -dx * uy + dy * ux  # left normal of (ux, uy) in an x-east, y-north frame
+    later = trajectory.t_s >= after_t_s
+    for i in range(1, len(trajectory)):
+        if not later[i - 1] or not (along[i - 1] < 0.0 <= along[i]):
+            continue
+        # Interpolate to the crossing itself, so a long step does not bias the offset.
+        s = -along[i - 1] / (along[i] - along[i - 1])
+        offset = float(cross[i - 1] + s * (cross[i] - cross[i - 1]))
+        if abs(offset) > max_offset_m:
+            continue
+        t_s = float(trajectory.t_s[i - 1] + s * (trajectory.t_s[i] - trajectory.t_s[i - 1]))
+        return ("left" if offset > 0.0 else "right"), offset, t_s
+    return None
+
+
+def leg_clearance_m(
+    world: World, index: int, leg: tuple[tuple[float, float], tuple[float, float]], step_m: float
+) -> float:
+    """Distance in metres from the planned leg (from, to) to obstacle ``index`` (negative: the
+    leg runs through it), sampled every ``step_m`` along the leg."""
+    (x0, y0), (x1, y1) = leg
+    samples = max(1, math.ceil(math.hypot(x1 - x0, y1 - y0) / step_m))
+    best = math.inf
+    for i in range(samples + 1):
+        s = i / samples
+        best = min(best, world.obstacle_distances_m(x0 + s * (x1 - x0), y0 + s * (y1 - y0))[index])
+    return best
+
+
+def first_passes(
+    trajectory: Trajectory,
+    decisions: Decisions,
+    world: World,
+    start: tuple[float, float],
+    waypoints: Sequence[Sequence[float]],
+    near_m: float,
+    vehicle_radius_m: float,
+) -> list[Pass | None]:
+    """The first pass of each of the world's obstacles round it, or None if it never blocked
+    the way.
+
+    The first avoidance of an obstacle is the first DECIDE answered ``avoiding`` or ``blocked``
+    from within ``near_m`` (the detection range) of it, on a planned leg (the one its target
+    lies on) that the obstacle blocks: the vehicle's disk following the leg would touch it. An
+    avoidance on a leg that passes clear of the obstacle is of something else. Then
+    :func:`side_of_pass` from that DECIDE on, about the obstacle's centre along that leg, within
+    its radius plus ``near_m`` across the leg.
+    """
+    passes: list[Pass | None] = []
+    for index, obstacle in enumerate(world.obstacles):
+        centre, radius_m = obstacle_disc(obstacle)
+        found: Pass | None = None
+        for k in range(len(decisions)):
+            if decisions.mode[k] not in AVOIDING_MODES:
+                continue
+            gap = math.hypot(decisions.x_m[k] - centre[0], decisions.y_m[k] - centre[1])
+            if gap - radius_m > near_m:
+                continue
+            target = (float(decisions.target_x_m[k]), float(decisions.target_y_m[k]))
+            lane = lane_of_target(target, start, waypoints)
+            if leg_clearance_m(world, index, lane, LEG_STEP_M) >= vehicle_radius_m:
+                continue
+            side = side_of_pass(
+                trajectory, centre, lane, float(decisions.t_s[k]), radius_m + near_m
+            )
+            if side is not None:
+                found = Pass(index, side[0], side[1], side[2])
+            break
+        passes.append(found)
+    return passes
+
+
+def avoidance_count(decisions: Decisions) -> int:
+    """Avoidances: runs of consecutive DECIDEs answered ``avoiding`` or ``blocked`` (a timeout
+    in the middle of one does not split it)."""
+    count = 0
+    inside = False
+    for mode in decisions.mode:
+        if mode == "timeout":
+            continue
+        steering = mode in AVOIDING_MODES
+        if steering and not inside:
+            count += 1
+        inside = steering
+    return count
+
+
+def obstacle_disc(obstacle: Obstacle) -> tuple[tuple[float, float], float]:
+    """An obstacle's centre and the radius of the disc about it that holds it, metres: a
+    circle's own; a polygon's area centroid and its farthest vertex from that."""
+    if isinstance(obstacle, CircleObstacle):
+        return obstacle.center, obstacle.radius_m
+    points = obstacle.points
+    area2 = 0.0
+    cx = cy = 0.0
+    for (x0, y0), (x1, y1) in zip(points, points[1:] + points[:1], strict=True):
+        cross = x0 * y1 - x1 * y0
+        area2 += cross
+        cx += (x0 + x1) * cross
+        cy += (y0 + y1) * cross
+    cx, cy = cx / (3.0 * area2), cy / (3.0 * area2)
+    radius = max(math.hypot(x - cx, y - cy) for x, y in points)
+    return (cx, cy), radius
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """Everything one run left in its telemetry directory."""
+
+    trajectory: Trajectory
+    decisions: Decisions
+    histograms: list[dict[str, Any]]
+    mission: dict[str, Any]
+    truth: dict[str, Any]
+
+
+def load_run(out_dir: Path) -> RunRecord:
+    """Read B1's telemetry and the simulator's truth from ``out_dir``."""
+    return RunRecord(
+        trajectory=read_trajectory(out_dir / "trajectory.csv"),
+        decisions=read_decisions(out_dir / "decisions.csv"),
+        histograms=read_histograms(out_dir / "histograms.jsonl"),
+        mission=read_json(out_dir / "mission.json"),
+        truth=read_json(out_dir / "truth.json"),
+    )
+
+
+def travelled_path(run: RunRecord) -> np.ndarray:
+    """The travelled polyline, (n, 2) metres: the start (where the vehicle was at t = 0, before
+    the first recorded step) and then every control step."""
+    start = np.asarray(run.mission["start"], dtype=np.float64).reshape(1, 2)
+    return np.vstack([start, run.trajectory.xy_m])
+
+
+def effective_seed(mission: dict[str, Any], scenario: Scenario) -> int:
+    """The simulator's seed as ``sim.backend.make_backend`` chose it: the one B1 was given, else
+    the scenario's, else 0."""
+    if mission.get("seed") is not None:
+        return int(mission["seed"])
+    return scenario.seed if scenario.seed is not None else 0
+
+
+def _finite_or_none(value: Any) -> float | None:
+    """JSON has no infinity: a clearance in a world without obstacles is written as null."""
+    number = float(value)
+    return number if math.isfinite(number) else None
+
+
+def score(
+    run: RunRecord, scenario: Scenario, *, wall_s: float, b2_restarts: int
+) -> tuple[dict[str, Any], Coverage]:
+    """The report of one run (the keys of report.json) and its coverage masks.
+
+    Coverage is |F n swept| / |F| (design page) from :func:`sim.metrics.coverage` with the
+    scenario's world, swath w and vehicle radius, over :func:`travelled_path`. The path length is
+    that polyline's; the planned length, the mission time (sim seconds), the decisions and the
+    attempted waypoints are B1's; collisions and clearance are the simulator's truth; ``wall_s``
+    (B1's wall seconds from its start to its exit) and ``b2_restarts`` are the orchestrator's.
+    ``obstacle_passes`` gives, per obstacle, the side of its first pass (:func:`first_passes`).
+    """
+    mission, truth = run.mission, run.truth
+    path = travelled_path(run)
+    start = (float(mission["start"][0]), float(mission["start"][1]))
+    covered = metrics.coverage(
+        scenario.world, path, start, scenario.coverage.swath_m, scenario.vehicle.radius_m
+    )
+    passes = first_passes(
+        run.trajectory,
+        run.decisions,
+        scenario.world,
+        start,
+        mission["waypoints"],
+        scenario.sonar.max_range_m,
+        scenario.vehicle.radius_m,
+    )
+    report = {
+        "scenario": scenario.name,
+        "seed": effective_seed(mission, scenario),
+        "completed": bool(mission["completed"]),
+        "collisions": int(truth["collisions"]),
+        "min_clearance_m": _finite_or_none(truth["min_clearance_m"]),
+        "coverage_fraction": covered.fraction,
+        "covered_m2": covered.covered_m2,
+        "free_m2": covered.free_m2,
+        "path_length_m": metrics.path_length_m(path),
+        "planned_length_m": float(mission["planned_length_m"]),
+        "mission_time_s": float(mission["mission_time_s"]),
+        "wall_s": float(wall_s),
+        "decisions": int(mission["decisions"]),
+        "timeouts": run.decisions.mode.count("timeout"),
+        "holds": int(mission.get("holds", 0)),
+        "avoidances": avoidance_count(run.decisions),
+        "waypoints": len(mission["waypoints"]),
+        "attempted_waypoints": [list(map(float, w)) for w in mission["attempted_waypoints"]],
+        "b2_rtt_us": rtt_summary_us(run.decisions.rtt_us),
+        "b2_restarts": int(b2_restarts),
+        "steps": len(run.trajectory),
+        "pings": int(truth["pings"]),
+        "dropouts": int(truth["dropouts"]),
+        "obstacle_passes": [None if p is None else p.as_dict() for p in passes],
+    }
+    return report, covered
+
+
+def write_report(out_dir: Path, report: dict[str, Any]) -> Path:
+    """Write ``report.json`` (sorted keys, strict JSON: no NaN or infinity)."""
+    path = out_dir / "report.json"
+    text = json.dumps(report, indent=2, sort_keys=True, allow_nan=False)
+    path.write_text(text + "\n", encoding="utf-8")
+    return path
