@@ -1,0 +1,356 @@
+"""The certainty grid VFH+ stage 1 reads: a rolling, vehicle-centred histogram grid fed by pings.
+
+World cell (I, J) covers x in [I, I + 1) * cell_m east and y in [J, J + 1) * cell_m north. The
+grid keeps the ``cells`` x ``cells`` world cells around the vehicle; cell (I, J) is stored at
+``certainty[I mod cells, J mod cells]``, so an obstacle stays where it is in the world while the
+vehicle moves and re-centring never copies memory: only the strips that leave the grid on one
+side (and enter on the other) are cleared. A 2 km survey costs the same ``cells^2`` bytes as a
+20 m one.
+
+Updates (Borenstein and Koren's HIMM rule, as VFH+ uses it), per RANGES message:
+
+* the cell of an echo goes up by ``echo_increment``, to ``certainty_max``;
+* every cell a beam crosses before its echo goes down by ``free_decrement``, to 0;
+* a no-echo beam (range ``max_range_m + 1``) goes down along its whole ``max_range_m``;
+* an unknown range (65535) is skipped.
+
+All decrements of one message are applied before its increments. Both kinds saturate (at 0 and
+at the cap), and applying them in two phases makes the result independent of the order of the
+beams; it also means a grazing beam cannot erase an echo that another beam of the same sweep
+has just put into a cell.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+
+import numba
+import numpy as np
+
+from protocol.messages import UNKNOWN_RANGE_M
+
+# Constants the kernels below compile in. They are defined here rather than imported from
+# another of our modules because numba's cache only notices changes to this file (65535 for
+# "unknown" is protocol v1's fixed MAVLink value).
+_INF = math.inf
+DEG2RAD = math.pi / 180.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def clear_moved(grid: np.ndarray, ox_old: int, oy_old: int, ox_new: int, oy_new: int) -> None:
+    """Clear the storage of the world cells that leave the grid when its lower-left world cell
+    moves from (``ox_old``, ``oy_old``) to (``ox_new``, ``oy_new``); the cells entering on the
+    other side share that storage, so they start at 0."""
+    n = grid.shape[0]
+    sx = ox_new - ox_old
+    sy = oy_new - oy_old
+    if abs(sx) >= n or abs(sy) >= n:
+        grid[:, :] = 0
+        return
+    first_x = ox_old if sx > 0 else ox_new
+    for k in range(abs(sx)):
+        grid[(first_x + k) % n, :] = 0
+    first_y = oy_old if sy > 0 else oy_new
+    for k in range(abs(sy)):
+        grid[:, (first_y + k) % n] = 0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _walk(
+    grid: np.ndarray,
+    start_i: int,
+    start_j: int,
+    start_si: int,
+    start_sj: int,
+    ux: float,
+    uy: float,
+    sx: float,
+    sy: float,
+    length: float,
+    through_end: bool,
+    decrement: int,
+) -> tuple[int, int]:
+    """Walk one beam from (``ux``, ``uy``) along (``sx``, ``sy``) for ``length`` (grid-relative
+    cell units; the start cell is (``start_i``, ``start_j``), stored at [``start_si``,
+    ``start_sj``]), decrementing every cell it leaves before ``length`` (and the last one too when
+    ``through_end``). Returns the grid-relative cell holding the end point, or (-1, -1) when the
+    beam leaves the grid first.
+
+    Amanatides and Woo's traversal. The parameter t at which the beam crosses each cell boundary
+    is computed afresh as (boundary - start) * (1 / direction) instead of being accumulated, so
+    the numpy reference reproduces every step exactly. A beam through a cell corner steps both
+    ways at once.
+    """
+    n = grid.shape[0]
+    i = start_i
+    j = start_j
+    si = start_si
+    sj = start_sj
+    step_i = 1 if sx > 0.0 else -1
+    step_j = 1 if sy > 0.0 else -1
+    bx = i + 1 if sx > 0.0 else i
+    by = j + 1 if sy > 0.0 else j
+    inv_x = 1.0 / sx if sx != 0.0 else 0.0
+    inv_y = 1.0 / sy if sy != 0.0 else 0.0
+    tx = (bx - ux) * inv_x if sx != 0.0 else _INF
+    ty = (by - uy) * inv_y if sy != 0.0 else _INF
+    while 0 <= i < n and 0 <= j < n:
+        last = tx > length and ty > length
+        if decrement > 0 and (through_end or not last):
+            value = int(grid[si, sj]) - decrement
+            grid[si, sj] = value if value > 0 else 0
+        if last:
+            return i, j
+        cross_x = tx <= ty
+        cross_y = ty <= tx
+        if cross_x:
+            i += step_i
+            bx += step_i
+            tx = (bx - ux) * inv_x
+            si += step_i
+            if si == n:
+                si = 0
+            elif si < 0:
+                si = n - 1
+        if cross_y:
+            j += step_j
+            by += step_j
+            ty = (by - uy) * inv_y
+            sj += step_j
+            if sj == n:
+                sj = 0
+            elif sj < 0:
+                sj = n - 1
+    return -1, -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fuse_pings(
+    grid: np.ndarray,
+    ox: int,
+    oy: int,
+    ux: float,
+    uy: float,
+    cell_m: float,
+    bearings_deg: np.ndarray,
+    ranges_m: np.ndarray,
+    max_range_m: float,
+    increment: int,
+    decrement: int,
+    cap: int,
+    trig: np.ndarray,
+    ends: np.ndarray,
+) -> int:
+    """Fuse one message's pings into the certainty grid (stage 1's input; see the module docs).
+
+    ``grid`` is the rolling storage whose lower-left world cell is (``ox``, ``oy``); the vehicle
+    is at (``ux``, ``uy``) cells from that corner. ``bearings_deg`` (world, clockwise from north)
+    and ``ranges_m`` (float32, metres; > ``max_range_m`` = no echo; 65535 = unknown) are one
+    ping each. Returns the number of echoes that landed inside the grid.
+
+    ``trig`` (float64[>= pings, 3]: bearing, sin, cos) remembers each ping slot's direction: a
+    sweep pattern repeats from message to message, so the sine and cosine are reused when the
+    bearing is the same as last time (start it with NaN bearings). ``ends`` (int64[>= pings, 2])
+    is workspace.
+    """
+    n = grid.shape[0]
+    pings = bearings_deg.shape[0]
+    max_cells = max_range_m / cell_m
+    oxm = ox % n
+    oym = oy % n
+    i0 = math.floor(ux)
+    j0 = math.floor(uy)
+    si0 = (oxm + i0) % n
+    sj0 = (oym + j0) % n
+    for p in range(pings):
+        r = ranges_m[p]
+        ends[p, 0] = -1
+        if r == UNKNOWN_RANGE_M:
+            continue
+        bearing = float(bearings_deg[p])
+        if trig[p, 0] != bearing:
+            theta = bearing * DEG2RAD
+            trig[p, 0] = bearing
+            trig[p, 1] = math.sin(theta)
+            trig[p, 2] = math.cos(theta)
+        sx = trig[p, 1]
+        sy = trig[p, 2]
+        if r > max_range_m:
+            _walk(grid, i0, j0, si0, sj0, ux, uy, sx, sy, max_cells, True, decrement)
+            continue
+        i, j = _walk(grid, i0, j0, si0, sj0, ux, uy, sx, sy, r / cell_m, False, decrement)
+        ends[p, 0] = i
+        ends[p, 1] = j
+    landed = 0
+    for p in range(pings):
+        i = ends[p, 0]
+        if i < 0:
+            continue
+        si = oxm + i
+        if si >= n:
+            si -= n
+        sj = oym + ends[p, 1]
+        if sj >= n:
+            sj -= n
+        value = int(grid[si, sj]) + increment
+        grid[si, sj] = value if value < cap else cap
+        landed += 1
+    return landed
+
+
+def as_float32(values: object) -> np.ndarray:
+    """A writable, contiguous float32 view (or copy) of a wire array, as the kernels expect."""
+    if isinstance(values, array.array) and values.typecode == "f":
+        out = np.frombuffer(values, np.float32) if len(values) else np.zeros(0, np.float32)
+    else:
+        out = np.ascontiguousarray(values, dtype=np.float32)
+    if out.ndim != 1:
+        raise ValueError(f"expected a 1-D array, got shape {out.shape}")
+    if not out.flags.writeable:
+        out = out.copy()
+    return out
+
+
+class CertaintyGrid:
+    """A rolling certainty grid centred on the vehicle (see the module docstring).
+
+    The grid is anchored on the first pose it sees; every :meth:`fuse` and :meth:`recentre`
+    then moves it so that the vehicle's cell is cell (cells // 2, cells // 2) of the grid.
+    """
+
+    def __init__(
+        self,
+        cell_m: float = 0.5,
+        cells: int = 128,
+        echo_increment: int = 3,
+        free_decrement: int = 1,
+        certainty_max: int = 15,
+    ) -> None:
+        if not cell_m > 0.0:
+            raise ValueError(f"cell_m: must be > 0, got {cell_m}")
+        if cells < 1:
+            raise ValueError(f"cells: must be >= 1, got {cells}")
+        if not 1 <= certainty_max <= 255:
+            raise ValueError(f"certainty_max: must be in 1-255, got {certainty_max}")
+        self.cell_m = float(cell_m)
+        self.cells = int(cells)
+        self.echo_increment = int(echo_increment)
+        self.free_decrement = int(free_decrement)
+        self.certainty_max = int(certainty_max)
+        self.certainty = np.zeros((self.cells, self.cells), np.uint8)
+        self.ox: int | None = None
+        self.oy: int | None = None
+        self._trig = np.full((0, 3), np.nan)
+        self._ends = np.zeros((0, 2), np.int64)
+
+    def world_cell(self, x_m: float, y_m: float) -> tuple[int, int]:
+        """The world cell (I, J) holding the point (``x_m``, ``y_m``)."""
+        return math.floor(x_m / self.cell_m), math.floor(y_m / self.cell_m)
+
+    def recentre(self, x_m: float, y_m: float) -> None:
+        """Move the grid so the vehicle at (``x_m``, ``y_m``) sits in its centre cell, forgetting
+        the cells that fall out of it."""
+        i, j = self.world_cell(x_m, y_m)
+        ox, oy = i - self.cells // 2, j - self.cells // 2
+        if self.ox is not None and self.oy is not None and (ox, oy) != (self.ox, self.oy):
+            clear_moved(self.certainty, self.ox, self.oy, ox, oy)
+        self.ox, self.oy = ox, oy
+
+    def fuse(
+        self,
+        x_m: float,
+        y_m: float,
+        bearings_deg: object,
+        ranges_m: object,
+        max_range_m: float,
+    ) -> int:
+        """Fuse pings taken at (``x_m``, ``y_m``); returns how many echoes landed in the grid."""
+        self.recentre(x_m, y_m)
+        bearings = as_float32(bearings_deg)
+        ranges = as_float32(ranges_m)
+        if bearings.shape != ranges.shape:
+            raise ValueError(f"{ranges.shape[0]} ranges for {bearings.shape[0]} bearings")
+        assert self.ox is not None and self.oy is not None
+        if self._trig.shape[0] < bearings.shape[0]:
+            self._trig = np.full((bearings.shape[0], 3), np.nan)
+            self._ends = np.zeros((bearings.shape[0], 2), np.int64)
+        return int(
+            fuse_pings(
+                self.certainty,
+                int(self.ox),
+                int(self.oy),
+                float(x_m / self.cell_m - self.ox),
+                float(y_m / self.cell_m - self.oy),
+                self.cell_m,
+                bearings,
+                ranges,
+                float(max_range_m),
+                self.echo_increment,
+                self.free_decrement,
+                self.certainty_max,
+                self._trig,
+                self._ends,
+            )
+        )
+
+    def certainty_at(self, x_m: float, y_m: float) -> int:
+        """The certainty of the cell holding (``x_m``, ``y_m``); 0 outside the grid."""
+        if self.ox is None or self.oy is None:
+            return 0
+        i, j = self.world_cell(x_m, y_m)
+        if not (0 <= i - self.ox < self.cells and 0 <= j - self.oy < self.cells):
+            return 0
+        return int(self.certainty[i % self.cells, j % self.cells])
+
+    def region(self) -> np.ndarray:
+        """A copy of the grid in world order: ``region()[u, v]`` is world cell (ox + u, oy + v)."""
+        if self.ox is None or self.oy is None:
+            return self.certainty.copy()
+        return np.roll(self.certainty, (-self.ox % self.cells, -self.oy % self.cells), axis=(0, 1))
+
+    def window_origin(
+        self, x_m: float, y_m: float, window_cells: int
+    ) -> tuple[int, int, float, float]:
+        """The ``window_cells`` window centred on the vehicle at (``x_m``, ``y_m``): the world
+        cell (I0, J0) of its lower-left corner and the vehicle in window cell units (px, py).
+
+        The storage holds world cell (I0, J0) at ``certainty[I0 % cells, J0 % cells]``, which is
+        how :func:`avoider_b2.vfh.gather_active` reads it.
+        """
+        half = window_cells // 2
+        fx, fy = x_m / self.cell_m, y_m / self.cell_m
+        i, j = math.floor(fx), math.floor(fy)
+        return i - half, j - half, fx - i + half, fy - j + half
+
+    def window(self, x_m: float, y_m: float, window_cells: int) -> tuple[np.ndarray, float, float]:
+        """A copy of the active window around (``x_m``, ``y_m``) as a plain array
+        (``[u, v]`` = u cells east, v north of its lower-left cell) with the vehicle's (px, py)
+        in window cell units; cells outside the grid read 0."""
+        i0, j0, px, py = self.window_origin(x_m, y_m, window_cells)
+        out = np.zeros((window_cells, window_cells), np.uint8)
+        if self.ox is None or self.oy is None:
+            return out, px, py
+        row0, col0 = i0 - self.ox, j0 - self.oy
+        region = self.region()
+        u0, v0 = max(0, -row0), max(0, -col0)
+        u1 = min(window_cells, self.cells - row0)
+        v1 = min(window_cells, self.cells - col0)
+        if u1 > u0 and v1 > v0:
+            out[u0:u1, v0:v1] = region[row0 + u0 : row0 + u1, col0 + v0 : col0 + v1]
+        return out, px, py
+
+    def occupied(self) -> list[tuple[float, float, int]]:
+        """Every non-zero cell as (x_m, y_m of its centre, certainty), for plots and tests."""
+        if self.ox is None or self.oy is None:
+            return []
+        us, vs = np.nonzero(self.region())
+        region = self.region()
+        return [
+            (
+                (self.ox + u + 0.5) * self.cell_m,
+                (self.oy + v + 0.5) * self.cell_m,
+                int(region[u, v]),
+            )
+            for u, v in zip(us.tolist(), vs.tolist(), strict=True)
+        ]
