@@ -1,0 +1,207 @@
+"""One B1's avoider session, without sockets: its grid, its VFH+ memory and the decisions.
+
+:class:`Avoider` is what the service keeps per client and what benchmarks time: it takes decoded
+protocol messages (``fuse(Ranges)``, ``decide(Decide) -> Heading``) and owns nothing but arrays,
+so the whole service path minus the network is ``decode -> fuse/decide -> encode``.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+import time
+
+import numpy as np
+
+from avoider_b2.config import B2Config
+from avoider_b2.grid import CertaintyGrid
+from avoider_b2.params import VfhParams
+from avoider_b2.vfh.kernels import RAD2DEG, decide_kernel
+from avoider_b2.vfh.pipeline import Workspace
+from protocol.messages import Decide, Heading, Hello, Ranges
+
+
+class Refused(ValueError):
+    """A HELLO this B2 will not work with; the message says why (ERROR code "refused")."""
+
+
+def target_bearing_deg(x_m: float, y_m: float, target_x_m: float, target_y_m: float) -> float:
+    """Bearing from the pose to the target: atan2(dx, dy), degrees clockwise from north in
+    [0, 360). NaN when the two points coincide (there is no direction to go)."""
+    dx, dy = target_x_m - x_m, target_y_m - y_m
+    if dx == 0.0 and dy == 0.0:
+        return math.nan
+    bearing = math.atan2(dx, dy) * RAD2DEG % 360.0
+    return 0.0 if bearing >= 360.0 else bearing
+
+
+def turning_radius_m(speed_mps: float, max_yaw_rate_dps: float) -> float:
+    """The tightest turn at ``speed_mps``: r = v / omega_max (omega in rad/s); 0 when hovering,
+    which is what lets stage 3 mask nothing while the AUH turns on the spot."""
+    if speed_mps <= 0.0:
+        return 0.0
+    return speed_mps / math.radians(max_yaw_rate_dps)
+
+
+class Avoider:
+    """The certainty grid and VFH+ state of one B1 (one HELLO).
+
+    ``fuse`` feeds a RANGES into the grid; ``decide`` runs stages 1-4 on the active window
+    centred on the DECIDE pose and returns the HEADING. The hysteresis memory (last H^B) and the
+    previous direction carry from one decision to the next; a new session starts all free with
+    no previous direction.
+    """
+
+    def __init__(
+        self, params: VfhParams, *, max_yaw_rate_dps: float, sonar_max_range_m: float
+    ) -> None:
+        if params.profile != "paper":
+            raise ValueError("Avoider runs the paper profile; use avoider_b2.steer for MATLAB's")
+        if not (math.isfinite(max_yaw_rate_dps) and max_yaw_rate_dps > 0.0):
+            raise ValueError(f"max_yaw_rate_dps: must be > 0, got {max_yaw_rate_dps}")
+        self.params = params
+        self.max_yaw_rate_dps = float(max_yaw_rate_dps)
+        self.sonar_max_range_m = float(sonar_max_range_m)
+        self.grid = CertaintyGrid(
+            cell_m=params.cell_m,
+            cells=params.grid_cells,
+            echo_increment=params.echo_increment,
+            free_decrement=params.free_decrement,
+            certainty_max=params.certainty_max,
+        )
+        self.work = Workspace(params.window_cells, params.sectors)
+        self.previous_deg = math.nan
+        self.decisions = 0
+        self.last_target_deg = math.nan
+        # decide_kernel's constant arguments, in its order, as the exact types it was
+        # compiled for (a Python int where it takes a float would compile a second version).
+        self._static = (
+            float(params.window_radius_cells),
+            float(params.magnitude_a),
+            float(params.magnitude_b),
+            float(params.r_rs_m / params.cell_m),
+            float(params.tau_low),
+            float(params.tau_high),
+        )
+        self._masking = (
+            float(params.mask_certainty),
+            int(params.s_max),
+            float(params.mu1),
+            float(params.mu2),
+            float(params.mu3),
+        )
+
+    @classmethod
+    def from_hello(cls, hello: Hello, config: B2Config | None = None) -> Avoider:
+        """A fresh session for ``hello`` with ``config``'s grid and VFH+ tables.
+
+        Raises :class:`Refused` for a HELLO no VFH+ can serve (sectors that do not divide 360).
+        """
+        config = config if config is not None else B2Config()
+        if 360 % hello.sectors:
+            raise Refused(
+                f"HELLO.sectors: {hello.sectors} does not divide 360 "
+                "(VFH+ needs whole sectors of 360/n degrees)"
+            )
+        params = VfhParams.paper(
+            config.grid,
+            config.vfh,
+            sectors=hello.sectors,
+            robot_radius_m=hello.vehicle_radius_m,
+            safety_distance_m=hello.safety_distance_m,
+        )
+        return cls(
+            params,
+            max_yaw_rate_dps=hello.max_yaw_rate_dps,
+            sonar_max_range_m=hello.sonar_max_range_m,
+        )
+
+    def welcome_params(self) -> dict[str, float]:
+        """The VFH+ parameters this session uses (WELCOME's ``params``)."""
+        out = self.params.as_dict()
+        del out["turning_radius_m"]
+        out["max_yaw_rate_dps"] = self.max_yaw_rate_dps
+        out["sonar_max_range_m"] = self.sonar_max_range_m
+        return out
+
+    def fuse(self, ranges: Ranges) -> int:
+        """Fuse one RANGES into the grid; returns how many echoes landed in it."""
+        return self.grid.fuse(
+            ranges.x_m, ranges.y_m, ranges.bearings_deg, ranges.ranges_m, ranges.max_range_m
+        )
+
+    def decide(self, decide: Decide, *, seq: int = 0, stamp_ns: int = 0) -> Heading:
+        """Stages 1-4 at the DECIDE pose: the HEADING answering ``decide.seq``.
+
+        Mode ``free`` when the chosen direction is the target bearing itself, ``avoiding`` when
+        VFH+ picked another candidate, ``blocked`` (no heading) when there is none.
+        ``compute_us`` is the time of the compiled stages 1-4.
+        """
+        p = self.params
+        heading = float(decide.heading_deg)
+        target = target_bearing_deg(decide.x_m, decide.y_m, decide.target_x_m, decide.target_y_m)
+        if math.isnan(target):
+            target = heading
+        turn_cells = turning_radius_m(decide.speed_mps, self.max_yaw_rate_dps) / p.cell_m
+        self.grid.recentre(decide.x_m, decide.y_m)
+        i0, j0, px, py = self.grid.window_origin(decide.x_m, decide.y_m, p.window_cells)
+        w = self.work
+        start_ns = time.perf_counter_ns()
+        best, count, active, right, left = decide_kernel(
+            self.grid.certainty,
+            i0,
+            j0,
+            p.window_cells,
+            px,
+            py,
+            *self._static,
+            heading,
+            target,
+            self.previous_deg,
+            turn_cells,
+            turn_cells,
+            *self._masking,
+            w.dx,
+            w.dy,
+            w.certainty,
+            w.scratch,
+            w.primary,
+            w.binary,
+            w.binary,
+            w.masked,
+            w.candidates,
+            w.is_target,
+        )
+        compute_us = (time.perf_counter_ns() - start_ns) / 1000.0
+        w.active, w.candidate_count, w.right_deg, w.left_deg = active, count, right, left
+        chosen = math.nan if best < 0 else float(w.candidates[best])
+        self.decisions += 1
+        self.last_target_deg = target
+        if math.isnan(chosen):
+            self.previous_deg = math.nan
+            heading_deg, mode = None, "blocked"
+        else:
+            self.previous_deg = chosen
+            heading_deg = chosen
+            mode = "free" if abs((chosen - target + 180.0) % 360.0 - 180.0) <= 1e-9 else "avoiding"
+        primary = binary = masked = None
+        if decide.histograms:
+            primary = array.array("f")
+            primary.frombytes(self.work.primary.astype(np.float32).tobytes())
+            binary = self.work.binary.tobytes()
+            masked = self.work.masked.tobytes()
+        return Heading(
+            seq=seq,
+            stamp_ns=stamp_ns,
+            answers=decide.seq,
+            heading_deg=heading_deg,
+            mode=mode,
+            compute_us=compute_us,
+            primary=primary,
+            binary=binary,
+            masked=masked,
+        )
+
+    def candidates_deg(self) -> list[float]:
+        """The last decision's stage 4 candidates, in the order stage 4 listed them."""
+        return self.work.candidates[: self.work.candidate_count].tolist()
