@@ -1,10 +1,442 @@
-"""``auh-b2``: the B2 avoider service."""
+"""``auh-b2``: the B2 avoider service, a ROUTER loop that speaks protocol v1.
+
+``auh-b2 [--config b2.toml] [--bind tcp://HOST:PORT] [--log-level LEVEL]``
+
+* A config error (unknown key, value out of range) prints the message naming the key and exits 2
+  before anything is bound.
+* Start-up compiles (or loads from numba's cache, ``$NUMBA_CACHE_DIR`` when set) every kernel
+  and runs a warm-up decision, binds, then logs ``READY bind=<endpoint>`` (the real port when
+  the config says port 0) and sends ``READY=1`` to systemd.
+* Per client (keyed by ZeroMQ routing id): HELLO opens a fresh session (grid, hysteresis,
+  previous direction) answered by WELCOME with its VFH+ parameters, or ERROR "refused"; RANGES
+  fuses into that session's grid (no reply); DECIDE is answered with HEADING in the same loop
+  turn; HEARTBEAT with HEARTBEAT. RANGES or DECIDE without a session get ERROR "no_session".
+  A bad frame gets ERROR with the decoder's code and message; an unexpected fault while serving
+  one request gets ERROR "internal" and is logged. The loop serves on either way.
+* Sessions idle for ``session_idle_s`` expire, and at most ``max_sessions`` are kept (a new
+  HELLO evicts the longest idle), so memory stays flat whatever the clients do.
+* With ``$WATCHDOG_USEC`` set, the loop itself sends WATCHDOG=1 at half that interval (the poll
+  timeout makes an idle loop ping too), so a wedged loop stops pinging and systemd restarts it.
+* SIGTERM or SIGINT: close the socket, exit 0.
+
+Logs go to stderr, one line each, starting with ``auh-b2``.
+"""
 
 from __future__ import annotations
 
+import argparse
+import logging
+import math
+import os
+import signal
 import sys
+import time
+import traceback
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import FrameType
+from typing import TYPE_CHECKING
+
+import zmq
+
+from avoider_b2.config import LOG_LEVELS, B2Config, load_config, with_overrides
+from protocol import (
+    Decide,
+    Error,
+    Heartbeat,
+    Hello,
+    Message,
+    ProtocolError,
+    Ranges,
+    Welcome,
+    decode,
+    encode,
+)
+from protocol.sdnotify import Notifier
+from protocol.tomlconf import ConfigError
+from protocol.transport import bound_endpoint, router
+
+if TYPE_CHECKING:
+    from avoider_b2.session import Avoider
+
+LOG = logging.getLogger("auh-b2")
+POLL_MS = 100
+"""Longest a loop turn waits for a frame: bounds how late a stop signal or an expiry is seen."""
+EXPIRE_EVERY_S = 1.0
+DRAIN_MAX = 64
+"""Frames handled per wake-up before the loop looks at its timers again."""
+
+
+def _hex_id(routing_id: bytes) -> str:
+    return routing_id.hex()[:16] or "-"
+
+
+@dataclass
+class Session:
+    """One client's state: its avoider and when it was last heard from (monotonic seconds)."""
+
+    avoider: Avoider
+    client: str
+    last_seen_s: float
+
+
+class SessionTable:
+    """Sessions by routing id, least recently heard first; bounded in count and idle time."""
+
+    def __init__(self, max_sessions: int, idle_s: float) -> None:
+        self.max_sessions = max_sessions
+        self.idle_s = idle_s
+        self._sessions: OrderedDict[bytes, Session] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._sessions)
+
+    def get(self, routing_id: bytes, now_s: float) -> Session | None:
+        """The session of ``routing_id`` (marked as just heard from), or None."""
+        session = self._sessions.get(routing_id)
+        if session is not None:
+            session.last_seen_s = now_s
+            self._sessions.move_to_end(routing_id)
+        return session
+
+    def put(self, routing_id: bytes, session: Session) -> list[bytes]:
+        """Store ``session``; returns the ids evicted to stay within ``max_sessions``."""
+        self._sessions.pop(routing_id, None)
+        evicted = []
+        while len(self._sessions) >= self.max_sessions:
+            old, _ = self._sessions.popitem(last=False)
+            evicted.append(old)
+        self._sessions[routing_id] = session
+        return evicted
+
+    def expire(self, now_s: float) -> list[bytes]:
+        """Drop the sessions idle for longer than ``idle_s``; returns their ids."""
+        gone = []
+        while self._sessions:
+            routing_id, session = next(iter(self._sessions.items()))
+            if now_s - session.last_seen_s <= self.idle_s:
+                break
+            del self._sessions[routing_id]
+            gone.append(routing_id)
+        return gone
+
+
+class B2Service:
+    """The protocol handling of ``auh-b2`` without sockets or clocks: frames in, frames out.
+
+    :meth:`handle` takes one client message (the ROUTER's frames minus the routing id) and the
+    time, and returns the reply frame or None. It never raises for anything a client sends.
+    """
+
+    def __init__(self, config: B2Config) -> None:
+        # Imported here, not at module level, so that a config error is reported before numba
+        # is loaded.
+        from avoider_b2.session import Avoider, Refused
+
+        self._avoider = Avoider
+        self._refused = Refused
+        self.config = config
+        self.sessions = SessionTable(config.max_sessions, config.session_idle_s)
+        self._seq = 0
+
+    def _next_seq(self) -> int:
+        seq = self._seq
+        self._seq = (self._seq + 1) % (2**32)
+        return seq
+
+    def handle(
+        self, routing_id: bytes, frames: list[bytes], now_s: float, stamp_ns: int
+    ) -> bytes | None:
+        """Serve one message from ``routing_id``; returns the encoded reply, if any."""
+        if len(frames) != 1:
+            LOG.warning("client=%s bad_frame: %d frames", _hex_id(routing_id), len(frames))
+            text = f"frame: expected one frame per message, got {len(frames)}"
+            return encode(Error(self._next_seq(), stamp_ns, None, "bad_frame", text))
+        try:
+            message = decode(frames[0])
+        except ProtocolError as exc:
+            LOG.warning("client=%s %s: %s", _hex_id(routing_id), exc.code, exc.message)
+            text = exc.message[:1000]
+            return encode(Error(self._next_seq(), stamp_ns, exc.seq, exc.code, text))
+        try:
+            reply = self._serve(routing_id, message, now_s, stamp_ns)
+            return None if reply is None else encode(reply)
+        except Exception as exc:
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            LOG.error(
+                "client=%s internal error serving %s seq=%d: %s: %s (%s:%d in %s)",
+                _hex_id(routing_id),
+                type(message).__name__.upper(),
+                message.seq,
+                type(exc).__name__,
+                exc,
+                os.path.basename(where.filename),
+                where.lineno,
+                where.name,
+            )
+            text = f"{type(message).__name__.upper()}: {type(exc).__name__}: {exc}"[:1000]
+            return encode(Error(self._next_seq(), stamp_ns, message.seq, "internal", text))
+
+    def _serve(
+        self, routing_id: bytes, message: Message, now_s: float, stamp_ns: int
+    ) -> Message | None:
+        client = _hex_id(routing_id)
+        if isinstance(message, Hello):
+            try:
+                avoider = self._avoider.from_hello(message, self.config)
+            except self._refused as exc:
+                LOG.warning("client=%s HELLO refused: %s", client, exc)
+                return Error(self._next_seq(), stamp_ns, message.seq, "refused", str(exc))
+            evicted = self.sessions.put(routing_id, Session(avoider, message.client, now_s))
+            for old in evicted:
+                LOG.info(
+                    "client=%s session evicted (max_sessions=%d)",
+                    _hex_id(old),
+                    self.config.max_sessions,
+                )
+            params = avoider.welcome_params()
+            LOG.info(
+                "client=%s HELLO name=%r sectors=%d r_rs_m=%g sessions=%d",
+                client,
+                message.client,
+                message.sectors,
+                params["r_rs_m"],
+                len(self.sessions),
+            )
+            return Welcome(self._next_seq(), stamp_ns, message.seq, params)
+        if isinstance(message, Heartbeat):
+            self.sessions.get(routing_id, now_s)
+            return Heartbeat(self._next_seq(), stamp_ns)
+        if isinstance(message, (Ranges, Decide)):
+            session = self.sessions.get(routing_id, now_s)
+            kind = "RANGES" if isinstance(message, Ranges) else "DECIDE"
+            if session is None:
+                LOG.warning("client=%s %s seq=%d without a session", client, kind, message.seq)
+                return Error(
+                    self._next_seq(),
+                    stamp_ns,
+                    message.seq,
+                    "no_session",
+                    f"{kind}: no session for this client; send HELLO first",
+                )
+            if isinstance(message, Ranges):
+                session.avoider.fuse(message)
+                return None
+            heading = session.avoider.decide(message, seq=self._next_seq(), stamp_ns=stamp_ns)
+            if LOG.isEnabledFor(logging.DEBUG):
+                LOG.debug(
+                    "client=%s DECIDE seq=%d heading=%s mode=%s compute_us=%.1f",
+                    client,
+                    message.seq,
+                    "none" if heading.heading_deg is None else f"{heading.heading_deg:.1f}",
+                    heading.mode,
+                    heading.compute_us,
+                )
+            return heading
+        if isinstance(message, Error):
+            LOG.warning(
+                "client=%s sent ERROR %s answering %s: %s",
+                client,
+                message.code,
+                message.answers,
+                message.message,
+            )
+            return None
+        name = type(message).__name__.upper()
+        return Error(
+            self._next_seq(),
+            stamp_ns,
+            message.seq,
+            "unexpected",
+            f"{name}: B2 sends {name}, it does not take it",
+        )
+
+    def expire(self, now_s: float) -> None:
+        """Drop idle sessions (see :class:`SessionTable`)."""
+        for routing_id in self.sessions.expire(now_s):
+            LOG.info(
+                "client=%s session expired after %gs idle",
+                _hex_id(routing_id),
+                self.config.session_idle_s,
+            )
+
+
+def warm_up(config: B2Config) -> float:
+    """Compile (or load from the cache) every kernel the loop uses by serving one synthetic
+    client: HELLO, a full sweep near a wall, DECIDE at speed with histograms, then the same at
+    a second pose, hovering. Returns the seconds it took."""
+    from protocol import float32_array, no_echo_m
+
+    start = time.perf_counter()
+    quiet = LOG.level
+    LOG.setLevel(logging.WARNING)
+    service = B2Service(config)
+    wall_m = 6.0
+    bearings = [float(b) for b in range(360)]
+    ranges = []
+    for bearing in bearings:
+        ahead = math.cos(math.radians(bearing))
+        reach = wall_m / ahead if ahead > 1e-6 else math.inf
+        ranges.append(reach if reach <= 15.0 else no_echo_m(15.0))
+    frames = [
+        Hello(0, 0, "warm-up", 1.0, 5.0, 15.0, 360, 30.0),
+        Ranges(1, 0, 0.0, 0.0, 0.0, 15.0, float32_array(bearings), float32_array(ranges)),
+        Decide(2, 0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.8, True),
+        # A second pose makes the grid roll, which compiles that kernel too.
+        Ranges(3, 0, 3.0, 4.0, 0.0, 15.0, float32_array(bearings), float32_array(ranges)),
+        Decide(4, 0, 3.0, 4.0, 0.0, 0.0, 50.0, 0.0, False),
+    ]
+    for message in frames:
+        reply = service.handle(b"warm-up", [encode(message)], 0.0, 0)
+        if reply is not None:
+            answer = decode(reply)
+            if isinstance(answer, Error):
+                raise RuntimeError(f"warm-up failed: {answer}")
+    LOG.setLevel(quiet)
+    return time.perf_counter() - start
+
+
+def _configure_logging(level: str) -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("auh-b2 %(levelname)s %(message)s"))
+    LOG.handlers[:] = [handler]
+    LOG.setLevel(level.upper())
+    LOG.propagate = False
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="auh-b2",
+        description="B2 avoider: certainty grid and VFH+ behind a ZeroMQ ROUTER (protocol v1).",
+    )
+    parser.add_argument("--config", metavar="FILE", help="TOML config (default: built-in defaults)")
+    parser.add_argument(
+        "--bind", metavar="ENDPOINT", help="tcp://HOST:PORT to bind, overriding the config's bind"
+    )
+    parser.add_argument("--log-level", choices=LOG_LEVELS, help="stderr log level (default: info)")
+    return parser
+
+
+class _Stop:
+    """Set by SIGTERM/SIGINT; the loop checks it every turn."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.signal_name = ""
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        self.requested = True
+        self.signal_name = signal.Signals(signum).name
+
+
+def serve(
+    config: B2Config,
+    stop: _Stop,
+    clock: Callable[[], float] = time.monotonic,
+) -> int:
+    """Bind, announce READY and serve until ``stop`` is requested; returns the exit status."""
+    notifier = Notifier()
+    context = zmq.Context()
+    try:
+        try:
+            sock = router(context, config.bind)
+        except zmq.ZMQError as exc:
+            LOG.error("cannot bind %s: %s", config.bind, exc)
+            return 1
+        try:
+            service = B2Service(config)
+            endpoint = bound_endpoint(sock)
+            LOG.info("READY bind=%s", endpoint)
+            notifier.ready(f"serving on {endpoint}")
+            _loop(sock, service, notifier, stop, clock)
+        finally:
+            sock.close(0)
+        LOG.info("stopped on %s", stop.signal_name or "request")
+        notifier.stopping()
+        return 0
+    finally:
+        context.term()
+        notifier.close()
+
+
+def _loop(
+    sock: zmq.Socket,
+    service: B2Service,
+    notifier: Notifier,
+    stop: _Stop,
+    clock: Callable[[], float],
+) -> None:
+    poller = zmq.Poller()
+    poller.register(sock, zmq.POLLIN)
+    ping_every_s = notifier.watchdog_s / 2.0 if notifier.watchdog_s else None
+    timeout_ms = POLL_MS if ping_every_s is None else min(POLL_MS, max(1, int(ping_every_s * 1000)))
+    next_ping_s = clock()
+    next_expiry_s = clock() + EXPIRE_EVERY_S
+    while not stop.requested:
+        now_s = clock()
+        if ping_every_s is not None and now_s >= next_ping_s:
+            notifier.watchdog()
+            next_ping_s = now_s + ping_every_s
+        if now_s >= next_expiry_s:
+            service.expire(now_s)
+            next_expiry_s = now_s + EXPIRE_EVERY_S
+        if not poller.poll(timeout_ms):
+            continue
+        for _ in range(DRAIN_MAX):
+            try:
+                frames = sock.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                break
+            routing_id, body = frames[0], frames[1:]
+            reply = service.handle(routing_id, body, clock(), time.monotonic_ns())
+            if reply is not None:
+                try:
+                    sock.send_multipart([routing_id, reply], zmq.NOBLOCK)
+                except zmq.Again:
+                    LOG.warning("client=%s reply dropped: send queue full", _hex_id(routing_id))
+            if stop.requested:
+                break
 
 
 def main(argv: list[str] | None = None) -> int:
-    print("auh-b2: the B2 avoider service is not built yet", file=sys.stderr)
-    return 2
+    """Entry point of ``auh-b2`` and ``python -m avoider_b2``."""
+    args = _parser().parse_args(argv)
+    try:
+        config = with_overrides(load_config(args.config), args)
+    except ConfigError as exc:
+        print(f"auh-b2 ERROR config: {exc}", file=sys.stderr)
+        return 2
+    _configure_logging(config.log_level)
+    # Until the loop runs there is nothing to close: a stop signal during a (cold, possibly
+    # long) compilation ends the process at once.
+    signal.signal(signal.SIGTERM, _exit_now)
+    signal.signal(signal.SIGINT, _exit_now)
+    import numba
+
+    cache_dir = os.environ.get("NUMBA_CACHE_DIR") or "next to the package sources"
+    LOG.info("starting: numba %s, kernel cache %s", numba.__version__, cache_dir)
+    try:
+        seconds = warm_up(config)
+    except Exception as exc:
+        LOG.error("warm-up failed: %s: %s", type(exc).__name__, exc)
+        return 1
+    LOG.info("warm-up done in %.2fs", seconds)
+    stop = _Stop()
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    status = serve(config, stop)
+    if stop.requested:
+        # The socket and context are closed; what is left is the interpreter tearing down
+        # numba and LLVM, which takes a few tenths of a second here and longer on a Jetson at
+        # low clocks. Nothing in it matters any more, so end now and keep SIGTERM -> exit fast.
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status
+
+
+def _exit_now(signum: int, frame: FrameType | None) -> None:
+    LOG.info("stopped on %s during start-up", signal.Signals(signum).name)
+    raise SystemExit(0)
