@@ -7,6 +7,8 @@ the peer (it is counted and logged).
 from __future__ import annotations
 
 import logging
+import os
+import secrets
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -82,7 +84,10 @@ class B2Link:
         self.hello_params = hello
         self._own_context = context is None
         self._context = context or zmq.Context()
-        self._sock = dealer(self._context, endpoint, options)
+        # A routing id of our own (not libzmq's per-connection one) keeps our B2 session when
+        # the TCP connection drops and comes back, e.g. after ZMTP heartbeats timed out.
+        identity = f"{hello.client}-{os.getpid()}-{secrets.token_hex(4)}".encode()
+        self._sock = dealer(self._context, endpoint, options, identity=identity)
         self._clock_ns = clock_ns
         # 0: drop what the full queue cannot take (real time: stale pings are worth nothing).
         # > 0: wait that long for room (lockstep SIL: every ping must reach B2, in order, or

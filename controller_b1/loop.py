@@ -354,7 +354,7 @@ class ControlLoop:
             reply.answers, t_s, pose, target, reply.heading_deg, reply.mode, rtt_us
         )
         if reply.primary is not None:
-            self._record_histograms(reply, pose, target)
+            self._record_histograms(reply, t_s, pose, target)
         log.debug(
             "decision seq=%d answer=%s mode=%s rtt_us=%.0f",
             reply.answers,
@@ -367,13 +367,18 @@ class ControlLoop:
         self.pilot.on_answer(reply.heading_deg, reply.mode, state)
 
     def _record_histograms(
-        self, reply: Heading, pose: tuple[float, float, float], target: tuple[float, float]
+        self,
+        reply: Heading,
+        t_s: float,
+        pose: tuple[float, float, float],
+        target: tuple[float, float],
     ) -> None:
         params = dict(self.link.welcome.params) if self.link.welcome else {}
         self.telemetry.histograms(
             {
                 "decision": self.stats.decisions,
                 "episode": self.pilot.episode,
+                "t_s": t_s,
                 "seq": reply.answers,
                 "x_m": pose[0],
                 "y_m": pose[1],

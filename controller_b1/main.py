@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
             telemetry,
             Notifier(),
             scenario_name=config.scenario if config.backend == "sim" else "",
-            seed=seed,
+            seed=getattr(backend, "seed", seed),
             progress_path=progress_path,
             fresh=args.fresh,
         )
