@@ -33,6 +33,14 @@ from dataclasses import dataclass
 
 import zmq
 
+from protocol.security import (
+    ClientCurve,
+    ServerCurve,
+    apply_client,
+    apply_server,
+    plaintext_problem,
+)
+
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
 
 
@@ -64,14 +72,23 @@ def _apply(sock: zmq.Socket, options: LinkOptions) -> None:
 
 
 def router(
-    context: zmq.Context, endpoint: str = DEFAULT_ENDPOINT, options: LinkOptions = LinkOptions()
+    context: zmq.Context,
+    endpoint: str = DEFAULT_ENDPOINT,
+    options: LinkOptions = LinkOptions(),
+    curve: ServerCurve | None = None,
 ) -> zmq.Socket:
     """B2's end: a ROUTER bound to ``endpoint`` (``tcp://HOST:PORT``; port 0 picks a free one,
-    read it back with :func:`bound_endpoint`)."""
+    read it back with :func:`bound_endpoint`). ``curve`` makes it a CURVE server (start the ZAP
+    handler first); without it the link is plaintext, which only a loopback endpoint may be
+    (ValueError otherwise, before anything binds)."""
+    if curve is None and plaintext_problem(endpoint, "bind"):
+        raise ValueError(plaintext_problem(endpoint, "bind"))
     sock = context.socket(zmq.ROUTER)
     try:
         _apply(sock, options)
         sock.setsockopt(zmq.ROUTER_HANDOVER, 1)
+        if curve is not None:
+            apply_server(sock, curve)
         sock.bind(_bindable(endpoint))
     except BaseException:
         sock.close(0)
@@ -84,12 +101,18 @@ def dealer(
     endpoint: str = DEFAULT_ENDPOINT,
     options: LinkOptions = LinkOptions(),
     identity: bytes | None = None,
+    curve: ClientCurve | None = None,
 ) -> zmq.Socket:
     """B1's end: a DEALER connected to B2's ``endpoint``. Connecting never blocks; frames queue
-    (up to SNDHWM) until B2 is there."""
+    (up to SNDHWM) until B2 is there. ``curve`` makes it a CURVE client pinned to B2's key;
+    without it the link is plaintext, which only a loopback endpoint may be (ValueError)."""
+    if curve is None and plaintext_problem(endpoint, "connect"):
+        raise ValueError(plaintext_problem(endpoint, "connect"))
     sock = context.socket(zmq.DEALER)
     try:
         _apply(sock, options)
+        if curve is not None:
+            apply_client(sock, curve)
         if identity is not None:
             sock.setsockopt(zmq.ROUTING_ID, identity)
         sock.connect(endpoint)
