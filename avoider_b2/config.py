@@ -10,6 +10,11 @@ Example ``b2.toml`` (every key optional; the values shown are the defaults)::
     max_sessions = 64
     session_idle_s = 300.0
 
+    [security]
+    mode = "curve"                                 # or "plaintext", loopback bind only
+    secret_key = "/etc/auh/keys/b2.key_secret"
+    authorized_dir = "/etc/auh/keys/authorized"    # allowed B1 public keys, *.key
+
     [grid]
     cell_m = 0.5
     cells = 128
@@ -53,6 +58,7 @@ import argparse
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from protocol.security import MODES, plaintext_problem
 from protocol.tomlconf import ConfigError, build, field, read_toml
 from protocol.transport import DEFAULT_ENDPOINT
 
@@ -172,6 +178,28 @@ class VfhConfig:
 
 
 @dataclass(frozen=True)
+class B2SecurityConfig:
+    """The link's security (see protocol.security and the deploy notes on keys)."""
+
+    mode: str = field(
+        "curve",
+        choices=MODES,
+        doc='"curve": CURVE encryption, and only the allowed B1 keys get a reply (the default, '
+        'so that forgetting this table never opens the link). "plaintext": no encryption, no '
+        "authentication; allowed only with a loopback bind (software-in-the-loop on one host).",
+    )
+    secret_key: str = field(
+        "/etc/auh/keys/b2.key_secret",
+        doc="B2's own certificate with its secret key (auh-deploy keys), mode 0600. Under "
+        "systemd the unit passes it with LoadCredential= under the same file name.",
+    )
+    authorized_dir: str = field(
+        "/etc/auh/keys/authorized",
+        doc="Directory of the allowed B1 public keys (*.key); every other client is refused.",
+    )
+
+
+@dataclass(frozen=True)
 class B2Config:
     """Everything ``auh-b2`` reads from its config file; missing keys take these defaults."""
 
@@ -197,11 +225,14 @@ class B2Config:
     )
     grid: GridConfig = field(GridConfig())
     vfh: VfhConfig = field(VfhConfig())
+    security: B2SecurityConfig = field(B2SecurityConfig())
 
     def __post_init__(self) -> None:
         problem = endpoint_problem(self.bind)
         if problem:
             raise ValueError(f"bind: {problem}")
+        if self.security.mode == "plaintext" and plaintext_problem(self.bind, "bind"):
+            raise ValueError(f"security.mode: {plaintext_problem(self.bind, 'bind')}")
 
 
 def endpoint_problem(endpoint: str) -> str:
@@ -229,10 +260,17 @@ def load_config(path: str | Path | None) -> B2Config:
 
 
 def with_overrides(config: B2Config, args: argparse.Namespace) -> B2Config:
-    """``config`` with the command line's ``--bind`` and ``--log-level`` applied."""
+    """``config`` with the command line's ``--bind``, ``--log-level`` and ``--plaintext``
+    applied (ConfigError when the result is not allowed, e.g. plaintext off loopback)."""
     bind = args.bind if args.bind is not None else config.bind
     problem = endpoint_problem(bind)
     if problem:
         raise ConfigError(f"--bind: {problem}")
     level = args.log_level if args.log_level is not None else config.log_level
-    return replace(config, bind=bind, log_level=level)
+    security = config.security
+    if getattr(args, "plaintext", False):
+        security = replace(security, mode="plaintext")
+    try:
+        return replace(config, bind=bind, log_level=level, security=security)
+    except ValueError as exc:
+        raise ConfigError(f"command line: {exc}") from None

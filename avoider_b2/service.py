@@ -1,9 +1,13 @@
 """``auh-b2``: the B2 avoider service, a ROUTER loop that speaks protocol v1.
 
-``auh-b2 [--config b2.toml] [--bind tcp://HOST:PORT] [--log-level LEVEL]``
+``auh-b2 [--config b2.toml] [--bind tcp://HOST:PORT] [--log-level LEVEL] [--plaintext]``
 
-* A config error (unknown key, value out of range) prints the message naming the key and exits 2
-  before anything is bound.
+* A config error (unknown key, value out of range, plaintext on a non-loopback bind) or a key
+  file that cannot be used (missing, secret key readable by others) prints the message naming
+  the key or file and exits 2 before anything is bound.
+* The link is CURVE by default (:mod:`protocol.security`): B2's ZAP handler lets through only
+  the B1 public keys in ``security.authorized_dir`` and logs each refused key; a refused client
+  gets no reply. ``--plaintext`` (or ``security.mode = "plaintext"``) is for loopback only.
 * Start-up compiles (or loads from numba's cache, ``$NUMBA_CACHE_DIR`` when set) every kernel
   and runs a warm-up decision, binds, then logs ``READY bind=<endpoint>`` (the real port when
   the config says port 0) and sends ``READY=1`` to systemd.
@@ -54,6 +58,7 @@ from protocol import (
     encode,
 )
 from protocol.sdnotify import Notifier
+from protocol.security import KeyFileError, ServerCurve, ZapAuthenticator, server_curve
 from protocol.tomlconf import ConfigError
 from protocol.transport import bound_endpoint, router
 
@@ -315,6 +320,11 @@ def _parser() -> argparse.ArgumentParser:
         "--bind", metavar="ENDPOINT", help="tcp://HOST:PORT to bind, overriding the config's bind"
     )
     parser.add_argument("--log-level", choices=LOG_LEVELS, help="stderr log level (default: info)")
+    parser.add_argument(
+        "--plaintext",
+        action="store_true",
+        help="no CURVE: plaintext link, allowed only on a loopback bind (software-in-the-loop)",
+    )
     return parser
 
 
@@ -334,20 +344,33 @@ def serve(
     config: B2Config,
     stop: _Stop,
     clock: Callable[[], float] = time.monotonic,
+    curve: ServerCurve | None = None,
 ) -> int:
-    """Bind, announce READY and serve until ``stop`` is requested; returns the exit status."""
+    """Bind, announce READY and serve until ``stop`` is requested; returns the exit status.
+
+    With ``curve`` the ZAP handler starts before the ROUTER binds, so no client ever reaches the
+    service unauthenticated; without it the link is plaintext (loopback only)."""
     notifier = Notifier()
     context = zmq.Context()
+    authenticator = None
     try:
+        if curve is not None:
+            authenticator = ZapAuthenticator(context, curve.allowed, LOG)
+            authenticator.start()
         try:
-            sock = router(context, config.bind)
-        except zmq.ZMQError as exc:
+            sock = router(context, config.bind, curve=curve)
+        except (zmq.ZMQError, ValueError) as exc:
             LOG.error("cannot bind %s: %s", config.bind, exc)
             return 1
         try:
             service = B2Service(config)
             endpoint = bound_endpoint(sock)
-            LOG.info("READY bind=%s", endpoint)
+            if curve is None:
+                security = "plaintext"
+            else:
+                names = ",".join(sorted(curve.allowed.values()))
+                security = f"curve key={curve.public_key.decode()} allowed={names}"
+            LOG.info("READY bind=%s security=%s", endpoint, security)
             notifier.ready(f"serving on {endpoint}")
             _loop(sock, service, notifier, stop, clock)
         finally:
@@ -356,6 +379,8 @@ def serve(
         notifier.stopping()
         return 0
     finally:
+        if authenticator is not None:
+            authenticator.stop()
         context.term()
         notifier.close()
 
@@ -407,6 +432,13 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"auh-b2 ERROR config: {exc}", file=sys.stderr)
         return 2
+    curve = None
+    if config.security.mode == "curve":
+        try:
+            curve = server_curve(config.security.secret_key, config.security.authorized_dir)
+        except KeyFileError as exc:
+            print(f"auh-b2 ERROR keys: {exc}", file=sys.stderr)
+            return 2
     _configure_logging(config.log_level)
     # Until the loop runs there is nothing to close: a stop signal during a (cold, possibly
     # long) compilation ends the process at once.
@@ -425,7 +457,7 @@ def main(argv: list[str] | None = None) -> int:
     stop = _Stop()
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
-    status = serve(config, stop)
+    status = serve(config, stop, curve=curve)
     if stop.requested:
         # The socket and context are closed; what is left is the interpreter tearing down
         # numba and LLVM, which takes a few tenths of a second here and longer on a Jetson at

@@ -14,6 +14,7 @@ from controller_b1.failsafe import FailsafeConfig
 from controller_b1.mission import MissionConfig
 from controller_b1.pilot import MotionConfig
 from controller_b1.sweep import SweepConfig
+from protocol.security import MODES, plaintext_problem
 from protocol.tomlconf import ConfigError, build, field, read_toml
 from protocol.transport import DEFAULT_ENDPOINT
 
@@ -28,6 +29,23 @@ class VehicleConfig:
     vehicle when avoidance starts, and gaps narrower than 2 (1 + 2) = 6 m are refused."""
     sectors: int = field(360, min=4, max=3600)
     """VFH+ sectors: alpha = 1 deg, matching the 1 deg angle step of Table 1."""
+
+
+@dataclass(frozen=True)
+class SecurityConfig:
+    mode: str = field("curve", choices=MODES)
+    """"curve" (the default, so that a config without this table never opens the link): the
+    link is encrypted, B1 proves itself with its key pair and talks only to the holder of B2's
+    secret key. "plaintext": no encryption or authentication; loopback `connect` only (SIL)."""
+    secret_key: str = "/etc/auh/keys/b1.key_secret"
+    """B1's own certificate with its secret key (auh-deploy keys), mode 0600. Under systemd the
+    unit passes it with LoadCredential= under the same file name."""
+    server_key: str = "/etc/auh/keys/b2.key"
+    """B2's public key, pinned: a server without the matching secret key gets no handshake."""
+    handshake_hellos: int = field(5, min=1, max=1000)
+    """Unanswered HELLOs (one per failsafe.hello_period_s) after which B1 logs that the CURVE
+    handshake is not completing. 5 s at the default period: a reachable B2 answers within one
+    period once it is READY."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +76,7 @@ class B1Config:
     sweep: SweepConfig = field(SweepConfig())
     mission: MissionConfig = field(MissionConfig())
     failsafe: FailsafeConfig = field(FailsafeConfig())
+    security: SecurityConfig = field(SecurityConfig())
 
     def __post_init__(self) -> None:
         if self.sweep.danger_range_m >= self.sweep.detection_range_m:
@@ -67,6 +86,8 @@ class B1Config:
             )
         if not self.connect.startswith(("tcp://", "ipc://", "inproc://")):
             raise ValueError(f"connect: expected tcp://HOST:PORT, got {self.connect!r}")
+        if self.security.mode == "plaintext" and plaintext_problem(self.connect, "connect"):
+            raise ValueError(f"security.mode: {plaintext_problem(self.connect, 'connect')}")
 
 
 def load_config(path: str | Path | None) -> B1Config:
@@ -76,4 +97,4 @@ def load_config(path: str | Path | None) -> B1Config:
     return build(B1Config, read_toml(path), str(path))
 
 
-__all__ = ["B1Config", "ConfigError", "VehicleConfig", "load_config"]
+__all__ = ["B1Config", "ConfigError", "SecurityConfig", "VehicleConfig", "load_config"]

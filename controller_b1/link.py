@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import zmq
+import zmq.utils.monitor
 
 from protocol import (
     SEQ_MODULO,
@@ -29,6 +30,7 @@ from protocol import (
     float32_array,
     float32_value,
 )
+from protocol.security import ClientCurve
 from protocol.transport import LinkOptions, dealer
 
 log = logging.getLogger("auh-b1")
@@ -56,6 +58,33 @@ class LinkCounters:
     extra: dict[str, int] = field(default_factory=dict)
 
 
+@dataclass
+class HandshakeCounters:
+    """What the DEALER's socket monitor saw: TCP connections to B2, and CURVE handshakes that
+    completed or failed on them (a wrong pinned server key shows as connections whose handshake
+    never completes)."""
+
+    connected: int = 0
+    succeeded: int = 0
+    failed: int = 0
+    disconnected: int = 0
+
+
+_MONITORED = (
+    zmq.EVENT_CONNECTED
+    | zmq.EVENT_DISCONNECTED
+    | zmq.EVENT_HANDSHAKE_SUCCEEDED
+    | zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL
+    | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL
+    | zmq.EVENT_HANDSHAKE_FAILED_AUTH
+)
+_FAILED = (
+    zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL
+    | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL
+    | zmq.EVENT_HANDSHAKE_FAILED_AUTH
+)
+
+
 _ROUNDS_UP_FROM = 359.9999
 """Below this a float64 bearing stays below 360 as float32 (float32 steps are 3e-5 there)."""
 
@@ -79,15 +108,21 @@ class B2Link:
         options: LinkOptions = LinkOptions(),
         clock_ns: Callable[[], int] = time.monotonic_ns,
         send_timeout_s: float = 0.0,
+        curve: ClientCurve | None = None,
     ) -> None:
         self.endpoint = endpoint
+        self.curve = curve
         self.hello_params = hello
         self._own_context = context is None
         self._context = context or zmq.Context()
         # A routing id of our own (not libzmq's per-connection one) keeps our B2 session when
         # the TCP connection drops and comes back, e.g. after ZMTP heartbeats timed out.
-        identity = f"{hello.client}-{os.getpid()}-{secrets.token_hex(4)}".encode()
-        self._sock = dealer(self._context, endpoint, options, identity=identity)
+        self._identity = f"{hello.client}-{os.getpid()}-{secrets.token_hex(4)}".encode()
+        self._options = options
+        self._monitor: zmq.Socket | None = None
+        self._open()
+        self.handshake = HandshakeCounters()
+        self.unanswered_hellos = 0
         self._clock_ns = clock_ns
         # 0: drop what the full queue cannot take (real time: stale pings are worth nothing).
         # > 0: wait that long for room (lockstep SIL: every ping must reach B2, in order, or
@@ -128,6 +163,7 @@ class B2Link:
         seq = self._next_seq()
         self.hello_seq = seq
         self.welcome = None
+        self.unanswered_hellos += 1
         self._send(
             Hello(
                 seq,
@@ -199,6 +235,7 @@ class B2Link:
         """Every valid message that arrives within ``timeout_s`` (0: only those already here).
         Returns as soon as at least one frame has been read."""
         out: list[Message] = []
+        self.poll_handshake()
         if not self._sock.poll(max(0, int(timeout_s * 1000))):
             return out
         while True:
@@ -215,9 +252,49 @@ class B2Link:
                 continue
             if isinstance(message, Welcome) and message.answers == self.hello_seq:
                 self.welcome = message
+                self.unanswered_hellos = 0
             out.append(message)
 
-    def close(self) -> None:
+    def poll_handshake(self) -> HandshakeCounters:
+        """Count the socket monitor's events so far (CURVE links only; never blocks)."""
+        while self._monitor is not None:
+            try:
+                frames = self._monitor.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                break
+            event = zmq.utils.monitor.parse_monitor_message(frames)["event"]
+            if event == zmq.EVENT_CONNECTED:
+                self.handshake.connected += 1
+            elif event == zmq.EVENT_HANDSHAKE_SUCCEEDED:
+                self.handshake.succeeded += 1
+            elif event & _FAILED:
+                self.handshake.failed += 1
+            elif event == zmq.EVENT_DISCONNECTED:
+                self.handshake.disconnected += 1
+        return self.handshake
+
+    def _open(self) -> None:
+        self._sock = dealer(
+            self._context, self.endpoint, self._options, identity=self._identity, curve=self.curve
+        )
+        if self.curve is not None:
+            self._monitor = self._sock.get_monitor_socket(_MONITORED)
+
+    def _close_socket(self) -> None:
+        if self._monitor is not None:
+            self._sock.disable_monitor()
+            self._monitor.close(0)
+            self._monitor = None
         self._sock.close(0)
+
+    def reopen(self) -> None:
+        """A fresh DEALER to the same endpoint (same routing id). libzmq never reconnects after
+        B2's ZAP handler refused our key, so only a new socket tries again, e.g. once B2 has
+        been given our new public key. Unsent frames are dropped."""
+        self._close_socket()
+        self._open()
+
+    def close(self) -> None:
+        self._close_socket()
         if self._own_context:
             self._context.term()

@@ -135,6 +135,8 @@ class ControlLoop:
         self._pending_meta = None
         self._last_decide_ns = 0
         self._last_hello_ns = 0
+        self._handshake_logged_ns = 0
+        self._handshake_failed_seen = 0
         self._last_heartbeat_ns = 0
         self._last_watchdog_ns = 0
         self._last_progress_s = -math.inf
@@ -233,9 +235,39 @@ class ControlLoop:
             if now_ns - self._waiting_logged_ns >= 10 * period_ns or not self._waiting_logged_ns:
                 log.warning("waiting for B2 at %s: holding", self.link.endpoint)
                 self._waiting_logged_ns = now_ns
+            self._check_handshake(now_ns, period_ns)
         if self.link.welcomed and now_ns - self._last_heartbeat_ns >= 1_000_000_000:
             self.link.heartbeat()
             self._last_heartbeat_ns = now_ns
+
+    def _check_handshake(self, now_ns: int, period_ns: int) -> None:
+        """After ``security.handshake_hellos`` unanswered HELLOs on a CURVE link, say why B1
+        keeps holding: TCP reaches B2 but the handshake fails (a wrong pinned server key, or B2
+        does not allow our key), or B2 is not reachable at all. B1 never falls back to anything
+        else; it holds and keeps trying, on a fresh socket after a failed handshake (libzmq
+        does not retry a connection whose key B2 refused)."""
+        link = self.link
+        if link.curve is None or link.unanswered_hellos < self.config.security.handshake_hellos:
+            return
+        if self._handshake_logged_ns and now_ns - self._handshake_logged_ns < 10 * period_ns:
+            return
+        self._handshake_logged_ns = now_ns
+        seen = link.poll_handshake()
+        log.error(
+            "CURVE handshake with B2 at %s not completing: %d HELLOs unanswered, %d connections, "
+            "%d handshakes failed, %d succeeded; check security.server_key (%s) is B2's public "
+            "key and that B2 allows our key %s; refusing to proceed: holding",
+            link.endpoint,
+            link.unanswered_hellos,
+            seen.connected,
+            seen.failed,
+            seen.succeeded,
+            self.config.security.server_key,
+            link.curve.public_key.decode(),
+        )
+        if seen.failed > self._handshake_failed_seen:
+            self._handshake_failed_seen = seen.failed
+            link.reopen()
 
     # --- one step ---------------------------------------------------------------------------------
 

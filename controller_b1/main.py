@@ -1,7 +1,10 @@
 """``auh-b1``: the B1 controller process.
 
     auh-b1 --config b1.toml --backend sim --scenario paper-case2 [--connect tcp://HOST:PORT]
-           [--telemetry DIR] [--seed N] [--realtime] [--log-level LEVEL]
+           [--telemetry DIR] [--seed N] [--realtime] [--plaintext] [--log-level LEVEL]
+
+The link is CURVE unless the config (``security.mode``) or ``--plaintext`` says plaintext, which
+only a loopback ``connect`` may use. Key files that cannot be used exit 2 before connecting.
 
 Command-line options override the config file. Exit status: 0 when the mission is done or the
 process was stopped (SIGTERM/SIGINT: it holds the vehicle, closes its sockets and exits), 2 for a
@@ -23,6 +26,7 @@ from controller_b1.link import B2Link, HelloParams
 from controller_b1.loop import ControlLoop
 from controller_b1.telemetry import Telemetry
 from protocol.sdnotify import Notifier
+from protocol.security import ClientCurve, KeyFileError, client_curve
 
 log = logging.getLogger("auh-b1")
 
@@ -50,6 +54,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="start the mission over, discarding any persisted progress",
     )
     parser.add_argument(
+        "--plaintext",
+        action="store_true",
+        help="no CURVE: plaintext link, allowed only to a loopback B2 (software-in-the-loop)",
+    )
+    parser.add_argument(
         "--log-level", default="info", choices=("debug", "info", "warning", "error")
     )
     return parser.parse_args(argv)
@@ -70,6 +79,8 @@ def apply_overrides(config: B1Config, args: argparse.Namespace) -> B1Config:
             changes[key] = value
     if args.realtime:
         changes["realtime"] = True
+    if getattr(args, "plaintext", False):
+        changes["security"] = dataclasses.replace(config.security, mode="plaintext")
     return dataclasses.replace(config, **changes) if changes else config
 
 
@@ -90,6 +101,13 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, ValueError) as exc:
         log.error("config: %s", exc)
         return 2
+    curve: ClientCurve | None = None
+    if config.security.mode == "curve":
+        try:
+            curve = client_curve(config.security.secret_key, config.security.server_key)
+        except KeyFileError as exc:
+            log.error("keys: %s", exc)
+            return 2
     seed = None if config.seed < 0 else config.seed
     options: dict[str, object] = {}
     if config.backend == "sim":
@@ -118,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         config.connect,
         hello,
         send_timeout_s=config.failsafe.decide_deadline_s if lockstep else 0.0,
+        curve=curve,
     )
     telemetry = Telemetry(config.telemetry_dir or None)
     progress_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None

@@ -8,7 +8,14 @@ from pathlib import Path
 
 import pytest
 
-from avoider_b2.config import B2Config, GridConfig, VfhConfig, load_config, with_overrides
+from avoider_b2.config import (
+    B2Config,
+    B2SecurityConfig,
+    GridConfig,
+    VfhConfig,
+    load_config,
+    with_overrides,
+)
 from protocol.tomlconf import ConfigError
 
 
@@ -27,9 +34,9 @@ def test_no_file_means_the_documented_defaults() -> None:
 def test_every_field_documents_its_default() -> None:
     """GIVEN the config dataclasses WHEN their fields are listed
     THEN each one but the nested tables carries a doc saying why its default is what it is."""
-    for cls in (B2Config, GridConfig, VfhConfig):
+    for cls in (B2Config, GridConfig, VfhConfig, B2SecurityConfig):
         for f in dataclasses.fields(cls):
-            if f.name in ("grid", "vfh"):
+            if f.name in ("grid", "vfh", "security"):
                 continue
             assert len(f.metadata.get("doc", "")) > 10, f"{cls.__name__}.{f.name}"
 

@@ -26,7 +26,7 @@ from protocol.transport import dealer
 
 pytestmark = pytest.mark.slow
 
-READY = re.compile(r"^auh-b2 INFO READY bind=(tcp://127\.0\.0\.1:(\d+))$")
+READY = re.compile(r"^auh-b2 INFO READY bind=(tcp://127\.0\.0\.1:(\d+)) security=plaintext$")
 START_TIMEOUT_S = 300.0  # a cold numba cache on a busy 2-core machine
 
 
@@ -117,7 +117,7 @@ def notify() -> Iterator[NotifyListener]:
 def b2(notify: NotifyListener) -> Iterator[tuple[B2Process, str]]:
     env = dict(os.environ, NOTIFY_SOCKET=notify.address, WATCHDOG_USEC="200000")
     env.pop("WATCHDOG_PID", None)
-    process = B2Process("--bind", "tcp://127.0.0.1:0", "--log-level", "debug", env=env)
+    process = B2Process("--bind", "tcp://127.0.0.1:0", "--plaintext", "--log-level", "debug", env=env)
     try:
         yield process, process.wait_ready()
     finally:
@@ -187,7 +187,7 @@ def test_a_stop_signal_closes_and_exits_0_leaving_no_process(
     """GIVEN a second auh-b2 (warm cache by now) serving on its own port
     WHEN it gets SIGTERM (or SIGINT)
     THEN it logs why it stopped, exits 0, its process is gone and its port is free again."""
-    process = B2Process("--bind", "tcp://127.0.0.1:0")
+    process = B2Process("--bind", "tcp://127.0.0.1:0", "--plaintext")
     try:
         endpoint = process.wait_ready()
         os.kill(process.proc.pid, signum)
