@@ -13,6 +13,8 @@ The same source tree gives the same bytes every time: the wheel is built from a 
 inputs with normalised modes and ``SOURCE_DATE_EPOCH`` fixed (the last commit's time), and every
 staged file gets that time as its mtime.
 
+``keys`` makes the boards' CURVE key pairs (see :mod:`sim.keys`).
+
 ``push`` stages, copies the tree to the board with rsync over ssh, runs the recipe there, then
 ``systemctl daemon-reload``, ``enable`` and ``restart``. ``rollback`` makes the previous release
 current again. ``--dry-run`` prints every command and runs none.
@@ -371,15 +373,30 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--host", required=True, help="USER@ADDRESS of the board (ssh)")
     p.add_argument("--dry-run", action="store_true", help="print every command, run none")
 
-    sub.add_parser("keys", help="CURVE keys for the B1-B2 link (reserved)")
+    p = sub.add_parser("keys", help="CURVE key pairs for the B1-B2 link, laid out per board")
+    p.add_argument("--out", required=True, type=Path, help="directory to write the keys into")
+    p.add_argument(
+        "--board",
+        default="both",
+        choices=(*BOARDS, "both"),
+        help="make a pair for this board only (rotation), or both (default)",
+    )
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "keys":
-        print("auh-deploy keys: CURVE key handling is not built yet", file=sys.stderr)
-        return 2
+        from sim import keys
+
+        boards = BOARDS if args.board == "both" else (args.board,)
+        try:
+            made = keys.generate(args.out, boards)
+        except (keys.KeysError, OSError) as exc:
+            print(f"auh-deploy: {exc}", file=sys.stderr)
+            return 1
+        sys.stdout.write(keys.instructions(args.out, made))
+        return 0
     try:
         if args.command == "stage":
             source = args.source or find_source_tree()

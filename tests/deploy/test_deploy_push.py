@@ -1,4 +1,4 @@
-"""``auh-deploy push/rollback --dry-run`` and ``keys``: the exact commands, none of them run."""
+"""``auh-deploy push/rollback --dry-run``: the exact commands, none of them run."""
 
 from __future__ import annotations
 
@@ -101,9 +101,3 @@ def test_a_malformed_host_is_refused(host: str, capsys: pytest.CaptureFixture[st
     assert code == 1
     assert out == ""
     assert err == f"auh-deploy: --host {host!r}: expected USER@ADDRESS\n"
-
-
-def test_keys_is_reserved(capsys: pytest.CaptureFixture[str]) -> None:
-    """GIVEN the keys command WHEN run THEN it exits 2 saying it is not built yet."""
-    assert deploy.main(["keys"]) == 2
-    assert capsys.readouterr().err == "auh-deploy keys: CURVE key handling is not built yet\n"
