@@ -4,7 +4,8 @@ python3-numpy, unpacked by deploy/armhf_rootfs.py and run with ``qemu-arm-static
 The staged B1 wheel (unpacked, on PYTHONPATH) must import with those exact libraries and without
 numpy, numba or the simulator; the codec must round-trip on ARM; and B1 under emulation, with the
 sim backend standing in for the vehicle, must fly ``paper-p2p`` to the end against a host
-``auh-b2`` without a collision.
+``auh-b2`` without a collision, over CURVE as deployed (so the CURVE calls B1 makes exist in
+Debian's python3-zmq 24.0.1 and its libzmq has CURVE).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from deploy_helpers import (
 )
 
 from protocol.transport import free_tcp_port
+from sim import keys
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
 
@@ -99,12 +101,22 @@ def test_b1_imports_on_armv7_with_debians_libraries(armhf_root: Path, b1_site: P
 
 @pytest.fixture
 def host_b2(tmp_path: Path) -> Iterator[tuple[str, Service]]:
-    """A host ``auh-b2`` on a loopback port, started and ready (its endpoint, its process)."""
+    """A host ``auh-b2`` on a loopback port with the shipped CURVE config and fresh keys (made
+    under ``tmp_path/keys``), started and ready (its endpoint, its process)."""
     endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
+    key_dir = tmp_path / "keys"
+    keys.generate(key_dir, ("b1", "b2"))
+    config = local_config(
+        "b2",
+        tmp_path / "b2.toml",
+        bind=endpoint,
+        secret_key=str(key_dir / "b2/b2.key_secret"),
+        authorized_dir=str(key_dir / "b2/authorized"),
+    )
     listener = NotifyListener(str(tmp_path / "b2-notify.sock"))
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba-cache"), "NOTIFY_SOCKET": listener.address}
     b2 = Service(
-        [str(Path(sys.prefix) / "bin/auh-b2"), "--bind", endpoint],
+        [str(Path(sys.prefix) / "bin/auh-b2"), "--config", str(config)],
         service_env(env),
         tmp_path / "b2.log",
     )
@@ -119,8 +131,8 @@ def host_b2(tmp_path: Path) -> Iterator[tuple[str, Service]]:
 def test_b1_on_armv7_flies_paper_p2p_against_a_host_b2(
     armhf_root: Path, b1_site: Path, host_b2: tuple[str, Service], tmp_path: Path
 ) -> None:
-    """GIVEN the staged B1 config (sim backend) pointed at a host auh-b2, not paced by the wall
-    clock, and B1 from the staged wheel under qemu-arm
+    """GIVEN the staged B1 config (sim backend, CURVE with B1's fresh keys) pointed at a host
+    CURVE auh-b2, not paced by the wall clock, and B1 from the staged wheel under qemu-arm
     WHEN B1 flies paper-p2p
     THEN it finishes the mission (exit 0) and the simulator's truth records 0 collisions."""
     endpoint, b2 = host_b2
@@ -133,6 +145,8 @@ def test_b1_on_armv7_flies_paper_p2p_against_a_host_b2(
         realtime=False,
         state_dir=str(tmp_path / "state"),
         telemetry_dir=str(telemetry),
+        secret_key=str(tmp_path / "keys/b1/b1.key_secret"),
+        server_key=str(tmp_path / "keys/b1/b2.key"),
     )
     try:
         flight = subprocess.run(

@@ -4,8 +4,10 @@ back, SIGTERM ends the process cleanly and nothing is left behind.
 
 Only what the board's systemd and filesystem provide is stood in for: the venv prefix becomes this
 test's venv, /etc/auh the staged etc directory, and the directories systemd would create
-(StateDirectory=, LogsDirectory=, CacheDirectory=) scratch directories. The configs are the shipped
-examples with the link addresses moved to loopback, since this host is neither board.
+(StateDirectory=, LogsDirectory=, CacheDirectory=) scratch directories, and the unit's
+LoadCredential= copy of the secret key a credentials directory of fresh keys. The configs are the
+shipped examples (CURVE) with the link addresses moved to loopback, since this host is neither
+board, and the public key paths moved to the fresh keys.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from deploy_helpers import (
 )
 
 from protocol.transport import free_tcp_port
+from sim import keys
 
 pytestmark = pytest.mark.slow
 
@@ -51,8 +54,15 @@ def staged_service(
     listener: NotifyListener,
     **config_values: str | bool,
 ) -> Service:
-    """Stage ``board`` with its example config (``config_values`` replaced) and start the unit's
-    ExecStart= with the unit's Environment=, NOTIFY_SOCKET and WATCHDOG_USEC."""
+    """Stage ``board`` with its example config (``config_values`` replaced, public keys from a
+    fresh ``auh-deploy keys`` run) and start the unit's ExecStart= with the unit's Environment=,
+    NOTIFY_SOCKET, WATCHDOG_USEC and the secret key where LoadCredential= puts it."""
+    key_dir = tmp_path / "keys"
+    keys.generate(key_dir, ("b1", "b2"))
+    if board == "b1":
+        config_values = {"server_key": str(key_dir / "b1/b2.key"), **config_values}
+    else:
+        config_values = {"authorized_dir": str(key_dir / "b2/authorized"), **config_values}
     config = local_config(board, tmp_path / f"{board}.toml", **config_values)
     root = tmp_path / "stage"
     stage_board(board, root, config=config, wheel=staged_wheel(staged[board]))
@@ -62,6 +72,9 @@ def staged_service(
     if "NUMBA_CACHE_DIR" in env:
         env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache-auh-b2")
     env.update(NOTIFY_SOCKET=listener.address, WATCHDOG_USEC=str(WATCHDOG_USEC))
+    credential = unit.one("Service.LoadCredential").split(":", 1)[0]
+    assert (key_dir / board / credential).is_file(), credential
+    env["CREDENTIALS_DIRECTORY"] = str(key_dir / board)
     return Service(argv, service_env(env), tmp_path / f"{board}.log")
 
 
@@ -109,6 +122,7 @@ def test_b2_execstart_is_supervised(
     service = staged_service("b2", tmp_path, staged, notify_listener, bind=bind)
     check_supervision(service, notify_listener)
     assert any((tmp_path / "cache-auh-b2").rglob("*.nbi")), "numba wrote no cache to its dir"
+    assert f"READY bind={bind} security=curve key=" in service.log()
 
 
 def test_b1_execstart_is_supervised_while_b2_is_absent(

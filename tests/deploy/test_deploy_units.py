@@ -170,3 +170,22 @@ def test_example_configs_load_and_agree_with_the_units() -> None:
     unit = unit_of("b1")
     assert b1.state_dir == "/var/lib/" + unit.one("Service.StateDirectory")
     assert b1.telemetry_dir == "/var/log/" + unit.one("Service.LogsDirectory")
+
+
+def test_deployed_link_is_curve_with_the_unit_handing_over_each_secret_key() -> None:
+    """GIVEN the shipped configs and units
+    WHEN read
+    THEN both boards use CURVE with keys under /etc/auh/keys/; each unit's LoadCredential= copies
+    exactly the secret key its config names, under that file's name (where the service looks);
+    B1 pins B2's public key; B2 binds one address, not a wildcard."""
+    b1 = load_b1_config(SOURCE / "deploy/config/b1.toml")
+    b2 = load_b2_config(SOURCE / "deploy/config/b2.toml")
+    assert (b1.security.mode, b2.security.mode) == ("curve", "curve")
+    assert b1.security.server_key == "/etc/auh/keys/b2.key"
+    assert b2.security.authorized_dir == "/etc/auh/keys/authorized"
+    for board, secret_key in (("b1", b1.security.secret_key), ("b2", b2.security.secret_key)):
+        assert secret_key == f"/etc/auh/keys/{board}.key_secret"
+        name = secret_key.rsplit("/", 1)[1]
+        assert unit_of(board).one("Service.LoadCredential") == f"{name}:{secret_key}"
+    host = b2.bind.removeprefix("tcp://").rpartition(":")[0]
+    assert host not in ("*", "0.0.0.0", "::", "[::]")
