@@ -531,8 +531,9 @@ def scenario_argument(name_or_path: str) -> str:
 
 
 def b2_command(endpoint: str, config: Path | None = None) -> list[str]:
-    """``python -m avoider_b2 --bind ENDPOINT [--config FILE]``."""
-    argv = [sys.executable, "-m", "avoider_b2", "--bind", endpoint]
+    """``python -m avoider_b2 --bind ENDPOINT --plaintext [--config FILE]``: SIL runs both
+    processes on this host's loopback, where plaintext is allowed, and says so explicitly."""
+    argv = [sys.executable, "-m", "avoider_b2", "--bind", endpoint, "--plaintext"]
     if config is not None:
         argv += ["--config", str(config)]
     return argv
@@ -550,6 +551,7 @@ def b1_command(options: RunOptions, endpoint: str) -> list[str]:
         scenario_argument(options.scenario),
         "--connect",
         endpoint,
+        "--plaintext",
         "--telemetry",
         str(options.out_dir),
         "--log-level",

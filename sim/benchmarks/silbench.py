@@ -154,7 +154,9 @@ def b2_startup_s(cache_dir: Path, workdir: Path, label: str, timeout_s: float) -
     log = workdir / f"b2-{label}.log"
     endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     started = time.perf_counter()
-    b2 = procs.spawn(procs.python_module("avoider_b2", "--bind", endpoint), log_path=log, env=env)
+    b2 = procs.spawn(
+        procs.python_module("avoider_b2", "--bind", endpoint, "--plaintext"), log_path=log, env=env
+    )
     try:
         procs.wait_ready(b2, log, timeout_s=timeout_s)
         ready_s = time.perf_counter() - started
@@ -168,7 +170,9 @@ def b1_alone(workdir: Path, seconds: float, timeout_s: float) -> dict[str, objec
     it loaded."""
     endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     b2_log = workdir / "b2-alone.log"
-    b2 = procs.spawn(procs.python_module("avoider_b2", "--bind", endpoint), log_path=b2_log)
+    b2 = procs.spawn(
+        procs.python_module("avoider_b2", "--bind", endpoint, "--plaintext"), log_path=b2_log
+    )
     try:
         procs.wait_ready(b2, b2_log, timeout_s=timeout_s)
         b1_log = workdir / "b1-alone.log"

@@ -12,7 +12,8 @@ from faultrun import start_and_wait, stop
 @pytest.fixture(scope="module")
 def b2_endpoint() -> Iterator[str]:
     child, match = start_and_wait(
-        [sys.executable, "-m", "avoider_b2", "--bind", "tcp://127.0.0.1:0"], r"READY bind=(\S+)"
+        [sys.executable, "-m", "avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"],
+        r"READY bind=(\S+)",
     )
     try:
         yield match.group(1)

@@ -79,6 +79,7 @@ def run_b1(endpoint: str, telemetry: Path, *extra: str, timeout_s: float = 300.0
         "controller_b1",
         "--connect",
         endpoint,
+        "--plaintext",
         "--telemetry",
         str(telemetry),
         *extra,

@@ -27,6 +27,7 @@ def _kill_after_waypoint(endpoint: str, state: Path, telemetry: Path, index: int
             "paper-case1",
             "--connect",
             endpoint,
+            "--plaintext",
             "--state-dir",
             str(state),
             "--telemetry",

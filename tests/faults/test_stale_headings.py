@@ -35,6 +35,7 @@ def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
             "paper-p2p",
             "--connect",
             endpoint,
+            "--plaintext",
             "--telemetry",
             str(tmp_path),
         ],

@@ -281,7 +281,7 @@ def test_commands_follow_the_process_contract(tmp_path: Path) -> None:
         scenario="paper-p2p", out_dir=tmp_path, seed=7, realtime=True, log_level="debug"
     )
     endpoint = "tcp://127.0.0.1:40000"
-    assert sil.b2_command(endpoint)[1:] == ["-m", "avoider_b2", "--bind", endpoint]
+    assert sil.b2_command(endpoint)[1:] == ["-m", "avoider_b2", "--bind", endpoint, "--plaintext"]
     assert sil.b1_command(options, endpoint)[1:] == [
         "-m",
         "controller_b1",
@@ -291,6 +291,7 @@ def test_commands_follow_the_process_contract(tmp_path: Path) -> None:
         "paper-p2p",
         "--connect",
         endpoint,
+        "--plaintext",
         "--telemetry",
         str(tmp_path),
         "--log-level",
