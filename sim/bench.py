@@ -48,6 +48,9 @@ def _parser() -> argparse.ArgumentParser:
         "--closed-seconds", type=_positive, default=2.0, help="closed-loop window per pair"
     )
     latency.add_argument("--warmup", type=_count, default=100, help="cycles before measuring")
+    latency.add_argument(
+        "--curve", action="store_true", help="also run the decision pair over CURVE"
+    )
     latency.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     vfh = sub.add_parser("vfh", help="numba VFH+ against the numpy reference")
@@ -71,6 +74,7 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
             pin=args.pin,
             closed_seconds=args.closed_seconds,
             warmup=args.warmup,
+            curve=args.curve,
         )
         result = latency.run(options)
         return result, latency.report(result)

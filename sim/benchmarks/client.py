@@ -9,6 +9,8 @@ JSON object on stdout: the latencies in ns and the counts. The parent turns it i
 * ``zmq``: a DEALER with the link's options does the same against a ROUTER.
 * ``decision``: B1's own link client against a real B2: HELLO once, then each cycle encodes a
   fresh RANGES and DECIDE, sends both and waits for the HEADING that answers that DECIDE.
+* ``decision_curve``: the same over CURVE, with B1's keys from ``--keys DIR`` (the layout of
+  ``auh-deploy keys``: ``DIR/b1/b1.key_secret`` and ``DIR/b1/b2.key``).
 """
 
 from __future__ import annotations
@@ -19,12 +21,14 @@ import os
 import socket
 import sys
 import time
+from pathlib import Path
 from urllib.parse import urlsplit
 
 import zmq
 
 from controller_b1.link import B2Link, HelloParams
 from protocol import Heading
+from protocol.security import ClientCurve, client_curve
 from protocol.transport import dealer
 from sim.benchmarks.echo import PREFIX, recv_exact
 from sim.benchmarks.pacing import closed_loop, open_loop
@@ -107,7 +111,7 @@ class DecisionClient:
     headings.
     """
 
-    def __init__(self, endpoint: str, timeout_s: float) -> None:
+    def __init__(self, endpoint: str, timeout_s: float, curve: ClientCurve | None = None) -> None:
         self._link = B2Link(
             endpoint,
             HelloParams(
@@ -118,6 +122,7 @@ class DecisionClient:
                 max_yaw_rate_dps=MAX_YAW_RATE_DPS,
                 client="auh-bench",
             ),
+            curve=curve,
         )
         self._timeout_ns = round(timeout_s * 1e9)
         sweep = wall_sweep(0, 0)
@@ -165,7 +170,24 @@ class DecisionClient:
         self._link.close()
 
 
-CLIENTS = {"raw": RawClient, "zmq": ZmqClient, "decision": DecisionClient}
+CLIENTS = {
+    "raw": RawClient,
+    "zmq": ZmqClient,
+    "decision": DecisionClient,
+    "decision_curve": DecisionClient,
+}
+
+
+def make_client(
+    kind: str, endpoint: str, timeout_s: float, keys: Path | None
+) -> RawClient | ZmqClient | DecisionClient:
+    """The client of ``kind``; ``decision_curve`` loads B1's keys from ``keys``."""
+    if kind == "decision_curve":
+        if keys is None:
+            raise ValueError("decision_curve needs --keys DIR")
+        curve = client_curve(keys / "b1" / "b1.key_secret", keys / "b1" / "b2.key")
+        return DecisionClient(endpoint, timeout_s, curve)
+    return CLIENTS[kind](endpoint, timeout_s)
 
 
 def run(
@@ -177,9 +199,10 @@ def run(
     closed_seconds: float,
     warmup: int,
     timeout_s: float,
+    keys: Path | None = None,
 ) -> dict[str, object]:
     """Warm up, run the open then the closed loop, and return the raw results."""
-    client = CLIENTS[kind](endpoint, timeout_s)
+    client = make_client(kind, endpoint, timeout_s, keys)
     try:
         for _ in range(warmup):
             client.cycle()
@@ -227,6 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--closed-seconds", type=float, default=2.0)
     parser.add_argument("--warmup", type=int, default=100)
     parser.add_argument("--timeout", type=float, default=1.0)
+    parser.add_argument("--keys", type=Path, help="decision_curve: auh-deploy keys directory")
     args = parser.parse_args(argv)
     result = run(
         args.kind,
@@ -236,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         closed_seconds=args.closed_seconds,
         warmup=args.warmup,
         timeout_s=args.timeout,
+        keys=args.keys,
     )
     json.dump(result, sys.stdout)
     sys.stdout.write("\n")

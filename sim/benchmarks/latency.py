@@ -2,8 +2,10 @@
 
 Three pairs of processes, one after the other, all with the same payload (:mod:`.payload`):
 ``raw_tcp`` (plain sockets, the machine's floor), ``zmq_echo`` (DEALER -> ROUTER, our stack's
-floor) and ``decision`` (B1's protocol flow against a real ``auh-b2``). Each pair gets a fresh
-server and a fresh client process, pinned as ``--pin`` says.
+floor) and ``decision`` (B1's protocol flow against a real ``auh-b2``, plaintext on loopback).
+With ``--curve`` a fourth pair, ``decision_curve``, runs the same flow over CURVE (keys made for
+the run, B2's ZAP handler on): the CURVE overhead, measured in the same run as its plaintext twin.
+Each pair gets a fresh server and a fresh client process, pinned as ``--pin`` says.
 """
 
 from __future__ import annotations
@@ -44,20 +46,49 @@ class LatencyOptions:
     warmup: int = 100
     timeout_s: float = 1.0
     ready_timeout_s: float = 120.0
+    curve: bool = False
+    """Also run ``decision_curve``: the decision pair over CURVE."""
 
 
-def _server_argv(kind: str) -> tuple[list[str], str | None]:
+CURVE_KIND = ("decision_curve", "decision_curve")
+
+
+def kinds(options: LatencyOptions) -> tuple[tuple[str, str], ...]:
+    """The pairs this run measures, in order."""
+    return KINDS + ((CURVE_KIND,) if options.curve else ())
+
+
+def curve_b2_config(workdir: Path, endpoint: str) -> Path:
+    """Fresh keys under ``workdir/keys`` and a B2 config that serves CURVE with them."""
+    from sim import keys
+
+    keys_dir = workdir / "keys"
+    keys.generate(keys_dir, ("b1", "b2"))
+    config = workdir / "b2-curve.toml"
+    config.write_text(
+        f'bind = "{endpoint}"\n\n[security]\nmode = "curve"\n'
+        f'secret_key = "{keys_dir / "b2" / "b2.key_secret"}"\n'
+        f'authorized_dir = "{keys_dir / "b2" / "authorized"}"\n'
+    )
+    return config
+
+
+def _server_argv(kind: str, workdir: Path) -> tuple[list[str], str | None]:
     """argv of the server of ``kind``, and its endpoint when known before it starts."""
     if kind == "decision":
         endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
-        return procs.python_module("avoider_b2", "--bind", endpoint), endpoint
+        return procs.python_module("avoider_b2", "--bind", endpoint, "--plaintext"), endpoint
+    if kind == "decision_curve":
+        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
+        config = curve_b2_config(workdir, endpoint)
+        return procs.python_module("avoider_b2", "--config", str(config)), endpoint
     return procs.python_module("sim.benchmarks.echo", kind), None
 
 
 def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: Path) -> dict:
     """Start the server, run the client against it, stop both; the client's raw results plus
     the server's footprint."""
-    argv, endpoint = _server_argv(kind)
+    argv, endpoint = _server_argv(kind, workdir)
     log = workdir / f"{kind}-server.log"
     server = procs.spawn(argv, log_path=log, cpus=plan.server)
     try:
@@ -80,6 +111,7 @@ def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: P
                 str(options.warmup),
                 "--timeout",
                 repr(options.timeout_s),
+                *(("--keys", str(workdir / "keys")) if kind == "decision_curve" else ()),
             ),
             log_path=client_log,
             cpus=plan.client,
@@ -139,15 +171,23 @@ def run(options: LatencyOptions) -> dict:
     plan = procs.pin_plan(options.pin, os.sched_getaffinity(0))
     result: dict[str, object] = {}
     with tempfile.TemporaryDirectory(prefix="auh-bench-") as tmp:
-        for name, kind in KINDS:
+        for name, kind in kinds(options):
             result[name] = section(run_pair(kind, plan, options, Path(tmp)), options)
     result["ratios"] = stats.floor_ratios(
         result["decision"],  # type: ignore[arg-type]
         result["raw_tcp"],  # type: ignore[arg-type]
         result["zmq_echo"],  # type: ignore[arg-type]
     )
+    if options.curve:
+        result["curve_overhead"] = curve_overhead(result)
     result["context"] = context.capture(plan.describe())
     return result
+
+
+def curve_overhead(result: dict) -> dict[str, float]:
+    """CURVE minus plaintext decision latency, from the same run (microseconds)."""
+    plain, curve = result["decision"], result["decision_curve"]
+    return {f"{key}_us": curve[f"{key}_us"] - plain[f"{key}_us"] for key in ("p50", "p90", "p99")}
 
 
 def goals(result: dict) -> list[tuple[str, float, float, bool]]:
@@ -174,7 +214,7 @@ def goals(result: dict) -> list[tuple[str, float, float, bool]]:
 def report(result: dict) -> str:
     """The human table of a latency result, with the ratios and the goals."""
     rows = []
-    for name, _ in KINDS:
+    for name, _ in KINDS + ((CURVE_KIND,) if "decision_curve" in result else ()):
         s = result[name]
         rows.append(
             [
@@ -202,6 +242,15 @@ def report(result: dict) -> str:
         f"decision p50 parts: B1 builds, encodes and queues RANGES + DECIDE in "
         f"{decision.get('b1_send_p50_us', math.nan):.1f} us; B2's stages 1-4 take "
         f"{decision.get('b2_compute_p50_us', math.nan):.1f} us",
+        *(
+            [
+                f"CURVE overhead on the decision (decision_curve - decision, same run): p50 "
+                f"{result['curve_overhead']['p50_us']:+.1f} us, p99 "
+                f"{result['curve_overhead']['p99_us']:+.1f} us"
+            ]
+            if "curve_overhead" in result
+            else []
+        ),
         "",
         render(["ratio", "value"], [[k, v] for k, v in result["ratios"].items()], digits=2),
         "",
