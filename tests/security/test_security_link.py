@@ -15,7 +15,7 @@ import zmq
 from secrun import LoggedProcess, b1_argv, b1_config, b2_config, start_b2
 
 from protocol import Hello, Welcome, decode, encode, security
-from protocol.transport import dealer
+from protocol.transport import dealer, free_tcp_port
 from sim import keys
 
 pytestmark = [pytest.mark.security, pytest.mark.slow]
@@ -172,3 +172,43 @@ def test_a_curve_b1_flies_paper_p2p_to_the_end_against_a_curve_b2(
     assert truth["collisions"] == 0, truth
     mission = json.loads((telemetry / "mission.json").read_text())
     assert mission["completed"] is True, mission
+
+
+def test_a_refused_b1_is_welcomed_once_b2_restarts_allowing_its_key(
+    key_dir: Path, tmp_path: Path
+) -> None:
+    """GIVEN a CURVE B2 whose allow list lacks the boards' B1 key, and a real auh-b1 with that key
+    WHEN B1 has been refused, then B2 restarts on the same port allowing the key (a key rotation
+    done on B2 after B1)
+    THEN B1, which held meanwhile, is welcomed by the new B2 without being restarted (libzmq
+    does not retry a refused connection, so B1 opens a fresh socket after a failed handshake)."""
+    boards, stranger = key_dir / "boards", key_dir / "stranger"
+    bind = f"tcp://127.0.0.1:{free_tcp_port()}"
+    refusing = tmp_path / "b2-refusing.toml"
+    refusing.write_text(
+        f'bind = "{bind}"\n\n[security]\nsecret_key = "{boards / "b2/b2.key_secret"}"\n'
+        f'authorized_dir = "{stranger / "b2/authorized"}"\n'
+    )
+    b2, _ = start_b2(refusing, tmp_path / "b2-refusing.log")
+    config = b1_config(
+        tmp_path / "b1.toml",
+        bind,
+        boards / "b1/b1.key_secret",
+        boards / "b1/b2.key",
+        extra="[failsafe]\nhello_period_s = 0.2\n",
+    )
+    b1 = LoggedProcess(b1_argv(config), tmp_path / "b1.log")
+    try:
+        try:
+            b1.wait_for(r"CURVE handshake with B2 at \S+ not completing", 60.0)
+            b2.wait_for(r"refused client key=\S+", 10.0)
+        finally:
+            b2.stop()
+        b2, _ = start_b2(b2_config(tmp_path / "b2.toml", boards, bind), tmp_path / "b2.log")
+        try:
+            b1.wait_for(r"B2 welcomed us", 60.0)
+            assert b1.proc.poll() is None
+        finally:
+            b2.stop()
+    finally:
+        assert b1.stop() == 0, b1.log()
