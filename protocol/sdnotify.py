@@ -33,8 +33,9 @@ class Notifier:
         try:
             if self._sock is None:
                 self._sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC)
-            self._sock.sendto(state.encode(), self._address)
-        except OSError:
+            # Never block the main loop on systemd: a full queue is a lost ping, not a stall.
+            self._sock.sendto(state.encode(), socket.MSG_DONTWAIT, self._address)
+        except OSError:  # BlockingIOError included
             return False
         return True
 
