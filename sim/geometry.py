@@ -11,6 +11,10 @@ import itertools
 import math
 from collections.abc import Sequence
 
+# Re-exported: the project's one definition of the angle convention.
+from controller_b1.geo import signed_diff_deg as signed_diff_deg
+from controller_b1.geo import wrap_deg as wrap_deg
+
 Point = tuple[float, float]
 Edge = tuple[float, float, float, float]
 """One polygon edge as ``(ax, ay, ex, ey)``: its start point and the vector to its end."""
@@ -19,24 +23,6 @@ EDGE_TOLERANCE = 1e-9
 """How far past an edge's end (as a fraction of its length) a ray still counts as hitting it.
 Lets a ray that grazes a vertex hit it although ``sin`` and ``cos`` of 45 deg differ in the last
 bit; far below any length that matters (1 nm on a 1 m edge)."""
-
-
-def wrap_deg(angle_deg: float) -> float:
-    """``angle_deg`` folded into [0, 360)."""
-    wrapped = math.fmod(angle_deg, 360.0)
-    if wrapped < 0.0:
-        wrapped += 360.0
-    return 0.0 if wrapped >= 360.0 else wrapped
-
-
-def signed_diff_deg(to_deg: float, from_deg: float) -> float:
-    """The shortest turn from ``from_deg`` to ``to_deg`` in (-180, 180]; positive = clockwise."""
-    diff = math.fmod(to_deg - from_deg, 360.0)
-    if diff <= -180.0:
-        diff += 360.0
-    elif diff > 180.0:
-        diff -= 360.0
-    return diff
 
 
 def bearing_vector(bearing_deg: float) -> Point:
