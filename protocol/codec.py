@@ -268,9 +268,15 @@ def _check_ranges(ranges: array.array, max_range_m: float) -> None:
         return
     no_echo = float32_value(no_echo_m(max_range_m))
     if math.isfinite(sum(ranges)):
+        # One sort, then only binary searches: everything beyond the maximum must be exactly
+        # the no-echo or the unknown value.
         ordered = sorted(ranges)
         beyond = len(ordered) - bisect.bisect_right(ordered, max_range_m)
-        if ordered[0] >= 0.0 and beyond == ranges.count(no_echo) + ranges.count(UNKNOWN_RANGE_M):
+        specials = sum(
+            bisect.bisect_right(ordered, value) - bisect.bisect_left(ordered, value)
+            for value in {no_echo, UNKNOWN_RANGE_M}
+        )
+        if ordered[0] >= 0.0 and beyond == specials:
             return
 
     def ok(r: float) -> bool:
