@@ -197,6 +197,9 @@ class ControlLoop:
                     )
             elif isinstance(message, Error):
                 self.link.counters.errors += 1
+                if self.pending is not None and message.answers == self.pending.seq:
+                    # Refused outright: no point waiting out the deadline for it.
+                    self._give_up("refused", f"B2 refused DECIDE {message.answers}: {message.code}")
                 if message.code == "no_session":
                     if self.link.welcomed:
                         log.warning("B2 lost our session (restarted?): handshaking again")
@@ -394,18 +397,22 @@ class ControlLoop:
         )
 
     def _expire(self) -> None:
+        assert self.pending is not None
+        self.stats.timeouts += 1
+        deadline_ms = self.config.failsafe.decide_deadline_s * 1e3
+        self._give_up(
+            "timeout", f"no fresh HEADING for DECIDE {self.pending.seq} within {deadline_ms:.0f} ms"
+        )
+
+    def _give_up(self, mode: str, why: str) -> None:
+        """The latest DECIDE will not be answered (timed out, or refused): hold and ask again."""
         assert self.pending is not None and self._pending_meta is not None
         t_s, pose, target = self._pending_meta
-        self.telemetry.decision(self.pending.seq, t_s, pose, target, None, "timeout", None)
-        self.stats.timeouts += 1
+        self.telemetry.decision(self.pending.seq, t_s, pose, target, None, mode, None)
         if self.pilot.mode != "hold":
             self.stats.holds += 1
-            log.warning(
-                "no fresh HEADING for DECIDE %d within %.0f ms: holding",
-                self.pending.seq,
-                self.config.failsafe.decide_deadline_s * 1e3,
-            )
-        self.pilot.on_hold("no fresh HEADING")
+            log.warning("%s: holding", why)
+        self.pilot.on_hold(why)
         self.pilot.decision_wanted = True
         self.pending = None
         self._pending_meta = None
@@ -484,7 +491,7 @@ class ControlLoop:
                 if self.pilot.mode == "done":
                     break
                 self.step()
-                if self.config.realtime or not self._started:
+                if self.config.realtime or not self.link.welcomed:
                     # Unpaced holding would spin the simulated clock while B2 is away.
                     tick += period_ns
                     delay = (tick - self.wall_ns()) / 1e9

@@ -5,7 +5,7 @@ besides mission progress):
   ``t_s,x_m,y_m,heading_deg,mode,desired_heading_deg`` (desired empty when there is none);
 * ``decisions.csv``: one row per DECIDE,
   ``seq,t_s,x_m,y_m,heading_deg,target_x_m,target_y_m,answer_heading_deg,mode,rtt_us``
-  (mode is B2's free/avoiding/blocked, or ``timeout``);
+  (mode is B2's free/avoiding/blocked, ``timeout``, or ``refused`` when B2 answered ERROR);
 * ``histograms.jsonl``: the VFH+ stage outputs of the first decisions of each avoidance;
 * ``mission.json``: the plan and the outcome, written at the end.
 

@@ -14,7 +14,8 @@ SNDHWM / RCVHWM       100        bounded queues: a stalled peer costs memory onl
                                  beyond it ROUTER drops and DEALER send would block, so B1
                                  sends with NOBLOCK and counts what it could not send
 RECONNECT_IVL         100 ms     B1 finds a restarted B2 quickly...
-RECONNECT_IVL_MAX     2000 ms    ...and backs off up to this while B2 stays away
+RECONNECT_IVL_MAX     500 ms     ...and backs off no further than this, so a B2 that restarts
+                                 in half a second is found within about a second
 HEARTBEAT_IVL         500 ms     ZMTP PINGs detect a dead TCP peer (a powered-off board
 HEARTBEAT_TIMEOUT     1500 ms    leaves no FIN) and drop the connection after this
 HEARTBEAT_TTL         1500 ms    the peer drops us too if our PINGs stop
@@ -44,7 +45,7 @@ class LinkOptions:
     sndhwm: int = 100
     rcvhwm: int = 100
     reconnect_ivl_ms: int = 100
-    reconnect_ivl_max_ms: int = 2000
+    reconnect_ivl_max_ms: int = 500
     heartbeat_ivl_ms: int = 500
     heartbeat_timeout_ms: int = 1500
     heartbeat_ttl_ms: int = 1500
