@@ -6,6 +6,10 @@
   time (see :mod:`sim.benchmarks.vfh`).
 * ``auh-bench sil``: a whole SIL mission's real-time factor, start-up times and footprint (see
   :mod:`sim.benchmarks.silbench`).
+* ``auh-bench fuzz``: random and mutated frames and malicious sizes against a live B2, with a
+  well-behaved client served alongside (see :mod:`sim.benchmarks.fuzz`).
+* ``auh-bench load``: many B1 clients, each with its own obstacle, against one B2 (see
+  :mod:`sim.benchmarks.load`).
 """
 
 from __future__ import annotations
@@ -58,6 +62,33 @@ def _parser() -> argparse.ArgumentParser:
     sil.add_argument("--scenario", default="paper-case2", help="built-in scenario or TOML file")
     sil.add_argument("--alone-seconds", type=_positive, default=5.0, help="B1-alone loop duration")
     sil.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    fuzz = sub.add_parser("fuzz", help="fuzz a live B2 with a good client alongside")
+    fuzz.add_argument("--frames", type=_count, default=100_000, help="fuzz frames to send")
+    fuzz.add_argument("--seed", type=int, default=1, help="seed of the mutator")
+    fuzz.add_argument("--rate", type=_positive, default=100.0, help="good client's rate, Hz")
+    fuzz.add_argument(
+        "--quiet-seconds", type=_positive, default=2.0, help="good client alone, before the fuzz"
+    )
+    fuzz.add_argument(
+        "--burst-seconds",
+        type=float,
+        default=1.0,
+        help="fuzz for this long, pause as long, repeat (0: one continuous burst)",
+    )
+    fuzz.add_argument(
+        "--malicious-rounds", type=_count, default=300, help="rounds of the malicious sizes"
+    )
+    fuzz.add_argument(
+        "--fuzz-rate", type=float, default=0.0, help="fuzz frames per second (0: unlimited)"
+    )
+    fuzz.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    load = sub.add_parser("load", help="many B1 clients against one B2")
+    load.add_argument("--clients", type=_count, default=8, help="client processes")
+    load.add_argument("--rate", type=_positive, default=200.0, help="cycles per second per client")
+    load.add_argument("--seconds", type=_positive, default=60.0, help="duration of the cycles")
+    load.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 
 
@@ -79,6 +110,28 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
 
         result = vfh.run(repeats=args.repeats)
         return result, vfh.report(result)
+    if args.command == "fuzz":
+        from sim.benchmarks import fuzz
+
+        result = fuzz.run(
+            fuzz.FuzzOptions(
+                frames=args.frames,
+                seed=args.seed,
+                rate_hz=args.rate,
+                quiet_seconds=args.quiet_seconds,
+                malicious_rounds=args.malicious_rounds,
+                fuzz_rate_hz=max(0.0, args.fuzz_rate),
+                burst_s=max(0.0, args.burst_seconds),
+            )
+        )
+        return result, fuzz.report(result)
+    if args.command == "load":
+        from sim.benchmarks import load
+
+        result = load.run(
+            load.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
+        )
+        return result, load.report(result)
     from sim.benchmarks import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
