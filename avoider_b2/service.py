@@ -122,6 +122,34 @@ class SessionTable:
         return gone
 
 
+class RefusalLog:
+    """Logs refused frames without letting a flood of them flood the journal: at most
+    ``per_window`` lines per window of ``window_s`` (all clients together), then one line saying
+    how many were left out. Every refused frame is still answered with an ERROR."""
+
+    def __init__(self, per_window: int = 20, window_s: float = 1.0) -> None:
+        self.per_window = per_window
+        self.window_s = window_s
+        self._window_start_s = -float("inf")
+        self._logged = 0
+        self.suppressed = 0
+
+    def warning(self, now_s: float, text: str, *args: object) -> None:
+        if now_s - self._window_start_s >= self.window_s:
+            if self.suppressed:
+                LOG.warning(
+                    "%d more refused frames not logged in the last %.0f s",
+                    self.suppressed,
+                    self.window_s,
+                )
+            self._window_start_s, self._logged, self.suppressed = now_s, 0, 0
+        if self._logged < self.per_window:
+            self._logged += 1
+            LOG.warning(text, *args)
+        else:
+            self.suppressed += 1
+
+
 class B2Service:
     """The protocol handling of ``auh-b2`` without sockets or clocks: frames in, frames out.
 
@@ -138,6 +166,7 @@ class B2Service:
         self._refused = Refused
         self.config = config
         self.sessions = SessionTable(config.max_sessions, config.session_idle_s)
+        self.refusals = RefusalLog()
         self._seq = 0
 
     def _next_seq(self) -> int:
@@ -150,13 +179,17 @@ class B2Service:
     ) -> bytes | None:
         """Serve one message from ``routing_id``; returns the encoded reply, if any."""
         if len(frames) != 1:
-            LOG.warning("client=%s bad_frame: %d frames", _hex_id(routing_id), len(frames))
+            self.refusals.warning(
+                now_s, "client=%s bad_frame: %d frames", _hex_id(routing_id), len(frames)
+            )
             text = f"frame: expected one frame per message, got {len(frames)}"
             return encode(Error(self._next_seq(), stamp_ns, None, "bad_frame", text))
         try:
             message = decode(frames[0])
         except ProtocolError as exc:
-            LOG.warning("client=%s %s: %s", _hex_id(routing_id), exc.code, exc.message)
+            self.refusals.warning(
+                now_s, "client=%s %s: %s", _hex_id(routing_id), exc.code, exc.message
+            )
             text = exc.message[:1000]
             return encode(Error(self._next_seq(), stamp_ns, exc.seq, exc.code, text))
         try:

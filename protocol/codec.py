@@ -119,6 +119,24 @@ def _positive(value: object) -> float:
     return number
 
 
+MAX_COORDINATE_M = 1e7
+"""World coordinates beyond +-10,000 km are no survey: refused, so no grid index can overflow."""
+
+
+def _coordinate(value: object) -> float:
+    number = _finite(value)
+    if abs(number) > MAX_COORDINATE_M:
+        raise _FieldError(f"expected metres within +-{MAX_COORDINATE_M:g}, got {number}")
+    return number
+
+
+def _yaw_rate(value: object) -> float:
+    number = _finite(value)
+    if not 0.01 <= number <= 3600.0:
+        raise _FieldError(f"expected degrees per second in [0.01, 3600], got {number}")
+    return number
+
+
 def _angle(value: object) -> float:
     number = _finite(value)
     if not 0.0 <= number < 360.0:
@@ -202,23 +220,23 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "safety_distance_m": _non_negative,
         "sonar_max_range_m": _positive,
         "sectors": _count,
-        "max_yaw_rate_dps": _positive,
+        "max_yaw_rate_dps": _yaw_rate,
     },
     Welcome: {"answers": _uint32, "params": _params},
     Ranges: {
-        "x_m": _finite,
-        "y_m": _finite,
+        "x_m": _coordinate,
+        "y_m": _coordinate,
         "heading_deg": _angle,
         "max_range_m": _positive,
         "bearings_deg": _float32s,
         "ranges_m": _float32s,
     },
     Decide: {
-        "x_m": _finite,
-        "y_m": _finite,
+        "x_m": _coordinate,
+        "y_m": _coordinate,
         "heading_deg": _angle,
-        "target_x_m": _finite,
-        "target_y_m": _finite,
+        "target_x_m": _coordinate,
+        "target_y_m": _coordinate,
         "speed_mps": _non_negative,
         "histograms": _flag,
     },

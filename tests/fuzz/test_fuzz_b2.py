@@ -109,6 +109,7 @@ def test_a_short_campaign_gets_every_reply_right_and_the_good_client_is_served()
     print(fuzz.report(result))
     assert result["frames"] == 3000
     assert result["mismatch_count"] == 0, result["mismatches"]
+    assert result["internal"] == 0, result["internal_frames"]
     assert result["lost"] == 0
     assert result["replies"] + result["expected_silent"] >= 3000
     assert result["b2_alive"]

@@ -110,6 +110,11 @@ _DROP = object()
         (_frame(t=5), "t: unknown message type 5"),
         (_frame(x_m=math.nan), "DECIDE.x_m: expected a finite number, got nan"),
         (_frame(y_m=math.inf), "DECIDE.y_m: expected a finite number, got inf"),
+        (_frame(x_m=4.6e18), "DECIDE.x_m: expected metres within +-1e+07, got 4.6e+18"),
+        (
+            _frame(target_y_m=-1e7 - 1),
+            "DECIDE.target_y_m: expected metres within +-1e+07, got -10000001.0",
+        ),
         (_frame(x_m="1.0"), "DECIDE.x_m: expected a finite number, got '1.0'"),
         (_frame(heading_deg=360.0), "DECIDE.heading_deg: expected degrees in [0, 360), got 360.0"),
         (_frame(speed_mps=-0.1), "DECIDE.speed_mps: expected a number >= 0, got -0.1"),
@@ -195,6 +200,28 @@ def test_bad_ranges_and_bearings(bearings: list[float], ranges: list[float], mes
     assert caught.value.seq == 9
 
 
+def test_a_vanishing_yaw_rate_is_refused_in_hello() -> None:
+    frame = msgpack.packb(
+        {
+            "v": 1,
+            "t": "HELLO",
+            "seq": 1,
+            "stamp_ns": 0,
+            "client": "x",
+            "vehicle_radius_m": 1.0,
+            "safety_distance_m": 2.0,
+            "sonar_max_range_m": 15.0,
+            "sectors": 360,
+            "max_yaw_rate_dps": 5e-324,
+        }
+    )
+    with pytest.raises(ProtocolError) as caught:
+        decode(frame)
+    assert str(caught.value) == (
+        "HELLO.max_yaw_rate_dps: expected degrees per second in [0.01, 3600], got 5e-324"
+    )
+
+
 def test_odd_byte_count_is_not_float32() -> None:
     frame = msgpack.packb(
         {**msgpack.unpackb(_ranges_frame([0.0], [1.0])), "ranges_m": b"\x00\x00\x00"},
@@ -234,7 +261,7 @@ def test_deep_nesting_and_huge_declared_lengths_are_refused_cheaply() -> None:
         decode(huge_bin)
 
 
-finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+finite = st.floats(min_value=-1e7, max_value=1e7, allow_nan=False)
 angle = st.floats(min_value=0.0, max_value=359.99, allow_nan=False)
 uint32 = st.integers(min_value=0, max_value=2**32 - 1)
 uint64 = st.integers(min_value=0, max_value=2**64 - 1)
