@@ -727,7 +727,8 @@ def run(options: FuzzOptions) -> dict:
     with tempfile.TemporaryDirectory(prefix="auh-fuzz-") as tmp:
         b2_log = Path(tmp) / "b2.log"
         b2 = procs.spawn(
-            procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0"), log_path=b2_log
+            procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"),
+            log_path=b2_log,
         )
         try:
             _, line = procs.wait_ready(b2, b2_log, timeout_s=options.ready_timeout_s)

@@ -313,7 +313,8 @@ def run(options: LoadOptions) -> dict:
     with tempfile.TemporaryDirectory(prefix="auh-load-") as tmp:
         b2_log = Path(tmp) / "b2.log"
         b2 = procs.spawn(
-            procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0"), log_path=b2_log
+            procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"),
+            log_path=b2_log,
         )
         children: list[tuple[subprocess.Popen[bytes], Path]] = []
         try:

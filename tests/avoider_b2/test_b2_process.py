@@ -117,7 +117,9 @@ def notify() -> Iterator[NotifyListener]:
 def b2(notify: NotifyListener) -> Iterator[tuple[B2Process, str]]:
     env = dict(os.environ, NOTIFY_SOCKET=notify.address, WATCHDOG_USEC="200000")
     env.pop("WATCHDOG_PID", None)
-    process = B2Process("--bind", "tcp://127.0.0.1:0", "--plaintext", "--log-level", "debug", env=env)
+    process = B2Process(
+        "--bind", "tcp://127.0.0.1:0", "--plaintext", "--log-level", "debug", env=env
+    )
     try:
         yield process, process.wait_ready()
     finally:

@@ -36,7 +36,8 @@ def b2(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[int, str]]:
     """One real auh-b2 on a free loopback port: (pid, endpoint)."""
     log = Path(tmp_path_factory.mktemp("b2")) / "b2.log"
     child = procs.spawn(
-        procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0"), log_path=log
+        procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"),
+        log_path=log,
     )
     try:
         _, line = procs.wait_ready(child, log, timeout_s=300.0)
