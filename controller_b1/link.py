@@ -6,6 +6,7 @@ the peer (it is counted and logged).
 
 from __future__ import annotations
 
+import array
 import logging
 import os
 import secrets
@@ -95,6 +96,21 @@ def wire_bearing(bearing_deg: float) -> float:
     if value < _ROUNDS_UP_FROM:
         return value
     return 0.0 if float32_value(value) >= 360.0 else value
+
+
+def _is_float32(values: object) -> bool:
+    return isinstance(values, array.array) and values.typecode == "f"
+
+
+def wire_bearings(bearings_deg: Sequence[float]) -> array.array:
+    """Bearings as a float32 array inside [0, 360); wraps them one by one only when needed (a
+    360-ping sweep is converted at C speed, not a Python call per ping)."""
+    values = bearings_deg if _is_float32(bearings_deg) else float32_array(bearings_deg)
+    if values:
+        ordered = sorted(values)
+        if ordered[0] < 0.0 or ordered[-1] >= 360.0:
+            values = float32_array(map(wire_bearing, bearings_deg))
+    return values  # type: ignore[return-value]
 
 
 class B2Link:
@@ -196,8 +212,8 @@ class B2Link:
                 y_m,
                 wire_bearing(heading_deg),
                 max_range_m,
-                float32_array(map(wire_bearing, bearings_deg)),
-                float32_array(ranges_m),
+                wire_bearings(bearings_deg),
+                ranges_m if _is_float32(ranges_m) else float32_array(ranges_m),
             )
         )
 
