@@ -2,4 +2,5 @@
 
 from controller_b1.main import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # not when a tool merely imports every module
+    raise SystemExit(main())
