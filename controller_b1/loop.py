@@ -31,7 +31,7 @@ from controller_b1.link import B2Link
 from controller_b1.mission import Mission
 from controller_b1.pilot import Pilot
 from controller_b1.telemetry import Telemetry
-from protocol import Error, Heading, Heartbeat, Welcome, no_echo_m
+from protocol import Error, Heading, Welcome, no_echo_m
 from protocol.sdnotify import Notifier
 
 log = logging.getLogger("auh-b1")
@@ -67,7 +67,11 @@ def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoi
 def valid_range(ping: Ping, max_range_m: float) -> bool:
     """A driver reading B1 may forward: no echo, or a finite range in [0, max]."""
     r = ping.range_m
-    return r is None or (isinstance(r, float) and math.isfinite(r) and 0.0 <= r <= max_range_m)
+    if r is None:
+        return True
+    if isinstance(r, bool) or not isinstance(r, (int, float)):
+        return False
+    return math.isfinite(r) and 0.0 <= r <= max_range_m
 
 
 def percentiles(values: list[float]) -> dict[str, float | None]:
@@ -143,7 +147,6 @@ class ControlLoop:
         self._waiting_logged_ns = 0
         self._mode_logged = ""
         self._started = False
-        self._had_session = False
         self._next_ping_s = -math.inf
 
     # --- mission progress ------------------------------------------------------------------------
@@ -182,7 +185,7 @@ class ControlLoop:
 
     def _handle(self, messages: list[Any], state: VehicleState) -> Heading | None:
         """Process what B2 sent; return a HEADING only if it is a fresh answer to our latest
-        DECIDE (the failsafe's rule)."""
+        DECIDE (the failsafe's rule). HEARTBEATs need nothing: any frame shows B2 is there."""
         fresh: Heading | None = None
         now = self.wall_ns()
         for message in messages:
@@ -210,8 +213,6 @@ class ControlLoop:
                     log.warning(
                         "B2 refused %s: %s %s", message.answers, message.code, message.message
                     )
-            elif isinstance(message, Heartbeat):
-                pass
         return fresh
 
     def _on_welcome(self, state: VehicleState) -> None:
@@ -228,7 +229,6 @@ class ControlLoop:
             # A new session means an empty grid: gather fresh ranges before the next decision.
             self.pending = None
             self.pilot.restart_sweep(state, self._target(state))
-        self._had_session = True
 
     def _keep_session(self, now_ns: int) -> None:
         period_ns = int(self.config.failsafe.hello_period_s * 1e9)
