@@ -123,7 +123,6 @@ class B2Link:
         context: zmq.Context | None = None,
         options: LinkOptions = LinkOptions(),
         clock_ns: Callable[[], int] = time.monotonic_ns,
-        send_timeout_s: float = 0.0,
         curve: ClientCurve | None = None,
     ) -> None:
         self.endpoint = endpoint
@@ -140,10 +139,6 @@ class B2Link:
         self.handshake = HandshakeCounters()
         self.unanswered_hellos = 0
         self._clock_ns = clock_ns
-        # 0: drop what the full queue cannot take (real time: stale pings are worth nothing).
-        # > 0: wait that long for room (lockstep SIL: every ping must reach B2, in order, or
-        # the run would depend on how fast B2 happened to be).
-        self.send_timeout_ms = int(send_timeout_s * 1000)
         self._seq = 0
         self.hello_seq: int | None = None
         self.welcome: Welcome | None = None
@@ -158,18 +153,11 @@ class B2Link:
         return self._seq
 
     def _send(self, message: Message) -> bool:
-        frame = encode(message)
         try:
-            self._sock.send(frame, zmq.NOBLOCK)
-        except zmq.Again:
-            if not (self.send_timeout_ms and self._sock.poll(self.send_timeout_ms, zmq.POLLOUT)):
-                self.counters.unsent += 1
-                return False
-            try:
-                self._sock.send(frame, zmq.NOBLOCK)
-            except zmq.Again:
-                self.counters.unsent += 1
-                return False
+            self._sock.send(encode(message), zmq.NOBLOCK)
+        except zmq.Again:  # the queue is full: drop and count, never wait
+            self.counters.unsent += 1
+            return False
         self.counters.sent += 1
         return True
 

@@ -353,6 +353,8 @@ class ControlLoop:
         ):
             if not self.link.welcomed:
                 if self.pilot.mode != "hold":
+                    self.stats.holds += 1
+                    log.warning("no session with B2 for a decision: holding")
                     self.pilot.on_hold("no session with B2")
                 return
             histograms = self.pilot.episode_decisions < self.config.histogram_decisions

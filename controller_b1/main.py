@@ -27,8 +27,12 @@ from controller_b1.loop import ControlLoop
 from controller_b1.telemetry import Telemetry
 from protocol.sdnotify import Notifier
 from protocol.security import ClientCurve, KeyFileError, client_curve
+from protocol.transport import LinkOptions
 
 log = logging.getLogger("auh-b1")
+
+LOCKSTEP_SNDHWM = 100_000
+"""Send queue depth in lockstep SIL: more pings than a mission makes between two decisions."""
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -131,13 +135,13 @@ def main(argv: list[str] | None = None) -> int:
         sectors=config.vehicle.sectors,
         max_yaw_rate_dps=vehicle.max_yaw_rate_dps,
     )
+    # In lockstep SIL, B1 outruns B2 between two decisions: a deep send queue lets every ping
+    # reach B2 in order however fast B2 happens to be (so a run does not depend on the host's
+    # load), while a send still never waits. In real time stale pings are worth nothing: the
+    # link's own bounded queue drops them instead.
     lockstep = config.backend == "sim" and not config.realtime
-    link = B2Link(
-        config.connect,
-        hello,
-        send_timeout_s=config.failsafe.decide_deadline_s if lockstep else 0.0,
-        curve=curve,
-    )
+    options = LinkOptions(sndhwm=LOCKSTEP_SNDHWM) if lockstep else LinkOptions()
+    link = B2Link(config.connect, hello, options=options, curve=curve)
     telemetry = Telemetry(config.telemetry_dir or None)
     progress_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
     try:
