@@ -451,7 +451,8 @@ class ControlLoop:
         self.pending = None
         self._pending_meta = None
 
-    def _command(self, state: VehicleState, target: tuple[float, float]) -> float | None:
+    def _command(self, state: VehicleState, target: tuple[float, float]) -> bool:
+        """Send the pilot's command to the vehicle; returns whether the pilot wants a ping."""
         current = self.mission.current
         near = distance_m(state.x_m, state.y_m, *current) if current else 0.0
         command = self.pilot.command(state, target, near)
@@ -460,8 +461,7 @@ class ControlLoop:
             vehicle.hold()
         else:
             vehicle.command(command.speed_mps, command.heading_deg)
-        self._wants_ping = command.ping
-        return command.heading_deg
+        return command.ping
 
     def _log_mode(self, state: VehicleState) -> None:
         if self.pilot.mode != self._mode_logged:
@@ -480,17 +480,17 @@ class ControlLoop:
         """One control step."""
         period = self.config.control_period_s
         now = self.wall_ns()
-        self._handle(self.link.receive(0.0), self.backend.vehicle.state())
-        self._keep_session(now)
         state = self.backend.vehicle.state()
+        self._handle(self.link.receive(0.0), state)
+        self._keep_session(now)
         self._advance_mission(state)
         target = self._target(state)
-        self._command(state, target)
+        wants_ping = self._command(state, target)
         self.backend.advance(period)
         if self.pilot.mode == "hold":
             self.mission.pause(period)
         state = self.backend.vehicle.state()
-        if self._wants_ping and self._started and self.pilot.mode not in ("hold", "done"):
+        if wants_ping and self._started and self.pilot.mode not in ("hold", "done"):
             self._ping(state, target)
         if self.pilot.decision_wanted:
             self._decide(state, target)
@@ -506,7 +506,6 @@ class ControlLoop:
         self._watchdog(self.wall_ns())
 
     def run(self) -> int:
-        self._wants_ping = False
         period_ns = int(self.config.control_period_s * 1e9)
         cpu_start = time.process_time()
         wall_start = self.wall_ns()
