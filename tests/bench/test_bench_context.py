@@ -1,8 +1,8 @@
-"""sim.benchmarks.context: what a figure was measured on."""
+"""bench.context: what a figure was measured on."""
 
 from __future__ import annotations
 
-from sim.benchmarks import context
+from bench import context
 
 X86 = """processor\t: 0
 vendor_id\t: AuthenticAMD

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from sim import bench
-from sim.benchmarks import echo, latency, procs, stats
+from bench import cli as bench
+from bench import echo, latency, procs, stats
 
 SMOKE = latency.LatencyOptions(seconds=1.0, rate_hz=200.0, closed_seconds=0.2, warmup=20)
 SECTIONS = ("raw_tcp", "zmq_echo", "decision")

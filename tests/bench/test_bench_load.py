@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from sim.benchmarks import load
+from bench import load
 
 
 def test_even_clients_have_the_obstacle_on_the_left_and_odd_ones_on_the_right() -> None:

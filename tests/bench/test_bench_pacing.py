@@ -1,10 +1,10 @@
-"""sim.benchmarks.pacing: open loop from the intended send time, closed loop counts."""
+"""bench.pacing: open loop from the intended send time, closed loop counts."""
 
 from __future__ import annotations
 
 import pytest
 
-from sim.benchmarks import pacing
+from bench import pacing
 
 MS = 1_000_000
 

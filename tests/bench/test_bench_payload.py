@@ -1,11 +1,11 @@
-"""sim.benchmarks.payload: the RANGES(360) + DECIDE cycle every latency pair sends."""
+"""bench.payload: the RANGES(360) + DECIDE cycle every latency pair sends."""
 
 from __future__ import annotations
 
 import math
 
 import protocol
-from sim.benchmarks import payload
+from bench import payload
 
 
 def test_wall_ranges_follow_the_secant_and_stop_at_max_range() -> None:

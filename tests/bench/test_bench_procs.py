@@ -1,4 +1,4 @@
-"""sim.benchmarks.procs: pinning plans, readiness and footprint of child processes."""
+"""bench.procs: pinning plans, readiness and footprint of child processes."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.benchmarks import procs
+from bench import procs
 
 
 def test_same_puts_both_on_the_highest_cpu_and_split_on_two() -> None:

@@ -1,4 +1,4 @@
-"""sim.benchmarks.silbench: telling the mission's processes apart, their peaks, B1's log marks;
+"""bench.silbench: telling the mission's processes apart, their peaks, B1's log marks;
 and one smoke run of ``auh-bench sil`` on the smallest scenario."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from sim import bench
-from sim.benchmarks import silbench
+from bench import cli as bench
+from bench import silbench
 
 STATUS = """Name:\tpython
 VmPeak:\t  612340 kB

@@ -1,4 +1,4 @@
-"""sim.benchmarks.stats: nearest-rank percentiles and the floor ratios."""
+"""bench.stats: nearest-rank percentiles and the floor ratios."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from sim.benchmarks import stats
+from bench import stats
 
 SEED = 20240607
 

@@ -1,11 +1,11 @@
-"""sim.benchmarks.table: the human tables and strict JSON."""
+"""bench.table: the human tables and strict JSON."""
 
 from __future__ import annotations
 
 import json
 import math
 
-from sim.benchmarks import table
+from bench import table
 
 
 def test_render_aligns_columns_and_shows_missing_figures_as_dashes() -> None:

@@ -8,8 +8,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from sim import bench
-from sim.benchmarks import vfh
+from bench import cli as bench
+from bench import vfh
 
 
 def test_the_inputs_are_a_few_echoes_a_full_sweep_and_b1s_narrow_fan() -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from deploy_helpers import HOST_UNIT_DIRS, NotifyListener, install_into, stage_board, staged_wheel
 
-from sim import deploy
+from deploy import cli as deploy
 
 
 @pytest.fixture(scope="session")

@@ -21,7 +21,7 @@ from types import ModuleType
 
 import pytest
 
-from sim import deploy
+from deploy import cli as deploy
 
 SOURCE = Path(__file__).resolve().parents[2]
 UNIT_PREFIX = "/opt/auh/current/venv"

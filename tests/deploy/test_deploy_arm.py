@@ -29,8 +29,8 @@ from deploy_helpers import (
     wait_for_message,
 )
 
+from deploy import keys
 from protocol.transport import free_tcp_port
-from sim import keys
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
 

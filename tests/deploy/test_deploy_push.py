@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from sim import deploy
+from deploy import cli as deploy
 
 
 def dry_run(argv: list[str], capsys: pytest.CaptureFixture[str], path: Path) -> list[str]:

@@ -14,7 +14,7 @@ from deploy_helpers import SOURCE, UnitFile
 
 from avoider_b2.config import load_config as load_b2_config
 from controller_b1.config import load_config as load_b1_config
-from sim import deploy
+from deploy import cli as deploy
 
 SECURITY_THRESHOLDS = {"b1": 1.7, "b2": 1.3}
 """Highest `systemd-analyze security` exposure each unit may score (0 = locked down, 10 =

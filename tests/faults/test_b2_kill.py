@@ -5,7 +5,7 @@ id) and checks that B1 holds at the DECIDE the dead B2 cannot answer, the superv
 on the same port, B1 handshakes again, sweeps afresh for the new B2's empty grid, acts on its
 heading, and the mission completes with 0 collisions and no process left. Each trial prints its
 hold and recovery figures (``pytest -rP`` shows them);
-``python tests/faults/b2kill_helpers.py`` prints them with the median and maximum.
+``python -m bench.b2kill`` prints them with the median and maximum.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from b2kill_helpers import (
+
+from bench.b2kill import (
     LOST,
     RESWEEP,
     WELCOMED,
@@ -27,7 +28,6 @@ from b2kill_helpers import (
     left_behind,
     measure,
 )
-
 from controller_b1.sweep import SweepConfig, fan
 from sim import report, sil
 

@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 from avoider_b2.config import B2Config
 from avoider_b2.service import B2Service
+from bench import fuzz, procs
 from protocol import MAX_FRAME_BYTES
-from sim.benchmarks import fuzz, procs
 
 pytestmark = pytest.mark.fuzz
 

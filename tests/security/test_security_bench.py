@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.benchmarks import latency, procs, stats
+from bench import latency, procs, stats
 
 pytestmark = [pytest.mark.security, pytest.mark.slow]
 

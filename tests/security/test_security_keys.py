@@ -13,9 +13,10 @@ import zmq
 
 from avoider_b2.config import B2Config, B2SecurityConfig, with_overrides
 from controller_b1.config import B1Config, SecurityConfig, load_config
+from deploy import cli as deploy
+from deploy import keys
 from protocol import security
 from protocol.tomlconf import ConfigError
-from sim import deploy, keys
 
 pytestmark = pytest.mark.security
 

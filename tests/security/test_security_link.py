@@ -14,9 +14,9 @@ import pytest
 import zmq
 from secrun import LoggedProcess, b1_argv, b1_config, b2_config, start_b2
 
+from deploy import keys
 from protocol import Hello, Welcome, decode, encode, security
 from protocol.transport import dealer, free_tcp_port
-from sim import keys
 
 pytestmark = [pytest.mark.security, pytest.mark.slow]
 

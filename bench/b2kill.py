@@ -14,7 +14,7 @@ bounds. Wall times are measured where the hook sees the lines (a pipe and a queu
 writes them).
 
 Run as a script to print every trial and the median and maximum:
-``python tests/faults/b2kill_helpers.py [--trials N] [--seed S]``.
+``python -m bench.b2kill [--trials N] [--seed S]``.
 """
 
 from __future__ import annotations

@@ -1,15 +1,15 @@
 """``auh-bench``: the benchmarks. Each prints a human table; ``--json FILE`` also saves the JSON.
 
 * ``auh-bench latency``: the decision round trip over loopback TCP against the raw-socket and
-  pyzmq floors (see :mod:`sim.benchmarks.latency`).
+  pyzmq floors (see :mod:`bench.latency`).
 * ``auh-bench vfh``: the numba VFH+ stages against the numpy reference, and the pure service
-  time (see :mod:`sim.benchmarks.vfh`).
+  time (see :mod:`bench.vfh`).
 * ``auh-bench sil``: a whole SIL mission's real-time factor, start-up times and footprint (see
-  :mod:`sim.benchmarks.silbench`).
+  :mod:`bench.silbench`).
 * ``auh-bench fuzz``: random and mutated frames and malicious sizes against a live B2, with a
-  well-behaved client served alongside (see :mod:`sim.benchmarks.fuzz`).
+  well-behaved client served alongside (see :mod:`bench.fuzz`).
 * ``auh-bench load``: many B1 clients, each with its own obstacle, against one B2 (see
-  :mod:`sim.benchmarks.load`).
+  :mod:`bench.load`).
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import json
 import sys
 from pathlib import Path
 
-from sim.benchmarks.procs import PIN_MODES, ChildError
-from sim.benchmarks.table import json_safe
+from bench.procs import PIN_MODES, ChildError
+from bench.table import json_safe
 
 
 def _positive(text: str) -> float:
@@ -97,7 +97,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _run(args: argparse.Namespace) -> tuple[dict, str]:
     if args.command == "latency":
-        from sim.benchmarks import latency
+        from bench import latency
 
         options = latency.LatencyOptions(
             seconds=args.seconds,
@@ -110,12 +110,12 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
         result = latency.run(options)
         return result, latency.report(result)
     if args.command == "vfh":
-        from sim.benchmarks import vfh
+        from bench import vfh
 
         result = vfh.run(repeats=args.repeats)
         return result, vfh.report(result)
     if args.command == "fuzz":
-        from sim.benchmarks import fuzz
+        from bench import fuzz
 
         result = fuzz.run(
             fuzz.FuzzOptions(
@@ -130,13 +130,13 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
         )
         return result, fuzz.report(result)
     if args.command == "load":
-        from sim.benchmarks import load
+        from bench import load
 
         result = load.run(
             load.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
         )
         return result, load.report(result)
-    from sim.benchmarks import silbench
+    from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
     return result, silbench.report(result)

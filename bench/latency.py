@@ -18,9 +18,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from bench import context, procs, stats
+from bench.table import render
 from protocol.transport import free_tcp_port
-from sim.benchmarks import context, procs, stats
-from sim.benchmarks.table import render
 
 KINDS: tuple[tuple[str, str], ...] = (
     ("raw_tcp", "raw"),
@@ -60,7 +60,7 @@ def kinds(options: LatencyOptions) -> tuple[tuple[str, str], ...]:
 
 def curve_b2_config(workdir: Path, endpoint: str) -> Path:
     """Fresh keys under ``workdir/keys`` and a B2 config that serves CURVE with them."""
-    from sim import keys
+    from deploy import keys
 
     keys_dir = workdir / "keys"
     keys.generate(keys_dir, ("b1", "b2"))
@@ -82,7 +82,7 @@ def _server_argv(kind: str, workdir: Path) -> tuple[list[str], str | None]:
         endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
         config = curve_b2_config(workdir, endpoint)
         return procs.python_module("avoider_b2", "--config", str(config)), endpoint
-    return procs.python_module("sim.benchmarks.echo", kind), None
+    return procs.python_module("bench.echo", kind), None
 
 
 def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: Path) -> dict:
@@ -98,7 +98,7 @@ def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: P
         client_log = workdir / f"{kind}-client.log"
         client = procs.spawn(
             procs.python_module(
-                "sim.benchmarks.client",
+                "bench.client",
                 kind,
                 endpoint,
                 "--rate",

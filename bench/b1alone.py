@@ -1,6 +1,6 @@
 """B1 on its own: its modules imported, connected to a real B2 and looping, without the sim.
 
-``python -m sim.benchmarks.b1alone ENDPOINT [--seconds S] [--period P]`` imports every module the
+``python -m bench.b1alone ENDPOINT [--seconds S] [--period P]`` imports every module the
 B1 process loads in flight (through :mod:`controller_b1.main`), opens the session with B1's link
 client and sends the benchmark's RANGES + DECIDE once per control period, taking each HEADING.
 It prints one JSON line: the cycles, the answers, and which heavy modules ended up loaded. The
@@ -17,9 +17,7 @@ import sys
 import time
 
 import controller_b1.main  # noqa: F401 - the point is to load what auh-b1 loads
-from controller_b1.link import B2Link, HelloParams
-from protocol import Heading
-from sim.benchmarks.payload import (
+from bench.payload import (
     MAX_RANGE_M,
     MAX_YAW_RATE_DPS,
     SAFETY_DISTANCE_M,
@@ -30,6 +28,8 @@ from sim.benchmarks.payload import (
     WALL_AHEAD_M,
     wall_ranges_m,
 )
+from controller_b1.link import B2Link, HelloParams
+from protocol import Heading
 
 HEAVY_MODULES = ("numpy", "numba", "matplotlib", "psutil", "sim.world", "sim.backend")
 
@@ -79,7 +79,7 @@ def loop(endpoint: str, seconds: float, period_s: float) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.benchmarks.b1alone", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.b1alone", description=__doc__)
     parser.add_argument("endpoint")
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--period", type=float, default=0.1, help="B1's control period, s")

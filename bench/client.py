@@ -1,6 +1,6 @@
 """The client half of each latency pair: paces cycles against one server and reports raw samples.
 
-``python -m sim.benchmarks.client raw|zmq|decision ENDPOINT [options]`` warms up, runs the open
+``python -m bench.client raw|zmq|decision ENDPOINT [options]`` warms up, runs the open
 loop at ``--rate`` for ``--seconds``, then the closed loop for ``--closed-seconds``, and prints one
 JSON object on stdout: the latencies in ns and the counts. The parent turns it into statistics.
 
@@ -26,13 +26,9 @@ from urllib.parse import urlsplit
 
 import zmq
 
-from controller_b1.link import B2Link, HelloParams
-from protocol import Heading
-from protocol.security import ClientCurve, client_curve
-from protocol.transport import dealer
-from sim.benchmarks.echo import PREFIX, recv_exact
-from sim.benchmarks.pacing import closed_loop, open_loop
-from sim.benchmarks.payload import (
+from bench.echo import PREFIX, recv_exact
+from bench.pacing import closed_loop, open_loop
+from bench.payload import (
     MAX_RANGE_M,
     MAX_YAW_RATE_DPS,
     SAFETY_DISTANCE_M,
@@ -42,6 +38,10 @@ from sim.benchmarks.payload import (
     decide,
     wall_sweep,
 )
+from controller_b1.link import B2Link, HelloParams
+from protocol import Heading
+from protocol.security import ClientCurve, client_curve
+from protocol.transport import dealer
 
 SPIN_NS = 300_000
 """The last 0.3 ms before a send is spun, not slept: Linux wakes a sleeper up to ~0.1 ms late
@@ -242,7 +242,7 @@ def run(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.benchmarks.client", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.client", description=__doc__)
     parser.add_argument("kind", choices=sorted(CLIENTS))
     parser.add_argument("endpoint")
     parser.add_argument("--rate", type=float, default=100.0)

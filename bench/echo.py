@@ -4,7 +4,7 @@ Each cycle a client sends two frames, RANGES then DECIDE. Like B2, the servers t
 frame without answering and answer the DECIDE frame, here with the frame itself. So the floor moves
 the same bytes in the same pattern as a decision, and does no work on them.
 
-``python -m sim.benchmarks.echo raw|zmq [--host H]`` binds a free port, logs
+``python -m bench.echo raw|zmq [--host H]`` binds a free port, logs
 ``READY tcp://H:PORT`` on stderr and serves one client until it goes away (or SIGTERM).
 """
 
@@ -89,7 +89,7 @@ def serve_zmq(host: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.benchmarks.echo", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.echo", description=__doc__)
     parser.add_argument("kind", choices=("raw", "zmq"))
     parser.add_argument("--host", default="127.0.0.1")
     args = parser.parse_args(argv)

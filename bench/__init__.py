@@ -2,6 +2,6 @@
 speed, SIL throughput and footprint.
 
 Pure parts (statistics, payloads, pacing, tables) take data and clocks as arguments; the shells
-(:mod:`sim.benchmarks.latency`, :mod:`sim.benchmarks.vfh`, :mod:`sim.benchmarks.silbench`) own
+(:mod:`bench.latency`, :mod:`bench.vfh`, :mod:`bench.silbench`) own
 the processes, sockets and clocks.
 """

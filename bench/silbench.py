@@ -26,9 +26,9 @@ from pathlib import Path
 
 import psutil
 
+from bench import context, procs, stats
+from bench.table import render
 from protocol.transport import free_tcp_port
-from sim.benchmarks import context, procs, stats
-from sim.benchmarks.table import render
 
 SIL_KEYS = (
     "scenario",
@@ -177,7 +177,7 @@ def b1_alone(workdir: Path, seconds: float, timeout_s: float) -> dict[str, objec
         procs.wait_ready(b2, b2_log, timeout_s=timeout_s)
         b1_log = workdir / "b1-alone.log"
         b1 = procs.spawn(
-            procs.python_module("sim.benchmarks.b1alone", endpoint, "--seconds", repr(seconds)),
+            procs.python_module("bench.b1alone", endpoint, "--seconds", repr(seconds)),
             log_path=b1_log,
             stdout=subprocess.PIPE,
         )

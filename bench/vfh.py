@@ -40,10 +40,8 @@ from avoider_b2.vfh import (
     turning_limits,
 )
 from avoider_b2.vfh.pipeline import Workspace
-from controller_b1.sweep import SweepConfig, sweep_bearings
-from protocol import decode, encode
-from sim.benchmarks import context, stats
-from sim.benchmarks.payload import (
+from bench import context, stats
+from bench.payload import (
     MAX_RANGE_M,
     SPEED_MPS,
     TARGET_AHEAD_M,
@@ -52,7 +50,9 @@ from sim.benchmarks.payload import (
     hello,
     wall_ranges_m,
 )
-from sim.benchmarks.table import render
+from bench.table import render
+from controller_b1.sweep import SweepConfig, sweep_bearings
+from protocol import decode, encode
 
 STAGES = ("stage1", "stage2", "stage3", "stage4")
 CASE_KEYS = ("numba_p50_us", "numba_p99_us", "reference_p50_us", "speedup")

@@ -1,6 +1,6 @@
 """``auh-bench fuzz``: random and mutated frames against a live ``auh-b2``, with a good client.
 
-``python -m sim.benchmarks.fuzz --frames 100000 --seed 1 --json FILE`` (or ``auh-bench fuzz``)
+``python -m bench.fuzz --frames 100000 --seed 1 --json FILE`` (or ``auh-bench fuzz``)
 starts one ``auh-b2`` on a free loopback port and then:
 
 1. starts the good client in its own process: B1's real link, HELLO then RANGES + DECIDE at
@@ -43,6 +43,8 @@ from typing import Any
 import msgpack
 import zmq
 
+from bench import payload, procs, stats
+from bench.table import render
 from protocol import (
     MAX_FRAME_BYTES,
     Decide,
@@ -59,8 +61,6 @@ from protocol import (
     float32_array,
 )
 from protocol.transport import dealer
-from sim.benchmarks import payload, procs, stats
-from sim.benchmarks.table import render
 
 WINDOW = 32
 """Most replies the fuzzer leaves unread: under the link's SNDHWM of 100, so B2 never has to
@@ -627,7 +627,7 @@ def good_client(endpoint: str, rate_hz: float, seconds: float | None) -> dict[st
     ``rate_hz`` for ``seconds`` (None: until stdin closes). Each cycle's latency is taken from
     its intended send time t0 + i / rate (``time.monotonic_ns``, the clock every process on the
     host shares, so the parent can tell which cycles ran while the fuzzer was sending)."""
-    from sim.benchmarks.client import SPIN_NS, DecisionClient
+    from bench.client import SPIN_NS, DecisionClient
 
     client = DecisionClient(endpoint, timeout_s=1.0)
     intended: list[int] = []
@@ -702,7 +702,7 @@ def _run_good(
     endpoint: str, options: FuzzOptions, log: Path, seconds: float | None
 ) -> subprocess.Popen[bytes]:
     argv = procs.python_module(
-        "sim.benchmarks.fuzz", "good", endpoint, "--rate", repr(options.rate_hz)
+        "bench.fuzz", "good", endpoint, "--rate", repr(options.rate_hz)
     )
     if seconds is not None:
         argv += ["--seconds", repr(seconds)]
@@ -903,7 +903,7 @@ def report(result: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.benchmarks.fuzz", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.fuzz", description=__doc__)
     sub = parser.add_subparsers(dest="mode")
     good = sub.add_parser("good", help="(internal) the well-behaved client")
     good.add_argument("endpoint")
@@ -921,7 +921,7 @@ def main(argv: list[str] | None = None) -> int:
         json.dump(good_client(args.endpoint, args.rate, args.seconds), sys.stdout)
         sys.stdout.write("\n")
         return 0
-    from sim import bench
+    from bench import cli as bench
 
     forwarded = ["fuzz", "--frames", str(args.frames), "--seed", str(args.seed)]
     forwarded += ["--rate", repr(args.rate), "--quiet-seconds", repr(args.quiet_seconds)]

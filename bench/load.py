@@ -203,9 +203,9 @@ def client(endpoint: str, index: int, rate_hz: float, seconds: float, start_at_s
     """One load client: HELLO until WELCOME, wait for ``start_at_s`` (``time.monotonic``, the
     same clock in every process), then RANGES + DECIDE at ``rate_hz`` for ``seconds``. Returns
     the counts, the latencies and the heading of every cycle in order."""
+    from bench.client import wait_until_ns
+    from bench.pacing import open_loop
     from controller_b1.link import B2Link, HelloParams
-    from sim.benchmarks.client import wait_until_ns
-    from sim.benchmarks.pacing import open_loop
 
     w = world(index)
     link = B2Link(
@@ -293,7 +293,7 @@ class LoadOptions:
 
 
 def _sample_until(pid: int, until_s: float, every_s: float) -> list[tuple[float, int]]:
-    from sim.benchmarks.fuzz import memory_kib
+    from bench.fuzz import memory_kib
 
     samples = []
     while True:
@@ -306,8 +306,8 @@ def _sample_until(pid: int, until_s: float, every_s: float) -> list[tuple[float,
 
 def run(options: LoadOptions) -> dict:
     """One ``auh-b2``, the clients, the checks: the ``auh-bench load`` JSON."""
-    from sim.benchmarks import procs, stats
-    from sim.benchmarks.fuzz import memory_kib
+    from bench import procs, stats
+    from bench.fuzz import memory_kib
 
     references = {i: reference_headings(i) for i in range(options.clients)}
     with tempfile.TemporaryDirectory(prefix="auh-load-") as tmp:
@@ -324,7 +324,7 @@ def run(options: LoadOptions) -> dict:
             for index in range(options.clients):
                 log = Path(tmp) / f"client-{index}.log"
                 argv = procs.python_module(
-                    "sim.benchmarks.load",
+                    "bench.load",
                     "client",
                     endpoint,
                     "--index",
@@ -435,7 +435,7 @@ def goals(result: dict) -> list[tuple[str, object, object, bool]]:
 
 def report(result: dict) -> str:
     """The human table of a load result."""
-    from sim.benchmarks.table import render
+    from bench.table import render
 
     rows = [
         [
@@ -474,7 +474,7 @@ def report(result: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.benchmarks.load", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.load", description=__doc__)
     sub = parser.add_subparsers(dest="mode", required=True)
     one = sub.add_parser("client", help="(internal) one load client; prints its JSON")
     one.add_argument("endpoint")

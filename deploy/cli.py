@@ -13,7 +13,7 @@ The same source tree gives the same bytes every time: the wheel is built from a 
 inputs with normalised modes and ``SOURCE_DATE_EPOCH`` fixed (the last commit's time), and every
 staged file gets that time as its mtime.
 
-``keys`` makes the boards' CURVE key pairs (see :mod:`sim.keys`).
+``keys`` makes the boards' CURVE key pairs (see :mod:`deploy.keys`).
 
 ``push`` stages, copies the tree to the board with rsync over ssh, runs the recipe there, then
 ``systemctl daemon-reload``, ``enable`` and ``restart``. ``rollback`` makes the previous release
@@ -51,6 +51,9 @@ DEFAULT_EPOCH = 315532800
 BUILD_INPUT_FILES = ("pyproject.toml", "setup.cfg", "setup.py", "MANIFEST.in")
 BUILD_INPUT_PREFIXES = ("README", "LICENSE", "COPYING")
 SKIPPED_DIRS = {"__pycache__", "tests", "build", "dist"}
+HOST_ONLY_PACKAGES = ("bench", "deploy")
+"""Top-level packages that run only on a developer's host (the benchmarks, this tool): a board's
+wheel is built without them, and without the console scripts that point into them."""
 SKIPPED_SUFFIXES = (".pyc", ".pyo", ".nbi", ".nbc")
 
 
@@ -157,7 +160,11 @@ def source_date_epoch(source: Path, environ: dict[str, str] | None = None) -> in
 def _is_build_input(path: Path) -> bool:
     name = path.name
     if path.is_dir():
-        return name not in SKIPPED_DIRS and (path / "__init__.py").is_file()
+        return (
+            name not in SKIPPED_DIRS
+            and name not in HOST_ONLY_PACKAGES
+            and (path / "__init__.py").is_file()
+        )
     return name in BUILD_INPUT_FILES or name.startswith(BUILD_INPUT_PREFIXES)
 
 
@@ -167,6 +174,9 @@ def copy_build_inputs(source: Path, dest: Path) -> None:
     wheel does not depend on the checkout's umask or on stray bytecode."""
     for entry in sorted(source.iterdir()):
         if entry.name.startswith(".") or not _is_build_input(entry):
+            continue
+        if entry.name == "pyproject.toml":
+            _write_normalised(dest / entry.name, board_pyproject(entry.read_text(encoding="utf-8")))
             continue
         if entry.is_file():
             _copy_normalised(entry, dest / entry.name)
@@ -178,6 +188,32 @@ def copy_build_inputs(source: Path, dest: Path) -> None:
             if path.name.startswith(".") or path.name.endswith(SKIPPED_SUFFIXES):
                 continue
             _copy_normalised(path, dest / relative)
+
+
+def board_pyproject(text: str) -> str:
+    """pyproject.toml as a board's wheel is built from it: the console scripts whose entry point
+    lies in a host-only package are left out, so a board never gets a command that cannot import.
+
+    Works line by line on the ``[project.scripts]`` table (``name = "module:function"``), which
+    is the only place pyproject.toml names a host-only package's code."""
+    out: list[str] = []
+    table = ""
+    for line in text.splitlines(keepends=True):
+        stripped = line.strip()
+        if stripped.startswith("["):
+            table = stripped
+        elif table == "[project.scripts]" and "=" in stripped:
+            target = stripped.partition("=")[2].strip().strip("\"'")
+            if target.split(".")[0].split(":")[0] in HOST_ONLY_PACKAGES:
+                continue
+        out.append(line)
+    return "".join(out)
+
+
+def _write_normalised(dst: Path, text: str) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True, mode=0o755)
+    dst.write_text(text, encoding="utf-8")
+    dst.chmod(0o644)
 
 
 def _copy_normalised(src: Path, dst: Path) -> None:
@@ -387,7 +423,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "keys":
-        from sim import keys
+        from deploy import keys
 
         boards = BOARDS if args.board == "both" else (args.board,)
         try:
