@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from controller_b1.stats import nearest_rank
+
 PERCENTILES: tuple[tuple[str, float], ...] = (
     ("p50_us", 0.50),
     ("p90_us", 0.90),
@@ -17,16 +19,6 @@ PERCENTILES: tuple[tuple[str, float], ...] = (
     ("p999_us", 0.999),
 )
 STAT_KEYS: tuple[str, ...] = ("n", *(key for key, _ in PERCENTILES), "max_us")
-
-
-def nearest_rank(ordered: Sequence[float], quantile: float) -> float:
-    """The ``quantile`` (in (0, 1]) of ascending ``ordered`` by nearest rank. Needs n >= 1."""
-    if not ordered:
-        raise ValueError("nearest_rank: no samples")
-    if not 0.0 < quantile <= 1.0:
-        raise ValueError(f"nearest_rank: quantile must be in (0, 1], got {quantile}")
-    rank = max(1, math.ceil(quantile * len(ordered)))
-    return float(ordered[rank - 1])
 
 
 def latency_stats(latencies_ns: Sequence[int]) -> dict[str, float | int]:

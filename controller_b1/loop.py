@@ -30,6 +30,7 @@ from controller_b1.geo import bearing_deg, distance_m
 from controller_b1.link import B2Link
 from controller_b1.mission import Mission
 from controller_b1.pilot import Pilot
+from controller_b1.stats import summary as rank_summary
 from controller_b1.telemetry import Telemetry
 from protocol import Error, Heading, Welcome, no_echo_m
 from protocol.sdnotify import Notifier
@@ -72,18 +73,6 @@ def valid_range(ping: Ping, max_range_m: float) -> bool:
     if isinstance(r, bool) or not isinstance(r, (int, float)):
         return False
     return math.isfinite(r) and 0.0 <= r <= max_range_m
-
-
-def percentiles(values: list[float]) -> dict[str, float | None]:
-    """p50, p99 and max by exact sort (nearest rank)."""
-    if not values:
-        return {"p50": None, "p99": None, "max": None}
-    ordered = sorted(values)
-
-    def rank(q: float) -> float:
-        return ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))]
-
-    return {"p50": rank(0.50), "p99": rank(0.99), "max": ordered[-1]}
 
 
 class ControlLoop:
@@ -572,7 +561,7 @@ class ControlLoop:
             "mission_time_s": state.t_s,
             "steps": self.stats.steps,
             "cpu_per_step_us": cpu_s / self.stats.steps * 1e6 if self.stats.steps else None,
-            "b2_rtt_us": percentiles(self.stats.rtts_us),
+            "b2_rtt_us": rank_summary(self.stats.rtts_us),
             "link": {
                 "sent": self.link.counters.sent,
                 "unsent": self.link.counters.unsent,

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from controller_b1.stats import summary
 from sim import metrics
 from sim.metrics import Coverage
 from sim.scenario import Scenario
@@ -197,25 +198,10 @@ def read_json(path: Path) -> dict[str, Any]:
     return value
 
 
-def polyline_length_m(xy_m: np.ndarray) -> float:
-    """Length in metres of the polyline through the (n, 2) points."""
-    if xy_m.shape[0] < 2:
-        return 0.0
-    return float(np.hypot(*np.diff(xy_m, axis=0).T).sum())
-
-
 def rtt_summary_us(rtt_us: np.ndarray) -> dict[str, float | None]:
     """p50, p99 and max of B2's round-trip times in microseconds, by nearest rank (the same rule
     as B1's mission.json). NaN entries, decisions with no answer, are left out."""
-    answered = np.sort(rtt_us[np.isfinite(rtt_us)])
-    n = int(answered.size)
-    if n == 0:
-        return {"p50": None, "p99": None, "max": None}
-
-    def rank(q: float) -> float:
-        return float(answered[min(n - 1, max(0, math.ceil(q * n) - 1))])
-
-    return {"p50": rank(0.50), "p99": rank(0.99), "max": float(answered[-1])}
+    return summary(float(v) for v in rtt_us[np.isfinite(rtt_us)])
 
 
 def heading_for_plot(heading_deg: np.ndarray) -> np.ndarray:
