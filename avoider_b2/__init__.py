@@ -3,7 +3,8 @@
 * :mod:`avoider_b2.grid`: the rolling certainty grid fed by pings.
 * :mod:`avoider_b2.vfh`: VFH+ stages 1-4 as ``numba.njit(cache=True)`` kernels.
 * :mod:`avoider_b2.reference`: the same stages in plain numpy (the check and the baseline).
-* :class:`Avoider`: one B1's session without sockets (``fuse(Ranges)``, ``decide(Decide)``).
+* :class:`Avoider` (:mod:`avoider_b2.avoider`): one B1's grid and VFH+ state without sockets
+  (``fuse(Ranges)``, ``decide(Decide)``).
 * :func:`steer` with :meth:`VfhParams.matlab`: MATLAB ``controllerVFH``-compatible steering.
 * :mod:`avoider_b2.service`: ``auh-b2``, the ROUTER loop.
 
@@ -17,8 +18,8 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "Avoider": "avoider_b2.session",
-    "Refused": "avoider_b2.session",
+    "Avoider": "avoider_b2.avoider",
+    "Refused": "avoider_b2.avoider",
     "B2Config": "avoider_b2.config",
     "VfhParams": "avoider_b2.params",
     "SteerState": "avoider_b2.steering",
@@ -28,13 +29,13 @@ _EXPORTS = {
 }
 
 _SUBMODULES = (
+    "avoider",
     "config",
     "grid",
     "matlab",
     "params",
     "reference",
     "service",
-    "session",
     "steering",
     "vfh",
 )

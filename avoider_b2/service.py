@@ -63,7 +63,7 @@ from protocol.tomlconf import ConfigError
 from protocol.transport import bound_endpoint, router
 
 if TYPE_CHECKING:
-    from avoider_b2.session import Avoider
+    from avoider_b2.avoider import Avoider
 
 LOG = logging.getLogger("auh-b2")
 POLL_MS = 100
@@ -165,7 +165,7 @@ class B2Service:
     def __init__(self, config: B2Config) -> None:
         # Imported here, not at module level, so that a config error is reported before numba
         # is loaded.
-        from avoider_b2.session import Avoider, Refused
+        from avoider_b2.avoider import Avoider, Refused
 
         self._avoider = Avoider
         self._refused = Refused

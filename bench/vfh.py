@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from avoider_b2 import reference
+from avoider_b2.avoider import Avoider, target_bearing_deg, turning_radius_m
 from avoider_b2.config import B2Config
 from avoider_b2.service import B2Service
-from avoider_b2.session import Avoider, target_bearing_deg, turning_radius_m
 from avoider_b2.vfh import (
     binary_histogram,
     candidate_directions,
