@@ -6,6 +6,7 @@
 * :class:`Avoider` (:mod:`avoider_b2.avoider`): one B1's grid and VFH+ state without sockets
   (``fuse(Ranges)``, ``decide(Decide)``).
 * :func:`steer` with :meth:`VfhParams.matlab`: MATLAB ``controllerVFH``-compatible steering.
+* :mod:`avoider_b2.session`: the sessions by client, bounded in count and idle time.
 * :mod:`avoider_b2.service`: ``auh-b2``, the ROUTER loop.
 
 The names below load on first use, so ``import avoider_b2.config`` (and a config error) stays
@@ -36,6 +37,7 @@ _SUBMODULES = (
     "params",
     "reference",
     "service",
+    "session",
     "steering",
     "vfh",
 )

@@ -18,7 +18,8 @@
   A bad frame gets ERROR with the decoder's code and message; an unexpected fault while serving
   one request gets ERROR "internal" and is logged. The loop serves on either way.
 * Sessions idle for ``session_idle_s`` expire, and at most ``max_sessions`` are kept (a new
-  HELLO evicts the longest idle), so memory stays flat whatever the clients do.
+  HELLO evicts the longest idle), so memory stays flat whatever the clients do
+  (:mod:`avoider_b2.session`).
 * With ``$WATCHDOG_USEC`` set, the loop itself sends WATCHDOG=1 at half that interval (the poll
   timeout makes an idle loop ping too), so a wedged loop stops pinging and systemd restarts it.
 * SIGTERM or SIGINT: close the socket, exit 0.
@@ -36,15 +37,13 @@ import signal
 import sys
 import time
 import traceback
-from collections import OrderedDict
 from collections.abc import Callable
-from dataclasses import dataclass
 from types import FrameType
-from typing import TYPE_CHECKING
 
 import zmq
 
 from avoider_b2.config import LOG_LEVELS, B2Config, load_config, with_overrides
+from avoider_b2.session import RefusalLog, Session, SessionTable
 from protocol import (
     Decide,
     Error,
@@ -62,9 +61,6 @@ from protocol.security import KeyFileError, ServerCurve, ZapAuthenticator, serve
 from protocol.tomlconf import ConfigError
 from protocol.transport import bound_endpoint, router
 
-if TYPE_CHECKING:
-    from avoider_b2.avoider import Avoider
-
 LOG = logging.getLogger("auh-b2")
 POLL_MS = 100
 """Longest a loop turn waits for a frame: bounds how late a stop signal or an expiry is seen."""
@@ -75,84 +71,6 @@ DRAIN_MAX = 64
 
 def _hex_id(routing_id: bytes) -> str:
     return routing_id.hex()[:16] or "-"
-
-
-@dataclass
-class Session:
-    """One client's state: its avoider and when it was last heard from (monotonic seconds)."""
-
-    avoider: Avoider
-    client: str
-    last_seen_s: float
-
-
-class SessionTable:
-    """Sessions by routing id, least recently heard first; bounded in count and idle time."""
-
-    def __init__(self, max_sessions: int, idle_s: float) -> None:
-        self.max_sessions = max_sessions
-        self.idle_s = idle_s
-        self._sessions: OrderedDict[bytes, Session] = OrderedDict()
-
-    def __len__(self) -> int:
-        return len(self._sessions)
-
-    def get(self, routing_id: bytes, now_s: float) -> Session | None:
-        """The session of ``routing_id`` (marked as just heard from), or None."""
-        session = self._sessions.get(routing_id)
-        if session is not None:
-            session.last_seen_s = now_s
-            self._sessions.move_to_end(routing_id)
-        return session
-
-    def put(self, routing_id: bytes, session: Session) -> list[bytes]:
-        """Store ``session``; returns the ids evicted to stay within ``max_sessions``."""
-        self._sessions.pop(routing_id, None)
-        evicted = []
-        while len(self._sessions) >= self.max_sessions:
-            old, _ = self._sessions.popitem(last=False)
-            evicted.append(old)
-        self._sessions[routing_id] = session
-        return evicted
-
-    def expire(self, now_s: float) -> list[bytes]:
-        """Drop the sessions idle for longer than ``idle_s``; returns their ids."""
-        gone = []
-        while self._sessions:
-            routing_id, session = next(iter(self._sessions.items()))
-            if now_s - session.last_seen_s <= self.idle_s:
-                break
-            del self._sessions[routing_id]
-            gone.append(routing_id)
-        return gone
-
-
-class RefusalLog:
-    """Logs refused frames without letting a flood of them flood the journal: at most
-    ``per_window`` lines per window of ``window_s`` (all clients together), then one line saying
-    how many were left out. Every refused frame is still answered with an ERROR."""
-
-    def __init__(self, per_window: int = 20, window_s: float = 1.0) -> None:
-        self.per_window = per_window
-        self.window_s = window_s
-        self._window_start_s = -float("inf")
-        self._logged = 0
-        self.suppressed = 0
-
-    def warning(self, now_s: float, text: str, *args: object) -> None:
-        if now_s - self._window_start_s >= self.window_s:
-            if self.suppressed:
-                LOG.warning(
-                    "%d more refused frames not logged in the last %.0f s",
-                    self.suppressed,
-                    self.window_s,
-                )
-            self._window_start_s, self._logged, self.suppressed = now_s, 0, 0
-        if self._logged < self.per_window:
-            self._logged += 1
-            LOG.warning(text, *args)
-        else:
-            self.suppressed += 1
 
 
 class B2Service:
