@@ -7,7 +7,7 @@
   (``fuse(Ranges)``, ``decide(Decide)``).
 * :func:`steer` with :meth:`VfhParams.matlab`: MATLAB ``controllerVFH``-compatible steering.
 * :mod:`avoider_b2.session`: the sessions by client, bounded in count and idle time.
-* :mod:`avoider_b2.service`: ``auh-b2``, the ROUTER loop.
+* :mod:`avoider_b2.service`: the ROUTER loop; :mod:`avoider_b2.main`: ``auh-b2``, its command.
 
 The names below load on first use, so ``import avoider_b2.config`` (and a config error) stays
 fast and free of numba.
@@ -33,6 +33,7 @@ _SUBMODULES = (
     "avoider",
     "config",
     "grid",
+    "main",
     "matlab",
     "params",
     "reference",

@@ -1,16 +1,12 @@
-"""``auh-b2``: the B2 avoider service, a ROUTER loop that speaks protocol v1.
+"""The B2 avoider service: a ROUTER loop that speaks protocol v1 (the command line is
+:mod:`avoider_b2.main`).
 
-``auh-b2 [--config b2.toml] [--bind tcp://HOST:PORT] [--log-level LEVEL] [--plaintext]``
-
-* A config error (unknown key, value out of range, plaintext on a non-loopback bind) or a key
-  file that cannot be used (missing, secret key readable by others) prints the message naming
-  the key or file and exits 2 before anything is bound.
 * The link is CURVE by default (:mod:`protocol.security`): B2's ZAP handler lets through only
   the B1 public keys in ``security.authorized_dir`` and logs each refused key; a refused client
   gets no reply. ``--plaintext`` (or ``security.mode = "plaintext"``) is for loopback only.
 * Start-up compiles (or loads from numba's cache, ``$NUMBA_CACHE_DIR`` when set) every kernel
-  and runs a warm-up decision, binds, then logs ``READY bind=<endpoint>`` (the real port when
-  the config says port 0) and sends ``READY=1`` to systemd.
+  and runs a warm-up decision (:func:`warm_up`), binds, then logs ``READY bind=<endpoint>`` (the
+  real port when the config says port 0) and sends ``READY=1`` to systemd.
 * Per client (keyed by ZeroMQ routing id): HELLO opens a fresh session (grid, hysteresis,
   previous direction) answered by WELCOME with its VFH+ parameters, or ERROR "refused"; RANGES
   fuses into that session's grid (no reply); DECIDE is answered with HEADING in the same loop
@@ -22,19 +18,15 @@
   (:mod:`avoider_b2.session`).
 * With ``$WATCHDOG_USEC`` set, the loop itself sends WATCHDOG=1 at half that interval (the poll
   timeout makes an idle loop ping too), so a wedged loop stops pinging and systemd restarts it.
-* SIGTERM or SIGINT: close the socket, exit 0.
-
-Logs go to stderr, one line each, starting with ``auh-b2``.
+* A stop request (:class:`Stop`, set by SIGTERM or SIGINT) closes the socket and ends the loop.
 """
 
 from __future__ import annotations
 
-import argparse
 import logging
 import math
 import os
 import signal
-import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -42,7 +34,7 @@ from types import FrameType
 
 import zmq
 
-from avoider_b2.config import LOG_LEVELS, B2Config, load_config, with_overrides
+from avoider_b2.config import B2Config
 from avoider_b2.session import RefusalLog, Session, SessionTable
 from protocol import (
     Decide,
@@ -57,8 +49,7 @@ from protocol import (
     encode,
 )
 from protocol.sdnotify import Notifier
-from protocol.security import KeyFileError, ServerCurve, ZapAuthenticator, server_curve
-from protocol.tomlconf import ConfigError
+from protocol.security import ServerCurve, ZapAuthenticator
 from protocol.transport import bound_endpoint, router
 
 LOG = logging.getLogger("auh-b2")
@@ -253,33 +244,7 @@ def warm_up(config: B2Config) -> float:
     return time.perf_counter() - start
 
 
-def _configure_logging(level: str) -> None:
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("auh-b2 %(levelname)s %(message)s"))
-    LOG.handlers[:] = [handler]
-    LOG.setLevel(level.upper())
-    LOG.propagate = False
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="auh-b2",
-        description="B2 avoider: certainty grid and VFH+ behind a ZeroMQ ROUTER (protocol v1).",
-    )
-    parser.add_argument("--config", metavar="FILE", help="TOML config (default: built-in defaults)")
-    parser.add_argument(
-        "--bind", metavar="ENDPOINT", help="tcp://HOST:PORT to bind, overriding the config's bind"
-    )
-    parser.add_argument("--log-level", choices=LOG_LEVELS, help="stderr log level (default: info)")
-    parser.add_argument(
-        "--plaintext",
-        action="store_true",
-        help="no CURVE: plaintext link, allowed only on a loopback bind (software-in-the-loop)",
-    )
-    return parser
-
-
-class _Stop:
+class Stop:
     """Set by SIGTERM/SIGINT; the loop checks it every turn."""
 
     def __init__(self) -> None:
@@ -293,7 +258,7 @@ class _Stop:
 
 def serve(
     config: B2Config,
-    stop: _Stop,
+    stop: Stop,
     clock: Callable[[], float] = time.monotonic,
     curve: ServerCurve | None = None,
 ) -> int:
@@ -340,7 +305,7 @@ def _loop(
     sock: zmq.Socket,
     service: B2Service,
     notifier: Notifier,
-    stop: _Stop,
+    stop: Stop,
     clock: Callable[[], float],
 ) -> None:
     poller = zmq.Poller()
@@ -376,50 +341,9 @@ def _loop(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``auh-b2`` and ``python -m avoider_b2``."""
-    args = _parser().parse_args(argv)
-    try:
-        config = with_overrides(load_config(args.config), args)
-    except ConfigError as exc:
-        print(f"auh-b2 ERROR config: {exc}", file=sys.stderr)
-        return 2
-    curve = None
-    if config.security.mode == "curve":
-        try:
-            curve = server_curve(config.security.secret_key, config.security.authorized_dir)
-        except KeyFileError as exc:
-            print(f"auh-b2 ERROR keys: {exc}", file=sys.stderr)
-            return 2
-    _configure_logging(config.log_level)
-    # Until the loop runs there is nothing to close: a stop signal during a (cold, possibly
-    # long) compilation ends the process at once.
-    signal.signal(signal.SIGTERM, _exit_now)
-    signal.signal(signal.SIGINT, _exit_now)
-    import numba
+    """``auh-b2`` under the name the console script gives it (``avoider_b2.service:main``); the
+    command line itself is :func:`avoider_b2.main.main`."""
+    # Imported here because avoider_b2.main imports this module.
+    from avoider_b2.main import main as command_line
 
-    cache_dir = os.environ.get("NUMBA_CACHE_DIR") or "next to the package sources"
-    LOG.info("starting: numba %s, kernel cache %s", numba.__version__, cache_dir)
-    try:
-        seconds = warm_up(config)
-    except Exception as exc:
-        LOG.error("warm-up failed: %s: %s", type(exc).__name__, exc)
-        return 1
-    LOG.info("warm-up done in %.2fs", seconds)
-    stop = _Stop()
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
-    status = serve(config, stop, curve=curve)
-    if stop.requested:
-        # The socket and context are closed; what is left is the interpreter tearing down
-        # numba and LLVM, which takes a few tenths of a second here and longer on a Jetson at
-        # low clocks. Nothing in it matters any more, so end now and keep SIGTERM -> exit fast.
-        logging.shutdown()
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    return status
-
-
-def _exit_now(signum: int, frame: FrameType | None) -> None:
-    LOG.info("stopped on %s during start-up", signal.Signals(signum).name)
-    raise SystemExit(0)
+    return command_line(argv)
