@@ -16,8 +16,9 @@ import numpy as np
 from avoider_b2.config import B2Config
 from avoider_b2.grid import CertaintyGrid
 from avoider_b2.params import VfhParams
-from avoider_b2.vfh.kernels import RAD2DEG, decide_kernel
+from avoider_b2.vfh.kernels import decide_kernel
 from avoider_b2.vfh.pipeline import Workspace
+from controller_b1.geo import bearing_deg
 from protocol.messages import Decide, Heading, Hello, Ranges
 
 
@@ -25,14 +26,17 @@ class Refused(ValueError):
     """A HELLO this B2 will not work with; the message says why (ERROR code "refused")."""
 
 
-def target_bearing_deg(x_m: float, y_m: float, target_x_m: float, target_y_m: float) -> float:
-    """Bearing from the pose to the target: atan2(dx, dy), degrees clockwise from north in
-    [0, 360). NaN when the two points coincide (there is no direction to go)."""
-    dx, dy = target_x_m - x_m, target_y_m - y_m
-    if dx == 0.0 and dy == 0.0:
-        return math.nan
-    bearing = math.atan2(dx, dy) * RAD2DEG % 360.0
-    return 0.0 if bearing >= 360.0 else bearing
+def target_deg(decide: Decide) -> float:
+    """The target direction of stage 4: the bearing from the DECIDE pose to its target, degrees
+    clockwise from north in [0, 360), or the vehicle's heading when the two points coincide
+    (there is no direction to go)."""
+    dx, dy = decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m
+    bearing = bearing_deg(decide.x_m, decide.y_m, decide.target_x_m, decide.target_y_m)
+    if (dx == 0.0 and dy == 0.0) or math.isnan(bearing):
+        return float(decide.heading_deg)
+    # bearing_deg keeps the sign of a zero: due north with dx = -0.0 it says -0.0. Adding 0.0
+    # makes that +0.0, so the candidate and the HEADING built from it never carry a signed zero.
+    return bearing + 0.0
 
 
 def turning_radius_m(speed_mps: float, max_yaw_rate_dps: float) -> float:
@@ -139,9 +143,7 @@ class Avoider:
         """
         p = self.params
         heading = float(decide.heading_deg)
-        target = target_bearing_deg(decide.x_m, decide.y_m, decide.target_x_m, decide.target_y_m)
-        if math.isnan(target):
-            target = heading
+        target = target_deg(decide)
         turn_cells = turning_radius_m(decide.speed_mps, self.max_yaw_rate_dps) / p.cell_m
         self.grid.recentre(decide.x_m, decide.y_m)
         i0, j0, px, py = self.grid.window_origin(decide.x_m, decide.y_m, p.window_cells)

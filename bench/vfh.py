@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from avoider_b2 import reference
-from avoider_b2.avoider import Avoider, target_bearing_deg, turning_radius_m
+from avoider_b2.avoider import Avoider, turning_radius_m
 from avoider_b2.config import B2Config
 from avoider_b2.service import B2Service
 from avoider_b2.vfh import (
@@ -51,6 +51,7 @@ from bench.payload import (
     wall_ranges_m,
 )
 from bench.table import render
+from controller_b1.geo import bearing_deg as target_bearing_deg
 from controller_b1.sweep import SweepConfig, sweep_bearings
 from protocol import decode, encode
 

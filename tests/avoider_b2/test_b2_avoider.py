@@ -7,14 +7,19 @@ its grid and runs VFH+ stages 1-4 with the default config.
 from __future__ import annotations
 
 import math
+import random
+import struct
 
 import numpy as np
 import pytest
 from b2_world import Circle, Obstacle, Segment, decide, hello, side, sweep
 
 from avoider_b2 import Avoider
+from avoider_b2.avoider import target_deg
 from avoider_b2.vfh import wrap180
-from protocol import Heading, Ranges, float32_array
+from protocol import Decide, Heading, Ranges, float32_array
+
+SEED = 20240611
 
 
 def _decide_once(
@@ -287,3 +292,55 @@ def test_one_stray_echo_blocks_nothing_but_two_pings_in_the_danger_range_do() ->
     assert heading.primary is not None and max(heading.primary) > 200.0
     assert {0, 1, 359} <= _blocked(heading.binary)
     assert heading.mode == "avoiding"
+
+
+def _former_target_deg(d: Decide) -> float:
+    """B2's own bearing formula before it took controller_b1.geo's: the reference below."""
+    dx, dy = d.target_x_m - d.x_m, d.target_y_m - d.y_m
+    if dx == 0.0 and dy == 0.0:
+        return d.heading_deg
+    bearing = math.atan2(dx, dy) * (180.0 / math.pi) % 360.0
+    bearing = 0.0 if bearing >= 360.0 else bearing
+    return d.heading_deg if math.isnan(bearing) else bearing
+
+
+def _coordinate(rng: random.Random) -> float:
+    """Coordinates as they come: survey metres, tiny offsets, signed zeros, exact repeats."""
+    kind = rng.randrange(5)
+    if kind == 0:
+        return rng.uniform(-5000.0, 5000.0)
+    if kind == 1:
+        return rng.uniform(-1e-9, 1e-9)
+    if kind == 2:
+        return rng.choice((0.0, -0.0))
+    if kind == 3:
+        return float(rng.randrange(-50, 51))
+    return rng.choice((1e-300, -1e-300, 5e-324, 1e300))
+
+
+def test_the_target_direction_is_the_former_formula_bit_for_bit() -> None:
+    """GIVEN 50000 seeded DECIDE poses and targets (far, tiny, signed-zero, on the axes,
+    coincident, subnormal) and a few non-finite ones
+    WHEN stage 4's target direction comes from controller_b1.geo.bearing_deg
+    THEN every one has the very bits of B2's former atan2(dx, dy) % 360 formula, +0.0 for due
+    north from x = +0.0 to x = -0.0 included, and the heading where the points coincide."""
+    rng = random.Random(SEED)
+    cases = [
+        Decide(0, 0, 0.0, 0.0, 12.5, -0.0, 5.0, 0.0),
+        Decide(0, 0, 3.0, 4.0, 12.5, 3.0, 4.0, 0.0),
+        Decide(0, 0, math.nan, 0.0, 12.5, 1.0, 1.0, 0.0),
+        Decide(0, 0, math.inf, 0.0, 12.5, math.inf, 1.0, 0.0),
+        Decide(0, 0, 0.0, -math.inf, 12.5, 1.0, 1.0, 0.0),
+    ]
+    for _ in range(50000):
+        x, y = _coordinate(rng), _coordinate(rng)
+        tx = x if rng.random() < 0.1 else _coordinate(rng)
+        ty = y if rng.random() < 0.1 else _coordinate(rng)
+        cases.append(Decide(0, 0, x, y, rng.uniform(0.0, 360.0), tx, ty, 0.0))
+    for case in cases:
+        got, want = target_deg(case), _former_target_deg(case)
+        where = f"{case} (seed {SEED})"
+        assert struct.pack("<d", got) == struct.pack("<d", want), where
+        assert 0.0 <= got < 360.0, where
+    assert struct.pack("<d", target_deg(cases[0])) == struct.pack("<d", 0.0)
+    assert target_deg(cases[1]) == 12.5
