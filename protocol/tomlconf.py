@@ -44,11 +44,6 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{source}: cannot read ({exc.strerror})") from None
 
 
-def _type_name(kind: Any) -> str:
-    names = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
-    return names.get(kind, getattr(kind, "__name__", str(kind)))
-
-
 def _convert(value: Any, kind: Any, where: str) -> Any:
     origin = typing.get_origin(kind)
     if origin in (typing.Union, types.UnionType):
