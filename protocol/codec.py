@@ -417,7 +417,7 @@ def encode(message: Message) -> bytes:
         raise ProtocolError(f"t: cannot encode {type(message).__name__}, not a protocol message")
     raw: dict[str, Any] = {"v": PROTOCOL_VERSION, "t": name}
     optional = _OPTIONAL[type(message)]
-    for f in fields(message):  # type: ignore[arg-type]
+    for f in fields(message):
         value = getattr(message, f.name)
         if value is None and f.name in optional:
             continue

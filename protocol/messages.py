@@ -18,6 +18,7 @@ ZeroMQ frame and back, validating every field.
 from __future__ import annotations
 
 import array
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 PROTOCOL_VERSION = 1
@@ -37,9 +38,9 @@ def no_echo_m(max_range_m: float) -> float:
     return float(max_range_m) + 1.0
 
 
-def float32_array(values: object = ()) -> array.array:
+def float32_array(values: Iterable[float] = ()) -> array.array:
     """A float32 ``array.array`` (the in-memory form of a wire range/bearing array)."""
-    return array.array("f", values)  # type: ignore[arg-type]
+    return array.array("f", values)
 
 
 @dataclass(frozen=True)

@@ -16,14 +16,19 @@ import sys
 import types
 import typing
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
+    # mypy reads this branch for python_version 3.10 whatever runs it, and tomli is installed
+    # only on 3.10: missing under a newer interpreter, found (and the ignore unused) on 3.10.
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]
 
-T = TypeVar("T")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+T = TypeVar("T", bound="DataclassInstance")
 
 
 class ConfigError(ValueError):
@@ -116,7 +121,7 @@ def build(cls: type[T], table: dict[str, Any], source: str, prefix: str = "") ->
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: {prefix or 'top level'}: expected a table")
     hints = typing.get_type_hints(cls)
-    known = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    known = {f.name: f for f in dataclasses.fields(cls)}
     for key in table:
         if key not in known:
             where = f"{prefix}.{key}" if prefix else key
@@ -130,8 +135,8 @@ def build(cls: type[T], table: dict[str, Any], source: str, prefix: str = "") ->
                 raise ConfigError(f"{source}: {where}: missing")
             continue
         value = _convert(table[name], kind, f"{source}: {where}")
-        if dataclasses.is_dataclass(kind) and value is not None:
-            value = build(kind, value, source, where)  # type: ignore[arg-type]
+        if isinstance(kind, type) and dataclasses.is_dataclass(kind) and value is not None:
+            value = build(kind, value, source, where)
         _check_range(value, spec.metadata, f"{source}: {where}")
         values[name] = value
     try:
