@@ -12,12 +12,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, TypedDict
 
 from avoider_b2.config import GridConfig, VfhConfig
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 PROFILES = ("paper", "matlab")
 _GRID = GridConfig()
 _VFH = VfhConfig()
+
+
+class VehicleNumbers(TypedDict, total=False):
+    """The vehicle's numbers :meth:`VfhParams.paper` takes (from HELLO); any left out keep the
+    field default."""
+
+    sectors: int
+    robot_radius_m: float
+    safety_distance_m: float
+    turning_radius_m: float
 
 
 @dataclass(frozen=True)
@@ -93,7 +107,9 @@ class VfhParams:
         return (self.magnitude_a - 1.0) / (half * half) if half > 0 else 0.0
 
     @classmethod
-    def paper(cls, grid: GridConfig = _GRID, vfh: VfhConfig = _VFH, **vehicle: float) -> VfhParams:
+    def paper(
+        cls, grid: GridConfig = _GRID, vfh: VfhConfig = _VFH, **vehicle: Unpack[VehicleNumbers]
+    ) -> VfhParams:
         """The paper profile from B2's config tables and the vehicle's numbers
         (``sectors``, ``robot_radius_m``, ``safety_distance_m``, ``turning_radius_m``)."""
         return cls(
@@ -112,7 +128,7 @@ class VfhParams:
             magnitude_a=vfh.magnitude_a,
             mask_certainty=vfh.mask_certainty,
             s_max=vfh.s_max,
-            **vehicle,  # type: ignore[arg-type]
+            **vehicle,
         )
 
     @classmethod

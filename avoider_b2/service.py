@@ -226,7 +226,7 @@ def warm_up(config: B2Config) -> float:
         ahead = math.cos(math.radians(bearing))
         reach = wall_m / ahead if ahead > 1e-6 else math.inf
         ranges.append(reach if reach <= 15.0 else no_echo_m(15.0))
-    frames = [
+    frames: list[Message] = [
         Hello(0, 0, "warm-up", 1.0, 5.0, 15.0, 360, 30.0),
         Ranges(1, 0, 0.0, 0.0, 0.0, 15.0, float32_array(bearings), float32_array(ranges)),
         Decide(2, 0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.8, True),

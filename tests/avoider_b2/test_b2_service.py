@@ -12,10 +12,12 @@ from b2_world import Circle, decide, hello, sweep
 from avoider_b2.config import B2Config
 from avoider_b2.service import B2Service
 from protocol import (
+    Decide,
     Error,
     Heading,
     Heartbeat,
     Hello,
+    Message,
     Welcome,
     decode,
     encode,
@@ -24,8 +26,8 @@ from protocol import (
 ALICE, BOB = b"\x00alice", b"\x00bob"
 
 
-def _ask(service: B2Service, client: bytes, message: object, now_s: float = 0.0) -> object:
-    reply = service.handle(client, [encode(message)], now_s, 123)  # type: ignore[arg-type]
+def _ask(service: B2Service, client: bytes, message: Message, now_s: float = 0.0) -> Message | None:
+    reply = service.handle(client, [encode(message)], now_s, 123)
     return None if reply is None else decode(reply)
 
 
@@ -133,11 +135,11 @@ def test_an_internal_fault_is_an_error_and_serving_goes_on(monkeypatch: pytest.M
     real = session.avoider.decide
     calls = []
 
-    def flaky(*args: object, **kwargs: object) -> Heading:
+    def flaky(message: Decide, *, seq: int = 0, stamp_ns: int = 0) -> Heading:
         calls.append(1)
         if len(calls) == 1:
             raise RuntimeError("grid on fire")
-        return real(*args, **kwargs)  # type: ignore[arg-type]
+        return real(message, seq=seq, stamp_ns=stamp_ns)
 
     monkeypatch.setattr(session.avoider, "decide", flaky)
     error = _ask(service, ALICE, decide(0.0, 0.0, 0.0, 60.0, seq=11))
