@@ -19,22 +19,9 @@ import json
 import sys
 from pathlib import Path
 
+from bench.argtypes import count, positive
 from bench.procs import PIN_MODES, ChildError
 from bench.table import json_safe
-
-
-def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
-    return value
-
-
-def _count(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
-    return value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -45,33 +32,33 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     latency = sub.add_parser("latency", help="decision latency against the loopback floor")
-    latency.add_argument("--seconds", type=_positive, default=10.0, help="open loop per pair")
-    latency.add_argument("--rate", type=_positive, default=100.0, help="open-loop rate, Hz")
+    latency.add_argument("--seconds", type=positive, default=10.0, help="open loop per pair")
+    latency.add_argument("--rate", type=positive, default=100.0, help="open-loop rate, Hz")
     latency.add_argument("--pin", choices=PIN_MODES, default="same", help="CPU pinning")
     latency.add_argument(
-        "--closed-seconds", type=_positive, default=2.0, help="closed-loop window per pair"
+        "--closed-seconds", type=positive, default=2.0, help="closed-loop window per pair"
     )
-    latency.add_argument("--warmup", type=_count, default=100, help="cycles before measuring")
+    latency.add_argument("--warmup", type=count, default=100, help="cycles before measuring")
     latency.add_argument(
         "--curve", action="store_true", help="also run the decision pair over CURVE"
     )
     latency.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     vfh = sub.add_parser("vfh", help="numba VFH+ against the numpy reference")
-    vfh.add_argument("--repeats", type=_count, default=2000, help="timed calls per case")
+    vfh.add_argument("--repeats", type=count, default=2000, help="timed calls per case")
     vfh.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     sil = sub.add_parser("sil", help="SIL mission throughput, start-up and footprint")
     sil.add_argument("--scenario", default="paper-case2", help="built-in scenario or TOML file")
-    sil.add_argument("--alone-seconds", type=_positive, default=5.0, help="B1-alone loop duration")
+    sil.add_argument("--alone-seconds", type=positive, default=5.0, help="B1-alone loop duration")
     sil.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     fuzz = sub.add_parser("fuzz", help="fuzz a live B2 with a good client alongside")
-    fuzz.add_argument("--frames", type=_count, default=100_000, help="fuzz frames to send")
+    fuzz.add_argument("--frames", type=count, default=100_000, help="fuzz frames to send")
     fuzz.add_argument("--seed", type=int, default=1, help="seed of the mutator")
-    fuzz.add_argument("--rate", type=_positive, default=100.0, help="good client's rate, Hz")
+    fuzz.add_argument("--rate", type=positive, default=100.0, help="good client's rate, Hz")
     fuzz.add_argument(
-        "--quiet-seconds", type=_positive, default=2.0, help="good client alone, before the fuzz"
+        "--quiet-seconds", type=positive, default=2.0, help="good client alone, before the fuzz"
     )
     fuzz.add_argument(
         "--burst-seconds",
@@ -80,7 +67,7 @@ def _parser() -> argparse.ArgumentParser:
         help="fuzz for this long, pause as long, repeat (0: one continuous burst)",
     )
     fuzz.add_argument(
-        "--malicious-rounds", type=_count, default=300, help="rounds of the malicious sizes"
+        "--malicious-rounds", type=count, default=300, help="rounds of the malicious sizes"
     )
     fuzz.add_argument(
         "--fuzz-rate", type=float, default=0.0, help="fuzz frames per second (0: unlimited)"
@@ -88,9 +75,9 @@ def _parser() -> argparse.ArgumentParser:
     fuzz.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     load = sub.add_parser("load", help="many B1 clients against one B2")
-    load.add_argument("--clients", type=_count, default=8, help="client processes")
-    load.add_argument("--rate", type=_positive, default=200.0, help="cycles per second per client")
-    load.add_argument("--seconds", type=_positive, default=60.0, help="duration of the cycles")
+    load.add_argument("--clients", type=count, default=8, help="client processes")
+    load.add_argument("--rate", type=positive, default=200.0, help="cycles per second per client")
+    load.add_argument("--seconds", type=positive, default=60.0, help="duration of the cycles")
     load.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 

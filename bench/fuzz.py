@@ -44,6 +44,8 @@ import msgpack
 import zmq
 
 from bench import payload, procs, stats
+from bench.b2proc import start_loopback_b2
+from bench.memory import memory_kib
 from bench.table import render
 from protocol import (
     MAX_FRAME_BYTES,
@@ -398,18 +400,7 @@ def malicious_frames() -> list[tuple[str, bytes]]:
     ]
 
 
-# --- the shell: B2 process, memory, the campaign, the good client -------------------------------
-
-
-def memory_kib(pid: int) -> dict[str, int]:
-    """VmRSS and VmHWM (KiB) of process ``pid`` from ``/proc/PID/status``."""
-    out: dict[str, int] = {}
-    with open(f"/proc/{pid}/status", encoding="ascii") as status:
-        for line in status:
-            key, _, value = line.partition(":")
-            if key in ("VmRSS", "VmHWM"):
-                out[key] = int(value.split()[0])
-    return out
+# --- the shell: the campaign, the good client, the whole run -----------------------------------
 
 
 @dataclass
@@ -726,13 +717,8 @@ def run(options: FuzzOptions) -> dict:
     """The whole campaign against one fresh ``auh-b2``: the ``auh-bench fuzz`` JSON."""
     with tempfile.TemporaryDirectory(prefix="auh-fuzz-") as tmp:
         b2_log = Path(tmp) / "b2.log"
-        b2 = procs.spawn(
-            procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"),
-            log_path=b2_log,
-        )
+        b2, endpoint = start_loopback_b2(b2_log, options.ready_timeout_s)
         try:
-            _, line = procs.wait_ready(b2, b2_log, timeout_s=options.ready_timeout_s)
-            endpoint = line.split("READY bind=", 1)[1].split()[0]
             memory_start = memory_kib(b2.pid)
             good_log = Path(tmp) / "good.log"
             good = _run_good(endpoint, options, good_log, None)

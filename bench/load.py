@@ -293,7 +293,7 @@ class LoadOptions:
 
 
 def _sample_until(pid: int, until_s: float, every_s: float) -> list[tuple[float, int]]:
-    from bench.fuzz import memory_kib
+    from bench.memory import memory_kib
 
     samples = []
     while True:
@@ -307,19 +307,15 @@ def _sample_until(pid: int, until_s: float, every_s: float) -> list[tuple[float,
 def run(options: LoadOptions) -> dict:
     """One ``auh-b2``, the clients, the checks: the ``auh-bench load`` JSON."""
     from bench import procs, stats
-    from bench.fuzz import memory_kib
+    from bench.b2proc import start_loopback_b2
+    from bench.memory import memory_kib
 
     references = {i: reference_headings(i) for i in range(options.clients)}
     with tempfile.TemporaryDirectory(prefix="auh-load-") as tmp:
         b2_log = Path(tmp) / "b2.log"
-        b2 = procs.spawn(
-            procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"),
-            log_path=b2_log,
-        )
+        b2, endpoint = start_loopback_b2(b2_log, options.ready_timeout_s)
         children: list[tuple[subprocess.Popen[bytes], Path]] = []
         try:
-            _, line = procs.wait_ready(b2, b2_log, timeout_s=options.ready_timeout_s)
-            endpoint = line.split("READY bind=", 1)[1].split()[0]
             start_at_s = time.monotonic() + options.start_delay_s
             for index in range(options.clients):
                 log = Path(tmp) / f"client-{index}.log"

@@ -27,6 +27,7 @@ from pathlib import Path
 import psutil
 
 from bench import context, procs, stats
+from bench.memory import status_kib
 from bench.table import render
 from protocol.transport import free_tcp_port
 
@@ -83,10 +84,8 @@ def role_of(cmdline: list[str]) -> str | None:
 
 def vm_hwm_mb(status_text: str) -> float | None:
     """Peak resident set size (``VmHWM``, kB) from the text of ``/proc/PID/status``, in MiB."""
-    for line in status_text.splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024.0
-    return None
+    kib = status_kib(status_text, ("VmHWM",)).get("VmHWM")
+    return None if kib is None else kib / 1024.0
 
 
 @dataclass
