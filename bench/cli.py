@@ -10,6 +10,9 @@
   well-behaved client served alongside (see :mod:`bench.fuzz`).
 * ``auh-bench load``: many B1 clients, each with its own obstacle, against one B2 (see
   :mod:`bench.load`).
+
+Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
+child processes the benchmarks spawn, with the few options of their child role.
 """
 
 from __future__ import annotations
@@ -102,10 +105,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
         result = vfh.run(repeats=args.repeats)
         return result, vfh.report(result)
     if args.command == "fuzz":
-        from bench import fuzz
+        from bench.fuzz import report as fuzz_report
+        from bench.fuzz import runner as fuzz_runner
 
-        result = fuzz.run(
-            fuzz.FuzzOptions(
+        result = fuzz_runner.run(
+            fuzz_runner.FuzzOptions(
                 frames=args.frames,
                 seed=args.seed,
                 rate_hz=args.rate,
@@ -115,7 +119,7 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
                 burst_s=max(0.0, args.burst_seconds),
             )
         )
-        return result, fuzz.report(result)
+        return result, fuzz_report.report(result)
     if args.command == "load":
         from bench import load
 

@@ -18,30 +18,30 @@ from hypothesis import strategies as st
 
 from avoider_b2.config import B2Config
 from avoider_b2.service import B2Service
-from bench import fuzz, procs
-from protocol import MAX_FRAME_BYTES
+from bench import procs
+from bench.b2proc import start_loopback_b2
+from bench.fuzz import good, malicious, mutator, oracle, runner
+from bench.fuzz import report as fuzz_report
+from bench.memory import memory_kib
+from protocol import MAX_FRAME_BYTES, decode
 
 pytestmark = pytest.mark.fuzz
 
 SEED = 20240611
 
 
-def draw(count: int, seed: int) -> list[fuzz.Shot]:
+def draw(count: int, seed: int) -> list[mutator.Shot]:
     """The first ``count`` shots of the generator seeded with ``seed``."""
-    return list(itertools.islice(fuzz.shots(random.Random(seed), fuzz.seed_maps()), count))
+    return list(itertools.islice(mutator.shots(random.Random(seed), mutator.seed_maps()), count))
 
 
 @pytest.fixture(scope="module")
 def b2(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[int, str]]:
     """One real auh-b2 on a free loopback port: (pid, endpoint)."""
     log = Path(tmp_path_factory.mktemp("b2")) / "b2.log"
-    child = procs.spawn(
-        procs.python_module("avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"),
-        log_path=log,
-    )
+    child, endpoint = start_loopback_b2(log, timeout_s=300.0)
     try:
-        _, line = procs.wait_ready(child, log, timeout_s=300.0)
-        yield child.pid, line.split("READY bind=", 1)[1].split()[0]
+        yield child.pid, endpoint
         assert not procs.exited(child), procs.log_tail(log)
     finally:
         procs.stop(child)
@@ -68,20 +68,20 @@ def test_the_oracle_agrees_with_the_service_core_on_every_frame() -> None:
     problems: list[str] = []
     seen: dict[str, int] = {}
     for index, shot in enumerate(draw(3000, SEED)):
-        wanted = fuzz.expect(shot.parts, has_session)
+        wanted = oracle.expect(shot.parts, has_session)
         reply = service.handle(b"fuzzer", list(shot.parts), 0.0, 0)
         if reply is None:
             if wanted.types and not wanted.optional:
                 problems.append(f"{index}: no reply, expected {wanted}")
             continue
-        problem = fuzz.check_reply(wanted, reply)
+        problem = oracle.check_reply(wanted, reply)
         if problem is not None:
             problems.append(f"{index}: {problem}")
-        code = fuzz.error_code(reply)
+        code = oracle.error_code(reply)
         key = f"ERROR {code}" + (" answering" if wanted.answers is not None else "")
-        name = key if code is not None else type(fuzz.decode(reply)).__name__
+        name = key if code is not None else type(decode(reply)).__name__
         seen[name] = seen.get(name, 0) + 1
-        has_session = has_session or fuzz.opens_session(reply)
+        has_session = has_session or oracle.opens_session(reply)
     assert problems == [], f"seed {SEED}"
     assert seen.get("ERROR bad_frame answering", 0) > 100
     assert seen.get("Welcome", 0) > 0
@@ -96,8 +96,8 @@ def test_a_short_campaign_gets_every_reply_right_and_the_good_client_is_served()
     THEN every fuzz reply matches the oracle in order with none lost, the good client lost no
     reply in or out of the bursts, B2 is alive and still steers a fresh client round the wall,
     and both p99 figures (in and out of the bursts) were measured."""
-    result = fuzz.run(
-        fuzz.FuzzOptions(
+    result = runner.run(
+        runner.FuzzOptions(
             frames=3000,
             seed=SEED,
             rate_hz=100.0,
@@ -107,7 +107,7 @@ def test_a_short_campaign_gets_every_reply_right_and_the_good_client_is_served()
             oversized=2,
         )
     )
-    print(fuzz.report(result))
+    print(fuzz_report.report(result))
     assert result["frames"] == 3000
     assert result["mismatch_count"] == 0, result["mismatches"]
     assert result["internal"] == 0, result["internal_frames"]
@@ -131,12 +131,12 @@ def test_malicious_sizes_are_refused_and_memory_stays_flat(b2: tuple[int, str]) 
     gets nothing (its sender is disconnected), B2's VmRSS grows by less than 2 MiB, and B2 still
     answers a fresh client."""
     pid, endpoint = b2
-    fuzz.send_malicious(endpoint, rounds=1, oversized=1)
-    before = fuzz.memory_kib(pid)
-    sizes = fuzz.send_malicious(endpoint, rounds=200, oversized=10)
-    after = fuzz.memory_kib(pid)
+    malicious.send_malicious(endpoint, rounds=1, oversized=1)
+    before = memory_kib(pid)
+    sizes = malicious.send_malicious(endpoint, rounds=200, oversized=10)
+    after = memory_kib(pid)
     print(f"VmRSS {before['VmRSS']} -> {after['VmRSS']} KiB, VmHWM {after['VmHWM']} KiB")
-    names = [name for name, _ in fuzz.malicious_frames()]
+    names = [name for name, _ in malicious.malicious_frames()]
     assert sizes["unanswered"] == 0
     assert sizes["replies"] == {f"{name}:bad_frame": 200 for name in names}
     assert sizes["messages"]["over_64k"] == (
@@ -147,7 +147,7 @@ def test_malicious_sizes_are_refused_and_memory_stays_flat(b2: tuple[int, str]) 
     assert sizes["messages"]["ranges_bin32_4g"].startswith("frame: not msgpack")
     assert sizes["oversized_answered"] == 0
     assert after["VmRSS"] - before["VmRSS"] < 2048
-    probe = fuzz.probe(endpoint)
+    probe = good.probe(endpoint)
     assert probe["welcome"] is True and probe["mode"] == "avoiding"
 
 
@@ -157,17 +157,22 @@ def _service_core() -> B2Service:
     return B2Service(B2Config())
 
 
+_SENDERS = itertools.count()
+"""Each example speaks as a new client: a HELLO that one example gets WELCOMEd must not give the
+next example's sender a session."""
+
+
 @settings(max_examples=400, derandomize=True, deadline=None, database=None)
-@given(frame=st.binary(max_size=600) | st.builds(fuzz.mutate_map_packed, st.integers(0, 2**32)))
+@given(frame=st.binary(max_size=600) | st.builds(mutator.mutate_map_packed, st.integers(0, 2**32)))
 def test_the_service_core_answers_any_single_frame_with_what_the_oracle_says(frame: bytes) -> None:
     """GIVEN B2's service core with no session for the sender
     WHEN it handles any byte string, or any seeded structural mutation of a valid frame
     THEN it does not raise, and it answers exactly as the oracle derived from protocol.decode."""
     service = _service_core()
-    wanted = fuzz.expect((frame,), has_session=False)
-    reply = service.handle(b"hypothesis", [frame], 0.0, 0)
+    wanted = oracle.expect((frame,), has_session=False)
+    reply = service.handle(f"hypothesis-{next(_SENDERS)}".encode(), [frame], 0.0, 0)
     if not wanted.types:
         assert reply is None
     else:
         assert reply is not None
-        assert fuzz.check_reply(wanted, reply) is None
+        assert oracle.check_reply(wanted, reply) is None
