@@ -121,12 +121,13 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
         )
         return result, fuzz_report.report(result)
     if args.command == "load":
-        from bench import load
+        from bench.load import report as load_report
+        from bench.load import runner as load_runner
 
-        result = load.run(
-            load.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
+        result = load_runner.run(
+            load_runner.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
         )
-        return result, load.report(result)
+        return result, load_report.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
