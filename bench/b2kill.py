@@ -13,13 +13,14 @@ B2 answered (B2 was alive when B1 was there). Step counts from the kill are ther
 bounds. Wall times are measured where the hook sees the lines (a pipe and a queue after B1
 writes them).
 
-Run as a script to print every trial and the median and maximum:
-``python -m bench.b2kill [--trials N] [--seed S]``.
+``auh-bench b2kill [--trials N] [--seed S] [--json FILE]`` runs the trials and prints a table of
+every trial with the median and maximum of each figure; the fault test
+(``tests/faults/test_b2_kill.py``) flies the same trials and checks them.
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import io
 import os
 import re
@@ -27,13 +28,16 @@ import signal
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import psutil
 
-from sim import report, sil
+from bench.table import render
+from sim import report as sim_report
+from sim import sil
 
 SCENARIO = "paper-p2p"
 """The shortest paper scenario with an avoidance (about 1 s of wall time in lockstep)."""
@@ -181,11 +185,11 @@ class Figures:
     recovery_seq: int
 
 
-def _decision_times(decisions: report.Decisions) -> dict[int, float]:
+def _decision_times(decisions: sim_report.Decisions) -> dict[int, float]:
     return {int(s): float(t) for s, t in zip(decisions.seq, decisions.t_s, strict=True)}
 
 
-def kill_time_bound_s(run: KillRun, decisions: report.Decisions, hold_t_s: float) -> float:
+def kill_time_bound_s(run: KillRun, decisions: sim_report.Decisions, hold_t_s: float) -> float:
     """B1's simulated time at the kill, from below: the latest time named by a B1 line seen
     before the kill, or by the last DECIDE B2 answered before B1 held."""
     times = _decision_times(decisions)
@@ -206,7 +210,7 @@ def kill_time_bound_s(run: KillRun, decisions: report.Decisions, hold_t_s: float
     return max([bound, *answered])
 
 
-def steps_between(trajectory: report.Trajectory, after_t_s: float, until_t_s: float) -> int:
+def steps_between(trajectory: sim_report.Trajectory, after_t_s: float, until_t_s: float) -> int:
     """Control steps B1 took after ``after_t_s`` up to and including ``until_t_s``."""
     t = trajectory.t_s
     return int(np.count_nonzero((t > after_t_s + 1e-6) & (t <= until_t_s + 1e-6)))
@@ -234,8 +238,8 @@ def measure(run: KillRun) -> Figures:
     welcome = [s for s in run.after_kill("b1") if WELCOMED in s.line]
     assert welcome, f"{where}: B1 was never welcomed again"
 
-    decisions = report.read_decisions(run.out_dir / "decisions.csv")
-    trajectory = report.read_trajectory(run.out_dir / "trajectory.csv")
+    decisions = sim_report.read_decisions(run.out_dir / "decisions.csv")
+    trajectory = sim_report.read_trajectory(run.out_dir / "trajectory.csv")
     times = _decision_times(decisions)
     hold_match = HOLD.search(hold.line)
     assert hold_match is not None
@@ -274,17 +278,21 @@ def describe(trial: int, figures: Figures) -> str:
     )
 
 
+SUMMARY_FIGURES: tuple[tuple[str, float, str], ...] = (
+    ("hold_wall_s", 1e3, "ms"),
+    ("hold_steps", 1, "steps"),
+    ("b2_ready_wall_s", 1e3, "ms"),
+    ("welcome_wall_s", 1e3, "ms"),
+    ("recovery_wall_s", 1e3, "ms"),
+    ("recovery_steps", 1, "steps"),
+)
+"""The figures summarised over the trials: name, scale to the unit, unit."""
+
+
 def summarize(all_figures: list[Figures]) -> str:
     """Median and maximum of the hold and recovery figures over the trials."""
     lines = []
-    for name, scale, unit in (
-        ("hold_wall_s", 1e3, "ms"),
-        ("hold_steps", 1, "steps"),
-        ("b2_ready_wall_s", 1e3, "ms"),
-        ("welcome_wall_s", 1e3, "ms"),
-        ("recovery_wall_s", 1e3, "ms"),
-        ("recovery_steps", 1, "steps"),
-    ):
+    for name, scale, unit in SUMMARY_FIGURES:
         values = [getattr(f, name) * scale for f in all_figures]
         lines.append(
             f"{name}: median {statistics.median(values):.0f} {unit}, max {max(values):.0f} {unit}"
@@ -292,25 +300,62 @@ def summarize(all_figures: list[Figures]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--trials", type=int, default=TRIALS)
-    parser.add_argument("--seed", type=int, default=SEED)
-    args = parser.parse_args(argv)
-    results = []
+def run(
+    trials: int = TRIALS, seed: int = SEED, progress: Callable[[str], None] | None = None
+) -> dict:
+    """Fly ``trials`` seeded trials and measure each: the ``auh-bench b2kill`` JSON.
+    ``progress`` gets each trial's :func:`describe` line as it finishes (a trial takes seconds)."""
+    per_trial = []
     with tempfile.TemporaryDirectory(prefix="b2kill-") as scratch:
-        for trial, kill_after in enumerate(kill_moments(args.trials, args.seed)):
-            run = fly_with_b2_kill(Path(scratch) / f"trial{trial}", kill_after)
-            figures = measure(run)
-            results.append(figures)
-            print(
-                describe(trial, figures),
-                f"completed={run.built['completed']} collisions={run.built['collisions']}",
-                flush=True,
+        for trial, kill_after in enumerate(kill_moments(trials, seed)):
+            flown = fly_with_b2_kill(Path(scratch) / f"trial{trial}", kill_after)
+            figures = measure(flown)
+            completed, collisions = flown.built["completed"], flown.built["collisions"]
+            if progress is not None:
+                outcome = f"completed={completed} collisions={collisions}"
+                progress(f"{describe(trial, figures)} {outcome}")
+            per_trial.append(
+                {
+                    "trial": trial,
+                    **dataclasses.asdict(figures),
+                    "completed": completed,
+                    "collisions": collisions,
+                }
             )
-    print(summarize(results))
-    return 0
+    return {"scenario": SCENARIO, "trials": trials, "seed": seed, "per_trial": per_trial}
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+def report(result: dict) -> str:
+    """The human table of a b2kill result: every trial, then the median and maximum."""
+    rows = [
+        [
+            t["trial"],
+            t["kill_after"],
+            f"{t['kill_t_s']:.1f}",
+            t["hold_wall_s"] * 1e3,
+            t["hold_steps"],
+            t["b2_ready_wall_s"] * 1e3,
+            t["welcome_wall_s"] * 1e3,
+            t["recovery_wall_s"] * 1e3,
+            t["recovery_steps"],
+            t["recovery_answer"],
+            t["completed"],
+            t["collisions"],
+        ]
+        for t in result["per_trial"]
+    ]
+    head = ["trial", "kill after", "kill t_s >=", "hold ms", "hold steps <=", "B2 ready ms"]
+    head += ["welcome ms", "recovery ms", "recovery steps <=", "answer", "completed"]
+    head += ["collisions"]
+    fields = {f.name for f in dataclasses.fields(Figures)}
+    figures = [Figures(**{k: v for k, v in t.items() if k in fields}) for t in result["per_trial"]]
+    return "\n".join(
+        [
+            f"b2kill: {result['trials']} trials of {result['scenario']} (seed {result['seed']}), "
+            "B2 SIGKILLed after a seeded avoidance event; wall times from the kill, steps "
+            "from B1's earliest possible time at the kill",
+            render(head, rows, digits=0),
+            "",
+            summarize(figures) if figures else "no trials",
+        ]
+    )

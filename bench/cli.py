@@ -10,6 +10,8 @@
   well-behaved client served alongside (see :mod:`bench.fuzz`).
 * ``auh-bench load``: many B1 clients, each with its own obstacle, against one B2 (see
   :mod:`bench.load`).
+* ``auh-bench b2kill``: B2 SIGKILLed during an avoidance in full SIL runs, and how long B1 held
+  and took to recover (see :mod:`bench.b2kill`).
 
 Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
 child processes the benchmarks spawn, with the few options of their child role.
@@ -82,7 +84,19 @@ def _parser() -> argparse.ArgumentParser:
     load.add_argument("--rate", type=positive, default=200.0, help="cycles per second per client")
     load.add_argument("--seconds", type=positive, default=60.0, help="duration of the cycles")
     load.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    b2kill = sub.add_parser("b2kill", help="B2 killed during an avoidance: B1's hold and recovery")
+    b2kill.add_argument("--trials", type=count, default=10, help="SIL runs, one kill each")
+    b2kill.add_argument(
+        "--seed", type=int, default=20260812, help="seed of the avoidance event killed after"
+    )
+    b2kill.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
+
+
+def _progress(line: str) -> None:
+    # Long runs say how far they are on stderr; stdout keeps only the table.
+    print(line, file=sys.stderr, flush=True)
 
 
 def _run(args: argparse.Namespace) -> tuple[dict, str]:
@@ -128,6 +142,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
             load_runner.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
         )
         return result, load_report.report(result)
+    if args.command == "b2kill":
+        from bench import b2kill
+
+        result = b2kill.run(args.trials, args.seed, progress=_progress)
+        return result, b2kill.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
