@@ -12,6 +12,7 @@
   :mod:`bench.load`).
 * ``auh-bench b2kill``: B2 SIGKILLed during an avoidance in full SIL runs, and how long B1 held
   and took to recover (see :mod:`bench.b2kill`).
+* ``auh-bench backend``: the sim backend's cost per B1 control cycle (see :mod:`bench.backend`).
 
 Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
 child processes the benchmarks spawn, with the few options of their child role.
@@ -91,6 +92,16 @@ def _parser() -> argparse.ArgumentParser:
         "--seed", type=int, default=20260812, help="seed of the avoidance event killed after"
     )
     b2kill.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    backend = sub.add_parser("backend", help="the sim backend's cost per B1 control cycle")
+    backend.add_argument(
+        "--scenario",
+        action="append",
+        metavar="NAME",
+        help="built-in scenario or TOML file, repeatable (default: the four built-in ones)",
+    )
+    backend.add_argument("--cycles", type=count, default=20_000, help="timed cycles per scenario")
+    backend.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 
 
@@ -147,6 +158,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
 
         result = b2kill.run(args.trials, args.seed, progress=_progress)
         return result, b2kill.report(result)
+    if args.command == "backend":
+        from bench import backend
+
+        result = backend.run(args.scenario or backend.SCENARIOS, args.cycles)
+        return result, backend.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
