@@ -1,4 +1,5 @@
-"""bench.stats: nearest-rank percentiles and the floor ratios."""
+"""bench.stats: latency statistics by nearest rank and the floor ratios (the percentile itself,
+controller_b1.stats.nearest_rank, is tested in tests/controller_b1/test_stats.py)."""
 
 from __future__ import annotations
 
@@ -61,14 +62,6 @@ def test_no_samples_reports_zero_count_and_nan_figures() -> None:
     out = stats.latency_stats([])
     assert out["n"] == 0
     assert all(math.isnan(out[key]) for key in stats.STAT_KEYS[1:])
-
-
-def test_nearest_rank_refuses_a_quantile_outside_zero_one() -> None:
-    """GIVEN samples WHEN asked for the 0 or 1.5 quantile THEN it says which range is valid."""
-    with pytest.raises(ValueError, match=r"quantile must be in \(0, 1\], got 0"):
-        stats.nearest_rank([1.0], 0.0)
-    with pytest.raises(ValueError, match=r"got 1\.5"):
-        stats.nearest_rank([1.0], 1.5)
 
 
 def test_floor_ratios_divide_decision_by_each_floor_at_p50_and_p99() -> None:
