@@ -10,6 +10,12 @@
   well-behaved client served alongside (see :mod:`bench.fuzz`).
 * ``auh-bench load``: many B1 clients, each with its own obstacle, against one B2 (see
   :mod:`bench.load`).
+* ``auh-bench b2kill``: B2 SIGKILLed during an avoidance in full SIL runs, and how long B1 held
+  and took to recover (see :mod:`bench.b2kill`).
+* ``auh-bench backend``: the sim backend's cost per B1 control cycle (see :mod:`bench.backend`).
+
+Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
+child processes the benchmarks spawn, with the few options of their child role.
 """
 
 from __future__ import annotations
@@ -19,22 +25,9 @@ import json
 import sys
 from pathlib import Path
 
+from bench.argtypes import count, positive
 from bench.procs import PIN_MODES, ChildError
 from bench.table import json_safe
-
-
-def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
-    return value
-
-
-def _count(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
-    return value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -45,33 +38,33 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     latency = sub.add_parser("latency", help="decision latency against the loopback floor")
-    latency.add_argument("--seconds", type=_positive, default=10.0, help="open loop per pair")
-    latency.add_argument("--rate", type=_positive, default=100.0, help="open-loop rate, Hz")
+    latency.add_argument("--seconds", type=positive, default=10.0, help="open loop per pair")
+    latency.add_argument("--rate", type=positive, default=100.0, help="open-loop rate, Hz")
     latency.add_argument("--pin", choices=PIN_MODES, default="same", help="CPU pinning")
     latency.add_argument(
-        "--closed-seconds", type=_positive, default=2.0, help="closed-loop window per pair"
+        "--closed-seconds", type=positive, default=2.0, help="closed-loop window per pair"
     )
-    latency.add_argument("--warmup", type=_count, default=100, help="cycles before measuring")
+    latency.add_argument("--warmup", type=count, default=100, help="cycles before measuring")
     latency.add_argument(
         "--curve", action="store_true", help="also run the decision pair over CURVE"
     )
     latency.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     vfh = sub.add_parser("vfh", help="numba VFH+ against the numpy reference")
-    vfh.add_argument("--repeats", type=_count, default=2000, help="timed calls per case")
+    vfh.add_argument("--repeats", type=count, default=2000, help="timed calls per case")
     vfh.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     sil = sub.add_parser("sil", help="SIL mission throughput, start-up and footprint")
     sil.add_argument("--scenario", default="paper-case2", help="built-in scenario or TOML file")
-    sil.add_argument("--alone-seconds", type=_positive, default=5.0, help="B1-alone loop duration")
+    sil.add_argument("--alone-seconds", type=positive, default=5.0, help="B1-alone loop duration")
     sil.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     fuzz = sub.add_parser("fuzz", help="fuzz a live B2 with a good client alongside")
-    fuzz.add_argument("--frames", type=_count, default=100_000, help="fuzz frames to send")
+    fuzz.add_argument("--frames", type=count, default=100_000, help="fuzz frames to send")
     fuzz.add_argument("--seed", type=int, default=1, help="seed of the mutator")
-    fuzz.add_argument("--rate", type=_positive, default=100.0, help="good client's rate, Hz")
+    fuzz.add_argument("--rate", type=positive, default=100.0, help="good client's rate, Hz")
     fuzz.add_argument(
-        "--quiet-seconds", type=_positive, default=2.0, help="good client alone, before the fuzz"
+        "--quiet-seconds", type=positive, default=2.0, help="good client alone, before the fuzz"
     )
     fuzz.add_argument(
         "--burst-seconds",
@@ -80,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
         help="fuzz for this long, pause as long, repeat (0: one continuous burst)",
     )
     fuzz.add_argument(
-        "--malicious-rounds", type=_count, default=300, help="rounds of the malicious sizes"
+        "--malicious-rounds", type=count, default=300, help="rounds of the malicious sizes"
     )
     fuzz.add_argument(
         "--fuzz-rate", type=float, default=0.0, help="fuzz frames per second (0: unlimited)"
@@ -88,11 +81,33 @@ def _parser() -> argparse.ArgumentParser:
     fuzz.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
 
     load = sub.add_parser("load", help="many B1 clients against one B2")
-    load.add_argument("--clients", type=_count, default=8, help="client processes")
-    load.add_argument("--rate", type=_positive, default=200.0, help="cycles per second per client")
-    load.add_argument("--seconds", type=_positive, default=60.0, help="duration of the cycles")
+    load.add_argument("--clients", type=count, default=8, help="client processes")
+    load.add_argument("--rate", type=positive, default=200.0, help="cycles per second per client")
+    load.add_argument("--seconds", type=positive, default=60.0, help="duration of the cycles")
     load.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    b2kill = sub.add_parser("b2kill", help="B2 killed during an avoidance: B1's hold and recovery")
+    b2kill.add_argument("--trials", type=count, default=10, help="SIL runs, one kill each")
+    b2kill.add_argument(
+        "--seed", type=int, default=20260812, help="seed of the avoidance event killed after"
+    )
+    b2kill.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    backend = sub.add_parser("backend", help="the sim backend's cost per B1 control cycle")
+    backend.add_argument(
+        "--scenario",
+        action="append",
+        metavar="NAME",
+        help="built-in scenario or TOML file, repeatable (default: the four built-in ones)",
+    )
+    backend.add_argument("--cycles", type=count, default=20_000, help="timed cycles per scenario")
+    backend.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
+
+
+def _progress(line: str) -> None:
+    # Long runs say how far they are on stderr; stdout keeps only the table.
+    print(line, file=sys.stderr, flush=True)
 
 
 def _run(args: argparse.Namespace) -> tuple[dict, str]:
@@ -115,10 +130,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
         result = vfh.run(repeats=args.repeats)
         return result, vfh.report(result)
     if args.command == "fuzz":
-        from bench import fuzz
+        from bench.fuzz import report as fuzz_report
+        from bench.fuzz import runner as fuzz_runner
 
-        result = fuzz.run(
-            fuzz.FuzzOptions(
+        result = fuzz_runner.run(
+            fuzz_runner.FuzzOptions(
                 frames=args.frames,
                 seed=args.seed,
                 rate_hz=args.rate,
@@ -128,14 +144,25 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
                 burst_s=max(0.0, args.burst_seconds),
             )
         )
-        return result, fuzz.report(result)
+        return result, fuzz_report.report(result)
     if args.command == "load":
-        from bench import load
+        from bench.load import report as load_report
+        from bench.load import runner as load_runner
 
-        result = load.run(
-            load.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
+        result = load_runner.run(
+            load_runner.LoadOptions(clients=args.clients, rate_hz=args.rate, seconds=args.seconds)
         )
-        return result, load.report(result)
+        return result, load_report.report(result)
+    if args.command == "b2kill":
+        from bench import b2kill
+
+        result = b2kill.run(args.trials, args.seed, progress=_progress)
+        return result, b2kill.report(result)
+    if args.command == "backend":
+        from bench import backend
+
+        result = backend.run(args.scenario or backend.SCENARIOS, args.cycles)
+        return result, backend.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
