@@ -1,3 +1,15 @@
 """The cross-deploy tool (``auh-deploy``) beside what it deploys: the systemd units
 (``deploy/systemd``), the example board configs (``deploy/config``) and the board-side install
-recipe (``deploy/auh-install``). Host only: the boards' wheel never carries this package."""
+recipe (``deploy/auh-install``). Host only: the boards' wheel never carries this package.
+
+One module per job: :mod:`deploy.wheel` (the boards' wheel), :mod:`deploy.stage` (the tree a board
+gets), :mod:`deploy.push` (push and rollback over ssh), :mod:`deploy.keys` (the CURVE key pairs),
+:mod:`deploy.cli` (the ``auh-deploy`` command line); :mod:`deploy.armhf_rootfs` builds the Debian
+armhf userland the ARMv7 check runs B1 in.
+"""
+
+BOARDS = ("b1", "b2")
+
+
+class DeployError(RuntimeError):
+    """A stage or push that cannot go on; the message says what and where."""

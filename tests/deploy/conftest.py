@@ -9,14 +9,14 @@ from pathlib import Path
 import pytest
 from deploy_helpers import HOST_UNIT_DIRS, NotifyListener, install_into, stage_board, staged_wheel
 
-from deploy import cli as deploy
+from deploy import BOARDS
 
 
 @pytest.fixture(scope="session")
 def staged(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """Both boards staged once with the shipped example configs: board -> staged root."""
     roots: dict[str, Path] = {}
-    for board in deploy.BOARDS:
+    for board in BOARDS:
         root = tmp_path_factory.mktemp(f"staged-{board}")
         # One build serves both boards: the wheel is the same, only what goes with it differs.
         stage_board(board, root, wheel=staged_wheel(roots["b1"]) if roots else None)

@@ -21,7 +21,7 @@ from types import ModuleType
 
 import pytest
 
-from deploy import cli as deploy
+from deploy.stage import stage
 
 SOURCE = Path(__file__).resolve().parents[2]
 UNIT_PREFIX = "/opt/auh/current/venv"
@@ -33,7 +33,7 @@ def stage_board(
     board: str, root: Path, config: Path | None = None, wheel: Path | None = None
 ) -> str:
     """Stage ``board`` under ``root`` from this source tree; returns the release id."""
-    return deploy.stage(board, root, SOURCE, config, wheel)
+    return stage(board, root, SOURCE, config, wheel)
 
 
 def staged_wheel(root: Path) -> Path:

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from deploy import cli as deploy
+from deploy import BOARDS
+from deploy.cli import main
 
 
 def dry_run(argv: list[str], capsys: pytest.CaptureFixture[str], path: Path) -> list[str]:
@@ -15,13 +16,13 @@ def dry_run(argv: list[str], capsys: pytest.CaptureFixture[str], path: Path) -> 
     path.mkdir(exist_ok=True)
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("PATH", str(path))
-        code = deploy.main(argv)
+        code = main(argv)
     out, err = capsys.readouterr()
     assert (code, err) == (0, "")
     return out.splitlines()
 
 
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_push_dry_run_prints_every_command(
     board: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -73,7 +74,7 @@ def test_push_config_is_passed_to_the_stage(
     assert lines[0] == f"auh-deploy stage --board b2 --root {root} --config {config}"
 
 
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_rollback_dry_run_prints_every_command(
     board: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -96,7 +97,7 @@ def test_a_malformed_host_is_refused(host: str, capsys: pytest.CaptureFixture[st
     """GIVEN a host that is not USER@ADDRESS (or would be read by ssh as an option)
     WHEN push --dry-run runs
     THEN it exits 1 naming the host and prints no command."""
-    code = deploy.main(["push", "--board", "b1", f"--host={host}", "--dry-run"])
+    code = main(["push", "--board", "b1", f"--host={host}", "--dry-run"])
     out, err = capsys.readouterr()
     assert code == 1
     assert out == ""

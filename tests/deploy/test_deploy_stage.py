@@ -6,13 +6,15 @@ import os
 import shlex
 import shutil
 import stat
-import zipfile
 from pathlib import Path
 
 import pytest
 from deploy_helpers import SOURCE, local_config, staged_wheel
 
-from deploy import cli as deploy
+from deploy import BOARDS
+from deploy.cli import main
+from deploy.stage import board_recipe, release_id, stage
+from deploy.wheel import copy_build_inputs
 
 
 def tree(root: Path) -> dict[str, tuple[int, int, bytes]]:
@@ -41,19 +43,19 @@ def test_staging_twice_gives_identical_trees(tmp_path: Path) -> None:
     WHEN B1 is staged from it twice into new directories (two wheel builds from fresh copies)
     THEN both trees hold the same files with the same bytes, modes and mtimes."""
     source = tmp_path / "source"
-    deploy.copy_build_inputs(SOURCE, source)
+    copy_build_inputs(SOURCE, source)
     shutil.copytree(
         SOURCE / "deploy", source / "deploy", ignore=shutil.ignore_patterns("__pycache__")
     )
     first_root, second_root = tmp_path / "first", tmp_path / "second"
-    assert deploy.stage("b1", first_root, source) == deploy.stage("b1", second_root, source)
+    assert stage("b1", first_root, source) == stage("b1", second_root, source)
     first, second = tree(first_root), tree(second_root)
     assert sorted(first) == sorted(second)
     different = [name for name in first if first[name] != second[name]]
     assert different == []
 
 
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_the_tree_holds_exactly_what_the_board_gets(staged: dict[str, Path], board: str) -> None:
     """GIVEN a staged tree
     WHEN its files are listed
@@ -84,56 +86,6 @@ def test_the_tree_holds_exactly_what_the_board_gets(staged: dict[str, Path], boa
     assert (env["UNIT"], env["CONFIG"]) == (f"auh-{board}.service", f"{board}.toml")
 
 
-def test_the_wheel_holds_the_packages_and_no_tests(staged: dict[str, Path]) -> None:
-    """GIVEN the staged wheel
-    WHEN its members are listed
-    THEN it has the four packages, the scenarios and the console scripts, and no tests, bytecode
-    or numba cache files."""
-    (wheel,) = staged["b1"].glob("opt/auh/releases/*/*.whl")
-    with zipfile.ZipFile(wheel) as archive:
-        names = archive.namelist()
-        entry_points = archive.read("auh_ccpp-0.1.0.dist-info/entry_points.txt").decode()
-    tops = {name.split("/", 1)[0] for name in names}
-    assert {"protocol", "controller_b1", "avoider_b2", "sim"} <= tops
-    assert "sim/scenarios/paper-p2p.toml" in names
-    assert "controller_b1/main.py" in names
-    assert not [n for n in names if n.startswith("tests/") or n.endswith((".pyc", ".nbi", ".nbc"))]
-    assert "auh-b1 = controller_b1.main:main" in entry_points
-    assert "auh-b2 = avoider_b2.service:main" in entry_points
-
-
-def test_the_wheel_carries_no_host_only_code(staged: dict[str, Path]) -> None:
-    """GIVEN the staged wheel (the same one both boards get)
-    WHEN its members and console scripts are listed
-    THEN neither the benchmarks nor the deploy tool is in it, and no script points into them, while
-    the host's own install (this tree) does have both."""
-    (wheel,) = staged["b1"].glob("opt/auh/releases/*/*.whl")
-    with zipfile.ZipFile(wheel) as archive:
-        names = archive.namelist()
-        entry_points = archive.read("auh_ccpp-0.1.0.dist-info/entry_points.txt").decode()
-    tops = {name.split("/", 1)[0] for name in names}
-    assert tops.isdisjoint(deploy.HOST_ONLY_PACKAGES), sorted(tops)
-    assert "auh-bench" not in entry_points
-    assert "auh-deploy" not in entry_points
-    assert "auh-sil = sim.sil:main" in entry_points
-    for package in deploy.HOST_ONLY_PACKAGES:
-        assert (SOURCE / package / "__init__.py").is_file()
-
-
-def test_board_pyproject_drops_only_host_only_scripts() -> None:
-    """GIVEN a pyproject with board and host-only console scripts
-    WHEN rewritten for a board's wheel
-    THEN exactly the scripts pointing into bench/ or deploy/ are gone, everything else stays."""
-    text = (
-        '[project.scripts]\nauh-b1 = "controller_b1.main:main"\nauh-bench = "bench.cli:main"\n'
-        "auh-deploy = 'deploy.cli:main'\n\n[tool.x]\nbench = \"deploy.cli:main\"\n"
-    )
-    assert deploy.board_pyproject(text) == (
-        '[project.scripts]\nauh-b1 = "controller_b1.main:main"\n\n[tool.x]\n'
-        'bench = "deploy.cli:main"\n'
-    )
-
-
 def test_b1_release_uses_debian_libraries_and_no_index(staged: dict[str, Path]) -> None:
     """GIVEN the B1 tree staged with the shipped config (backend "sim")
     WHEN its release.env is read
@@ -160,7 +112,7 @@ def test_a_hardware_backend_drops_numpy_from_b1() -> None:
     """GIVEN a B1 config naming a driver backend instead of "sim"
     WHEN the recipe is derived
     THEN python3-numpy is not installed: only the simulator needs it."""
-    recipe = deploy.board_recipe("b1", {"backend": "vehicle_drivers:make_backend"})
+    recipe = board_recipe("b1", {"backend": "vehicle_drivers:make_backend"})
     assert recipe.apt_packages == ("python3-venv", "python3-msgpack", "python3-zmq")
 
 
@@ -170,8 +122,8 @@ def test_release_id_follows_every_staged_byte() -> None:
     THEN equal inputs give equal ids (in any order) and the changed config a different one."""
     files = [("etc/auh/b1.toml", b'connect = "tcp://a:1"\n'), ("x.whl", b"wheel")]
     changed = [("etc/auh/b1.toml", b'connect = "tcp://a:2"\n'), ("x.whl", b"wheel")]
-    assert deploy.release_id("0.1.0", files) == deploy.release_id("0.1.0", files[::-1])
-    assert deploy.release_id("0.1.0", files) != deploy.release_id("0.1.0", changed)
+    assert release_id("0.1.0", files) == release_id("0.1.0", files[::-1])
+    assert release_id("0.1.0", files) != release_id("0.1.0", changed)
 
 
 def test_stage_refuses_a_non_empty_root(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -179,7 +131,7 @@ def test_stage_refuses_a_non_empty_root(tmp_path: Path, capsys: pytest.CaptureFi
     WHEN auh-deploy stage is asked to use it
     THEN it exits 1 naming the directory, and the file is untouched."""
     (tmp_path / "keep").write_text("mine")
-    code = deploy.main(["stage", "--board", "b1", "--root", str(tmp_path)])
+    code = main(["stage", "--board", "b1", "--root", str(tmp_path)])
     assert code == 1
     message = capsys.readouterr().err
     assert message == f"auh-deploy: {tmp_path}: not empty (stage into a new or empty directory)\n"
@@ -195,7 +147,7 @@ def test_stage_refuses_a_config_the_board_would_refuse(
     config = local_config("b1", tmp_path / "b1.toml")
     config.write_text(config.read_text() + "realtme = true\n")
     root = tmp_path / "root"
-    code = deploy.main(["stage", "--board", "b1", "--root", str(root), "--config", str(config)])
+    code = main(["stage", "--board", "b1", "--root", str(root), "--config", str(config)])
     assert code == 1
     message = capsys.readouterr().err
     assert message.startswith("auh-deploy: b1 config: ")
@@ -210,7 +162,7 @@ def test_stage_ships_a_given_config_and_wheel(staged: dict[str, Path], tmp_path:
     config = local_config("b2", tmp_path / "site-b2.toml", bind="tcp://10.20.0.2:5555")
     root, wheel = tmp_path / "root", staged_wheel(staged["b1"])
     argv = ["stage", "--board", "b2", "--root", str(root), "--config", str(config)]
-    assert deploy.main([*argv, "--wheel", str(wheel)]) == 0
+    assert main([*argv, "--wheel", str(wheel)]) == 0
     assert staged_wheel(root).read_bytes() == wheel.read_bytes()
     assert (root / "etc/auh/b2.toml").read_bytes() == config.read_bytes()
     assert 'bind = "tcp://10.20.0.2:5555"' in (root / "etc/auh/b2.toml").read_text()

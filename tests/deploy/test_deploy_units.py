@@ -14,7 +14,7 @@ from deploy_helpers import SOURCE, UnitFile
 
 from avoider_b2.config import load_config as load_b2_config
 from controller_b1.config import load_config as load_b1_config
-from deploy import cli as deploy
+from deploy import BOARDS
 
 SECURITY_THRESHOLDS = {"b1": 1.7, "b2": 1.3}
 """Highest `systemd-analyze security` exposure each unit may score (0 = locked down, 10 =
@@ -45,7 +45,7 @@ def analyze(*args: str) -> subprocess.CompletedProcess[str]:
 
 @needs_systemd_analyze
 @pytest.mark.slow
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_verify_reports_nothing(board: str, installed: Callable[[str], Path]) -> None:
     """GIVEN the unit installed by the recipe, whose ExecStart binary the recipe's venv provides
     WHEN systemd-analyze verify checks it under that root
@@ -76,7 +76,7 @@ def test_verify_output_check_catches_an_ignored_key(installed: Callable[[str], P
 
 @needs_systemd_analyze
 @pytest.mark.slow
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_security_exposure_is_under_the_threshold(
     board: str, installed: Callable[[str], Path]
 ) -> None:
@@ -99,7 +99,7 @@ def test_security_exposure_is_under_the_threshold(
     assert result.returncode == 0
 
 
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_units_start_supervise_and_harden_as_designed(board: str) -> None:
     """GIVEN each unit file
     WHEN its keys are read
