@@ -6,6 +6,9 @@ One module per job: :mod:`deploy.wheel` (the boards' wheel), :mod:`deploy.stage`
 gets), :mod:`deploy.push` (push and rollback over ssh), :mod:`deploy.keys` (the CURVE key pairs),
 :mod:`deploy.cli` (the ``auh-deploy`` command line); :mod:`deploy.armhf_rootfs` builds the Debian
 armhf userland the ARMv7 check runs B1 in.
+
+This file imports nothing, so ``python3 -m deploy.armhf_rootfs`` runs with a bare ``python3`` in
+the source tree, before this project is installed.
 """
 
 BOARDS = ("b1", "b2")

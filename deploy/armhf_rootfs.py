@@ -15,7 +15,11 @@ package database is never read or touched. Downloaded .debs are cached (default
 The archive is the Debian mirror the host's own apt sources use (``--mirror`` overrides it), and
 the Release files are checked against the host's ``debian-archive-keyring``.
 
-Usage: ``python3 deploy/armhf_rootfs.py ROOT [--cache DIR] [--mirror URL]``
+Usage: ``python3 -m deploy.armhf_rootfs ROOT [--cache DIR] [--mirror URL]``, or by path,
+``python3 deploy/armhf_rootfs.py ROOT ...``, with a bare ``python3`` that has not installed this
+project: the module imports only the standard library, so keep it that way.
+
+What the code needs to know of the architecture is in one place, :data:`ARCH`.
 """
 
 from __future__ import annotations
@@ -26,11 +30,25 @@ import re
 import subprocess
 import sys
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
+
+@dataclass(frozen=True)
+class Architecture:
+    """A Debian architecture as the userland needs it."""
+
+    debian: str
+    """Debian's name of it (apt's ``APT::Architecture``, the .debs' suffix)."""
+    triplet: str
+    """Its multiarch triplet: the shared libraries live in usr/lib/TRIPLET."""
+    qemu: str
+    """The qemu-user binary that runs its programs."""
+
+
+ARCH = Architecture(debian="armhf", triplet="arm-linux-gnueabihf", qemu="qemu-arm-static")
+"""B1's: the i.MX6Q is an ARMv7 with hard float."""
 SUITE = "bookworm"
-ARCH = "armhf"
-TRIPLET = "arm-linux-gnueabihf"
 PACKAGES = ("python3.11", "python3-msgpack", "python3-zmq", "python3-numpy")
 KEYRING = Path("/usr/share/keyrings/debian-archive-keyring.gpg")
 SOURCE_DIRS = (Path("/etc/apt/sources.list"), Path("/etc/apt/sources.list.d"))
@@ -40,7 +58,7 @@ ALTERNATIVES = {
     "libblas.so.3": "blas/libblas.so.3",
     "liblapack.so.3": "lapack/liblapack.so.3",
 }
-"""Links under usr/lib/arm-linux-gnueabihf that numpy loads, and what they point to."""
+"""Links under usr/lib/TRIPLET that numpy loads, and what they point to."""
 
 
 class RootfsError(RuntimeError):
@@ -53,7 +71,7 @@ class ArchiveUnreachable(RootfsError):
 
 def default_cache() -> Path:
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "auh-ccpp" / ARCH
+    return Path(base) / "auh-ccpp" / ARCH.debian
 
 
 def _deb822_mirrors(text: str) -> Iterable[tuple[str, list[str]]]:
@@ -96,7 +114,7 @@ def host_mirror(paths: Sequence[Path] = SOURCE_DIRS) -> str | None:
 
 
 class PrivateApt:
-    """apt-get with its own sources, lists, cache and an empty dpkg status, for armhf only."""
+    """apt-get with its own sources, lists, cache and an empty dpkg status, for ARCH only."""
 
     def __init__(self, cache: Path, mirror: str) -> None:
         self.base = cache / "apt"
@@ -112,13 +130,13 @@ class PrivateApt:
         ):
             directory.mkdir(parents=True, exist_ok=True)
         (etc / "sources.list").write_text(
-            f"deb [arch={ARCH} signed-by={KEYRING}] {mirror} {SUITE} main\n"
+            f"deb [arch={ARCH.debian} signed-by={KEYRING}] {mirror} {SUITE} main\n"
         )
         self.status = self.base / "state" / "status"
         self.status.write_text("")
         self.options = [
-            f"-oAPT::Architecture={ARCH}",
-            f"-oAPT::Architectures={ARCH}",
+            f"-oAPT::Architecture={ARCH.debian}",
+            f"-oAPT::Architectures={ARCH.debian}",
             f"-oDir::Etc={etc}",
             f"-oDir::Etc::sourcelist={etc / 'sources.list'}",
             f"-oDir::Etc::sourceparts={etc / 'sources.list.d'}",
@@ -145,7 +163,7 @@ class PrivateApt:
         )
 
     def update(self) -> None:
-        """Fetch the armhf package lists; with old lists on disk a failed fetch only warns."""
+        """Fetch the ARCH package lists; with old lists on disk a failed fetch only warns."""
         result = self.run(["update"])
         failed = result.returncode != 0 or re.search(
             r"^(W|E): Failed to fetch", result.stderr, re.M
@@ -202,7 +220,7 @@ def unpack(debs: Sequence[Path], root: Path) -> None:
         result = subprocess.run(["dpkg", "-x", str(deb), str(root)], capture_output=True, text=True)
         if result.returncode != 0:
             raise RootfsError(f"dpkg -x {deb.name}: {result.stderr.strip()}")
-    libdir = root / "usr" / "lib" / TRIPLET
+    libdir = root / "usr" / "lib" / ARCH.triplet
     for link, target in ALTERNATIVES.items():
         if not (libdir / target).exists():
             raise RootfsError(f"{libdir / target}: missing, cannot link {link}")
@@ -218,7 +236,7 @@ def build_rootfs(
     mirror: str | None = None,
     packages: Sequence[str] = PACKAGES,
 ) -> list[Path]:
-    """Download (or reuse) the armhf .debs of ``packages`` and unpack them into ``root``.
+    """Download (or reuse) the ARCH .debs of ``packages`` and unpack them into ``root``.
 
     Returns the .debs used. Raises :class:`ArchiveUnreachable` when the archive cannot be reached
     and the cache cannot stand in for it, :class:`RootfsError` for anything else.
@@ -250,7 +268,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"armhf_rootfs: {exc}", file=sys.stderr)
         return 1
     print(f"unpacked {len(debs)} packages into {args.root}")
-    print(f"run: qemu-arm-static -L {args.root} {args.root}/usr/bin/python3.11")
+    print(f"run: {ARCH.qemu} -L {args.root} {args.root}/usr/bin/python3.11")
     return 0
 
 

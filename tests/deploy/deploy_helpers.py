@@ -5,7 +5,6 @@ listens like systemd's, unit-file parsing, and services started from staged Exec
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import os
 import re
 import shlex
@@ -17,7 +16,6 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
@@ -248,14 +246,3 @@ def session_members(sid: int) -> list[int]:
         if int(fields[3]) == sid and fields[0] != "Z":
             members.append(int(stat.parent.name))
     return members
-
-
-def load_rootfs_builder() -> ModuleType:
-    """deploy/armhf_rootfs.py, a standalone script, loaded as a module."""
-    path = SOURCE / "deploy/armhf_rootfs.py"
-    spec = importlib.util.spec_from_file_location("armhf_rootfs", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["armhf_rootfs"] = module
-    spec.loader.exec_module(module)
-    return module

@@ -1,5 +1,5 @@
 """B1 on ARMv7, emulated: Debian bookworm's armhf python3.11, python3-msgpack, python3-zmq and
-python3-numpy, unpacked by deploy/armhf_rootfs.py and run with ``qemu-arm-static -L ROOT``.
+python3-numpy, unpacked by deploy.armhf_rootfs and run with ``qemu-arm-static -L ROOT``.
 
 The staged B1 wheel (unpacked, on PYTHONPATH) must import with those exact libraries and without
 numpy, numba or the simulator; the codec must round-trip on ARM; and B1 under emulation, with the
@@ -22,14 +22,13 @@ import pytest
 from deploy_helpers import (
     NotifyListener,
     Service,
-    load_rootfs_builder,
     local_config,
     service_env,
     staged_wheel,
     wait_for_message,
 )
 
-from deploy import keys
+from deploy import armhf_rootfs, keys
 from protocol.transport import free_tcp_port
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
@@ -46,11 +45,10 @@ def armhf_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The armhf userland (the .debs cached between runs); skipped only when it cannot be had."""
     if QEMU is None:
         pytest.skip("qemu-user-static is not installed (.ci/run installs it when run as root)")
-    builder = load_rootfs_builder()
     root = tmp_path_factory.mktemp("armhf-root")
     try:
-        builder.build_rootfs(root)
-    except builder.ArchiveUnreachable as exc:
+        armhf_rootfs.build_rootfs(root)
+    except armhf_rootfs.ArchiveUnreachable as exc:
         pytest.skip(f"the Debian archive cannot be reached: {exc}")
     return root
 

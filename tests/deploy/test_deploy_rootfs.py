@@ -1,14 +1,17 @@
-"""deploy/armhf_rootfs.py without the network: which mirror it takes from the host's apt sources,
+"""deploy.armhf_rootfs without the network: which mirror it takes from the host's apt sources,
 and how it finds cached .debs and makes the alternatives links."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
-from deploy_helpers import load_rootfs_builder
+from deploy_helpers import SOURCE
 
-rootfs = load_rootfs_builder()
+from deploy import armhf_rootfs as rootfs
 
 
 def test_mirror_from_a_deb822_sources_file(tmp_path: Path) -> None:
@@ -72,3 +75,39 @@ def test_unpack_without_the_libraries_says_which_is_missing(tmp_path: Path) -> N
     """GIVEN a root without the BLAS library WHEN unpack runs THEN it fails naming the file."""
     with pytest.raises(rootfs.RootfsError, match=r"blas/libblas\.so\.3: missing"):
         rootfs.unpack([], tmp_path)
+
+
+@pytest.mark.parametrize(
+    "how", [["-m", "deploy.armhf_rootfs"], ["deploy/armhf_rootfs.py"]], ids=["module", "path"]
+)
+def test_runs_as_a_module_and_by_path_with_the_standard_library_alone(how: list[str]) -> None:
+    """GIVEN the source tree and an interpreter that sees no site-packages (-S: neither this
+    project nor its dependencies installed), as a bare python3 on a fresh host
+    WHEN the builder is run as ``-m deploy.armhf_rootfs`` and as ``deploy/armhf_rootfs.py``
+    THEN both print its usage, naming ROOT, and exit 0."""
+    result = subprocess.run(
+        [sys.executable, "-S", *how, "--help"],
+        cwd=SOURCE,
+        env={"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LANG": "C.UTF-8"},
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert (result.returncode, result.stderr) == (0, "")
+    assert result.stdout.startswith("usage: ")
+    assert "directory to unpack the userland into" in result.stdout
+    assert rootfs.__doc__ is not None
+    assert rootfs.__doc__.splitlines()[0] in " ".join(result.stdout.split())
+
+
+def test_the_architecture_is_armhf() -> None:
+    """GIVEN the builder WHEN its architecture is read THEN it is B1's: Debian armhf, the ARM
+    hard-float triplet, run by qemu-arm-static; and the download cache is kept per architecture."""
+    arch = rootfs.ARCH
+    assert (arch.debian, arch.triplet, arch.qemu) == (
+        "armhf",
+        "arm-linux-gnueabihf",
+        "qemu-arm-static",
+    )
+    assert rootfs.default_cache().name == "armhf"
