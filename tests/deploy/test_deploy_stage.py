@@ -6,6 +6,7 @@ import os
 import shlex
 import shutil
 import stat
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,7 @@ from deploy_helpers import SOURCE, local_config, staged_wheel
 from deploy import BOARDS
 from deploy.cli import main
 from deploy.stage import board_recipe, release_id, stage
-from deploy.wheel import copy_build_inputs
+from deploy.wheel import HOST_ONLY_PACKAGES, copy_build_inputs
 
 
 def tree(root: Path) -> dict[str, tuple[int, int, bytes]]:
@@ -84,6 +85,29 @@ def test_the_tree_holds_exactly_what_the_board_gets(staged: dict[str, Path], boa
     assert env["RELEASE"].startswith("0.1.0-")
     assert env["BOARD"] == board
     assert (env["UNIT"], env["CONFIG"]) == (f"auh-{board}.service", f"{board}.toml")
+
+
+def test_the_b1_tree_carries_no_host_only_code_or_tests(staged: dict[str, Path]) -> None:
+    """GIVEN the staged B1 tree
+    WHEN every file under its root is listed, and every member of every archive among them
+    THEN no path lies in bench/, deploy/ or a tests/ directory or names a test module, no Python
+    code lies outside the wheel, and the wheel's is all under the four packages the boards run."""
+    root = staged["b1"]
+    files = [p for p in root.rglob("*") if p.is_file()]
+    members: list[Path] = []
+    for path in files:
+        if zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                members += [Path(name) for name in archive.namelist()]
+    assert members, "no wheel in the staged tree"
+    in_tree = [path.relative_to(root) for path in files]
+    paths = in_tree + members
+    excluded = {*HOST_ONLY_PACKAGES, "tests"}
+    assert [str(p) for p in paths if excluded & set(p.parts)] == []
+    assert [str(p) for p in paths if p.name.startswith("test_") or p.name == "conftest.py"] == []
+    assert [str(p) for p in in_tree if p.suffix in (".py", ".pyc")] == []
+    code_tops = {p.parts[0] for p in members if p.suffix == ".py"}
+    assert code_tops == {"protocol", "controller_b1", "avoider_b2", "sim"}
 
 
 def test_b1_release_uses_debian_libraries_and_no_index(staged: dict[str, Path]) -> None:
