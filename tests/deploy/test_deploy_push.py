@@ -102,3 +102,50 @@ def test_a_malformed_host_is_refused(host: str, capsys: pytest.CaptureFixture[st
     assert code == 1
     assert out == ""
     assert err == f"auh-deploy: --host {host!r}: expected USER@ADDRESS\n"
+
+
+def fake_ssh(path: Path, exit_code: int) -> Path:
+    """An ``ssh`` in ``path`` that appends its arguments to ``path/calls`` and exits
+    ``exit_code``; returns the calls file."""
+    path.mkdir(exist_ok=True)
+    calls = path / "calls"
+    script = path / "ssh"
+    script.write_text(f'#!/bin/sh\necho "$*" >> "{calls}"\nexit {exit_code}\n')
+    script.chmod(0o755)
+    return calls
+
+
+def test_rollback_runs_each_command_in_order(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """GIVEN an ssh that succeeds WHEN rollback runs for real THEN it runs the three remote
+    commands in the order it prints them, and exits 0."""
+    calls = fake_ssh(tmp_path / "bin", 0)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("PATH", str(tmp_path / "bin"))
+        code = main(["rollback", "--board", "b2", "--host", "auh@b2"])
+    out, err = capsys.readouterr()
+    assert (code, err) == (0, "")
+    assert calls.read_text().splitlines() == [
+        "auh@b2 sudo sh /opt/auh/bin/auh-install rollback",
+        "auh@b2 sudo systemctl daemon-reload",
+        "auh@b2 sudo systemctl restart auh-b2.service",
+    ]
+    assert len(out.splitlines()) == 3
+
+
+def test_a_failing_command_stops_the_rest(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """GIVEN an ssh that exits 255 (the board is unreachable)
+    WHEN rollback runs for real
+    THEN it stops after the first command and exits 1 naming the command and its exit code."""
+    calls = fake_ssh(tmp_path / "bin", 255)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("PATH", str(tmp_path / "bin"))
+        code = main(["rollback", "--board", "b1", "--host", "auh@b1"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert out == "ssh auh@b1 'sudo sh /opt/auh/bin/auh-install rollback'\n"
+    assert err == "auh-deploy: failed with exit code 255: ssh\n"
+    assert calls.read_text().splitlines() == ["auh@b1 sudo sh /opt/auh/bin/auh-install rollback"]
