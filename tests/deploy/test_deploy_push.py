@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from deploy import cli as deploy
+from deploy import BOARDS
+from deploy.cli import main
 
 
 def dry_run(argv: list[str], capsys: pytest.CaptureFixture[str], path: Path) -> list[str]:
@@ -15,13 +16,13 @@ def dry_run(argv: list[str], capsys: pytest.CaptureFixture[str], path: Path) -> 
     path.mkdir(exist_ok=True)
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("PATH", str(path))
-        code = deploy.main(argv)
+        code = main(argv)
     out, err = capsys.readouterr()
     assert (code, err) == (0, "")
     return out.splitlines()
 
 
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_push_dry_run_prints_every_command(
     board: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -73,7 +74,7 @@ def test_push_config_is_passed_to_the_stage(
     assert lines[0] == f"auh-deploy stage --board b2 --root {root} --config {config}"
 
 
-@pytest.mark.parametrize("board", deploy.BOARDS)
+@pytest.mark.parametrize("board", BOARDS)
 def test_rollback_dry_run_prints_every_command(
     board: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -96,8 +97,55 @@ def test_a_malformed_host_is_refused(host: str, capsys: pytest.CaptureFixture[st
     """GIVEN a host that is not USER@ADDRESS (or would be read by ssh as an option)
     WHEN push --dry-run runs
     THEN it exits 1 naming the host and prints no command."""
-    code = deploy.main(["push", "--board", "b1", f"--host={host}", "--dry-run"])
+    code = main(["push", "--board", "b1", f"--host={host}", "--dry-run"])
     out, err = capsys.readouterr()
     assert code == 1
     assert out == ""
     assert err == f"auh-deploy: --host {host!r}: expected USER@ADDRESS\n"
+
+
+def fake_ssh(path: Path, exit_code: int) -> Path:
+    """An ``ssh`` in ``path`` that appends its arguments to ``path/calls`` and exits
+    ``exit_code``; returns the calls file."""
+    path.mkdir(exist_ok=True)
+    calls = path / "calls"
+    script = path / "ssh"
+    script.write_text(f'#!/bin/sh\necho "$*" >> "{calls}"\nexit {exit_code}\n')
+    script.chmod(0o755)
+    return calls
+
+
+def test_rollback_runs_each_command_in_order(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """GIVEN an ssh that succeeds WHEN rollback runs for real THEN it runs the three remote
+    commands in the order it prints them, and exits 0."""
+    calls = fake_ssh(tmp_path / "bin", 0)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("PATH", str(tmp_path / "bin"))
+        code = main(["rollback", "--board", "b2", "--host", "auh@b2"])
+    out, err = capsys.readouterr()
+    assert (code, err) == (0, "")
+    assert calls.read_text().splitlines() == [
+        "auh@b2 sudo sh /opt/auh/bin/auh-install rollback",
+        "auh@b2 sudo systemctl daemon-reload",
+        "auh@b2 sudo systemctl restart auh-b2.service",
+    ]
+    assert len(out.splitlines()) == 3
+
+
+def test_a_failing_command_stops_the_rest(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """GIVEN an ssh that exits 255 (the board is unreachable)
+    WHEN rollback runs for real
+    THEN it stops after the first command and exits 1 naming the command and its exit code."""
+    calls = fake_ssh(tmp_path / "bin", 255)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("PATH", str(tmp_path / "bin"))
+        code = main(["rollback", "--board", "b1", "--host", "auh@b1"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert out == "ssh auh@b1 'sudo sh /opt/auh/bin/auh-install rollback'\n"
+    assert err == "auh-deploy: failed with exit code 255: ssh\n"
+    assert calls.read_text().splitlines() == ["auh@b1 sudo sh /opt/auh/bin/auh-install rollback"]
