@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import ast
 from collections import deque
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
+
+from import_statements import runnable_imports
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("protocol", "controller_b1", "avoider_b2", "sim", "bench", "deploy")
@@ -47,30 +49,6 @@ def module_files(root: Path, packages: Sequence[str]) -> dict[str, Path]:
     return modules
 
 
-def _is_type_checking(test: ast.expr) -> bool:
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
-    )
-
-
-def _imports(tree: ast.Module) -> Iterator[tuple[ast.Import | ast.ImportFrom, bool]]:
-    """Every import statement that can run, with whether it sits inside a function."""
-    stack: list[tuple[ast.AST, bool]] = [(tree, False)]
-    while stack:
-        node, in_function = stack.pop()
-        if isinstance(node, ast.Import | ast.ImportFrom):
-            yield node, in_function
-            continue
-        if isinstance(node, ast.If) and _is_type_checking(node.test):
-            children: list[ast.AST] = list(node.orelse)
-        else:
-            children = list(ast.iter_child_nodes(node))
-        nested = in_function or isinstance(
-            node, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda
-        )
-        stack += [(child, nested) for child in reversed(children)]
-
-
 def _targets(
     node: ast.Import | ast.ImportFrom, name: str, is_package: bool, modules: dict[str, Path]
 ) -> list[str]:
@@ -97,7 +75,7 @@ def import_graph(root: Path, packages: Sequence[str]) -> Graph:
         is_package = path.name == "__init__.py"
         own_packages = {name.rsplit(".", i)[0] for i in range(name.count(".") + 1)}
         tree = ast.parse(path.read_text(), str(path))
-        for node, in_function in _imports(tree):
+        for node, in_function in runnable_imports(tree):
             where = Import(f"{path.relative_to(root)}:{node.lineno}", in_function)
             for target in _targets(node, name, is_package, modules):
                 # Importing a.b.c runs a and a.b first, unless this module is inside them already.

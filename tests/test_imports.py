@@ -5,7 +5,8 @@ tests/deploy/test_deploy_arm.py proves the same on ARMv7 with Debian's libraries
 qemu and minutes into the run. Here two layers, both on the host:
 
 - every import statement in B1's files, read with ``ast``: imports inside functions too, which
-  importing a module never runs. ``controller_b1/hardware/`` (the real drivers) may also import the
+  importing a module never runs (those under ``if TYPE_CHECKING:`` never run at all and are left
+  out). ``controller_b1/hardware/`` (the real drivers) may also import the
   device libraries, and only it; ruff's TID251 cannot say that, so this is where it is enforced.
 - what importing every B1 module in a fresh interpreter really loads, which also catches what an
   allowed import pulls in. Each offending module is named with the chain of modules that imported
@@ -22,6 +23,8 @@ import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
+
+from import_statements import runnable_imports
 
 ROOT = Path(__file__).resolve().parents[1]
 B1_PACKAGES = ("protocol", "controller_b1")
@@ -41,18 +44,19 @@ def b1_allowed(packages: Iterable[str] = B1_PACKAGES) -> frozenset[str]:
 def static_violations(
     root: Path, packages: Sequence[str], allowed: frozenset[str], hardware: str
 ) -> list[str]:
-    """Every absolute import in the packages' files (at any depth) whose top-level module is not
-    allowed, as ``path:line: name``; files of the ``hardware`` package may also import the device
-    libraries. Relative imports stay inside the package and are always allowed."""
+    """Every absolute import in the packages' files that can run (at any depth, not under
+    ``if TYPE_CHECKING:``) whose top-level module is not allowed, as ``path:line: name``; files of
+    the ``hardware`` package may also import the device libraries. Relative imports stay inside
+    the package and are always allowed."""
     found = []
     hardware_dir = root.joinpath(*hardware.split("."))
     for package in packages:
         for path in sorted(root.joinpath(package).rglob("*.py")):
             ok = allowed | DEVICE_LIBRARIES if path.is_relative_to(hardware_dir) else allowed
-            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            for node, _ in runnable_imports(ast.parse(path.read_text(), str(path))):
                 if isinstance(node, ast.Import):
                     names = [alias.name for alias in node.names]
-                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                elif node.level == 0 and node.module:
                     names = [node.module]
                 else:
                     continue
@@ -210,6 +214,10 @@ def _fake_tree(tmp_path: Path) -> Path:
     _write(tmp_path / "b1fake/link.py", "import zmq\n\nimport fakeradio\n")
     _write(tmp_path / "b1fake/grid.py", "from numpy import zeros\n")
     _write(tmp_path / "b1fake/late.py", "def later():\n    import numba\n")
+    _write(
+        tmp_path / "b1fake/typed.py",
+        "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    import numpy\n",
+    )
     _write(tmp_path / "b1fake/hardware/__init__.py", "")
     _write(tmp_path / "b1fake/hardware/sounder.py", "import fakedevice\nimport serial\n")
     _write(tmp_path / "b1fake/hardware/grid.py", "import numpy\n")
@@ -218,9 +226,10 @@ def _fake_tree(tmp_path: Path) -> Path:
 
 def test_the_reading_catches_a_banned_import_even_inside_a_function(tmp_path: Path) -> None:
     """GIVEN b1fake importing a third-party module, numpy at module level, numba inside a function,
-    and in its hardware/ a device library, another third-party module and numpy
-    WHEN its import statements are read with serial as a device library
-    THEN each banned import is named with its file and line, and serial in hardware/ is not."""
+    numpy under TYPE_CHECKING, and in its hardware/ a device library, another third-party module
+    and numpy WHEN its import statements are read with serial as a device library
+    THEN each banned import that can run is named with its file and line; serial in hardware/ and
+    the TYPE_CHECKING import (which never runs) are not."""
     root = _fake_tree(tmp_path)
     found = static_violations(root, ["b1fake"], b1_allowed(["b1fake"]), "b1fake.hardware")
     assert found == [
