@@ -338,12 +338,3 @@ def _loop(
                     LOG.warning("client=%s reply dropped: send queue full", _hex_id(routing_id))
             if stop.requested:
                 break
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``auh-b2`` under the name the console script gives it (``avoider_b2.service:main``); the
-    command line itself is :func:`avoider_b2.main.main`."""
-    # Imported here because avoider_b2.main imports this module.
-    from avoider_b2.main import main as command_line
-
-    return command_line(argv)

@@ -3,31 +3,23 @@ test_b2_process.py)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
 import avoider_b2.main
-import avoider_b2.service
 
 
-@pytest.mark.parametrize(
-    "entry",
-    [avoider_b2.main.main, avoider_b2.service.main],
-    ids=["avoider_b2.main", "avoider_b2.service"],
-)
-def test_both_entry_points_refuse_a_bad_config_with_exit_2_naming_the_key(
-    entry: Callable[[list[str] | None], int],
+def test_a_bad_config_is_refused_with_exit_2_naming_the_key(
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     """GIVEN a config with a misspelt key
-    WHEN auh-b2 starts with it through the command line or the console script's name for it
-    (``avoider_b2.service:main``) THEN both print the ConfigError naming the key and return 2."""
+    WHEN auh-b2 (``avoider_b2.main:main``, the console script's entry point) starts with it
+    THEN it prints the ConfigError naming the key and returns 2."""
     config = tmp_path / "b2.toml"
     config.write_text("[grid]\ncell_size = 0.5\n")
-    assert entry(["--config", str(config)]) == 2
+    assert avoider_b2.main.main(["--config", str(config)]) == 2
     captured = capsys.readouterr()
     assert captured.err.strip() == f"auh-b2 ERROR config: {config}: grid.cell_size: unknown key"
     assert captured.out == ""

@@ -25,7 +25,7 @@ def test_the_wheel_holds_the_packages_and_no_tests(staged: dict[str, Path]) -> N
     assert "controller_b1/main.py" in names
     assert not [n for n in names if n.startswith("tests/") or n.endswith((".pyc", ".nbi", ".nbc"))]
     assert "auh-b1 = controller_b1.main:main" in entry_points
-    assert "auh-b2 = avoider_b2.service:main" in entry_points
+    assert "auh-b2 = avoider_b2.main:main" in entry_points
 
 
 def test_the_wheel_carries_no_host_only_code(staged: dict[str, Path]) -> None:
