@@ -16,8 +16,6 @@ on to that slot first.
   as Python's json writes it, in a world without obstacles);
 - ``truth_track.csv``: the true pose every 0.1 s of simulated time
   (``t_s,x_m,y_m,heading_deg,speed_mps,clearance_m``), for coverage metrics and plots.
-
-``python -m sim.backend`` prints the measured cost of one control cycle (:func:`benchmark`).
 """
 
 from __future__ import annotations
@@ -26,7 +24,6 @@ import dataclasses
 import json
 import math
 import sys
-import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -260,32 +257,3 @@ def make_backend(
         seed = loaded.seed if loaded.seed is not None else 0
     return SimBackend(loaded, seed=int(seed), out_dir=out_dir, step_s=step_s)
 
-
-def benchmark(scenario: str = "paper-case1", cycles: int = 20000) -> dict[str, float]:
-    """Median cost in microseconds of one control cycle, ``advance(0.1)`` plus one ``ping()``,
-    with the vehicle cruising and turning through the scenario (wall clock; not a test)."""
-    backend = make_backend(scenario)
-    samples = []
-    heading = backend.mission.start_heading_deg
-    for i in range(cycles):
-        if i % 200 == 0:
-            heading = (heading + 97.0) % 360.0
-        backend.vehicle.command(backend.vehicle.max_speed_mps, heading)
-        start = time.perf_counter_ns()
-        backend.advance(0.1)
-        backend.sonar.ping()
-        samples.append(time.perf_counter_ns() - start)
-    samples.sort()
-    backend.close()
-    return {
-        "cycles": float(cycles),
-        "median_us": samples[len(samples) // 2] / 1000.0,
-        "p90_us": samples[int(len(samples) * 0.9)] / 1000.0,
-        "p99_us": samples[int(len(samples) * 0.99)] / 1000.0,
-        "sim_s_per_wall_s": 0.1e9 / samples[len(samples) // 2],
-    }
-
-
-if __name__ == "__main__":
-    for name in ("open", "paper-p2p", "paper-case1", "paper-case2"):
-        print(name, benchmark(name))
