@@ -19,10 +19,21 @@ import os
 from pathlib import Path
 from typing import Any, TextIO
 
-TRAJECTORY_HEADER = "t_s,x_m,y_m,heading_deg,mode,desired_heading_deg"
+TRAJECTORY_HEADER = ("t_s", "x_m", "y_m", "heading_deg", "mode", "desired_heading_deg")
+"""The columns of ``trajectory.csv``, in order (the reader, :mod:`sim.report`, checks them)."""
 DECISIONS_HEADER = (
-    "seq,t_s,x_m,y_m,heading_deg,target_x_m,target_y_m,answer_heading_deg,mode,rtt_us"
+    "seq",
+    "t_s",
+    "x_m",
+    "y_m",
+    "heading_deg",
+    "target_x_m",
+    "target_y_m",
+    "answer_heading_deg",
+    "mode",
+    "rtt_us",
 )
+"""The columns of ``decisions.csv``, in order."""
 
 
 def _num(value: float | None, digits: int = 3) -> str:
@@ -43,11 +54,11 @@ class Telemetry:
             self._decisions = self._open("decisions.csv", DECISIONS_HEADER)
             self._histograms = self._open("histograms.jsonl", None)
 
-    def _open(self, name: str, header: str | None) -> TextIO:
+    def _open(self, name: str, header: tuple[str, ...] | None) -> TextIO:
         assert self.directory is not None
         handle = open(self.directory / name, "w", encoding="utf-8", newline="\n")  # noqa: SIM115
         if header:
-            handle.write(header + "\n")
+            handle.write(",".join(header) + "\n")
         return handle
 
     def step(

@@ -256,4 +256,3 @@ def make_backend(
     if seed is None:
         seed = loaded.seed if loaded.seed is not None else 0
     return SimBackend(loaded, seed=int(seed), out_dir=out_dir, step_s=step_s)
-

@@ -1,4 +1,5 @@
-"""Coverage and safety metrics of a travelled path (design page, "Coverage and how we score it").
+"""Coverage and safety metrics of a travelled path, as the README's section "SIL runs and what
+they leave" defines coverage.
 
 Pure functions of the world, the path and the parameters, on a raster of square cells sampled at
 their centres (``resolution_m``, 0.25 m by default: 16 cells per square metre, so a cell is
@@ -247,7 +248,8 @@ def coverage(
     resolution_m: float = DEFAULT_RESOLUTION_M,
     erode_area_edge: bool = True,
 ) -> Coverage:
-    """Coverage of a travelled path (design page): F, swept, and |F n swept| / |F|.
+    """Coverage of a travelled path (README, "SIL runs and what they leave"): F, swept, and
+    |F n swept| / |F|.
 
     ``path_xy``: the travelled (x, y) polyline, metres; ``start_xy``: where F's flood fill starts;
     ``swath_m``: w; ``radius_m``: the vehicle's radius. Raises ValueError if F is empty.

@@ -1,16 +1,14 @@
-"""The mission report: B1's telemetry and the simulator's truth, scored as the design page says.
+"""The mission report: B1's telemetry and the simulator's truth, scored as the README's section
+"SIL runs and what they leave" says.
 
-Inputs, all in the telemetry directory B1 wrote (see ``controller_b1``'s telemetry writer):
-``trajectory.csv`` (one row per control step), ``decisions.csv`` (one row per DECIDE),
-``histograms.jsonl`` (stage histograms of the first decisions of each avoidance), ``mission.json``
-(B1's summary) and ``truth.json`` (the simulator's ground truth: collisions, clearance). Output:
-``report.json``. The readers check every header and value and name the file and line of anything
-wrong; the scoring functions are pure (arrays in, numbers out).
+Inputs: a run's telemetry directory, read by :mod:`sim.records` (``trajectory.csv``,
+``decisions.csv``, ``histograms.jsonl``, ``mission.json``, ``truth.json``). Output:
+``report.json``. The scoring functions are pure (arrays in, numbers out). The readers and their
+record types are re-exported here, where the report's users have always found them.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from collections.abc import Sequence
@@ -23,179 +21,51 @@ import numpy as np
 from controller_b1.stats import summary
 from sim import metrics
 from sim.metrics import Coverage
+from sim.records import (
+    Decisions,
+    ReportError,
+    RunRecord,
+    Trajectory,
+    load_run,
+    read_decisions,
+    read_histograms,
+    read_json,
+    read_trajectory,
+)
 from sim.scenario import Scenario
 from sim.world import CircleObstacle, Obstacle, World
 
-TRAJECTORY_HEADER = ("t_s", "x_m", "y_m", "heading_deg", "mode", "desired_heading_deg")
-DECISIONS_HEADER = (
-    "seq",
-    "t_s",
-    "x_m",
-    "y_m",
-    "heading_deg",
-    "target_x_m",
-    "target_y_m",
-    "answer_heading_deg",
-    "mode",
-    "rtt_us",
-)
+__all__ = [
+    "AVOIDING_MODES",
+    "LEG_STEP_M",
+    "Decisions",
+    "Pass",
+    "ReportError",
+    "RunRecord",
+    "Trajectory",
+    "avoidance_count",
+    "effective_seed",
+    "first_passes",
+    "heading_for_plot",
+    "lane_of_target",
+    "leg_clearance_m",
+    "load_run",
+    "obstacle_disc",
+    "read_decisions",
+    "read_histograms",
+    "read_json",
+    "read_trajectory",
+    "rtt_summary_us",
+    "score",
+    "side_of_pass",
+    "travelled_path",
+    "write_report",
+]
+
 LEG_STEP_M = 0.1
 """Sampling step along a planned leg when measuring its clearance from an obstacle."""
 AVOIDING_MODES = ("avoiding", "blocked")
 """HEADING modes that mean B2 is steering round something (``free`` is the target bearing)."""
-
-
-class ReportError(ValueError):
-    """Telemetry that cannot be scored; the message names the file, the line and the problem."""
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """``trajectory.csv`` as arrays: sim seconds, world metres, degrees clockwise from north.
-
-    ``desired_heading_deg`` is NaN at steps with no desired heading.
-    """
-
-    t_s: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    heading_deg: np.ndarray
-    mode: tuple[str, ...]
-    desired_heading_deg: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.t_s.shape[0])
-
-    @property
-    def xy_m(self) -> np.ndarray:
-        """Positions as an (n, 2) array of (x east, y north) metres."""
-        return np.column_stack([self.x_m, self.y_m])
-
-
-@dataclass(frozen=True)
-class Decisions:
-    """``decisions.csv`` as arrays. ``answer_heading_deg`` and ``rtt_us`` are NaN where there was
-    no answer (``blocked`` has no heading; ``timeout`` has neither)."""
-
-    seq: np.ndarray
-    t_s: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    heading_deg: np.ndarray
-    target_x_m: np.ndarray
-    target_y_m: np.ndarray
-    answer_heading_deg: np.ndarray
-    mode: tuple[str, ...]
-    rtt_us: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.seq.shape[0])
-
-
-def _float(text: str, where: str, column: str, optional: bool = False) -> float:
-    if text == "" and optional:
-        return math.nan
-    try:
-        value = float(text)
-    except ValueError:
-        raise ReportError(f"{where}: {column}: not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise ReportError(f"{where}: {column}: not finite: {text!r}")
-    return value
-
-
-def _rows(path: Path, header: Sequence[str]) -> list[tuple[int, list[str]]]:
-    """The CSV's data rows with their line numbers, after checking the header is exactly
-    ``header``."""
-    if not path.exists():
-        raise ReportError(f"{path}: missing")
-    with open(path, newline="", encoding="utf-8") as handle:
-        reader = csv.reader(handle)
-        first = next(reader, None)
-        if first is None or tuple(first) != tuple(header):
-            raise ReportError(
-                f"{path}: line 1: expected the header {','.join(header)}, got {first}"
-            )
-        rows = []
-        for row in reader:
-            if len(row) != len(header):
-                raise ReportError(
-                    f"{path}: line {reader.line_num}: expected {len(header)} fields, got {len(row)}"
-                )
-            rows.append((reader.line_num, row))
-    return rows
-
-
-def read_trajectory(path: Path) -> Trajectory:
-    """Read and check ``trajectory.csv`` (header ``t_s,x_m,y_m,heading_deg,mode,
-    desired_heading_deg``). Raises ReportError naming the line of a bad value."""
-    columns: list[list[float]] = [[], [], [], [], []]
-    modes: list[str] = []
-    for line, row in _rows(path, TRAJECTORY_HEADER):
-        where = f"{path}: line {line}"
-        for k, name in enumerate(TRAJECTORY_HEADER[:4]):
-            columns[k].append(_float(row[k], where, name))
-        modes.append(row[4])
-        columns[4].append(_float(row[5], where, "desired_heading_deg", optional=True))
-    t_s, x_m, y_m, heading_deg, desired = (np.asarray(c, dtype=np.float64) for c in columns)
-    return Trajectory(t_s, x_m, y_m, heading_deg, tuple(modes), desired)
-
-
-def read_decisions(path: Path) -> Decisions:
-    """Read and check ``decisions.csv``; a missing file (a mission that never decided) is an
-    error, an empty one is not."""
-    numeric = [c for c in DECISIONS_HEADER if c != "mode"]
-    values: dict[str, list[float]] = {c: [] for c in numeric}
-    modes: list[str] = []
-    optional = {"answer_heading_deg", "rtt_us"}
-    for line, row in _rows(path, DECISIONS_HEADER):
-        where = f"{path}: line {line}"
-        for name, text in zip(DECISIONS_HEADER, row, strict=True):
-            if name == "mode":
-                modes.append(text)
-            else:
-                values[name].append(_float(text, where, name, optional=name in optional))
-    arrays = {name: np.asarray(v, dtype=np.float64) for name, v in values.items()}
-    arrays["seq"] = arrays["seq"].astype(np.int64)
-    return Decisions(mode=tuple(modes), **arrays)
-
-
-def read_histograms(path: Path) -> list[dict[str, Any]]:
-    """Read ``histograms.jsonl``: one object per line with ``primary``, ``binary``, ``masked``
-    (one value per sector) and ``params``. A missing file means no avoidance was recorded."""
-    if not path.exists():
-        return []
-    records = []
-    with open(path, encoding="utf-8") as handle:
-        for number, text in enumerate(handle, start=1):
-            if not text.strip():
-                continue
-            try:
-                record = json.loads(text)
-            except json.JSONDecodeError as exc:
-                raise ReportError(f"{path}: line {number}: not JSON ({exc.msg})") from None
-            sectors = len(record.get("primary", ()))
-            for key in ("primary", "binary", "masked"):
-                if len(record.get(key, ())) != sectors or sectors == 0:
-                    raise ReportError(
-                        f"{path}: line {number}: {key}: expected one value per sector"
-                    )
-            records.append(record)
-    return records
-
-
-def read_json(path: Path) -> dict[str, Any]:
-    """Read a JSON object file (``mission.json``, ``truth.json``), naming the file on failure."""
-    if not path.exists():
-        raise ReportError(f"{path}: missing")
-    try:
-        with open(path, encoding="utf-8") as handle:
-            value = json.load(handle)
-    except json.JSONDecodeError as exc:
-        raise ReportError(f"{path}: not JSON ({exc.msg})") from None
-    if not isinstance(value, dict):
-        raise ReportError(f"{path}: expected a JSON object")
-    return value
 
 
 def rtt_summary_us(rtt_us: np.ndarray) -> dict[str, float | None]:
@@ -387,28 +257,6 @@ def obstacle_disc(obstacle: Obstacle) -> tuple[tuple[float, float], float]:
     return (cx, cy), radius
 
 
-@dataclass(frozen=True)
-class RunRecord:
-    """Everything one run left in its telemetry directory."""
-
-    trajectory: Trajectory
-    decisions: Decisions
-    histograms: list[dict[str, Any]]
-    mission: dict[str, Any]
-    truth: dict[str, Any]
-
-
-def load_run(out_dir: Path) -> RunRecord:
-    """Read B1's telemetry and the simulator's truth from ``out_dir``."""
-    return RunRecord(
-        trajectory=read_trajectory(out_dir / "trajectory.csv"),
-        decisions=read_decisions(out_dir / "decisions.csv"),
-        histograms=read_histograms(out_dir / "histograms.jsonl"),
-        mission=read_json(out_dir / "mission.json"),
-        truth=read_json(out_dir / "truth.json"),
-    )
-
-
 def travelled_path(run: RunRecord) -> np.ndarray:
     """The travelled polyline, (n, 2) metres: the start (where the vehicle was at t = 0, before
     the first recorded step) and then every control step."""
@@ -435,11 +283,12 @@ def score(
 ) -> tuple[dict[str, Any], Coverage]:
     """The report of one run (the keys of report.json) and its coverage masks.
 
-    Coverage is |F n swept| / |F| (design page) from :func:`sim.metrics.coverage` with the
-    scenario's world, swath w and vehicle radius, over :func:`travelled_path`. The path length is
-    that polyline's; the planned length, the mission time (sim seconds), the decisions and the
-    attempted waypoints are B1's; collisions and clearance are the simulator's truth; ``wall_s``
-    (B1's wall seconds from its start to its exit) and ``b2_restarts`` are the orchestrator's.
+    Coverage is |F n swept| / |F| (README, "SIL runs and what they leave") from
+    :func:`sim.metrics.coverage` with the scenario's world, swath w and vehicle radius, over
+    :func:`travelled_path`. The path length is that polyline's; the planned length, the mission
+    time (sim seconds), the decisions and the attempted waypoints are B1's; collisions and
+    clearance are the simulator's truth; ``wall_s`` (B1's wall seconds from its start to its
+    exit) and ``b2_restarts`` are the orchestrator's.
     ``obstacle_passes`` gives, per obstacle, the side of its first pass (:func:`first_passes`).
     """
     mission, truth = run.mission, run.truth

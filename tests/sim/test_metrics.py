@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sim import metrics
+from sim import metrics, report
 from sim.world import CircleObstacle, PolygonObstacle, World
 
 STRIP = ((0.0, 0.0), (60.0, 0.0), (60.0, 20.0), (0.0, 20.0))
@@ -155,3 +157,17 @@ def test_no_free_space_is_an_error() -> None:
     world = World(STRIP, (box(-1.0, -1.0, 61.0, 21.0),))
     with pytest.raises(ValueError, match="F is empty"):
         metrics.coverage(world, [(5.0, 5.0)], (5.0, 5.0), SWATH_M, RADIUS_M)
+
+
+def test_the_coverage_definition_the_docstrings_cite_is_in_the_readme() -> None:
+    """GIVEN the README sections that sim.metrics and sim.report cite for the coverage definition
+    WHEN looked up THEN each is a heading of README.md and defines |F n swept| / |F|."""
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    cited = set()
+    for module in (metrics, report):
+        source = re.sub(r"\s+", " ", Path(module.__file__ or "").read_text(encoding="utf-8"))
+        cited |= set(re.findall(r'README(?:, |\'s section )"([^"]+)"', source))
+    assert cited == {"SIL runs and what they leave"}
+    for title in cited:
+        section = readme.split(f"\n## {title}\n", 1)[1].split("\n## ", 1)[0]
+        assert "Coverage is |F n swept| / |F|" in section

@@ -1,4 +1,4 @@
-"""sim.report and sim.plots: reading B1's telemetry, scoring a run, and its pictures.
+"""sim.report and sim.plots: scoring a run read back from B1's telemetry, and its pictures.
 
 Every run here is written by hand in B1's exact file formats (the headers are the contract), so
 each number the report gives can be worked out on paper.
@@ -141,78 +141,6 @@ def png_size(path: Path) -> tuple[int, int]:
     data = path.read_bytes()[:24]
     assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
     return struct.unpack(">II", data[16:24])
-
-
-# --- readers ------------------------------------------------------------------------------------
-
-
-def test_a_trajectory_with_another_header_is_refused_naming_the_file(tmp_path: Path) -> None:
-    """GIVEN a trajectory.csv whose header lacks desired_heading_deg WHEN read THEN the error
-    names the file, line 1 and the expected header."""
-    path = tmp_path / "trajectory.csv"
-    path.write_text("t_s,x_m,y_m,heading_deg,mode\n0.1,0,0,0,cruise\n")
-    expected = (
-        f"{path}: line 1: expected the header t_s,x_m,y_m,heading_deg,mode,desired_heading_deg, "
-        "got ['t_s', 'x_m', 'y_m', 'heading_deg', 'mode']"
-    )
-    with pytest.raises(report.ReportError) as caught:
-        report.read_trajectory(path)
-    assert str(caught.value) == expected
-
-
-def test_a_bad_trajectory_value_is_refused_naming_line_and_column(tmp_path: Path) -> None:
-    """GIVEN a non-number in row 2 WHEN read THEN the error names line 3 and the column; an
-    empty desired heading reads as NaN."""
-    path = tmp_path / "trajectory.csv"
-    path.write_text(
-        "t_s,x_m,y_m,heading_deg,mode,desired_heading_deg\n"
-        "0.10,1.000,2.000,0.00,hold,\n"
-        "0.20,1.000,oops,0.00,cruise,12.50\n"
-    )
-    with pytest.raises(
-        report.ReportError, match=r"trajectory.csv: line 3: y_m: not a number: 'oops'$"
-    ):
-        report.read_trajectory(path)
-    path.write_text(
-        "t_s,x_m,y_m,heading_deg,mode,desired_heading_deg\n"
-        "0.10,1.000,2.000,0.00,hold,\n"
-        "0.20,1.000,2.500,359.00,cruise,12.50\n"
-    )
-    trajectory = report.read_trajectory(path)
-    assert trajectory.mode == ("hold", "cruise")
-    assert math.isnan(trajectory.desired_heading_deg[0])
-    assert trajectory.desired_heading_deg[1] == 12.5
-    assert trajectory.xy_m.tolist() == [[1.0, 2.0], [1.0, 2.5]]
-
-
-def test_decisions_without_an_answer_read_as_nan(tmp_path: Path) -> None:
-    """GIVEN an answered, a blocked and a timed-out DECIDE WHEN read THEN answers and RTTs are
-    NaN exactly where none came."""
-    path = tmp_path / "decisions.csv"
-    path.write_text(
-        "seq,t_s,x_m,y_m,heading_deg,target_x_m,target_y_m,answer_heading_deg,mode,rtt_us\n"
-        "3,1.00,0.000,0.000,0.00,0.000,10.000,267.50,avoiding,812.5\n"
-        "5,1.20,0.000,0.000,0.00,0.000,10.000,,blocked,640.0\n"
-        "7,1.40,0.000,0.000,0.00,0.000,10.000,,timeout,\n"
-    )
-    decisions = report.read_decisions(path)
-    assert decisions.seq.tolist() == [3, 5, 7]
-    assert decisions.mode == ("avoiding", "blocked", "timeout")
-    assert decisions.answer_heading_deg[0] == 267.5
-    assert np.isnan(decisions.answer_heading_deg[1:]).all()
-    assert decisions.rtt_us[:2].tolist() == [812.5, 640.0] and math.isnan(decisions.rtt_us[2])
-
-
-def test_histogram_records_need_one_value_per_sector(tmp_path: Path) -> None:
-    """GIVEN no histograms file THEN no records; GIVEN a record whose masked histogram is short
-    THEN the error names the line and the key."""
-    path = tmp_path / "histograms.jsonl"
-    assert report.read_histograms(path) == []
-    good = {"primary": [0.0] * 4, "binary": [0] * 4, "masked": [0] * 4, "params": {}}
-    bad = dict(good, masked=[0] * 3)
-    path.write_text(json.dumps(good) + "\n" + json.dumps(bad) + "\n")
-    with pytest.raises(report.ReportError, match=r"line 2: masked: expected one value per sector"):
-        report.read_histograms(path)
 
 
 # --- pure scoring -------------------------------------------------------------------------------

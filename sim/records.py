@@ -1,0 +1,198 @@
+"""B1's telemetry and the simulator's truth, read back from a run's telemetry directory.
+
+The files (written by :class:`controller_b1.telemetry.Telemetry` and the sim backend):
+``trajectory.csv`` (one row per control step), ``decisions.csv`` (one row per DECIDE),
+``histograms.jsonl`` (stage histograms of the first decisions of each avoidance), ``mission.json``
+(B1's summary) and ``truth.json`` (the simulator's ground truth: collisions, clearance). The
+readers check every header against the writer's own and every value, and name the file and line
+of anything wrong.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controller_b1.telemetry import DECISIONS_HEADER, TRAJECTORY_HEADER
+
+
+class ReportError(ValueError):
+    """Telemetry that cannot be scored; the message names the file, the line and the problem."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """``trajectory.csv`` as arrays: sim seconds, world metres, degrees clockwise from north.
+
+    ``desired_heading_deg`` is NaN at steps with no desired heading.
+    """
+
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_deg: np.ndarray
+    mode: tuple[str, ...]
+    desired_heading_deg: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t_s.shape[0])
+
+    @property
+    def xy_m(self) -> np.ndarray:
+        """Positions as an (n, 2) array of (x east, y north) metres."""
+        return np.column_stack([self.x_m, self.y_m])
+
+
+@dataclass(frozen=True)
+class Decisions:
+    """``decisions.csv`` as arrays. ``answer_heading_deg`` and ``rtt_us`` are NaN where there was
+    no answer (``blocked`` has no heading; ``timeout`` has neither)."""
+
+    seq: np.ndarray
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_deg: np.ndarray
+    target_x_m: np.ndarray
+    target_y_m: np.ndarray
+    answer_heading_deg: np.ndarray
+    mode: tuple[str, ...]
+    rtt_us: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.seq.shape[0])
+
+
+def _float(text: str, where: str, column: str, optional: bool = False) -> float:
+    if text == "" and optional:
+        return math.nan
+    try:
+        value = float(text)
+    except ValueError:
+        raise ReportError(f"{where}: {column}: not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise ReportError(f"{where}: {column}: not finite: {text!r}")
+    return value
+
+
+def _rows(path: Path, header: Sequence[str]) -> list[tuple[int, list[str]]]:
+    """The CSV's data rows with their line numbers, after checking the header is exactly
+    ``header``."""
+    if not path.exists():
+        raise ReportError(f"{path}: missing")
+    with open(path, newline="", encoding="utf-8") as handle:
+        reader = csv.reader(handle)
+        first = next(reader, None)
+        if first is None or tuple(first) != tuple(header):
+            raise ReportError(
+                f"{path}: line 1: expected the header {','.join(header)}, got {first}"
+            )
+        rows = []
+        for row in reader:
+            if len(row) != len(header):
+                raise ReportError(
+                    f"{path}: line {reader.line_num}: expected {len(header)} fields, got {len(row)}"
+                )
+            rows.append((reader.line_num, row))
+    return rows
+
+
+def read_trajectory(path: Path) -> Trajectory:
+    """Read and check ``trajectory.csv`` (header ``t_s,x_m,y_m,heading_deg,mode,
+    desired_heading_deg``). Raises ReportError naming the line of a bad value."""
+    columns: list[list[float]] = [[], [], [], [], []]
+    modes: list[str] = []
+    for line, row in _rows(path, TRAJECTORY_HEADER):
+        where = f"{path}: line {line}"
+        for k, name in enumerate(TRAJECTORY_HEADER[:4]):
+            columns[k].append(_float(row[k], where, name))
+        modes.append(row[4])
+        columns[4].append(_float(row[5], where, "desired_heading_deg", optional=True))
+    t_s, x_m, y_m, heading_deg, desired = (np.asarray(c, dtype=np.float64) for c in columns)
+    return Trajectory(t_s, x_m, y_m, heading_deg, tuple(modes), desired)
+
+
+def read_decisions(path: Path) -> Decisions:
+    """Read and check ``decisions.csv``; a missing file (a mission that never decided) is an
+    error, an empty one is not."""
+    numeric = [c for c in DECISIONS_HEADER if c != "mode"]
+    values: dict[str, list[float]] = {c: [] for c in numeric}
+    modes: list[str] = []
+    optional = {"answer_heading_deg", "rtt_us"}
+    for line, row in _rows(path, DECISIONS_HEADER):
+        where = f"{path}: line {line}"
+        for name, text in zip(DECISIONS_HEADER, row, strict=True):
+            if name == "mode":
+                modes.append(text)
+            else:
+                values[name].append(_float(text, where, name, optional=name in optional))
+    arrays = {name: np.asarray(v, dtype=np.float64) for name, v in values.items()}
+    arrays["seq"] = arrays["seq"].astype(np.int64)
+    return Decisions(mode=tuple(modes), **arrays)
+
+
+def read_histograms(path: Path) -> list[dict[str, Any]]:
+    """Read ``histograms.jsonl``: one object per line with ``primary``, ``binary``, ``masked``
+    (one value per sector) and ``params``. A missing file means no avoidance was recorded."""
+    if not path.exists():
+        return []
+    records = []
+    with open(path, encoding="utf-8") as handle:
+        for number, text in enumerate(handle, start=1):
+            if not text.strip():
+                continue
+            try:
+                record = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise ReportError(f"{path}: line {number}: not JSON ({exc.msg})") from None
+            sectors = len(record.get("primary", ()))
+            for key in ("primary", "binary", "masked"):
+                if len(record.get(key, ())) != sectors or sectors == 0:
+                    raise ReportError(
+                        f"{path}: line {number}: {key}: expected one value per sector"
+                    )
+            records.append(record)
+    return records
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    """Read a JSON object file (``mission.json``, ``truth.json``), naming the file on failure."""
+    if not path.exists():
+        raise ReportError(f"{path}: missing")
+    try:
+        with open(path, encoding="utf-8") as handle:
+            value = json.load(handle)
+    except json.JSONDecodeError as exc:
+        raise ReportError(f"{path}: not JSON ({exc.msg})") from None
+    if not isinstance(value, dict):
+        raise ReportError(f"{path}: expected a JSON object")
+    return value
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """Everything one run left in its telemetry directory."""
+
+    trajectory: Trajectory
+    decisions: Decisions
+    histograms: list[dict[str, Any]]
+    mission: dict[str, Any]
+    truth: dict[str, Any]
+
+
+def load_run(out_dir: Path) -> RunRecord:
+    """Read B1's telemetry and the simulator's truth from ``out_dir``."""
+    return RunRecord(
+        trajectory=read_trajectory(out_dir / "trajectory.csv"),
+        decisions=read_decisions(out_dir / "decisions.csv"),
+        histograms=read_histograms(out_dir / "histograms.jsonl"),
+        mission=read_json(out_dir / "mission.json"),
+        truth=read_json(out_dir / "truth.json"),
+    )
