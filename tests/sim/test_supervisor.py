@@ -1,0 +1,249 @@
+"""sim.supervisor: the SIL supervisor's process handling, with small stand-in child programs.
+
+The stand-ins speak the children's contract (a READY line, B1's progress lines, exit codes,
+SIGTERM handling) and nothing else, so every way a run can end (done, a crash of either child,
+the timeout, Ctrl-C, a child that ignores SIGTERM or is paused) is checked in well under a second
+each. The same paths with the real processes are in tests/scenarios/test_supervision.py.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import signal
+import sys
+from pathlib import Path
+
+import psutil
+import pytest
+
+from sim.display import Display, Progress
+from sim.supervisor import EXIT_TIMEOUT, ChildFailed, RunTimeout, Supervisor
+
+B2_STANDIN = r"""
+import os, signal, subprocess, sys, time
+mode, marker = sys.argv[1], sys.argv[2]
+def on_term(signum, frame):
+    print("b2 stand-in: SIGTERM, closing", flush=True)
+    sys.exit(0)
+signal.signal(signal.SIGTERM, on_term)
+if mode == "crash-before-ready":
+    print("b2 stand-in: fatal: cannot bind", flush=True)
+    sys.exit(4)
+if mode == "never-ready":
+    time.sleep(600)
+if mode == "grandchild":
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)  # stand-in"])
+    print(f"b2 stand-in: grandchild pid={child.pid}", flush=True)
+if mode == "chatty":
+    for i in range(40000):
+        print(f"auh-b2 DEBUG chatter {i:05d} " + "x" * 80)
+print("auh-b2 INFO READY bind=tcp://127.0.0.1:0", flush=True)
+if mode == "crash-once" and not os.path.exists(marker):
+    open(marker, "w").close()
+    time.sleep(0.2)
+    os.kill(os.getpid(), signal.SIGKILL)
+if mode == "crash-always":
+    time.sleep(0.2)
+    os.kill(os.getpid(), signal.SIGKILL)
+while True:
+    time.sleep(1)
+"""
+
+B1_STANDIN = r"""
+import signal, sys, time
+mode = sys.argv[1]
+if mode == "stubborn":
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+print("auh-b1 INFO READY mission=stand-in waypoints=3", flush=True)
+for i in range(1, 4):
+    print(f"auh-b1 INFO progress waypoint={i}/3 mode=cruise t_s={10 * i}.0", flush=True)
+    time.sleep(0.05)
+if mode == "crash":
+    print("auh-b1 ERROR unexpected fault: something broke", flush=True)
+    sys.exit(3)
+if mode == "slow":
+    time.sleep(1.5)
+if mode in ("forever", "stubborn"):
+    while True:
+        time.sleep(1)
+print("auh-b1 INFO done completed=true", flush=True)
+"""
+
+
+def standin(script: str, mode: str, marker: Path | None = None) -> list[str]:
+    return [sys.executable, "-c", script, mode, str(marker or "")]
+
+
+def supervisor(
+    tmp_path: Path, b2_mode: str, b1_mode: str, **options: object
+) -> tuple[Supervisor, io.StringIO]:
+    out = io.StringIO()
+    sup = Supervisor(
+        standin(B2_STANDIN, b2_mode, tmp_path / "crashed-once"),
+        standin(B1_STANDIN, b1_mode),
+        tmp_path,
+        Display(out, tty=False),
+        **options,  # type: ignore[arg-type]
+    )
+    return sup, out
+
+
+def assert_gone(pids: list[int]) -> None:
+    """None of ``pids`` runs a stand-in any more (a reused pid would run something else)."""
+    assert pids, "no pid recorded"
+    for pid in pids:
+        try:
+            cmdline = psutil.Process(pid).cmdline()
+        except (psutil.NoSuchProcess, psutil.ZombieProcess):
+            continue
+        assert not any("stand-in" in part for part in cmdline), f"pid {pid} still runs"
+
+
+def test_a_finished_b1_stops_b2_with_sigterm(tmp_path: Path) -> None:
+    """GIVEN B2 ready and B1 that flies 3 waypoints and exits 0
+    WHEN supervised
+    THEN the outcome has B1's exit 0 and its last progress, B2 got SIGTERM (it says so in its
+    log), both logs are written and neither process is left."""
+    sup, _ = supervisor(tmp_path, "ok", "ok")
+    outcome = sup.run()
+    assert outcome.b1_returncode == 0
+    assert outcome.b2_restarts == 0
+    assert outcome.last_progress == Progress(3, 3, "cruise", 30.0)
+    assert "b2 stand-in: SIGTERM, closing" in (tmp_path / "b2.log").read_text()
+    assert sup.b2.proc is not None and sup.b2.proc.returncode == 0
+    assert "auh-b1 INFO done completed=true" in (tmp_path / "b1.log").read_text()
+    assert_gone(outcome.b1_pids + outcome.b2_pids)
+
+
+def test_a_chatty_b2_neither_stalls_nor_loses_a_line(tmp_path: Path) -> None:
+    """GIVEN B2 that logs 3.6 MB before READY, far more than a pipe holds
+    WHEN supervised THEN READY is seen, B1 flies its 3 waypoints, and b2.log holds every line."""
+    sup, _ = supervisor(tmp_path, "chatty", "ok")
+    outcome = sup.run()
+    assert outcome.b1_returncode == 0
+    lines = (tmp_path / "b2.log").read_text().splitlines()
+    chatter = [line for line in lines if " chatter " in line]
+    assert len(chatter) == 40000 and chatter[-1].startswith("auh-b2 DEBUG chatter 39999 ")
+    assert_gone(outcome.b1_pids + outcome.b2_pids)
+
+
+def test_a_crashed_b1_gives_its_exit_code_and_last_lines(tmp_path: Path) -> None:
+    """GIVEN B1 that fails with exit 3 WHEN supervised THEN the outcome carries 3 and B1's last
+    line, and B2 is stopped."""
+    sup, _ = supervisor(tmp_path, "ok", "crash")
+    outcome = sup.run()
+    assert outcome.b1_returncode == 3
+    assert outcome.b1_tail[-1] == "auh-b1 ERROR unexpected fault: something broke"
+    assert_gone(outcome.b1_pids + outcome.b2_pids)
+
+
+def test_b2_dying_while_b1_runs_is_restarted_and_counted(tmp_path: Path) -> None:
+    """GIVEN B2 that is killed once after READY while B1 still runs
+    WHEN supervised
+    THEN B2 is started again with the same command line (the same port), the restart is
+    counted, B1 finishes, and both B2 processes are gone."""
+    sup, out = supervisor(tmp_path, "crash-once", "slow")
+    argv_before = list(sup.b2.argv)
+    outcome = sup.run()
+    assert outcome.b1_returncode == 0
+    assert outcome.b2_restarts == 1
+    assert len(outcome.b2_pids) == 2 and outcome.b2_pids[0] != outcome.b2_pids[1]
+    assert sup.b2.argv == argv_before
+    assert (
+        "auh-sil b2 killed by SIGKILL while b1 runs: restart 1 on the same port" in out.getvalue()
+    )
+    assert_gone(outcome.b1_pids + outcome.b2_pids)
+
+
+def test_b2_dying_more_often_than_allowed_fails_the_run(tmp_path: Path) -> None:
+    """GIVEN B2 that dies after every start and one restart allowed
+    WHEN supervised
+    THEN the run fails naming B2 and the restarts, and nothing is left."""
+    sup, _ = supervisor(tmp_path, "crash-always", "forever", max_b2_restarts=1)
+    with pytest.raises(ChildFailed, match=r"^b2: killed by SIGKILL after 1 restarts; giving up$"):
+        sup.run()
+    assert sup.b2_restarts == 1
+    assert_gone(sup.b1.pids + sup.b2.pids)
+
+
+def test_the_timeout_stops_both(tmp_path: Path) -> None:
+    """GIVEN B1 that never ends WHEN the run's timeout passes THEN RunTimeout, nothing left."""
+    sup, _ = supervisor(tmp_path, "ok", "forever", timeout_s=1.0)
+    with pytest.raises(RunTimeout, match=r"longer than 1 s"):
+        sup.run()
+    assert RunTimeout.exit_code == EXIT_TIMEOUT
+    assert_gone(sup.b1.pids + sup.b2.pids)
+
+
+def test_a_child_that_ignores_sigterm_is_killed_after_the_grace(tmp_path: Path) -> None:
+    """GIVEN B1 that ignores SIGTERM WHEN the timeout stops the run THEN B1 is SIGKILLed after
+    the grace period and nothing is left."""
+    sup, _ = supervisor(tmp_path, "ok", "stubborn", timeout_s=1.0, grace_s=0.5)
+    with pytest.raises(RunTimeout):
+        sup.run()
+    assert sup.b1.proc is not None and sup.b1.proc.returncode == -signal.SIGKILL
+    assert_gone(sup.b1.pids + sup.b2.pids)
+
+
+def test_ctrl_c_stops_both(tmp_path: Path) -> None:
+    """GIVEN a run in progress WHEN SIGINT reaches the orchestrator (Ctrl-C) THEN
+    KeyboardInterrupt comes out only after both children are stopped."""
+
+    def press_ctrl_c(_sup: Supervisor, name: str, line: str) -> None:
+        if name == "b1" and "waypoint=2/3" in line:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        sup.run()
+    assert not sup.b1.running() and not sup.b2.running()
+    assert "b2 stand-in: SIGTERM, closing" in (tmp_path / "b2.log").read_text()
+    assert_gone(sup.b1.pids + sup.b2.pids)
+
+
+def test_a_paused_b2_is_still_stopped_at_the_end(tmp_path: Path) -> None:
+    """GIVEN B2 paused with SIGSTOP during the run WHEN B1 ends THEN B2 is continued, acts on
+    its SIGTERM and exits 0."""
+
+    def pause_b2(sup: Supervisor, name: str, line: str) -> None:
+        if name == "b1" and "waypoint=1/3" in line and sup.b2.pid is not None:
+            os.kill(sup.b2.pid, signal.SIGSTOP)
+
+    sup, _ = supervisor(tmp_path, "ok", "ok", on_line=pause_b2)
+    outcome = sup.run()
+    assert outcome.b1_returncode == 0
+    assert sup.b2.proc is not None and sup.b2.proc.returncode == 0
+    assert "b2 stand-in: SIGTERM, closing" in (tmp_path / "b2.log").read_text()
+    assert_gone(outcome.b2_pids)
+
+
+def test_a_grandchild_goes_with_its_process_group(tmp_path: Path) -> None:
+    """GIVEN B2 that started a process of its own WHEN the run ends THEN that process is gone
+    too (the whole group is signalled)."""
+    sup, _ = supervisor(tmp_path, "grandchild", "ok")
+    outcome = sup.run()
+    found = re.search(r"grandchild pid=(\d+)", (tmp_path / "b2.log").read_text())
+    assert found is not None
+    grandchild = int(found.group(1))
+    assert_gone([grandchild, *outcome.b2_pids])
+
+
+def test_b2_that_never_says_ready_fails_the_start(tmp_path: Path) -> None:
+    """GIVEN B2 that never logs READY WHEN the start timeout passes THEN the run fails naming
+    it, B1 is never started and B2 is stopped."""
+    sup, _ = supervisor(tmp_path, "never-ready", "ok", start_timeout_s=1.0)
+    with pytest.raises(ChildFailed, match=r"^b2: no READY within 1 s$"):
+        sup.run()
+    assert sup.b1.pids == []
+    assert_gone(sup.b2.pids)
+
+
+def test_b2_that_exits_before_ready_fails_with_its_last_lines(tmp_path: Path) -> None:
+    """GIVEN B2 that exits 4 at start WHEN supervised THEN ChildFailed carries its last line."""
+    sup, _ = supervisor(tmp_path, "crash-before-ready", "ok")
+    with pytest.raises(ChildFailed, match=r"^b2: exited with 4 before READY$") as caught:
+        sup.run()
+    assert caught.value.tail == ["b2 stand-in: fatal: cannot bind"]
+    assert sup.b1.pids == []
