@@ -12,8 +12,6 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -23,6 +21,7 @@ from b2_world import Circle, decide, hello, sweep
 
 from protocol import Error, Heading, Welcome, decode, encode
 from protocol.transport import dealer
+from sim.processes import LoggedProcess, NotifyListener
 
 pytestmark = pytest.mark.slow
 
@@ -30,80 +29,16 @@ READY = re.compile(r"^auh-b2 INFO READY bind=(tcp://127\.0\.0\.1:(\d+)) security
 START_TIMEOUT_S = 300.0  # a cold numba cache on a busy 2-core machine
 
 
-class B2Process:
-    """``python -m avoider_b2`` in its own process group, stderr collected line by line."""
-
-    def __init__(self, *args: str, env: dict[str, str] | None = None) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "avoider_b2", *args],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
-            start_new_session=True,
-        )
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        assert self.proc.stderr is not None
-        for line in self.proc.stderr:
-            self.lines.append(line.rstrip("\n"))
-
-    def wait_ready(self) -> str:
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while time.monotonic() < deadline:
-            for line in list(self.lines):
-                match = READY.match(line)
-                if match:
-                    return match.group(1)
-            if self.proc.poll() is not None:
-                break
-            time.sleep(0.05)
-        raise AssertionError("auh-b2 never said READY:\n" + "\n".join(self.lines))
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc.wait(timeout=10)
-        self._reader.join(timeout=10)
-        assert self.proc.stderr is not None
-        self.proc.stderr.close()
+def start_b2(log_path: Path, *args: str, env: dict[str, str] | None = None) -> LoggedProcess:
+    """``python -m avoider_b2 ARGS`` in its own process group, its stderr (the log) in
+    ``log_path`` and its stdout discarded, so every line of the file is a log line."""
+    argv = [sys.executable, "-m", "avoider_b2", *args]
+    return LoggedProcess(argv, log_path, env=env, stdout=subprocess.DEVNULL)
 
 
-class NotifyListener:
-    """A stand-in for systemd's notify socket that drains every datagram as it comes (a
-    datagram queue left full would block the sender)."""
-
-    def __init__(self) -> None:
-        self.address = f"@auh-b2-test-{os.getpid()}"
-        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
-        self.sock.bind("\0" + self.address[1:])
-        self.sock.settimeout(0.1)
-        self.states: list[str] = []
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._drain, daemon=True)
-        self._thread.start()
-
-    def _drain(self) -> None:
-        while not self._stop.is_set():
-            try:
-                self.states.append(self.sock.recv(4096).decode())
-            except TimeoutError:
-                continue
-
-    def wait_for(self, count: int, timeout_s: float = 10.0) -> list[str]:
-        deadline = time.monotonic() + timeout_s
-        while len(self.states) < count and time.monotonic() < deadline:
-            time.sleep(0.01)
-        return list(self.states)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5)
-        self.sock.close()
+def wait_ready(process: LoggedProcess) -> str:
+    """The endpoint of auh-b2's READY line (the whole line must have the contract's form)."""
+    return process.wait_for(READY, START_TIMEOUT_S).group(1)
 
 
 @pytest.fixture(scope="module")
@@ -114,20 +49,19 @@ def notify() -> Iterator[NotifyListener]:
 
 
 @pytest.fixture(scope="module")
-def b2(notify: NotifyListener) -> Iterator[tuple[B2Process, str]]:
+def b2(
+    notify: NotifyListener, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[tuple[LoggedProcess, str]]:
     env = dict(os.environ, NOTIFY_SOCKET=notify.address, WATCHDOG_USEC="200000")
     env.pop("WATCHDOG_PID", None)
-    process = B2Process(
-        "--bind", "tcp://127.0.0.1:0", "--plaintext", "--log-level", "debug", env=env
-    )
-    try:
-        yield process, process.wait_ready()
-    finally:
-        process.close()
+    log_path = tmp_path_factory.mktemp("b2") / "b2.log"
+    args = ("--bind", "tcp://127.0.0.1:0", "--plaintext", "--log-level", "debug")
+    with start_b2(log_path, *args, env=env) as process:
+        yield process, wait_ready(process)
 
 
 @pytest.fixture
-def link(b2: tuple[B2Process, str]) -> Iterator[zmq.Socket]:
+def link(b2: tuple[LoggedProcess, str]) -> Iterator[zmq.Socket]:
     context = zmq.Context()
     sock = dealer(context, b2[1])
     try:
@@ -144,7 +78,7 @@ def _request(sock: zmq.Socket, frame: bytes) -> object:
 
 
 def test_ready_names_the_real_port_and_systemd_hears_ready_then_watchdog(
-    b2: tuple[B2Process, str], notify: NotifyListener
+    b2: tuple[LoggedProcess, str], notify: NotifyListener
 ) -> None:
     """GIVEN auh-b2 started with --bind tcp://127.0.0.1:0, $NOTIFY_SOCKET and a 0.2 s watchdog
     WHEN it is up
@@ -155,7 +89,7 @@ def test_ready_names_the_real_port_and_systemd_hears_ready_then_watchdog(
     states = notify.wait_for(3)
     assert states[0].startswith("READY=1")
     assert states[1:3] == ["WATCHDOG=1", "WATCHDOG=1"]
-    assert all(line.startswith("auh-b2 ") for line in process.lines)
+    assert all(line.startswith("auh-b2 ") for line in process.lines())
 
 
 def test_hello_ranges_decide_over_tcp_answers_the_right_seq(link: zmq.Socket) -> None:
@@ -184,19 +118,16 @@ def test_a_garbage_frame_gets_an_error_and_the_next_request_is_served(link: zmq.
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_stop_signal_closes_and_exits_0_leaving_no_process(
-    b2: tuple[B2Process, str], signum: signal.Signals
+    b2: tuple[LoggedProcess, str], signum: signal.Signals, tmp_path: Path
 ) -> None:
     """GIVEN a second auh-b2 (warm cache by now) serving on its own port
     WHEN it gets SIGTERM (or SIGINT)
     THEN it logs why it stopped, exits 0, its process is gone and its port is free again."""
-    process = B2Process("--bind", "tcp://127.0.0.1:0", "--plaintext")
-    try:
-        endpoint = process.wait_ready()
+    with start_b2(tmp_path / "b2.log", "--bind", "tcp://127.0.0.1:0", "--plaintext") as process:
+        endpoint = wait_ready(process)
         os.kill(process.proc.pid, signum)
         assert process.proc.wait(timeout=10) == 0
-    finally:
-        process.close()
-    assert process.lines[-1] == f"auh-b2 INFO stopped on {signum.name}"
+    assert process.lines()[-1] == f"auh-b2 INFO stopped on {signum.name}"
     with pytest.raises(ProcessLookupError):
         os.kill(process.proc.pid, 0)
     port = int(endpoint.rsplit(":", 1)[1])

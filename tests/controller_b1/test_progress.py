@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import os
 import random
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -14,6 +12,8 @@ import pytest
 
 from controller_b1 import progress
 from controller_b1.mission import Progress
+from sim import processes
+from sim.processes import LoggedProcess
 
 WAYPOINTS = ((0.0, 10.0), (10.0, 10.0), (10.0, 20.0))
 MISSION = progress.fingerprint("case", WAYPOINTS)
@@ -91,19 +91,15 @@ def test_a_kill_during_writing_never_leaves_a_torn_record(tmp_path: Path) -> Non
     rng = random.Random(20261212)
     path = tmp_path / "progress.json"
     for trial in range(20):
-        child = subprocess.Popen(
-            [sys.executable, "-c", WRITER, str(path), MISSION],
-            stdout=subprocess.PIPE,
-            text=True,
+        child = LoggedProcess(
+            [sys.executable, "-c", WRITER, str(path), MISSION], tmp_path / "writer.log"
         )
         try:
-            assert child.stdout is not None and child.stdout.readline() == "first\n"
+            child.wait_for("^first$", 30.0)
             time.sleep(rng.uniform(0.0, 0.05))
         finally:
-            os.kill(child.pid, signal.SIGKILL)
-            child.wait()
-            if child.stdout is not None:
-                child.stdout.close()
+            processes.send(child.proc, signal.SIGKILL)
+            child.proc.wait(10.0)
         saved = progress.read(path, MISSION, 3)
         assert saved is not None, f"trial {trial}: no record"
         assert saved.progress.index == 1

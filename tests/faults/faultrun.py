@@ -1,59 +1,46 @@
-"""Start real auh-b2, auh-b1 and proxy processes for the fault tests, and always clean up."""
+"""Start real auh-b2, auh-b1 and proxy processes for the fault tests, each logging to a file
+(:class:`sim.processes.LoggedProcess`), and always clean up."""
 
 from __future__ import annotations
 
 import json
-import os
 import re
-import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from sim.processes import LoggedProcess
 
 READY_TIMEOUT_S = 180.0  # a cold numba cache on a busy 2-core machine
 
 
 def start_and_wait(
-    command: list[str], pattern: str, timeout_s: float = READY_TIMEOUT_S
-) -> tuple[subprocess.Popen[str], re.Match[str]]:
-    """Start ``command`` and wait for a stderr line matching ``pattern``."""
-    child = subprocess.Popen(
-        command,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    deadline = time.monotonic() + timeout_s
-    assert child.stderr is not None
-    seen: list[str] = []
-    while time.monotonic() < deadline:
-        line = child.stderr.readline()
-        if not line:
-            break
-        seen.append(line)
-        match = re.search(pattern, line)
-        if match:
-            return child, match
-    stop(child)
-    raise AssertionError(f"{command[:3]} never printed {pattern!r}: {''.join(seen[-10:])}")
+    command: list[str], pattern: str, log_path: Path, timeout_s: float = READY_TIMEOUT_S
+) -> tuple[LoggedProcess, re.Match[str]]:
+    """Start ``command`` logging to ``log_path`` and wait for a line matching ``pattern``; the
+    child is stopped again if it never comes."""
+    child = LoggedProcess(command, log_path)
+    try:
+        return child, child.wait_for(pattern, timeout_s)
+    except BaseException:
+        child.stop()
+        raise
 
 
-def stop(child: subprocess.Popen[str], timeout_s: float = 5.0) -> int:
-    """SIGTERM, then SIGKILL; close pipes. Returns the exit status."""
-    if child.poll() is None:
-        os.killpg(child.pid, signal.SIGTERM)
-        try:
-            child.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(child.pid, signal.SIGKILL)
-            child.wait()
-    for pipe in (child.stdout, child.stderr):
-        if pipe is not None:
-            pipe.close()
-    return child.returncode
+def b1_argv(endpoint: str, telemetry: Path, *extra: str) -> list[str]:
+    """``auh-b1`` (sim backend) connected to ``endpoint`` in plaintext, telemetry into a dir."""
+    return [
+        sys.executable,
+        "-m",
+        "controller_b1",
+        "--connect",
+        endpoint,
+        "--plaintext",
+        "--telemetry",
+        str(telemetry),
+        *extra,
+    ]
 
 
 @dataclass
@@ -72,22 +59,14 @@ class B1Run:
 
 
 def run_b1(endpoint: str, telemetry: Path, *extra: str, timeout_s: float = 300.0) -> B1Run:
-    """Fly one mission with a real auh-b1 (sim backend) to the end."""
-    command = [
-        sys.executable,
-        "-m",
-        "controller_b1",
-        "--connect",
-        endpoint,
-        "--plaintext",
-        "--telemetry",
-        str(telemetry),
-        *extra,
-    ]
+    """Fly one mission with a real auh-b1 (sim backend) to the end; its log is ``b1.log`` in
+    the telemetry directory."""
+    telemetry.mkdir(parents=True, exist_ok=True)
+    b1 = LoggedProcess(b1_argv(endpoint, telemetry, *extra), telemetry / "b1.log")
     try:
-        done = subprocess.run(
-            command, capture_output=True, text=True, timeout=timeout_s, start_new_session=True
-        )
-    except subprocess.TimeoutExpired as exc:
-        raise AssertionError(f"auh-b1 did not finish in {timeout_s} s: {exc.stderr!r}") from None
-    return B1Run(done.returncode, done.stderr, telemetry)
+        returncode = b1.proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        raise AssertionError(f"auh-b1 did not finish in {timeout_s} s: {b1.log()!r}") from None
+    finally:
+        b1.stop()
+    return B1Run(returncode, b1.log(), telemetry)

@@ -2,54 +2,32 @@
 
 from __future__ import annotations
 
-import os
 import re
 import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from faultrun import run_b1
+from faultrun import b1_argv, run_b1
 
 from controller_b1 import progress
+from sim import processes
+from sim.processes import LoggedProcess
 
 pytestmark = [pytest.mark.fault, pytest.mark.slow]
 
+WAYPOINT_TIMEOUT_S = 300.0
+"""For B1 to reach the waypoint it is killed at (lockstep: seconds, once B2 is warm)."""
+
 
 def _kill_after_waypoint(endpoint: str, state: Path, telemetry: Path, index: int) -> None:
-    child = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "controller_b1",
-            "--scenario",
-            "paper-case1",
-            "--connect",
-            endpoint,
-            "--plaintext",
-            "--state-dir",
-            str(state),
-            "--telemetry",
-            str(telemetry),
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    try:
-        assert child.stderr is not None
-        for line in child.stderr:
-            if f"waypoint {index} reached" in line:
-                break
-        else:
-            raise AssertionError("B1 ended before reaching the waypoint")
-    finally:
-        os.killpg(child.pid, signal.SIGKILL)
-        child.wait()
-        assert child.stderr is not None
-        child.stderr.close()
+    """Fly paper-case1 with a real auh-b1 and SIGKILL it (no clean exit) once it has logged
+    reaching waypoint ``index``."""
+    telemetry.mkdir(parents=True)
+    argv = b1_argv(endpoint, telemetry, "--scenario", "paper-case1", "--state-dir", str(state))
+    with LoggedProcess(argv, telemetry / "b1.log") as b1:
+        b1.wait_for(f"waypoint {index} reached", WAYPOINT_TIMEOUT_S)
+        processes.send(b1.proc, signal.SIGKILL, group=True)
+        assert b1.proc.wait(10.0) == -signal.SIGKILL
 
 
 def test_a_killed_b1_resumes_where_it_was(b2_endpoint: str, tmp_path: Path) -> None:

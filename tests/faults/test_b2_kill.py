@@ -29,7 +29,8 @@ from bench.b2kill import (
     measure,
 )
 from controller_b1.sweep import SweepConfig, fan
-from sim import report, sil
+from sim import report
+from sim.supervisor import READY_MARK
 
 pytestmark = [pytest.mark.fault, pytest.mark.slow]
 
@@ -122,7 +123,7 @@ def test_a_killed_b2_is_restarted_and_b1_recovers_without_collision(
     assert b1_log.count(WELCOMED) == 2, where
     assert LOST in b1_log, where
     b2_log = (tmp_path / "b2.log").read_text()
-    lives = b2_log.split(sil.READY_MARK)
+    lives = b2_log.split(READY_MARK)
     assert len(lives) == 3, where
     assert "HELLO name='auh-b1'" in lives[2], f"{where}: the new B2 never got a HELLO"
     assert figures.recovery_seq > figures.timed_out_seq, where

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from faultrun import run_b1, start_and_wait, stop
+from faultrun import run_b1, start_and_wait
 
 from sim.faultproxy import LinkFaults, schedule
 
@@ -58,11 +58,12 @@ def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
             "11",
         ],
         r"READY listen=(\S+)",
+        tmp_path / "proxy.log",
     )
     try:
         run = run_b1(match.group(1), tmp_path, "--scenario", "paper-p2p")
     finally:
-        stop(proxy)
+        proxy.stop()
     assert run.returncode == 0, run.log[-2000:]
     assert run.truth["collisions"] == 0
     mission = run.mission

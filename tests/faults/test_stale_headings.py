@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import csv
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 import zmq
-from faultrun import stop
+from faultrun import b1_argv
 
 import protocol
 from protocol import transport
+from sim.processes import LoggedProcess
 
 pytestmark = [pytest.mark.fault, pytest.mark.slow]
 
@@ -26,24 +25,7 @@ def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
     context = zmq.Context()
     server = transport.router(context, "tcp://127.0.0.1:0")
     endpoint = transport.bound_endpoint(server)
-    b1 = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "controller_b1",
-            "--scenario",
-            "paper-p2p",
-            "--connect",
-            endpoint,
-            "--plaintext",
-            "--telemetry",
-            str(tmp_path),
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+    b1 = LoggedProcess(b1_argv(endpoint, tmp_path, "--scenario", "paper-p2p"), tmp_path / "b1.log")
     late: list[tuple[float, bytes, int]] = []
     decides: list[int] = []
     seq = 0
@@ -72,7 +54,7 @@ def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
                 late.append((time.monotonic() + 0.6, peer, message.seq))
         assert len(decides) >= 6, "B1 never asked for enough decisions"
     finally:
-        stop(b1)
+        b1.stop()
         server.close()
         context.term()
     with open(tmp_path / "decisions.csv") as handle:

@@ -1,25 +1,24 @@
 """auh-sil's supervision with the real processes: Ctrl-C and SIGTERM, a crash of B1, a crash of
 B2 (restarted on the same port), and the timeout. After each, nothing of the run is left.
 
-The orchestrator runs as its own process here, as a user runs it; the test reads its output
-as it comes to pick the moment, and always kills it (and so its children) at the end.
+The orchestrator runs as its own process here, as a user runs it; the test reads its log as it
+grows to pick the moment, and always stops it (and so its children) at the end.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import queue
 import re
 import signal
-import subprocess
-import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 from silrun import leftovers, sil_command
+
+from sim.processes import ChildError, LoggedProcess
 
 pytestmark = pytest.mark.slow
 
@@ -28,60 +27,25 @@ WAIT_S = 300.0
 
 
 class LiveSil:
-    """``auh-sil run`` in progress: its stderr read line by line as it comes."""
+    """``auh-sil run`` in progress, its output logged to a file that is read as it grows."""
 
-    def __init__(self, args: list[str], out_dir: Path, timeout_s: float = 600.0) -> None:
-        self.out_dir = out_dir
-        self.proc = subprocess.Popen(
-            sil_command(args, out_dir, timeout_s),
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        self.lines: list[str] = []
-        self._queue: queue.Queue[str | None] = queue.Queue()
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-        self.stdout = ""
-
-    def _read(self) -> None:
-        assert self.proc.stderr is not None
-        for line in self.proc.stderr:
-            self._queue.put(line.rstrip("\n"))
-        self._queue.put(None)
+    def __init__(self, args: list[str], work: Path, timeout_s: float = 600.0) -> None:
+        self.out_dir = work / "run"
+        self.sil = LoggedProcess(sil_command(args, self.out_dir, timeout_s), work / "auh-sil.log")
+        self.proc = self.sil.proc
 
     def wait_for(self, pattern: str, wait_s: float = WAIT_S) -> re.Match[str]:
-        regex = re.compile(pattern)
-        while True:
-            try:
-                line = self._queue.get(timeout=wait_s)
-            except queue.Empty:
-                pytest.fail(f"no line matching {pattern!r} within {wait_s} s:\n" + self.text)
-            if line is None:
-                pytest.fail(f"auh-sil ended before a line matching {pattern!r}:\n" + self.text)
-            self.lines.append(line)
-            found = regex.search(line)
-            if found is not None:
-                return found
+        try:
+            return self.sil.wait_for(pattern, wait_s)
+        except ChildError as exc:
+            pytest.fail(f"no line matching {pattern!r}: {exc}")
 
     def finish(self, wait_s: float = WAIT_S) -> int:
-        assert self.proc.stdout is not None
-        self.stdout = self.proc.stdout.read()
-        code = self.proc.wait(wait_s)
-        self._reader.join(10.0)
-        while True:
-            try:
-                line = self._queue.get_nowait()
-            except queue.Empty:
-                break
-            if line is not None:
-                self.lines.append(line)
-        return code
+        return self.proc.wait(wait_s)
 
     @property
     def text(self) -> str:
-        return "\n".join(self.lines)
+        return self.sil.log()
 
     def pids(self, child: str) -> list[int]:
         return [int(p) for p in re.findall(rf"^auh-sil {child} pid=(\d+)$", self.text, re.M)]
@@ -92,13 +56,7 @@ class LiveSil:
         return found.group(1) if found else None
 
     def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait()
-        for stream in (self.proc.stdout, self.proc.stderr):
-            if stream is not None:
-                stream.close()
-        self._reader.join(10.0)
+        self.sil.stop()
 
 
 Start = Callable[..., LiveSil]
@@ -106,7 +64,7 @@ Start = Callable[..., LiveSil]
 
 @pytest.fixture
 def live(tmp_path: Path) -> Iterator[Start]:
-    """``live(*args, timeout_s=...)`` starts auh-sil; every one started is killed at the end."""
+    """``live(*args, timeout_s=...)`` starts auh-sil; every one started is stopped at the end."""
     started: list[LiveSil] = []
 
     def start(*args: str, timeout_s: float = 600.0) -> LiveSil:

@@ -1,59 +1,17 @@
 """Real auh-b2 and auh-b1 processes over CURVE for the security tests, with their logs in files
-(read while they run) and always cleaned up."""
+(read while they run) and always cleaned up (:class:`sim.processes.LoggedProcess`)."""
 
 from __future__ import annotations
 
-import os
-import re
-import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
+
+from sim.processes import LoggedProcess
+
+__all__ = ["READY_TIMEOUT_S", "LoggedProcess", "b1_argv", "b1_config", "b2_config", "start_b2"]
 
 READY_TIMEOUT_S = 180.0
 """A cold numba cache on a busy 2-core machine."""
-
-
-class LoggedProcess:
-    """A child in its own session whose stderr goes to ``log_path``."""
-
-    def __init__(self, argv: list[str], log_path: Path) -> None:
-        self.log_path = log_path
-        self._log = open(log_path, "w", encoding="utf-8")  # noqa: SIM115 - closed in stop()
-        self.proc = subprocess.Popen(
-            argv,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=self._log,
-            start_new_session=True,
-        )
-
-    def log(self) -> str:
-        return self.log_path.read_text(errors="replace")
-
-    def wait_for(self, pattern: str, timeout_s: float) -> re.Match[str]:
-        """The first log match of ``pattern``, waiting up to ``timeout_s`` while it runs."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            match = re.search(pattern, self.log())
-            if match:
-                return match
-            if self.proc.poll() is not None or time.monotonic() > deadline:
-                raise AssertionError(f"never logged {pattern!r}:\n{self.log()[-3000:]}")
-            time.sleep(0.05)
-
-    def stop(self, timeout_s: float = 10.0) -> int:
-        """SIGTERM, then SIGKILL; returns the exit status."""
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-        self._log.close()
-        return self.proc.returncode
 
 
 def b2_config(path: Path, keys: Path, bind: str = "tcp://127.0.0.1:0") -> Path:
