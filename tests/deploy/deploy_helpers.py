@@ -1,16 +1,15 @@
-"""Helpers of the deploy checks: staging, the recipe run into a scratch root, a notify socket that
-listens like systemd's, unit-file parsing, and services started from staged ExecStart lines.
+"""Helpers of the deploy checks: staging, the recipe run into a scratch root, unit-file parsing,
+and services started from staged ExecStart lines. The notify socket that listens like systemd's
+is :class:`sim.processes.NotifyListener`, re-exported here.
 """
 
 from __future__ import annotations
 
-import contextlib
 import importlib.util
 import os
 import re
 import shlex
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -22,6 +21,27 @@ from types import ModuleType
 import pytest
 
 from deploy import cli as deploy
+from sim.processes import LoggedProcess, NotifyListener
+
+__all__ = [
+    "HOST_UNIT_DIRS",
+    "SOURCE",
+    "UNIT_PREFIX",
+    "NotifyListener",
+    "Service",
+    "UnitFile",
+    "exec_start",
+    "install_into",
+    "load_rootfs_builder",
+    "local_config",
+    "replace_value",
+    "run_recipe",
+    "service_env",
+    "session_members",
+    "stage_board",
+    "staged_wheel",
+    "wait_for_message",
+]
 
 SOURCE = Path(__file__).resolve().parents[2]
 UNIT_PREFIX = "/opt/auh/current/venv"
@@ -82,40 +102,6 @@ def local_config(board: str, path: Path, **values: str | bool) -> Path:
     return path
 
 
-class NotifyListener:
-    """A datagram socket that receives sd_notify messages, as systemd's notify socket does."""
-
-    def __init__(self, address: str) -> None:
-        self.address = address
-        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC)
-        bind_to = "\0" + address[1:] if address.startswith("@") else address
-        self.sock.bind(bind_to)
-        self.received: list[str] = []
-
-    def recv(self, timeout_s: float) -> str | None:
-        """The next message (one datagram, decoded), or None after ``timeout_s``."""
-        self.sock.settimeout(timeout_s)
-        try:
-            data = self.sock.recv(4096)
-        except TimeoutError:
-            return None
-        message = data.decode()
-        self.received.append(message)
-        return message
-
-    def drain(self) -> list[str]:
-        """Every message already queued, without waiting."""
-        drained = []
-        while (message := self.recv(0.001)) is not None:
-            drained.append(message)
-        return drained
-
-    def close(self) -> None:
-        self.sock.close()
-        if not self.address.startswith("@"):
-            Path(self.address).unlink(missing_ok=True)
-
-
 @dataclass
 class UnitFile:
     """The keys of one unit file, in order; a repeated key keeps every value."""
@@ -171,27 +157,15 @@ def service_env(extra: Mapping[str, str]) -> dict[str, str]:
     return env
 
 
-class Service:
-    """A process started from an ExecStart line in its own session; stop() leaves nothing."""
+class Service(LoggedProcess):
+    """A process started from an ExecStart line in its own session, stdout and stderr in
+    ``log_path``; stop() leaves nothing of its session."""
 
     def __init__(self, argv: list[str], env: dict[str, str], log_path: Path) -> None:
-        self.argv = argv
-        self.log_path = log_path
-        self._log = log_path.open("wb")
-        self.proc = subprocess.Popen(
-            argv,
-            env=env,
-            stdin=subprocess.DEVNULL,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-
-    def log(self) -> str:
-        return self.log_path.read_text(errors="replace")
+        super().__init__(argv, log_path, env=env)
 
     def alive(self) -> bool:
-        return self.proc.poll() is None
+        return self.running()
 
     def state(self) -> str:
         """The kernel's scheduler state letter for the process ("T" = stopped)."""
@@ -205,17 +179,11 @@ class Service:
             time.sleep(0.01)
 
     def terminate(self, timeout_s: float = 30.0) -> int:
-        """SIGTERM (as systemctl stop sends) and wait; returns the exit status."""
+        """SIGTERM to the main process (as systemctl stop sends) and wait; returns the exit
+        status."""
         os.kill(self.proc.pid, signal.SIGCONT)
         self.proc.send_signal(signal.SIGTERM)
         return self.proc.wait(timeout=timeout_s)
-
-    def stop(self) -> None:
-        """Kill whatever is left of the process and its session."""
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc.wait(timeout=30)
-        self._log.close()
 
 
 def wait_for_message(
