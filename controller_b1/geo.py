@@ -28,5 +28,12 @@ def bearing_deg(from_x_m: float, from_y_m: float, to_x_m: float, to_y_m: float) 
     return wrap_deg(math.degrees(math.atan2(to_x_m - from_x_m, to_y_m - from_y_m)))
 
 
+def bearing_vector(bearing_deg: float) -> tuple[float, float]:
+    """Unit vector (east, north) of a bearing clockwise from north."""
+    rad = math.radians(bearing_deg)
+    return math.sin(rad), math.cos(rad)
+
+
 def distance_m(ax_m: float, ay_m: float, bx_m: float, by_m: float) -> float:
+    """Distance in metres between two points (x east, y north)."""
     return math.hypot(bx_m - ax_m, by_m - ay_m)
