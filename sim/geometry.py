@@ -1,8 +1,13 @@
-"""Plane geometry for the simulated world: polygons, circles, rays and distances.
+"""Plane geometry for the simulated world: rays, circles and polygon checks of scenario files.
 
 Plain Python floats on purpose: a world has a few dozen edges, and a loop over precomputed edge
 tuples beats a numpy call per ray at that size (see ``sim.backend`` for the measured cost).
 World frame: x east, y north, metres; bearings in degrees clockwise from north.
+
+The polygon primitives (edges, areas, point in polygon, segment distance and crossing) are B1's
+:mod:`controller_b1.planar`, and the angle helpers :mod:`controller_b1.geo`: both are imported
+here and re-exported under their old names, so there is one copy of each. What stays here only
+the simulator needs.
 """
 
 from __future__ import annotations
@@ -11,13 +16,17 @@ import itertools
 import math
 from collections.abc import Sequence
 
-# Re-exported: the project's one definition of the angle convention.
+# Re-exported: the project's one definition of the angle convention and of the planar helpers.
+from controller_b1.geo import bearing_vector as bearing_vector
 from controller_b1.geo import signed_diff_deg as signed_diff_deg
 from controller_b1.geo import wrap_deg as wrap_deg
-
-Point = tuple[float, float]
-Edge = tuple[float, float, float, float]
-"""One polygon edge as ``(ax, ay, ex, ey)``: its start point and the vector to its end."""
+from controller_b1.planar import Edge as Edge
+from controller_b1.planar import Point as Point
+from controller_b1.planar import edges_of as edges_of
+from controller_b1.planar import point_in_polygon as point_in_polygon
+from controller_b1.planar import segment_distance as segment_distance
+from controller_b1.planar import segments_cross as segments_cross
+from controller_b1.planar import signed_area as signed_area
 
 EDGE_TOLERANCE = 1e-9
 """How far past an edge's end (as a fraction of its length) a ray still counts as hitting it.
@@ -25,38 +34,10 @@ Lets a ray that grazes a vertex hit it although ``sin`` and ``cos`` of 45 deg di
 bit; far below any length that matters (1 nm on a 1 m edge)."""
 
 
-def bearing_vector(bearing_deg: float) -> Point:
-    """Unit vector (east, north) of a bearing clockwise from north."""
-    rad = math.radians(bearing_deg)
-    return math.sin(rad), math.cos(rad)
-
-
-def signed_area(points: Sequence[Point]) -> float:
-    """Shoelace area in m^2: positive for a counter-clockwise polygon."""
-    total = 0.0
-    n = len(points)
-    for i in range(n):
-        x0, y0 = points[i]
-        x1, y1 = points[(i + 1) % n]
-        total += x0 * y1 - x1 * y0
-    return 0.5 * total
-
-
 def counter_clockwise(points: Sequence[Point]) -> tuple[Point, ...]:
     """The same polygon with its vertices in counter-clockwise order."""
     pts = tuple((float(x), float(y)) for x, y in points)
     return pts if signed_area(pts) >= 0.0 else pts[::-1]
-
-
-def edges_of(points: Sequence[Point]) -> tuple[Edge, ...]:
-    """The closed polygon's edges as ``(ax, ay, ex, ey)`` tuples."""
-    n = len(points)
-    out = []
-    for i in range(n):
-        ax, ay = points[i]
-        bx, by = points[(i + 1) % n]
-        out.append((ax, ay, bx - ax, by - ay))
-    return tuple(out)
 
 
 def bounding_circle(points: Sequence[Point]) -> tuple[float, float, float]:
@@ -66,36 +47,6 @@ def bounding_circle(points: Sequence[Point]) -> tuple[float, float, float]:
     cy = sum(p[1] for p in points) / len(points)
     r = max(math.hypot(x - cx, y - cy) for x, y in points)
     return cx, cy, r
-
-
-def point_in_polygon(x: float, y: float, points: Sequence[Point]) -> bool:
-    """Crossing-number test; points exactly on an edge may fall either way (use
-    :func:`polygon_signed_distance` when the boundary matters)."""
-    inside = False
-    n = len(points)
-    x0, y0 = points[n - 1]
-    for i in range(n):
-        x1, y1 = points[i]
-        if (y1 > y) != (y0 > y) and x < (x0 - x1) * (y - y1) / (y0 - y1) + x1:
-            inside = not inside
-        x0, y0 = x1, y1
-    return inside
-
-
-def segment_distance(px: float, py: float, edge: Edge) -> float:
-    """Distance in metres from point (px, py) to the segment ``edge``."""
-    ax, ay, ex, ey = edge
-    length2 = ex * ex + ey * ey
-    qx, qy = px - ax, py - ay
-    if length2 > 0.0:
-        s = (qx * ex + qy * ey) / length2
-        if s > 1.0:
-            s = 1.0
-        elif s < 0.0:
-            s = 0.0
-        qx -= s * ex
-        qy -= s * ey
-    return math.hypot(qx, qy)
 
 
 def polygon_signed_distance(
@@ -117,7 +68,8 @@ def ray_segment(ox: float, oy: float, dx: float, dy: float, edge: Edge) -> float
 
     A ray lying along the edge hits the edge's nearer end (0 if it starts on the edge).
     """
-    ax, ay, ex, ey = edge
+    ax, ay, bx, by = edge
+    ex, ey = bx - ax, by - ay
     wx, wy = ax - ox, ay - oy
     denom = dx * ey - dy * ex
     length = math.hypot(ex, ey)
@@ -154,17 +106,6 @@ def ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float,
     if half_chord2 < 0.0:
         return math.inf
     return along - math.sqrt(half_chord2)
-
-
-def segments_cross(p: Point, q: Point, a: Point, b: Point) -> bool:
-    """True if the open segments pq and ab cross at a single interior point of both."""
-
-    def orient(u: Point, v: Point, w: Point) -> float:
-        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
-
-    d1, d2 = orient(a, b, p), orient(a, b, q)
-    d3, d4 = orient(p, q, a), orient(p, q, b)
-    return d1 * d2 < 0.0 and d3 * d4 < 0.0
 
 
 def first_self_crossing(points: Sequence[Point]) -> tuple[int, int] | None:

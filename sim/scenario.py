@@ -75,15 +75,9 @@ from pathlib import Path
 from typing import Any
 
 from controller_b1.drivers import MissionSpec
+from controller_b1.planar import Point, edges_of, signed_area
 from protocol.tomlconf import ConfigError, build, field, read_toml
-from sim.geometry import (
-    Point,
-    edges_of,
-    first_self_crossing,
-    polygon_signed_distance,
-    polygons_overlap,
-    signed_area,
-)
+from sim.geometry import first_self_crossing, polygon_signed_distance, polygons_overlap
 from sim.sonar import SonarConfig
 from sim.vehicle import VehicleConfig
 from sim.world import CircleObstacle, Obstacle, PolygonObstacle, World

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller_b1.drivers import Ping
+from controller_b1.geo import bearing_vector, wrap_deg
 from protocol.tomlconf import field
-from sim.geometry import bearing_vector, wrap_deg
 from sim.vehicle import SimVehicle
 from sim.world import World
 

@@ -17,14 +17,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from controller_b1.geo import bearing_vector
+from controller_b1.planar import Edge, Point, edges_of, point_in_polygon
 from sim.geometry import (
-    Edge,
-    Point,
-    bearing_vector,
     bounding_circle,
     counter_clockwise,
-    edges_of,
-    point_in_polygon,
     polygon_signed_distance,
     ray_circle,
     ray_segment,
