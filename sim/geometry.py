@@ -6,7 +6,7 @@ World frame: x east, y north, metres; bearings in degrees clockwise from north.
 
 The polygon primitives (edges, areas, point in polygon, segment distance and crossing) are B1's
 :mod:`controller_b1.planar`, and the angle helpers :mod:`controller_b1.geo`: both are imported
-here and re-exported under their old names, so there is one copy of each. What stays here only
+here and re-exported under the same names, so there is one copy of each. What stays here only
 the simulator needs.
 """
 
