@@ -1,5 +1,5 @@
 """Lanes of one cell, the connecting moves along its boundary, and the boundary excursions the
-coverage proof asks for (paper sections 3.1 and Figs. 3b and 5b).
+coverage proof asks for (paper section 3.1, Figs. 3b and 5b).
 
 **Lanes.** The area is swept by straight, parallel lanes spaced exactly w_t = 2(1 - eta) w apart
 (paper section 3.1: w is the one-side swath, eta the overlap rate, 20 % in the paper).
