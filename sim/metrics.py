@@ -98,7 +98,8 @@ def raster_for(area: Sequence[tuple[float, float]], resolution_m: float) -> Rast
 def inside_polygon(
     x: np.ndarray, y: np.ndarray, points: Sequence[tuple[float, float]]
 ) -> np.ndarray:
-    """Crossing-number point-in-polygon test over arrays of points."""
+    """Crossing-number point-in-polygon test over arrays of points: the numpy twin of
+    :func:`controller_b1.planar.point_in_polygon` (tests/sim/test_geometry.py holds them equal)."""
     inside = np.zeros(np.shape(x), dtype=bool)
     n = len(points)
     for i in range(n):
@@ -115,7 +116,9 @@ def inside_polygon(
 def boundary_distance(
     x: np.ndarray, y: np.ndarray, points: Sequence[tuple[float, float]]
 ) -> np.ndarray:
-    """Distance from each point to the polygon's boundary (unsigned), metres."""
+    """Distance from each point to the polygon's boundary (unsigned), metres: the numpy twin of
+    the smallest :func:`controller_b1.planar.segment_distance` over the polygon's edges
+    (tests/sim/test_geometry.py holds them equal)."""
     best = np.full(np.shape(x), np.inf)
     n = len(points)
     for i in range(n):
