@@ -29,7 +29,7 @@ from controller_b1.failsafe import Pending, accept, expired
 from controller_b1.geo import bearing_deg, distance_m
 from controller_b1.link import B2Link
 from controller_b1.mission import Mission
-from controller_b1.pilot import Pilot
+from controller_b1.pilot import Mode, Pilot
 from controller_b1.stats import summary as rank_summary
 from controller_b1.telemetry import Telemetry
 from protocol import Error, Heading, Welcome, no_echo_m
@@ -134,7 +134,7 @@ class ControlLoop:
         self._last_watchdog_ns = 0
         self._last_progress_s = -math.inf
         self._waiting_logged_ns = 0
-        self._mode_logged = ""
+        self._mode_logged: Mode | None = None
         self._started = False
         self._next_ping_s = -math.inf
 
@@ -214,7 +214,7 @@ class ControlLoop:
         if not self._started:
             self._started = True
             self.pilot.start()
-        elif self.pilot.mode in ("hold", "sweep", "blocked", "avoid"):
+        elif self.pilot.mode in (Mode.HOLD, Mode.SWEEP, Mode.BLOCKED, Mode.AVOID):
             # A new session means an empty grid: gather fresh ranges before the next decision.
             self.pending = None
             self.pilot.restart_sweep(state, self._target(state))
@@ -274,7 +274,7 @@ class ControlLoop:
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
             self._progress(state, force=True)
             self._skip_unreachable(state)
-        if self.mission.done and self.pilot.mode != "done":
+        if self.mission.done and self.pilot.mode != Mode.DONE:
             self.pilot.finish()
 
     def _progress(self, state: VehicleState, force: bool = False) -> None:
@@ -287,7 +287,7 @@ class ControlLoop:
                 "progress waypoint=%d/%d mode=%s t_s=%.1f",
                 done,
                 len(self.waypoints),
-                self.pilot.mode,
+                self.pilot.mode.value,
                 state.t_s,
             )
 
@@ -338,10 +338,10 @@ class ControlLoop:
         now = self.wall_ns()
         retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
         if self.pending is None and (
-            self.pilot.mode != "hold" or now - self._last_decide_ns >= retry_ns
+            self.pilot.mode != Mode.HOLD or now - self._last_decide_ns >= retry_ns
         ):
             if not self.link.welcomed:
-                if self.pilot.mode != "hold":
+                if self.pilot.mode != Mode.HOLD:
                     self.stats.holds += 1
                     log.warning("no session with B2 for a decision: holding")
                     self.pilot.on_hold("no session with B2")
@@ -432,7 +432,7 @@ class ControlLoop:
         assert self.pending is not None and self._pending_meta is not None
         t_s, pose, target = self._pending_meta
         self.telemetry.decision(self.pending.seq, t_s, pose, target, None, mode, None)
-        if self.pilot.mode != "hold":
+        if self.pilot.mode != Mode.HOLD:
             self.stats.holds += 1
             log.warning("%s: holding", why)
         self.pilot.on_hold(why)
@@ -454,9 +454,8 @@ class ControlLoop:
 
     def _log_mode(self, state: VehicleState) -> None:
         if self.pilot.mode != self._mode_logged:
-            log.debug(
-                "mode %s -> %s t_s=%.2f", self._mode_logged or "start", self.pilot.mode, state.t_s
-            )
+            was = "start" if self._mode_logged is None else self._mode_logged.value
+            log.debug("mode %s -> %s t_s=%.2f", was, self.pilot.mode.value, state.t_s)
             self._mode_logged = self.pilot.mode
 
     def _watchdog(self, now_ns: int) -> None:
@@ -476,16 +475,16 @@ class ControlLoop:
         target = self._target(state)
         wants_ping = self._command(state, target)
         self.backend.advance(period)
-        if self.pilot.mode == "hold":
+        if self.pilot.mode == Mode.HOLD:
             self.mission.pause(period)
         state = self.backend.vehicle.state()
-        if wants_ping and self._started and self.pilot.mode not in ("hold", "done"):
+        if wants_ping and self._started and self.pilot.mode not in (Mode.HOLD, Mode.DONE):
             self._ping(state, target)
         if self.pilot.decision_wanted:
             self._decide(state, target)
         self._log_mode(state)
         desired = (
-            self.pilot.desired_deg if self.pilot.mode in ("cruise", "survey", "avoid") else None
+            self.pilot.desired_deg if self.pilot.mode in (Mode.CRUISE, Mode.SURVEY, Mode.AVOID) else None
         )
         self.telemetry.step(
             state.t_s, state.x_m, state.y_m, state.heading_deg, self.pilot.mode, desired
@@ -510,7 +509,7 @@ class ControlLoop:
         tick = wall_start
         try:
             while not self.stop.is_set():
-                if self.pilot.mode == "done":
+                if self.pilot.mode == Mode.DONE:
                     break
                 self.step()
                 if self.config.realtime or not self.link.welcomed:

@@ -22,13 +22,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 from controller_b1.drivers import Ping, VehicleState
 from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg, wrap_deg
 from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
 from protocol.tomlconf import field
 
-MODES = ("cruise", "survey", "sweep", "avoid", "blocked", "hold", "done")
+
+class Mode(str, Enum):
+    """The pilot's modes (see the module docstring). Where a mode becomes text (``trajectory.csv``,
+    log lines) write its ``.value``: ``str()`` of a member is ``Mode.CRUISE``, and ``format()``
+    of one changed from the value to that in Python 3.12."""
+
+    CRUISE = "cruise"
+    SURVEY = "survey"
+    SWEEP = "sweep"
+    AVOID = "avoid"
+    BLOCKED = "blocked"
+    HOLD = "hold"
+    DONE = "done"
 
 
 @dataclass(frozen=True)
@@ -72,7 +85,7 @@ class Pilot:
     def __init__(self, motion: MotionConfig, sweep: SweepConfig) -> None:
         self.motion = motion
         self.sweep = sweep
-        self.mode = "hold"
+        self.mode: Mode = Mode.HOLD
         self.desired_deg: float | None = None
         self.travel_deg = 0.0
         """The heading to tell B2 in DECIDE: where the vehicle was going before it swept."""
@@ -95,16 +108,16 @@ class Pilot:
         self._set_cruise()
 
     def _set_cruise(self) -> None:
-        self.mode = "cruise"
+        self.mode = Mode.CRUISE
         self.desired_deg = None
         self.decision_wanted = False
 
     def _start_sweep(
-        self, mode: str, bearings: tuple[float, ...], travel_deg: float | None = None
+        self, mode: Mode, bearings: tuple[float, ...], travel_deg: float | None = None
     ) -> None:
         if travel_deg is not None:
             self.travel_deg = travel_deg
-        if self.mode in ("cruise", "survey"):
+        if self.mode in (Mode.CRUISE, Mode.SURVEY):
             self.episode += 1
             self.episode_decisions = 0
         self.mode = mode
@@ -116,39 +129,40 @@ class Pilot:
         """Sweep again before the next decision (e.g. B2 restarted and lost its grid)."""
         course = bearing_deg(state.x_m, state.y_m, *target)
         heading = self._travel_now(state)
-        self._start_sweep("sweep", sweep_bearings(heading, course, self.sweep), heading)
+        self._start_sweep(Mode.SWEEP, sweep_bearings(heading, course, self.sweep), heading)
 
     def _travel_now(self, state: VehicleState) -> float:
         """The direction the vehicle is travelling in: B2's heading while avoiding, else the
         body heading (a sweep turns the body, so the heading at the end of one is not it)."""
-        if self.mode == "avoid" and self.desired_deg is not None:
+        if self.mode == Mode.AVOID and self.desired_deg is not None:
             return self.desired_deg
-        if self.mode == "survey":
+        if self.mode == Mode.SURVEY:
             return self._fan_center
         return state.heading_deg
 
     def on_hold(self, reason: str) -> None:
         """The failsafe fired (no fresh HEADING), or B2 is gone: hover until answered."""
-        if self.mode != "done":
-            self.mode = "hold"
+        if self.mode != Mode.DONE:
+            self.mode = Mode.HOLD
             self._hold_reason = reason
 
     def finish(self) -> None:
-        self.mode = "done"
+        self.mode = Mode.DONE
         self.desired_deg = None
         self.decision_wanted = False
 
-    def on_answer(self, heading_deg: float | None, mode: str, state: VehicleState) -> None:
-        """B2's fresh answer to the latest DECIDE."""
+    def on_answer(self, heading_deg: float | None, b2_mode: str, state: VehicleState) -> None:
+        """B2's fresh answer to the latest DECIDE (``b2_mode``: the HEADING's free, avoiding or
+        blocked, not a pilot mode)."""
         self.decision_wanted = False
         self.episode_decisions += 1
         if heading_deg is None:
             self.desired_deg = None
-            self._start_sweep("blocked", full_circle(state.heading_deg, self.sweep))
+            self._start_sweep(Mode.BLOCKED, full_circle(state.heading_deg, self.sweep))
             return
-        self.mode = "avoid"
+        self.mode = Mode.AVOID
         self.desired_deg = heading_deg
-        self._answer_free = mode == "free"
+        self._answer_free = b2_mode == "free"
         self._avoid_from = (state.x_m, state.y_m)
 
     # --- per step ----------------------------------------------------------------------------
@@ -156,17 +170,17 @@ class Pilot:
     def command(self, state: VehicleState, target: tuple[float, float], near_m: float) -> Command:
         """The command for this step. ``near_m``: distance to the current waypoint (for braking
         into it)."""
-        if self.mode in ("hold", "done"):
+        if self.mode in (Mode.HOLD, Mode.DONE):
             return Command(0.0, None, False)
-        if self.mode in ("sweep", "blocked", "survey"):
+        if self.mode in (Mode.SWEEP, Mode.BLOCKED, Mode.SURVEY):
             if self.decision_wanted:
                 return Command(0.0, None, False)
             aim = self._bearings[self._index]
             speed = 0.0
-            if self.mode == "survey":
+            if self.mode == Mode.SURVEY:
                 speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
             return Command(speed, aim, self._aimed(state, aim))
-        if self.mode == "avoid":
+        if self.mode == Mode.AVOID:
             assert self.desired_deg is not None
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
             if travelled >= self.motion.avoid_step_m:
@@ -197,28 +211,28 @@ class Pilot:
     def observe(self, ping: Ping | None, state: VehicleState, target: tuple[float, float]) -> None:
         """Update the mode from one ping (None: a dropout, which tells nothing, so a sweep aims
         at the same bearing again)."""
-        if ping is None or self.mode in ("hold", "done"):
+        if ping is None or self.mode in (Mode.HOLD, Mode.DONE):
             return
         kind = classify(ping.range_m, self.sweep)
         course = bearing_deg(state.x_m, state.y_m, *target)
-        if self.mode in ("sweep", "blocked"):
+        if self.mode in (Mode.SWEEP, Mode.BLOCKED):
             self._next_bearing(state, target)
             return
         if kind == "danger":
             heading = self._travel_now(state)
-            self._start_sweep("sweep", sweep_bearings(heading, course, self.sweep), heading)
+            self._start_sweep(Mode.SWEEP, sweep_bearings(heading, course, self.sweep), heading)
             return
-        if self.mode == "survey":
+        if self.mode == Mode.SURVEY:
             self._fan_saw_echo |= kind == "detected"
             self._next_bearing(state, target)
             return
-        if self.mode == "avoid":
+        if self.mode == Mode.AVOID:
             if self._answer_free and self._aimed(state, self.desired_deg or 0.0):
                 self._set_cruise()
             return
         self._weave_index += 1
         if kind == "detected":  # cruising
-            self.mode = "survey"
+            self.mode = Mode.SURVEY
             # The fan must see the obstacle itself: one stray echo costs one fan, no more.
             self._fan_saw_echo = False
             self._fan_center = course
@@ -231,7 +245,7 @@ class Pilot:
             self._bearings_done(state, target)
 
     def _bearings_done(self, state: VehicleState, target: tuple[float, float]) -> None:
-        if self.mode == "survey":
+        if self.mode == Mode.SURVEY:
             if self._fan_saw_echo:
                 course = bearing_deg(state.x_m, state.y_m, *target)
                 self._fan_saw_echo = False

@@ -19,6 +19,8 @@ import os
 from pathlib import Path
 from typing import Any, TextIO
 
+from controller_b1.pilot import Mode
+
 TRAJECTORY_HEADER = "t_s,x_m,y_m,heading_deg,mode,desired_heading_deg"
 DECISIONS_HEADER = (
     "seq,t_s,x_m,y_m,heading_deg,target_x_m,target_y_m,answer_heading_deg,mode,rtt_us"
@@ -56,12 +58,13 @@ class Telemetry:
         x_m: float,
         y_m: float,
         heading_deg: float,
-        mode: str,
+        mode: Mode,
         desired_deg: float | None,
     ) -> None:
         if self._trajectory is not None:
             self._trajectory.write(
-                f"{t_s:.2f},{x_m:.3f},{y_m:.3f},{heading_deg:.2f},{mode},{_num(desired_deg, 2)}\n"
+                f"{t_s:.2f},{x_m:.3f},{y_m:.3f},{heading_deg:.2f},{mode.value},"
+                f"{_num(desired_deg, 2)}\n"
             )
 
     def decision(
