@@ -13,6 +13,7 @@ import secrets
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol, TypeGuard
 
 import zmq
 import zmq.utils.monitor
@@ -98,7 +99,7 @@ def wire_bearing(bearing_deg: float) -> float:
     return 0.0 if float32_value(value) >= 360.0 else value
 
 
-def _is_float32(values: object) -> bool:
+def _is_float32(values: object) -> TypeGuard[array.array]:
     return isinstance(values, array.array) and values.typecode == "f"
 
 
@@ -110,7 +111,49 @@ def wire_bearings(bearings_deg: Sequence[float]) -> array.array:
         ordered = sorted(values)
         if ordered[0] < 0.0 or ordered[-1] >= 360.0:
             values = float32_array(map(wire_bearing, bearings_deg))
-    return values  # type: ignore[return-value]
+    return values
+
+
+class Link(Protocol):
+    """What B1's control loop uses of its link to B2: :class:`B2Link`, or a test's fake."""
+
+    endpoint: str
+    hello_seq: int | None
+    welcome: Welcome | None
+    counters: LinkCounters
+
+    @property
+    def welcomed(self) -> bool: ...
+
+    def hello(self) -> int: ...
+
+    def ranges(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_deg: float,
+        max_range_m: float,
+        bearings_deg: Sequence[float],
+        ranges_m: Sequence[float],
+    ) -> bool: ...
+
+    def decide(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_deg: float,
+        target: tuple[float, float],
+        speed_mps: float,
+        histograms: bool = False,
+    ) -> tuple[int, int]: ...
+
+    def heartbeat(self) -> bool: ...
+
+    def receive(self, timeout_s: float) -> list[Message]: ...
+
+    def check_handshake(
+        self, now_ns: int, after_hellos: int, repeat_ns: int, server_key: str
+    ) -> bool: ...
 
 
 class B2Link:
@@ -138,6 +181,8 @@ class B2Link:
         self._open()
         self.handshake = HandshakeCounters()
         self.unanswered_hellos = 0
+        self._handshake_logged_ns = 0
+        self._handshake_failed_seen = 0
         self._clock_ns = clock_ns
         self._seq = 0
         self.hello_seq: int | None = None
@@ -276,6 +321,38 @@ class B2Link:
             elif event == zmq.EVENT_DISCONNECTED:
                 self.handshake.disconnected += 1
         return self.handshake
+
+    def check_handshake(
+        self, now_ns: int, after_hellos: int, repeat_ns: int, server_key: str
+    ) -> bool:
+        """After ``after_hellos`` unanswered HELLOs on a CURVE link, say why B1 keeps holding
+        (at most once per ``repeat_ns``; returns whether it did): TCP reaches B2 but the
+        handshake fails (a wrong pinned server key, ``server_key`` names its file, or B2 does not
+        allow our key), or B2 is not reachable at all. B1 never falls back to anything else; it
+        holds and keeps trying, on a fresh socket after a failed handshake (libzmq does not
+        retry a connection whose key B2 refused)."""
+        if self.curve is None or self.unanswered_hellos < after_hellos:
+            return False
+        if self._handshake_logged_ns and now_ns - self._handshake_logged_ns < repeat_ns:
+            return False
+        self._handshake_logged_ns = now_ns
+        seen = self.poll_handshake()
+        log.error(
+            "CURVE handshake with B2 at %s not completing: %d HELLOs unanswered, %d connections, "
+            "%d handshakes failed, %d succeeded; check security.server_key (%s) is B2's public "
+            "key and that B2 allows our key %s; refusing to proceed: holding",
+            self.endpoint,
+            self.unanswered_hellos,
+            seen.connected,
+            seen.failed,
+            seen.succeeded,
+            server_key,
+            self.curve.public_key.decode(),
+        )
+        if seen.failed > self._handshake_failed_seen:
+            self._handshake_failed_seen = seen.failed
+            self.reopen()
+        return True
 
     def _open(self) -> None:
         self._sock = dealer(

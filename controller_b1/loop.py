@@ -1,6 +1,6 @@
 """B1's control loop: the shell that owns the backend, the link to B2, clocks, telemetry and
-systemd notifications, and drives the pure cores (mission, pilot, failsafe) one control step at a
-time.
+systemd notifications, and drives the pure cores (mission, pilot, failsafe, the session rules)
+one control step at a time.
 
 One step: read the pose; advance the mission; let the pilot command the vehicle; let the backend's
 time pass one control period; ping if the pilot asks and the sounder is due, stream the ping to
@@ -12,42 +12,31 @@ simulation runs as fast as B2 answers; otherwise it only polls and hovers meanwh
 from __future__ import annotations
 
 import logging
-import math
 import signal
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
 from typing import Any
 
 from controller_b1 import coverage, progress
 from controller_b1.config import B1Config
-from controller_b1.drivers import Backend, MissionSpec, Ping, VehicleState
+from controller_b1.drivers import Backend, MissionSpec, VehicleState
 from controller_b1.failsafe import Pending, accept, expired
-from controller_b1.geo import bearing_deg, distance_m
-from controller_b1.link import B2Link
+from controller_b1.geo import distance_m
+from controller_b1.link import Link
 from controller_b1.mission import Mission
 from controller_b1.pilot import Mode, Pilot
-from controller_b1.stats import summary as rank_summary
-from controller_b1.telemetry import Telemetry
-from protocol import Error, Heading, Welcome, no_echo_m
+from controller_b1.session import NO_SESSION, SessionSchedule, refuses, resweep_on_welcome
+from controller_b1.sounding import PingSchedule, echo_point, valid_range, wire_range
+from controller_b1.summary import LoopStats, StatusLine, mission_summary, status_waypoint
+from controller_b1.telemetry import Telemetry, histogram_record
+from protocol import Error, Heading, Message, Welcome
 from protocol.sdnotify import Notifier
 
 log = logging.getLogger("auh-b1")
-
-
-@dataclass
-class LoopStats:
-    steps: int = 0
-    decisions: int = 0
-    timeouts: int = 0
-    holds: int = 0
-    sensor_faults: int = 0
-    dropouts: int = 0
-    stale_replies: int = 0
-    rtts_us: list[float] = field(default_factory=list)
 
 
 def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoint, ...]:
@@ -65,31 +54,36 @@ def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoi
     return plan.waypoints
 
 
-def valid_range(ping: Ping, max_range_m: float) -> bool:
-    """A driver reading B1 may forward: no echo, or a finite range in [0, max]."""
-    r = ping.range_m
-    if r is None:
-        return True
-    if isinstance(r, bool) or not isinstance(r, (int, float)):
-        return False
-    return math.isfinite(r) and 0.0 <= r <= max_range_m
+@dataclass(frozen=True)
+class Asked:
+    """What the latest DECIDE asked (for its ``decisions.csv`` row): the backend time, the pose
+    told to B2 (x, y and the travel heading) and the guidance target."""
+
+    t_s: float
+    pose: tuple[float, float, float]
+    target: tuple[float, float]
 
 
 class ControlLoop:
-    """One mission. :meth:`run` returns the exit status (0 when done or stopped cleanly)."""
+    """One mission. :meth:`run` returns the exit status (0 when done or stopped cleanly).
+
+    ``wall_ns`` is the clock of B2's deadlines and the session (monotonic nanoseconds); the
+    backend keeps the mission's own time. ``record_path``: where the mission progress is
+    persisted and resumed from (None: not persisted); ``fresh`` discards a record there."""
 
     def __init__(
         self,
         config: B1Config,
         backend: Backend,
-        link: B2Link,
+        link: Link,
         telemetry: Telemetry,
         notifier: Notifier | None = None,
         wall_ns: Callable[[], int] = time.monotonic_ns,
         scenario_name: str = "",
         seed: int | None = None,
-        progress_path: Path | None = None,
+        record_path: Path | None = None,
         fresh: bool = False,
+        sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         self.config = config
         self.backend = backend
@@ -97,6 +91,7 @@ class ControlLoop:
         self.telemetry = telemetry
         self.notifier = notifier or Notifier({})
         self.wall_ns = wall_ns
+        self.sleep = sleep
         self.scenario_name = scenario_name
         self.seed = seed
         spec = backend.mission
@@ -116,29 +111,24 @@ class ControlLoop:
             ),
         )
         self.pilot = Pilot(config.motion, config.sweep)
-        self.progress_path = progress_path
+        self.record_path = record_path
         self.mission_id = progress.fingerprint(spec.name, self.waypoints)
         self.resumed_at: int | None = None
-        if progress_path is not None:
-            self._resume(progress_path, fresh)
+        if record_path is not None:
+            self._resume(record_path, fresh)
         self.stats = LoopStats()
         self.stop = threading.Event()
         self.pending: Pending | None = None
-        self._pending_meta: tuple[float, tuple[float, float, float], tuple[float, float]] | None
-        self._pending_meta = None
+        self._asked: Asked | None = None
         self._last_decide_ns = 0
-        self._last_hello_ns = 0
-        self._handshake_logged_ns = 0
-        self._handshake_failed_seen = 0
-        self._last_heartbeat_ns = 0
+        self.session = SessionSchedule(int(config.failsafe.hello_period_s * 1e9))
+        self.status_line = StatusLine(config.progress_period_s)
+        self.pings = PingSchedule()
         self._last_watchdog_ns = 0
-        self._last_progress_s = -math.inf
-        self._waiting_logged_ns = 0
         self._mode_logged: Mode | None = None
         self._started = False
-        self._next_ping_s = -math.inf
 
-    # --- mission progress ------------------------------------------------------------------------
+    # --- the persisted progress record ---------------------------------------------------------
 
     def _resume(self, path: Path, fresh: bool) -> None:
         """Pick up a persisted mission (raises ProgressError for a corrupt or foreign record,
@@ -162,17 +152,17 @@ class ControlLoop:
             path,
         )
 
-    def _save_progress(self, state: VehicleState) -> None:
-        if self.progress_path is None:
+    def _save_record(self, state: VehicleState) -> None:
+        if self.record_path is None:
             return
         saved = progress.Saved(
             self.mission.progress, (state.x_m, state.y_m, state.heading_deg), state.t_s
         )
-        progress.write(self.progress_path, saved, self.mission_id)
+        progress.write(self.record_path, saved, self.mission_id)
 
     # --- B2 messages ----------------------------------------------------------------------------
 
-    def _handle(self, messages: list[Any], state: VehicleState) -> Heading | None:
+    def _handle(self, messages: list[Message], state: VehicleState) -> Heading | None:
         """Process what B2 sent; return a HEADING only if it is a fresh answer to our latest
         DECIDE (the failsafe's rule). HEARTBEATs need nothing: any frame shows B2 is there."""
         fresh: Heading | None = None
@@ -190,19 +180,20 @@ class ControlLoop:
                         "ignored HEADING answering %d (stale or not the latest)", message.answers
                     )
             elif isinstance(message, Error):
-                self.link.counters.errors += 1
-                if self.pending is not None and message.answers == self.pending.seq:
-                    # Refused outright: no point waiting out the deadline for it.
-                    self._give_up("refused", f"B2 refused DECIDE {message.answers}: {message.code}")
-                if message.code == "no_session":
-                    if self.link.welcomed:
-                        log.warning("B2 lost our session (restarted?): handshaking again")
-                    self.link.welcome = None
-                else:
-                    log.warning(
-                        "B2 refused %s: %s %s", message.answers, message.code, message.message
-                    )
+                self._on_error(message)
         return fresh
+
+    def _on_error(self, error: Error) -> None:
+        self.link.counters.errors += 1
+        if refuses(error, self.pending):
+            # Refused outright: no point waiting out the deadline for it.
+            self._give_up("refused", f"B2 refused DECIDE {error.answers}: {error.code}")
+        if error.code == NO_SESSION:
+            if self.link.welcomed:
+                log.warning("B2 lost our session (restarted?): handshaking again")
+            self.link.welcome = None
+        else:
+            log.warning("B2 refused %s: %s %s", error.answers, error.code, error.message)
 
     def _on_welcome(self, state: VehicleState) -> None:
         assert self.link.welcome is not None
@@ -214,52 +205,24 @@ class ControlLoop:
         if not self._started:
             self._started = True
             self.pilot.start()
-        elif self.pilot.mode in (Mode.HOLD, Mode.SWEEP, Mode.BLOCKED, Mode.AVOID):
+        elif resweep_on_welcome(self._started, self.pilot.mode):
             # A new session means an empty grid: gather fresh ranges before the next decision.
             self.pending = None
             self.pilot.restart_sweep(state, self._target(state))
 
     def _keep_session(self, now_ns: int) -> None:
-        period_ns = int(self.config.failsafe.hello_period_s * 1e9)
-        if not self.link.welcomed and now_ns - self._last_hello_ns >= period_ns:
+        if not self.link.welcomed and self.session.hello_due(now_ns):
             self.link.hello()
-            self._last_hello_ns = now_ns
-            if now_ns - self._waiting_logged_ns >= 10 * period_ns or not self._waiting_logged_ns:
+            if self.session.waiting_log_due(now_ns):
                 log.warning("waiting for B2 at %s: holding", self.link.endpoint)
-                self._waiting_logged_ns = now_ns
-            self._check_handshake(now_ns, period_ns)
-        if self.link.welcomed and now_ns - self._last_heartbeat_ns >= 1_000_000_000:
+            self.link.check_handshake(
+                now_ns,
+                self.config.security.handshake_hellos,
+                10 * self.session.hello_period_ns,
+                self.config.security.server_key,
+            )
+        if self.link.welcomed and self.session.heartbeat_due(now_ns):
             self.link.heartbeat()
-            self._last_heartbeat_ns = now_ns
-
-    def _check_handshake(self, now_ns: int, period_ns: int) -> None:
-        """After ``security.handshake_hellos`` unanswered HELLOs on a CURVE link, say why B1
-        keeps holding: TCP reaches B2 but the handshake fails (a wrong pinned server key, or B2
-        does not allow our key), or B2 is not reachable at all. B1 never falls back to anything
-        else; it holds and keeps trying, on a fresh socket after a failed handshake (libzmq
-        does not retry a connection whose key B2 refused)."""
-        link = self.link
-        if link.curve is None or link.unanswered_hellos < self.config.security.handshake_hellos:
-            return
-        if self._handshake_logged_ns and now_ns - self._handshake_logged_ns < 10 * period_ns:
-            return
-        self._handshake_logged_ns = now_ns
-        seen = link.poll_handshake()
-        log.error(
-            "CURVE handshake with B2 at %s not completing: %d HELLOs unanswered, %d connections, "
-            "%d handshakes failed, %d succeeded; check security.server_key (%s) is B2's public "
-            "key and that B2 allows our key %s; refusing to proceed: holding",
-            link.endpoint,
-            link.unanswered_hellos,
-            seen.connected,
-            seen.failed,
-            seen.succeeded,
-            self.config.security.server_key,
-            link.curve.public_key.decode(),
-        )
-        if seen.failed > self._handshake_failed_seen:
-            self._handshake_failed_seen = seen.failed
-            link.reopen()
 
     # --- one step ---------------------------------------------------------------------------------
 
@@ -270,22 +233,18 @@ class ControlLoop:
         event = self.mission.update(state.t_s, state.x_m, state.y_m)
         if event is not None:
             index = self.mission.progress.index - 1
-            self._save_progress(state)  # first: a kill after the log line must find it saved
+            self._save_record(state)  # first: a kill after the log line must find it saved
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
-            self._progress(state, force=True)
+            self._log_status(state, force=True)
             self._skip_unreachable(state)
         if self.mission.done and self.pilot.mode != Mode.DONE:
             self.pilot.finish()
 
-    def _progress(self, state: VehicleState, force: bool = False) -> None:
-        if force or state.t_s - self._last_progress_s >= self.config.progress_period_s:
-            self._last_progress_s = state.t_s
-            done = min(
-                self.mission.progress.index + (0 if self.mission.done else 1), len(self.waypoints)
-            )
+    def _log_status(self, state: VehicleState, force: bool = False) -> None:
+        if self.status_line.due(state.t_s, force):
             log.info(
-                "progress waypoint=%d/%d mode=%s t_s=%.1f",
-                done,
+                StatusLine.TEXT,
+                status_waypoint(self.mission),
                 len(self.waypoints),
                 self.pilot.mode.value,
                 state.t_s,
@@ -293,9 +252,8 @@ class ControlLoop:
 
     def _ping(self, state: VehicleState, target: tuple[float, float]) -> None:
         sonar = self.backend.sonar
-        if state.t_s + 1e-9 < self._next_ping_s:
+        if not self.pings.take(state.t_s, sonar.ping_period_s):
             return
-        self._next_ping_s = state.t_s + sonar.ping_period_s
         ping = sonar.ping()
         if ping is None:
             self.stats.dropouts += 1
@@ -306,22 +264,18 @@ class ControlLoop:
             )
             ping = None
         elif self.link.welcomed:
-            value = no_echo_m(sonar.max_range_m) if ping.range_m is None else ping.range_m
             self.link.ranges(
                 state.x_m,
                 state.y_m,
                 state.heading_deg,
                 sonar.max_range_m,
                 (ping.bearing_deg,),
-                (value,),
+                (wire_range(ping, sonar.max_range_m),),
             )
         self.pilot.observe(ping, state, target)
-        if ping is not None and ping.range_m is not None:
-            bearing = math.radians(ping.bearing_deg)
-            hit_x = state.x_m + ping.range_m * math.sin(bearing)
-            hit_y = state.y_m + ping.range_m * math.cos(bearing)
-            if self.mission.note_echo(hit_x, hit_y):
-                self._skip_unreachable(state)
+        hit = None if ping is None else echo_point(state.x_m, state.y_m, ping)
+        if hit is not None and self.mission.note_echo(*hit):
+            self._skip_unreachable(state)
 
     def _skip_unreachable(self, state: VehicleState) -> None:
         """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""
@@ -331,8 +285,8 @@ class ControlLoop:
                 self.mission.progress.index,
             )
             self.mission.attempt_current(state.t_s, state.x_m, state.y_m)
-            self._save_progress(state)
-            self._progress(state, force=True)
+            self._save_record(state)
+            self._log_status(state, force=True)
 
     def _decide(self, state: VehicleState, target: tuple[float, float]) -> None:
         now = self.wall_ns()
@@ -351,7 +305,7 @@ class ControlLoop:
                 state.x_m, state.y_m, self.pilot.travel_deg, target, state.speed_mps, histograms
             )
             self.pending = Pending(seq, sent_ns)
-            self._pending_meta = (state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
+            self._asked = Asked(state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
             self._last_decide_ns = now
         if self.pending is None:
             return
@@ -371,16 +325,33 @@ class ControlLoop:
                 return
 
     def _answered(self, reply: Heading, state: VehicleState) -> None:
-        assert self.pending is not None and self._pending_meta is not None
+        assert self.pending is not None and self._asked is not None
         rtt_us = (self.wall_ns() - self.pending.sent_ns) / 1e3
         self.stats.rtts_us.append(rtt_us)
         self.stats.decisions += 1
-        t_s, pose, target = self._pending_meta
+        asked = self._asked
         self.telemetry.decision(
-            reply.answers, t_s, pose, target, reply.heading_deg, reply.mode, rtt_us
+            reply.answers,
+            asked.t_s,
+            asked.pose,
+            asked.target,
+            reply.heading_deg,
+            reply.mode,
+            rtt_us,
         )
         if reply.primary is not None:
-            self._record_histograms(reply, t_s, pose, target)
+            params = dict(self.link.welcome.params) if self.link.welcome else {}
+            self.telemetry.histograms(
+                histogram_record(
+                    self.stats.decisions,
+                    self.pilot.episode,
+                    asked.t_s,
+                    asked.pose,
+                    asked.target,
+                    reply,
+                    params,
+                )
+            )
         log.debug(
             "decision seq=%d answer=%s mode=%s rtt_us=%.0f",
             reply.answers,
@@ -389,35 +360,8 @@ class ControlLoop:
             rtt_us,
         )
         self.pending = None
-        self._pending_meta = None
+        self._asked = None
         self.pilot.on_answer(reply.heading_deg, reply.mode, state)
-
-    def _record_histograms(
-        self,
-        reply: Heading,
-        t_s: float,
-        pose: tuple[float, float, float],
-        target: tuple[float, float],
-    ) -> None:
-        params = dict(self.link.welcome.params) if self.link.welcome else {}
-        self.telemetry.histograms(
-            {
-                "decision": self.stats.decisions,
-                "episode": self.pilot.episode,
-                "t_s": t_s,
-                "seq": reply.answers,
-                "x_m": pose[0],
-                "y_m": pose[1],
-                "heading_deg": pose[2],
-                "target_deg": bearing_deg(pose[0], pose[1], *target),
-                "answer_heading_deg": reply.heading_deg,
-                "mode": reply.mode,
-                "primary": [round(v, 4) for v in reply.primary or ()],
-                "binary": list(reply.binary or b""),
-                "masked": list(reply.masked or b""),
-                "params": params,
-            }
-        )
 
     def _expire(self) -> None:
         assert self.pending is not None
@@ -427,18 +371,21 @@ class ControlLoop:
             "timeout", f"no fresh HEADING for DECIDE {self.pending.seq} within {deadline_ms:.0f} ms"
         )
 
-    def _give_up(self, mode: str, why: str) -> None:
-        """The latest DECIDE will not be answered (timed out, or refused): hold and ask again."""
-        assert self.pending is not None and self._pending_meta is not None
-        t_s, pose, target = self._pending_meta
-        self.telemetry.decision(self.pending.seq, t_s, pose, target, None, mode, None)
+    def _give_up(self, outcome: str, why: str) -> None:
+        """The latest DECIDE will not be answered (``outcome``: "timeout", or "refused" when B2
+        answered ERROR): hold and ask again."""
+        assert self.pending is not None and self._asked is not None
+        asked = self._asked
+        self.telemetry.decision(
+            self.pending.seq, asked.t_s, asked.pose, asked.target, None, outcome, None
+        )
         if self.pilot.mode != Mode.HOLD:
             self.stats.holds += 1
             log.warning("%s: holding", why)
         self.pilot.on_hold(why)
         self.pilot.decision_wanted = True
         self.pending = None
-        self._pending_meta = None
+        self._asked = None
 
     def _command(self, state: VehicleState, target: tuple[float, float]) -> bool:
         """Send the pilot's command to the vehicle; returns whether the pilot wants a ping."""
@@ -483,14 +430,13 @@ class ControlLoop:
         if self.pilot.decision_wanted:
             self._decide(state, target)
         self._log_mode(state)
-        desired = (
-            self.pilot.desired_deg if self.pilot.mode in (Mode.CRUISE, Mode.SURVEY, Mode.AVOID) else None
-        )
+        steered = self.pilot.mode in (Mode.CRUISE, Mode.SURVEY, Mode.AVOID)
+        desired = self.pilot.desired_deg if steered else None
         self.telemetry.step(
             state.t_s, state.x_m, state.y_m, state.heading_deg, self.pilot.mode, desired
         )
         self.stats.steps += 1
-        self._progress(state)
+        self._log_status(state)
         self._watchdog(self.wall_ns())
 
     def run(self) -> int:
@@ -498,7 +444,7 @@ class ControlLoop:
         cpu_start = time.process_time()
         wall_start = self.wall_ns()
         self.link.hello()
-        self._last_hello_ns = wall_start
+        self.session.last_hello_ns = wall_start
         self.notifier.ready("holding until B2 answers")
         log.info(
             "READY mission=%s waypoints=%d connect=%s",
@@ -517,7 +463,7 @@ class ControlLoop:
                     tick += period_ns
                     delay = (tick - self.wall_ns()) / 1e9
                     if delay > 0:
-                        time.sleep(delay)
+                        self.sleep(delay)
                     else:
                         tick = self.wall_ns()
         finally:
@@ -539,37 +485,19 @@ class ControlLoop:
         return 0
 
     def summary(self, state: VehicleState, cpu_s: float) -> dict[str, Any]:
-        progress = self.mission.progress
-        welcome = self.link.welcome.params if self.link.welcome else {}
-        return {
-            "scenario": self.scenario_name or self.spec.name,
-            "seed": self.seed,
-            "completed": self.mission.done,
-            "start": list(self.start_xy),
-            "waypoints": [list(w) for w in self.waypoints],
-            "planned_length_m": coverage.planned_length_m(self.plan, self.start_xy),
-            "reached": list(progress.reached),
-            "attempted_waypoints": [list(self.waypoints[i]) for i in progress.attempted],
-            "attempted_indices": list(progress.attempted),
-            "decisions": self.stats.decisions,
-            "timeouts": self.stats.timeouts,
-            "holds": self.stats.holds,
-            "stale_replies": self.stats.stale_replies,
-            "sensor_faults": self.stats.sensor_faults,
-            "dropouts": self.stats.dropouts,
-            "mission_time_s": state.t_s,
-            "steps": self.stats.steps,
-            "cpu_per_step_us": cpu_s / self.stats.steps * 1e6 if self.stats.steps else None,
-            "b2_rtt_us": rank_summary(self.stats.rtts_us),
-            "link": {
-                "sent": self.link.counters.sent,
-                "unsent": self.link.counters.unsent,
-                "bad_frames": self.link.counters.bad_frames,
-                "errors": self.link.counters.errors,
-            },
-            "welcome": welcome,
-            "resumed_at": self.resumed_at,
-        }
+        return mission_summary(
+            scenario=self.scenario_name or self.spec.name,
+            seed=self.seed,
+            mission=self.mission,
+            plan=self.plan,
+            start_xy=self.start_xy,
+            stats=self.stats,
+            link=self.link.counters,
+            welcome=self.link.welcome.params if self.link.welcome else {},
+            resumed_at=self.resumed_at,
+            t_s=state.t_s,
+            cpu_s=cpu_s,
+        )
 
     def install_signal_handlers(self) -> None:
         def on_signal(signum: int, frame: FrameType | None) -> None:

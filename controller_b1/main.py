@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     options = LinkOptions(sndhwm=LOCKSTEP_SNDHWM) if lockstep else LinkOptions()
     link = B2Link(config.connect, hello, options=options, curve=curve)
     telemetry = Telemetry(config.telemetry_dir or None)
-    progress_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
+    record_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
     try:
         loop = ControlLoop(
             config,
@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
             Notifier(),
             scenario_name=config.scenario if config.backend == "sim" else "",
             seed=getattr(backend, "seed", seed),
-            progress_path=progress_path,
+            record_path=record_path,
             fresh=args.fresh,
         )
     except progress.ProgressError as exc:

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from controller_b1.drivers import Ping
-from controller_b1.loop import valid_range
+from controller_b1.sounding import valid_range
 from controller_b1.stats import summary as percentiles
 
 
