@@ -18,9 +18,10 @@ import dataclasses
 import logging
 import sys
 from pathlib import Path
+from typing import TypedDict
 
 from controller_b1 import progress
-from controller_b1.config import B1Config, ConfigError, load_config
+from controller_b1.config import B1Config, ConfigError, SecurityConfig, load_config
 from controller_b1.drivers import BackendError, load_backend
 from controller_b1.link import B2Link, HelloParams
 from controller_b1.loop import ControlLoop
@@ -68,19 +69,33 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+class _Overrides(TypedDict, total=False):
+    """The B1Config fields the command line may set, typed as the fields are."""
+
+    backend: str
+    scenario: str
+    connect: str
+    telemetry_dir: str
+    seed: int
+    state_dir: str
+    realtime: bool
+    security: SecurityConfig
+
+
 def apply_overrides(config: B1Config, args: argparse.Namespace) -> B1Config:
-    changes: dict[str, object] = {}
-    for option, key in (
-        ("backend", "backend"),
-        ("scenario", "scenario"),
-        ("connect", "connect"),
-        ("telemetry", "telemetry_dir"),
-        ("seed", "seed"),
-        ("state_dir", "state_dir"),
-    ):
-        value = getattr(args, option)
-        if value is not None:
-            changes[key] = value
+    changes: _Overrides = {}
+    if args.backend is not None:
+        changes["backend"] = args.backend
+    if args.scenario is not None:
+        changes["scenario"] = args.scenario
+    if args.connect is not None:
+        changes["connect"] = args.connect
+    if args.telemetry is not None:
+        changes["telemetry_dir"] = args.telemetry
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.state_dir is not None:
+        changes["state_dir"] = args.state_dir
     if args.realtime:
         changes["realtime"] = True
     if getattr(args, "plaintext", False):
@@ -113,17 +128,17 @@ def main(argv: list[str] | None = None) -> int:
             log.error("keys: %s", exc)
             return 2
     seed = None if config.seed < 0 else config.seed
-    options: dict[str, object] = {}
+    backend_options: dict[str, object] = {}
     if config.backend == "sim":
         overrides = dict(item.partition("=")[::2] for item in args.sim_set)
-        options = {
+        backend_options = {
             **overrides,
             "scenario": config.scenario,
             "seed": seed,
             "out_dir": config.telemetry_dir or None,
         }
     try:
-        backend = load_backend(config.backend, **options)
+        backend = load_backend(config.backend, **backend_options)
     except (BackendError, ConfigError, ValueError, OSError) as exc:
         log.error("backend: %s", exc)
         return 2
@@ -140,8 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     # load), while a send still never waits. In real time stale pings are worth nothing: the
     # link's own bounded queue drops them instead.
     lockstep = config.backend == "sim" and not config.realtime
-    options = LinkOptions(sndhwm=LOCKSTEP_SNDHWM) if lockstep else LinkOptions()
-    link = B2Link(config.connect, hello, options=options, curve=curve)
+    link_options = LinkOptions(sndhwm=LOCKSTEP_SNDHWM) if lockstep else LinkOptions()
+    link = B2Link(config.connect, hello, options=link_options, curve=curve)
     telemetry = Telemetry(config.telemetry_dir or None)
     record_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
     try:
