@@ -16,15 +16,14 @@ import signal
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
 from typing import Any
 
 from controller_b1 import coverage, progress
 from controller_b1.config import B1Config
+from controller_b1.decisions import REFUSED, Decisions
 from controller_b1.drivers import Backend, MissionSpec, VehicleState
-from controller_b1.failsafe import Pending, accept, expired
 from controller_b1.geo import distance_m
 from controller_b1.link import Link
 from controller_b1.mission import Mission
@@ -32,7 +31,7 @@ from controller_b1.pilot import Mode, Pilot
 from controller_b1.session import NO_SESSION, SessionSchedule, refuses, resweep_on_welcome
 from controller_b1.sounding import PingSchedule, echo_point, valid_range, wire_range
 from controller_b1.summary import LoopStats, StatusLine, mission_summary, status_waypoint
-from controller_b1.telemetry import Telemetry, histogram_record
+from controller_b1.telemetry import Telemetry
 from protocol import Error, Heading, Message, Welcome
 from protocol.sdnotify import Notifier
 
@@ -52,16 +51,6 @@ def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoi
         lane_heading_deg=spec.lane_heading_deg,
     )
     return plan.waypoints
-
-
-@dataclass(frozen=True)
-class Asked:
-    """What the latest DECIDE asked (for its ``decisions.csv`` row): the backend time, the pose
-    told to B2 (x, y and the travel heading) and the guidance target."""
-
-    t_s: float
-    pose: tuple[float, float, float]
-    target: tuple[float, float]
 
 
 class ControlLoop:
@@ -118,9 +107,7 @@ class ControlLoop:
             self._resume(record_path, fresh)
         self.stats = LoopStats()
         self.stop = threading.Event()
-        self.pending: Pending | None = None
-        self._asked: Asked | None = None
-        self._last_decide_ns = 0
+        self.decisions = Decisions(config, link, self.pilot, self.stats, telemetry, wall_ns)
         self.session = SessionSchedule(int(config.failsafe.hello_period_s * 1e9))
         self.status_line = StatusLine(config.progress_period_s)
         self.pings = PingSchedule()
@@ -172,7 +159,7 @@ class ControlLoop:
                 if message.answers == self.link.hello_seq:
                     self._on_welcome(state)
             elif isinstance(message, Heading):
-                if accept(message, self.pending, now, self.config.failsafe.decide_deadline_s):
+                if self.decisions.accept(message, now):
                     fresh = message
                 else:
                     self.stats.stale_replies += 1
@@ -185,9 +172,9 @@ class ControlLoop:
 
     def _on_error(self, error: Error) -> None:
         self.link.counters.errors += 1
-        if refuses(error, self.pending):
+        if refuses(error, self.decisions.pending):
             # Refused outright: no point waiting out the deadline for it.
-            self._give_up("refused", f"B2 refused DECIDE {error.answers}: {error.code}")
+            self.decisions.give_up(REFUSED, f"B2 refused DECIDE {error.answers}: {error.code}")
         if error.code == NO_SESSION:
             if self.link.welcomed:
                 log.warning("B2 lost our session (restarted?): handshaking again")
@@ -207,7 +194,7 @@ class ControlLoop:
             self.pilot.start()
         elif resweep_on_welcome(self._started, self.pilot.mode):
             # A new session means an empty grid: gather fresh ranges before the next decision.
-            self.pending = None
+            self.decisions.forget()
             self.pilot.restart_sweep(state, self._target(state))
 
     def _keep_session(self, now_ns: int) -> None:
@@ -289,103 +276,23 @@ class ControlLoop:
             self._log_status(state, force=True)
 
     def _decide(self, state: VehicleState, target: tuple[float, float]) -> None:
-        now = self.wall_ns()
-        retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
-        if self.pending is None and (
-            self.pilot.mode != Mode.HOLD or now - self._last_decide_ns >= retry_ns
-        ):
-            if not self.link.welcomed:
-                if self.pilot.mode != Mode.HOLD:
-                    self.stats.holds += 1
-                    log.warning("no session with B2 for a decision: holding")
-                    self.pilot.on_hold("no session with B2")
-                return
-            histograms = self.pilot.episode_decisions < self.config.histogram_decisions
-            seq, sent_ns = self.link.decide(
-                state.x_m, state.y_m, self.pilot.travel_deg, target, state.speed_mps, histograms
-            )
-            self.pending = Pending(seq, sent_ns)
-            self._asked = Asked(state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
-            self._last_decide_ns = now
-        if self.pending is None:
+        """Ask B2 if due, then take what B2 sent: in lockstep, wait for the answer up to the
+        deadline; in real time, only what is already here (the vehicle hovers meanwhile)."""
+        decisions = self.decisions
+        if not decisions.ask(state, target):
             return
-        deadline_s = self.config.failsafe.decide_deadline_s
         while True:
             now = self.wall_ns()
-            if expired(self.pending, now, deadline_s):
-                self._expire()
+            if decisions.expired(now):
+                decisions.expire()
                 return
-            remaining_s = deadline_s - (now - self.pending.sent_ns) / 1e9
-            wait_s = 0.0 if self.config.realtime else max(0.0, remaining_s)
+            wait_s = 0.0 if self.config.realtime else decisions.remaining_s(now)
             reply = self._handle(self.link.receive(wait_s), state)
             if reply is not None:
-                self._answered(reply, state)
+                decisions.answered(reply, state)
                 return
-            if self.config.realtime or self.stop.is_set() or self.pending is None:
+            if self.config.realtime or self.stop.is_set() or decisions.pending is None:
                 return
-
-    def _answered(self, reply: Heading, state: VehicleState) -> None:
-        assert self.pending is not None and self._asked is not None
-        rtt_us = (self.wall_ns() - self.pending.sent_ns) / 1e3
-        self.stats.rtts_us.append(rtt_us)
-        self.stats.decisions += 1
-        asked = self._asked
-        self.telemetry.decision(
-            reply.answers,
-            asked.t_s,
-            asked.pose,
-            asked.target,
-            reply.heading_deg,
-            reply.mode,
-            rtt_us,
-        )
-        if reply.primary is not None:
-            params = dict(self.link.welcome.params) if self.link.welcome else {}
-            self.telemetry.histograms(
-                histogram_record(
-                    self.stats.decisions,
-                    self.pilot.episode,
-                    asked.t_s,
-                    asked.pose,
-                    asked.target,
-                    reply,
-                    params,
-                )
-            )
-        log.debug(
-            "decision seq=%d answer=%s mode=%s rtt_us=%.0f",
-            reply.answers,
-            "none" if reply.heading_deg is None else f"{reply.heading_deg:.1f}",
-            reply.mode,
-            rtt_us,
-        )
-        self.pending = None
-        self._asked = None
-        self.pilot.on_answer(reply.heading_deg, reply.mode, state)
-
-    def _expire(self) -> None:
-        assert self.pending is not None
-        self.stats.timeouts += 1
-        deadline_ms = self.config.failsafe.decide_deadline_s * 1e3
-        self._give_up(
-            "timeout", f"no fresh HEADING for DECIDE {self.pending.seq} within {deadline_ms:.0f} ms"
-        )
-
-    def _give_up(self, outcome: str, why: str) -> None:
-        """The latest DECIDE will not be answered (``outcome``: "timeout", or "refused" when B2
-        answered ERROR): hold and ask again."""
-        assert self.pending is not None and self._asked is not None
-        asked = self._asked
-        self.telemetry.decision(
-            self.pending.seq, asked.t_s, asked.pose, asked.target, None, outcome, None
-        )
-        if self.pilot.mode != Mode.HOLD:
-            self.stats.holds += 1
-            log.warning("%s: holding", why)
-        self.pilot.on_hold(why)
-        self.pilot.decision_wanted = True
-        self.pending = None
-        self._asked = None
 
     def _command(self, state: VehicleState, target: tuple[float, float]) -> bool:
         """Send the pilot's command to the vehicle; returns whether the pilot wants a ping."""
