@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import logging
+import time
+
 import pytest
 import zmq
 
 import protocol
 from controller_b1.link import B2Link, HelloParams, wire_bearings
 from protocol import transport
+from protocol.security import ClientCurve
 
 
 def test_bearings_are_wrapped_into_the_wire_range() -> None:
@@ -49,4 +53,65 @@ def test_a_sweep_reaches_b2_as_one_ranges_frame_and_a_decide_names_its_seq() -> 
     finally:
         link.close()
         server.close()
+        context.term()
+
+
+def test_a_curve_handshake_that_never_completes_is_explained_and_retried_on_a_new_socket(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """GIVEN a CURVE link pinned to a key that is not B2's (so every handshake fails) WHEN HELLOs
+    go unanswered THEN check_handshake says nothing below ``after_hellos``, then explains once
+    (endpoint, counts, the pinned key's file and our public key), keeps quiet for ``repeat_ns``
+    and explains again after it; having seen a failed handshake it reopens the socket (libzmq
+    never retries a refused one)."""
+    context = zmq.Context()
+    server = context.socket(zmq.ROUTER)
+    server.setsockopt(zmq.LINGER, 0)
+    b2_public, b2_secret = zmq.curve_keypair()
+    server.curve_server = True
+    server.curve_publickey, server.curve_secretkey = b2_public, b2_secret
+    endpoint = f"tcp://127.0.0.1:{server.bind_to_random_port('tcp://127.0.0.1')}"
+    public, secret = zmq.curve_keypair()
+    wrong_public, _ = zmq.curve_keypair()
+    link = B2Link(
+        endpoint,
+        HelloParams(1.0, 2.0, 15.0, 360, 30.0),
+        context=context,
+        curve=ClientCurve(public, secret, wrong_public),
+    )
+    try:
+        link.hello()
+        with caplog.at_level(logging.ERROR, logger="auh-b1"):
+            assert not link.check_handshake(1_000, 2, 10_000, "/keys/b2.key")
+            link.hello()
+            until = time.monotonic() + 10.0
+            while link.poll_handshake().failed == 0 and time.monotonic() < until:
+                time.sleep(0.02)
+            assert link.handshake.failed >= 1
+            socket = link._sock
+            assert link.check_handshake(2_000, 2, 10_000, "/keys/b2.key")
+            assert link._sock is not socket  # a fresh socket after the failed handshake
+            assert not link.check_handshake(11_999, 2, 10_000, "/keys/b2.key")
+            assert link.check_handshake(12_000, 2, 10_000, "/keys/b2.key")
+        lines = [r.getMessage() for r in caplog.records if "CURVE handshake" in r.getMessage()]
+        assert len(lines) == 2
+        assert lines[0].startswith(f"CURVE handshake with B2 at {endpoint} not completing: ")
+        assert "2 HELLOs unanswered" in lines[0]
+        assert "check security.server_key (/keys/b2.key)" in lines[0]
+        assert f"allows our key {public.decode()}; refusing to proceed: holding" in lines[0]
+    finally:
+        link.close()
+        server.close()
+        context.term()
+
+
+def test_a_plaintext_link_has_no_handshake_to_explain() -> None:
+    context = zmq.Context()
+    link = B2Link("tcp://127.0.0.1:9", HelloParams(1.0, 2.0, 15.0, 360, 30.0), context=context)
+    try:
+        for _ in range(3):
+            link.hello()
+        assert not link.check_handshake(1_000, 1, 0, "unused")
+    finally:
+        link.close()
         context.term()

@@ -1,0 +1,424 @@
+"""controller_b1.loop.ControlLoop, stepped by hand against a fake backend and a fake link to B2,
+with the wall clock (B2's deadlines and the session) injected and stepped by the test, as
+PX4-Avoidance tests its failsafe by stepping time: GIVEN a situation, WHEN time passes or B2
+answers, THEN the pilot's mode, the vehicle's commands, the frames on the link and the summary's
+counters are what the failsafe and the session rules say."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import logging
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from controller_b1.config import B1Config
+from controller_b1.drivers import MissionSpec, Ping, VehicleState
+from controller_b1.link import LinkCounters
+from controller_b1.loop import ControlLoop
+from controller_b1.pilot import Mode
+from controller_b1.telemetry import Telemetry
+from protocol import Error, Heading, Message, Welcome
+
+START = (0.0, 0.0)
+TARGET = (0.0, 100.0)
+OBSTACLE_M = 4.0
+"""Range of the rock ahead, inside the 5 m danger range: the first ping makes the pilot sweep."""
+
+
+class WallClock:
+    """Monotonic nanoseconds that move only when the test (or a wait on the fake link) says."""
+
+    def __init__(self) -> None:
+        self.now_ns = 5_000_000_000
+
+    def __call__(self) -> int:
+        return self.now_ns
+
+    def advance(self, seconds: float) -> None:
+        self.now_ns += round(seconds * 1e9)
+
+
+class FakeVehicle:
+    """Turns to the commanded heading at once and moves at the commanded speed; records every
+    command (``("command", speed, heading)`` or ``("hold",)``)."""
+
+    max_speed_mps = 0.8
+    max_yaw_rate_dps = 30.0
+    radius_m = 1.0
+
+    def __init__(self, backend: FakeBackend) -> None:
+        self._backend = backend
+        self.x_m, self.y_m = START
+        self.heading_deg = 0.0
+        self.speed_mps = 0.0
+        self.commands: list[tuple[Any, ...]] = []
+
+    def state(self) -> VehicleState:
+        return VehicleState(
+            self._backend.t_s, self.x_m, self.y_m, self.heading_deg, self.speed_mps, 0.0
+        )
+
+    def command(self, speed_mps: float, heading_deg: float) -> None:
+        self.commands.append(("command", speed_mps, heading_deg))
+        self.speed_mps, self.heading_deg = speed_mps, heading_deg
+
+    def hold(self) -> None:
+        self.commands.append(("hold",))
+        self.speed_mps = 0.0
+
+    def move(self, dt_s: float) -> None:
+        bearing = math.radians(self.heading_deg)
+        self.x_m += self.speed_mps * dt_s * math.sin(bearing)
+        self.y_m += self.speed_mps * dt_s * math.cos(bearing)
+
+
+class FakeSonar:
+    """Echoes from a rock dead ahead of the start: ``OBSTACLE_M`` within 20 deg of north."""
+
+    max_range_m = 15.0
+    ping_period_s = 0.1
+
+    def __init__(self, backend: FakeBackend) -> None:
+        self._backend = backend
+        self.echo: Callable[[float], float | None] = lambda bearing: (
+            OBSTACLE_M if min(bearing, 360.0 - bearing) <= 20.0 else None
+        )
+
+    def ping(self) -> Ping | None:
+        heading = self._backend.vehicle.heading_deg
+        return Ping(self._backend.t_s, heading, self.echo(heading))
+
+
+class FakeBackend:
+    """The ``controller_b1.drivers.Backend`` protocol: a vehicle, a sonar and a clock."""
+
+    def __init__(self) -> None:
+        self.t_s = 0.0
+        self.vehicle = FakeVehicle(self)
+        self.sonar = FakeSonar(self)
+        self.mission = MissionSpec("straight", (), *START, 0.0, TARGET, 10.0, 0.2)
+
+    def now_s(self) -> float:
+        return self.t_s
+
+    def advance(self, dt_s: float) -> None:
+        self.vehicle.move(dt_s)
+        self.t_s += dt_s
+
+    def close(self) -> None:
+        pass
+
+
+class FakeLink:
+    """The link the loop uses (``controller_b1.link.Link``). Every frame B1 sends is kept in
+    ``sent`` as (type, seq); ``b2`` plays B2: called with each frame, it returns B2's replies,
+    which wait in the inbox for the next ``receive``. A ``receive`` with nothing to read takes its
+    whole timeout on the wall clock (plus a microsecond: a poll is never free)."""
+
+    endpoint = "tcp://127.0.0.1:5555"
+
+    def __init__(self, clock: WallClock) -> None:
+        self.clock = clock
+        self.hello_seq: int | None = None
+        self.welcome: Welcome | None = None
+        self.counters = LinkCounters()
+        self.sent: list[tuple[str, int]] = []
+        self.inbox: list[Message] = []
+        self.handshake_checks: list[tuple[int, int, int, str]] = []
+        self.decide_ns: list[int] = []
+        self.b2: Callable[[str, int], list[Message]] = self.welcoming_b2
+        self._seq = 0
+
+    @staticmethod
+    def welcoming_b2(kind: str, seq: int) -> list[Message]:
+        """B2 that welcomes every HELLO and never answers a DECIDE."""
+        return [Welcome(1, 0, seq, {"alpha_deg": 1.0})] if kind == "HELLO" else []
+
+    @property
+    def welcomed(self) -> bool:
+        return self.welcome is not None
+
+    def _send(self, kind: str) -> int:
+        self._seq += 1
+        self.sent.append((kind, self._seq))
+        self.counters.sent += 1
+        self.inbox.extend(self.b2(kind, self._seq))
+        return self._seq
+
+    def hello(self) -> int:
+        self.welcome = None
+        self.hello_seq = self._seq + 1
+        return self._send("HELLO")
+
+    def ranges(self, *args: Any) -> bool:
+        self._send("RANGES")
+        return True
+
+    def decide(self, *args: Any, **kwargs: Any) -> tuple[int, int]:
+        self.decide_ns.append(self.clock())
+        return self._send("DECIDE"), self.decide_ns[-1]
+
+    def heartbeat(self) -> bool:
+        self._send("HEARTBEAT")
+        return True
+
+    def receive(self, timeout_s: float) -> list[Message]:
+        if not self.inbox:
+            self.clock.advance(timeout_s + 1e-6)
+            return []
+        out, self.inbox = self.inbox, []
+        for message in out:
+            if isinstance(message, Welcome) and message.answers == self.hello_seq:
+                self.welcome = message
+        return out
+
+    def check_handshake(self, now_ns: int, after_hellos: int, repeat_ns: int, key: str) -> bool:
+        self.handshake_checks.append((now_ns, after_hellos, repeat_ns, key))
+        return False
+
+    def kinds(self) -> list[str]:
+        return [kind for kind, _ in self.sent]
+
+    def last(self, kind: str) -> int:
+        return [seq for k, seq in self.sent if k == kind][-1]
+
+
+@dataclasses.dataclass
+class Rig:
+    loop: ControlLoop
+    backend: FakeBackend
+    link: FakeLink
+    clock: WallClock
+
+    def step(self, count: int = 1) -> None:
+        """``count`` control steps, a control period of wall time each (as in real time)."""
+        for _ in range(count):
+            self.loop.step()
+            self.clock.advance(self.loop.config.control_period_s)
+
+    def step_until(self, done: Callable[[], bool], limit: int = 500) -> int:
+        for steps in range(1, limit + 1):
+            self.step()
+            if done():
+                return steps
+        raise AssertionError(f"not reached within {limit} steps")
+
+    def counters(self) -> dict[str, Any]:
+        return self.loop.summary(self.backend.vehicle.state(), 0.0)
+
+
+def _rig(realtime: bool = False, telemetry: Telemetry | None = None) -> Rig:
+    clock = WallClock()
+    backend = FakeBackend()
+    link = FakeLink(clock)
+    config = dataclasses.replace(B1Config(), realtime=realtime)
+    loop = ControlLoop(
+        config, backend, link, telemetry or Telemetry(None), wall_ns=clock, sleep=lambda s: None
+    )
+    return Rig(loop, backend, link, clock)
+
+
+def _decide_in_flight(rig: Rig) -> int:
+    """GIVEN part: welcomed, the rock ahead seen, the sweep done and a DECIDE sent. Its seq."""
+    rig.step_until(lambda: "DECIDE" in rig.link.kinds())
+    return rig.link.last("DECIDE")
+
+
+def _decisions_csv(directory: Path) -> list[list[str]]:
+    lines = (directory / "decisions.csv").read_text().splitlines()
+    return [line.split(",") for line in lines[1:]]
+
+
+def test_the_first_welcome_starts_the_pilot_and_the_rock_ahead_makes_it_sweep_then_decide() -> None:
+    """GIVEN B2 welcomes the HELLO WHEN the loop steps THEN it leaves the initial hold to cruise,
+    the first ping (the rock at 4 m) makes it hover and sweep the 29-bearing fan, streaming each
+    ping as RANGES, and only then does it send a DECIDE."""
+    rig = _rig(realtime=True)
+    rig.step()
+    assert rig.link.kinds() == ["HELLO"] and rig.loop.pilot.mode == Mode.HOLD
+    rig.step()
+    assert rig.loop.pilot.mode == Mode.SWEEP
+    _decide_in_flight(rig)
+    kinds = rig.link.kinds()
+    assert kinds.count("RANGES") == 1 + 29 and kinds[-1] == "DECIDE"
+    assert kinds.index("RANGES") > kinds.index("HELLO")
+
+
+def test_while_no_fresh_heading_the_vehicle_hovers_and_a_stale_one_is_ignored() -> None:
+    """GIVEN a DECIDE in flight (real time: the loop only polls) WHEN steps pass within the
+    deadline, and a HEADING answering an older seq arrives THEN every step commands hold, the
+    vehicle stays put, and the stale HEADING is counted, not flown."""
+    rig = _rig(realtime=True)
+    seq = _decide_in_flight(rig)
+    vehicle = rig.backend.vehicle
+    where = (vehicle.x_m, vehicle.y_m)
+    vehicle.commands.clear()
+    rig.step(3)
+    rig.link.inbox.append(Heading(90, 0, seq - 1, 90.0, "avoiding", 10.0))
+    rig.step()
+    assert vehicle.commands == [("hold",)] * 4
+    assert (vehicle.x_m, vehicle.y_m) == where
+    assert rig.loop.pilot.mode == Mode.SWEEP and rig.loop.decisions.pending is not None
+    counters = rig.counters()
+    assert counters["stale_replies"] == 1 and counters["decisions"] == 0
+    assert counters["holds"] == 0 and counters["timeouts"] == 0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="in real time a HEADING read by the poll at the top of a step is dropped: "
+    "step() discards what _handle returns, so only one arriving between the DECIDE and the "
+    "poll right after it is flown",
+)
+def test_in_real_time_a_fresh_heading_waiting_at_the_next_step_is_flown() -> None:
+    """GIVEN a DECIDE in flight in real time WHEN its fresh answer waits at the next step THEN
+    the vehicle flies it."""
+    rig = _rig(realtime=True)
+    seq = _decide_in_flight(rig)
+    rig.link.inbox.append(Heading(90, 0, seq, 90.0, "avoiding", 10.0))
+    rig.step()
+    assert rig.loop.pilot.mode == Mode.AVOID
+
+
+def test_a_fresh_heading_is_flown_and_recorded(tmp_path: Path) -> None:
+    """GIVEN B2 answers every DECIDE at once (lockstep) WHEN the sweep's DECIDE goes out THEN
+    the answer is taken in the same step (no time spent waiting), the pilot avoids on B2's
+    heading, the vehicle turns to it and then moves along it, and the decision is counted with
+    its round trip and written to decisions.csv."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(telemetry=telemetry)
+
+    def answering_b2(kind: str, seq: int) -> list[Message]:
+        if kind == "DECIDE":
+            return [Heading(90, 0, seq, 90.0, "avoiding", 10.0)]
+        return FakeLink.welcoming_b2(kind, seq)
+
+    rig.link.b2 = answering_b2
+    seq = _decide_in_flight(rig)
+    assert rig.clock() - rig.link.decide_ns[-1] == 100_000_000  # one control period, no wait
+    assert rig.loop.pilot.mode == Mode.AVOID and rig.loop.decisions.pending is None
+    vehicle = rig.backend.vehicle
+    rig.step(2)
+    assert vehicle.commands[-2] == ("command", 0.0, 90.0)  # 76 deg off: turn on the spot first
+    assert vehicle.commands[-1] == ("command", pytest.approx(0.4), 90.0)
+    counters = rig.counters()
+    assert counters["decisions"] == 1 and counters["holds"] == 0
+    assert counters["b2_rtt_us"] == {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    telemetry.close()
+    rows = _decisions_csv(tmp_path)
+    assert [(row[0], row[7], row[8]) for row in rows] == [(str(seq), "90.00", "avoiding")]
+
+
+def test_a_decide_unanswered_past_the_deadline_holds_and_is_asked_again(tmp_path: Path) -> None:
+    """GIVEN a DECIDE in flight and a silent B2 (lockstep: the loop waits up to the deadline)
+    WHEN the 0.5 s deadline passes THEN the same step holds (timeouts 1, holds 1, a ``timeout``
+    row); WHEN its answer comes too late THEN it is stale, not flown; WHEN the 0.5 s retry
+    period has passed THEN B1 asks again with a new seq, and a second timeout is no new hold."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(telemetry=telemetry)
+    seq = _decide_in_flight(rig)
+    # The step waited the deadline (plus the poll's microsecond), then one control period.
+    assert rig.clock() - rig.link.decide_ns[-1] == 600_001_000
+    assert rig.loop.pilot.mode == Mode.HOLD and rig.loop.decisions.pending is None
+    assert rig.counters()["timeouts"] == 1 and rig.counters()["holds"] == 1
+    rig.link.inbox.append(Heading(90, 0, seq, 90.0, "avoiding", 10.0))
+    rig.step()
+    assert rig.counters()["stale_replies"] == 1 and rig.loop.pilot.mode == Mode.HOLD
+    assert rig.link.kinds().count("DECIDE") == 2 and rig.link.last("DECIDE") > seq
+    counters = rig.counters()
+    assert counters["timeouts"] == 2 and counters["holds"] == 1 and counters["decisions"] == 0
+    telemetry.close()
+    rows = _decisions_csv(tmp_path)
+    assert [(row[0], row[8]) for row in rows] == [
+        (str(seq), "timeout"),
+        (str(rig.link.last("DECIDE")), "timeout"),
+    ]
+
+
+def test_a_refused_decide_holds_at_once_without_waiting_out_the_deadline(tmp_path: Path) -> None:
+    """GIVEN B2 answers the DECIDE with ERROR WHEN the loop reads it THEN it holds in the same
+    step (no time spent waiting for the deadline), counts B2's error and the hold but no
+    timeout, and writes a ``refused`` row."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(telemetry=telemetry)
+
+    def refusing_b2(kind: str, seq: int) -> list[Message]:
+        if kind == "DECIDE":
+            return [Error(80, 0, seq, "bad_value", "target_x_m: not finite")]
+        return FakeLink.welcoming_b2(kind, seq)
+
+    rig.link.b2 = refusing_b2
+    _decide_in_flight(rig)
+    assert rig.clock() - rig.link.decide_ns[-1] == 100_000_000  # one control period, no wait
+    assert rig.loop.pilot.mode == Mode.HOLD and rig.loop.decisions.pending is None
+    counters = rig.counters()
+    assert counters["holds"] == 1 and counters["timeouts"] == 0 and counters["decisions"] == 0
+    assert counters["link"]["errors"] == 1
+    telemetry.close()
+    assert [row[8] for row in _decisions_csv(tmp_path)] == ["refused"]
+
+
+def test_no_session_makes_b1_handshake_again_and_hold_a_decision_meanwhile(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """GIVEN a welcomed loop WHEN B2 answers ``no_session`` (it restarted) THEN the session is
+    gone, the pilot's next wish for a decision is held for want of a session (holds 1, no
+    DECIDE), and a HELLO goes out within one HELLO period."""
+    rig = _rig(realtime=True)
+    rig.link.b2 = lambda kind, seq: [Welcome(1, 0, seq, {})] if kind == "HELLO" and seq == 1 else []
+    rig.step(2)
+    assert rig.link.welcomed and rig.loop.pilot.mode == Mode.SWEEP
+    rig.link.inbox.append(Error(70, 0, None, "no_session", "who are you"))
+    with caplog.at_level(logging.WARNING, logger="auh-b1"):
+        rig.step()
+    assert not rig.link.welcomed
+    assert "B2 lost our session (restarted?): handshaking again" in caplog.text
+    assert rig.link.kinds().count("HELLO") == 1
+    assert rig.step_until(lambda: rig.link.kinds().count("HELLO") == 2) <= 10
+    rig.step_until(lambda: rig.loop.pilot.mode == Mode.HOLD, limit=100)
+    assert "DECIDE" not in rig.link.kinds()
+    assert rig.counters()["holds"] == 1 and rig.counters()["link"]["errors"] == 1
+
+
+def test_a_new_sessions_welcome_drops_the_decide_in_flight_and_sweeps_afresh() -> None:
+    """GIVEN a DECIDE in flight WHEN B2 restarts (``no_session``) and welcomes the new HELLO THEN
+    the DECIDE is forgotten (no timeout), the pilot sweeps the whole fan again for B2's empty
+    grid, and the next DECIDE follows only that sweep's 29 pings."""
+    rig = _rig(realtime=True)
+    _decide_in_flight(rig)
+    rig.link.inbox.append(Error(70, 0, None, "no_session", ""))
+    rig.step()
+    rig.step_until(lambda: rig.link.welcomed, limit=20)
+    assert rig.loop.pilot.mode == Mode.SWEEP and rig.loop.decisions.pending is None
+    hello = len(rig.link.sent)
+    rig.step_until(lambda: rig.link.kinds().count("DECIDE") == 2)
+    after = rig.link.kinds()[hello:]
+    assert after.count("RANGES") == 29 and after[-1] == "DECIDE"
+    assert rig.counters()["timeouts"] == 0
+
+
+def test_an_unwelcomed_loop_checks_the_handshake_after_every_hello_and_holds() -> None:
+    """GIVEN B2 never answers WHEN the loop steps for 3.5 s THEN it says HELLO every second,
+    asks the link to check the CURVE handshake after each (with the configured HELLO count,
+    ten HELLO periods between two reports and the pinned key's file), only ever holds the
+    vehicle, and the leg's clock stands still."""
+    rig = _rig(realtime=True)
+    rig.link.b2 = lambda kind, seq: []
+    leg_started_s = rig.loop.mission.progress.leg_started_s
+    rig.step(35)
+    security = rig.loop.config.security
+    assert rig.link.kinds() == ["HELLO"] * 4
+    assert [check[1:] for check in rig.link.handshake_checks] == [
+        (security.handshake_hellos, 10_000_000_000, security.server_key)
+    ] * 4
+    times = [check[0] for check in rig.link.handshake_checks]
+    gaps = [later - earlier for earlier, later in itertools.pairwise(times)]
+    assert all(1e9 <= gap < 1.1e9 for gap in gaps)
+    assert set(rig.backend.vehicle.commands) == {("hold",)}
+    assert rig.loop.mission.progress.leg_started_s == pytest.approx(leg_started_s + 3.5)
+    assert rig.counters()["steps"] == 35 and rig.counters()["welcome"] == {}
