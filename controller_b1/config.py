@@ -70,7 +70,8 @@ class B1Config:
     histogram_decisions: int = field(3, min=0, max=1000)
     """Ask B2 for the stage histograms on this many first decisions of each avoidance."""
     progress_period_s: float = field(30.0, min=0.1)
-    """Log a progress line at least this often (simulated/backend time)."""
+    """Log the status line (``progress waypoint=N/TOTAL ...``, which auh-sil draws its bar
+    from) at least this often (simulated/backend time)."""
     vehicle: VehicleConfig = field(VehicleConfig())
     motion: MotionConfig = field(MotionConfig())
     sweep: SweepConfig = field(SweepConfig())

@@ -1,7 +1,7 @@
 """The pilot: sensing and avoidance as a state machine (paper section 2.3 and Algorithm 1). Pure:
 time, pose, pings and B2's answers are arguments; it returns motion commands.
 
-Modes (they appear in ``trajectory.csv``):
+Modes (:class:`Mode`; their values appear in ``trajectory.csv``):
 
 ``cruise``   go to the guidance target at cruise speed, pinging along the heading.
 ``survey``   an echo inside the detection range: slow down and sweep the fan left and right while
