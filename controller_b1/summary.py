@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from controller_b1 import coverage
-from controller_b1.link import LinkCounters
 from controller_b1.mission import Mission
 from controller_b1.stats import summary as rank_summary
+
+if TYPE_CHECKING:  # the link's counters only as a type: this stage needs no socket library
+    from controller_b1.link import LinkCounters
 
 
 @dataclass
