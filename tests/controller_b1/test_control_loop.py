@@ -234,11 +234,15 @@ def _decisions_csv(directory: Path) -> list[list[str]]:
     return [line.split(",") for line in lines[1:]]
 
 
-def test_the_first_welcome_starts_the_pilot_and_the_rock_ahead_makes_it_sweep_then_decide() -> None:
+def test_the_first_welcome_starts_the_pilot_and_the_rock_ahead_makes_it_sweep_then_decide(
+    tmp_path: Path,
+) -> None:
     """GIVEN B2 welcomes the HELLO WHEN the loop steps THEN it leaves the initial hold to cruise,
     the first ping (the rock at 4 m) makes it hover and sweep the 29-bearing fan, streaming each
-    ping as RANGES, and only then does it send a DECIDE."""
-    rig = _rig(realtime=True)
+    ping as RANGES, and only then does it send a DECIDE; trajectory.csv has a row per step with
+    the mode's plain value."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(realtime=True, telemetry=telemetry)
     rig.step()
     assert rig.link.kinds() == ["HELLO"] and rig.loop.pilot.mode == Mode.HOLD
     rig.step()
@@ -247,6 +251,12 @@ def test_the_first_welcome_starts_the_pilot_and_the_rock_ahead_makes_it_sweep_th
     kinds = rig.link.kinds()
     assert kinds.count("RANGES") == 1 + 29 and kinds[-1] == "DECIDE"
     assert kinds.index("RANGES") > kinds.index("HELLO")
+    telemetry.close()
+    rows = (tmp_path / "trajectory.csv").read_text().splitlines()[1:]
+    assert len(rows) == rig.counters()["steps"]
+    modes = [row.split(",")[4] for row in rows]
+    assert modes[:2] == ["hold", "sweep"] and set(modes) == {"hold", "sweep"}
+    assert rows[0].endswith(",hold,") and rows[1].endswith(",sweep,")  # no desired heading
 
 
 def test_while_no_fresh_heading_the_vehicle_hovers_and_a_stale_one_is_ignored() -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from controller_b1.drivers import Ping, VehicleState
-from controller_b1.pilot import MotionConfig, Pilot
+from controller_b1.pilot import Mode, MotionConfig, Pilot
 from controller_b1.sweep import SweepConfig
 
 TARGET = (0.0, 100.0)
@@ -152,3 +152,18 @@ def test_cruise_weaves_the_beam_across_the_corridor() -> None:
     straight = Pilot(MotionConfig(cruise_weave_deg=0.0), SweepConfig())
     straight.start()
     assert straight.command(_state(), TARGET, 100.0).heading_deg == 0.0
+
+
+def test_modes_keep_the_strings_trajectory_readers_know() -> None:
+    """``trajectory.csv``'s readers (sim.report, the fault tests) match these strings; the enum
+    compares equal to them and its value is what gets written."""
+    assert [mode.value for mode in Mode] == [
+        "cruise",
+        "survey",
+        "sweep",
+        "avoid",
+        "blocked",
+        "hold",
+        "done",
+    ]
+    assert Mode.HOLD == "hold" and Mode("avoid") is Mode.AVOID
