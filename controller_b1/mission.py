@@ -1,4 +1,4 @@
-"""Mission progress: the waypoint sequencer, attempted waypoints and the guidance target. Pure.
+"""The mission: the waypoint sequencer, attempted waypoints and the guidance target. Pure.
 
 The vehicle follows the planned polyline leg by leg (start -> waypoint 0 -> waypoint 1 ...). Its
 guidance target is a look-ahead point on the current leg (pure pursuit), not the leg's end, so
@@ -47,7 +47,8 @@ class MissionConfig:
 
 @dataclass(frozen=True)
 class Progress:
-    """Where the mission stands: ``index`` is the waypoint being flown to."""
+    """The mission's progress, where it stands: ``index`` is the waypoint being flown to
+    (:mod:`controller_b1.progress` persists it with the vehicle's pose)."""
 
     index: int
     reached: tuple[int, ...]
