@@ -32,7 +32,7 @@ class LoopStats:
 class StatusLine:
     """When to log the ``progress waypoint=N/TOTAL mode=MODE t_s=T`` line: on every waypoint
     event, and otherwise at least every ``period_s`` of backend time (``progress_period_s``).
-    ``auh-sil`` parses the line for its bar (``sim.sil.parse_progress``): its text is fixed."""
+    ``auh-sil`` parses the line for its bar (``sim.display.parse_progress``): its text is fixed."""
 
     TEXT = "progress waypoint=%d/%d mode=%s t_s=%.1f"
     """The line as a logging format (waypoint, total, mode's value, backend seconds)."""
