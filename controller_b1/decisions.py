@@ -12,14 +12,16 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from controller_b1.config import B1Config
 from controller_b1.drivers import VehicleState
 from controller_b1.failsafe import Pending, accept, expired
+from controller_b1.geo import bearing_deg
 from controller_b1.link import Link
 from controller_b1.pilot import Mode, Pilot
 from controller_b1.summary import LoopStats
-from controller_b1.telemetry import Telemetry, histogram_record
+from controller_b1.telemetry import Telemetry
 from protocol import Heading
 
 log = logging.getLogger("auh-b1")
@@ -38,6 +40,35 @@ class Asked:
     t_s: float
     pose: tuple[float, float, float]
     target: tuple[float, float]
+
+
+def histogram_record(
+    decision: int,
+    episode: int,
+    asked: Asked,
+    reply: Heading,
+    params: dict[str, Any],
+) -> dict[str, Any]:
+    """One ``histograms.jsonl`` record: B2's VFH+ stage outputs in ``reply`` to the DECIDE that
+    ``asked``, with the session's ``params``. ``decision`` counts the mission's answered
+    decisions, ``episode`` its avoidances."""
+    x_m, y_m, heading_deg = asked.pose
+    return {
+        "decision": decision,
+        "episode": episode,
+        "t_s": asked.t_s,
+        "seq": reply.answers,
+        "x_m": x_m,
+        "y_m": y_m,
+        "heading_deg": heading_deg,
+        "target_deg": bearing_deg(x_m, y_m, *asked.target),
+        "answer_heading_deg": reply.heading_deg,
+        "mode": reply.mode,
+        "primary": [round(v, 4) for v in reply.primary or ()],
+        "binary": list(reply.binary or b""),
+        "masked": list(reply.masked or b""),
+        "params": params,
+    }
 
 
 class Decisions:
@@ -122,15 +153,7 @@ class Decisions:
         if reply.primary is not None:
             params = dict(self.link.welcome.params) if self.link.welcome else {}
             self.telemetry.histograms(
-                histogram_record(
-                    self.stats.decisions,
-                    self.pilot.episode,
-                    asked.t_s,
-                    asked.pose,
-                    asked.target,
-                    reply,
-                    params,
-                )
+                histogram_record(self.stats.decisions, self.pilot.episode, asked, reply, params)
             )
         log.debug(
             "decision seq=%d answer=%s mode=%s rtt_us=%.0f",

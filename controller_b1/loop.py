@@ -340,7 +340,7 @@ class ControlLoop:
         steered = self.pilot.mode in (Mode.CRUISE, Mode.SURVEY, Mode.AVOID)
         desired = self.pilot.desired_deg if steered else None
         self.telemetry.step(
-            state.t_s, state.x_m, state.y_m, state.heading_deg, self.pilot.mode, desired
+            state.t_s, state.x_m, state.y_m, state.heading_deg, self.pilot.mode.value, desired
         )
         self.stats.steps += 1
         self._log_status(state)

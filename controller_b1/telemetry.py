@@ -19,10 +19,6 @@ import os
 from pathlib import Path
 from typing import Any, TextIO
 
-from controller_b1.geo import bearing_deg
-from controller_b1.pilot import Mode
-from protocol import Heading
-
 TRAJECTORY_HEADER = "t_s,x_m,y_m,heading_deg,mode,desired_heading_deg"
 DECISIONS_HEADER = (
     "seq,t_s,x_m,y_m,heading_deg,target_x_m,target_y_m,answer_heading_deg,mode,rtt_us"
@@ -31,37 +27,6 @@ DECISIONS_HEADER = (
 
 def _num(value: float | None, digits: int = 3) -> str:
     return "" if value is None else f"{value:.{digits}f}"
-
-
-def histogram_record(
-    decision: int,
-    episode: int,
-    t_s: float,
-    pose: tuple[float, float, float],
-    target: tuple[float, float],
-    reply: Heading,
-    params: dict[str, Any],
-) -> dict[str, Any]:
-    """One ``histograms.jsonl`` record: B2's VFH+ stage outputs for the DECIDE asked at backend
-    time ``t_s`` from ``pose`` (x, y, heading) towards ``target``, with the session's
-    ``params``. ``decision`` counts the mission's answered decisions, ``episode`` its
-    avoidances."""
-    return {
-        "decision": decision,
-        "episode": episode,
-        "t_s": t_s,
-        "seq": reply.answers,
-        "x_m": pose[0],
-        "y_m": pose[1],
-        "heading_deg": pose[2],
-        "target_deg": bearing_deg(pose[0], pose[1], *target),
-        "answer_heading_deg": reply.heading_deg,
-        "mode": reply.mode,
-        "primary": [round(v, 4) for v in reply.primary or ()],
-        "binary": list(reply.binary or b""),
-        "masked": list(reply.masked or b""),
-        "params": params,
-    }
 
 
 class Telemetry:
@@ -91,13 +56,12 @@ class Telemetry:
         x_m: float,
         y_m: float,
         heading_deg: float,
-        mode: Mode,
+        mode: str,
         desired_deg: float | None,
     ) -> None:
         if self._trajectory is not None:
             self._trajectory.write(
-                f"{t_s:.2f},{x_m:.3f},{y_m:.3f},{heading_deg:.2f},{mode.value},"
-                f"{_num(desired_deg, 2)}\n"
+                f"{t_s:.2f},{x_m:.3f},{y_m:.3f},{heading_deg:.2f},{mode},{_num(desired_deg, 2)}\n"
             )
 
     def decision(

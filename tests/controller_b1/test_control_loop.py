@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import logging
 import math
 from collections.abc import Callable
@@ -22,7 +23,7 @@ from controller_b1.link import LinkCounters
 from controller_b1.loop import ControlLoop
 from controller_b1.pilot import Mode
 from controller_b1.telemetry import Telemetry
-from protocol import Error, Heading, Message, Welcome
+from protocol import Error, Heading, Message, Welcome, float32_array
 
 START = (0.0, 0.0)
 TARGET = (0.0, 100.0)
@@ -305,7 +306,8 @@ def test_a_fresh_heading_is_flown_and_recorded(tmp_path: Path) -> None:
 
     def answering_b2(kind: str, seq: int) -> list[Message]:
         if kind == "DECIDE":
-            return [Heading(90, 0, seq, 90.0, "avoiding", 10.0)]
+            primary = float32_array([0.123456, 2.0])
+            return [Heading(90, 0, seq, 90.0, "avoiding", 10.0, primary, b"\x00\x01", b"\x01\x01")]
         return FakeLink.welcoming_b2(kind, seq)
 
     rig.link.b2 = answering_b2
@@ -322,6 +324,13 @@ def test_a_fresh_heading_is_flown_and_recorded(tmp_path: Path) -> None:
     telemetry.close()
     rows = _decisions_csv(tmp_path)
     assert [(row[0], row[7], row[8]) for row in rows] == [(str(seq), "90.00", "avoiding")]
+    (record,) = [
+        json.loads(line) for line in (tmp_path / "histograms.jsonl").read_text().splitlines()
+    ]
+    assert (record["decision"], record["episode"], record["seq"]) == (1, 1, seq)
+    assert record["target_deg"] == pytest.approx(0.0, abs=1.0)  # the target is due north
+    assert record["primary"] == [0.1235, 2.0] and record["binary"] == [0, 1]
+    assert record["masked"] == [1, 1] and record["params"] == {"alpha_deg": 1.0}
 
 
 def test_a_decide_unanswered_past_the_deadline_holds_and_is_asked_again(tmp_path: Path) -> None:
