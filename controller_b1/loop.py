@@ -323,7 +323,11 @@ class ControlLoop:
         period = self.config.control_period_s
         now = self.wall_ns()
         state = self.backend.vehicle.state()
-        self._handle(self.link.receive(0.0), state)
+        # In real time an answer usually lands between steps: it is flown from here. In lockstep
+        # the DECIDE was settled within its own step, so nothing fresh can be waiting.
+        reply = self._handle(self.link.receive(0.0), state)
+        if reply is not None:
+            self.decisions.answered(reply, state)
         self._keep_session(now)
         self._advance_mission(state)
         target = self._target(state)

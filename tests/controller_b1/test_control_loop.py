@@ -280,12 +280,6 @@ def test_while_no_fresh_heading_the_vehicle_hovers_and_a_stale_one_is_ignored() 
     assert counters["holds"] == 0 and counters["timeouts"] == 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="in real time a HEADING read by the poll at the top of a step is dropped: "
-    "step() discards what _handle returns, so only one arriving between the DECIDE and the "
-    "poll right after it is flown",
-)
 def test_in_real_time_a_fresh_heading_waiting_at_the_next_step_is_flown() -> None:
     """GIVEN a DECIDE in flight in real time WHEN its fresh answer waits at the next step THEN
     the vehicle flies it."""
