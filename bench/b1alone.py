@@ -19,16 +19,13 @@ import time
 import controller_b1.main  # noqa: F401 - the point is to load what auh-b1 loads
 from bench.payload import (
     MAX_RANGE_M,
-    MAX_YAW_RATE_DPS,
-    SAFETY_DISTANCE_M,
-    SECTORS,
     SPEED_MPS,
     TARGET_AHEAD_M,
-    VEHICLE_RADIUS_M,
     WALL_AHEAD_M,
+    hello_params,
     wall_ranges_m,
 )
-from controller_b1.link import B2Link, HelloParams
+from controller_b1.link import B2Link
 from protocol import Heading
 
 HEAVY_MODULES = ("numpy", "numba", "matplotlib", "psutil", "sim.world", "sim.backend")
@@ -40,14 +37,7 @@ def loop(endpoint: str, seconds: float, period_s: float) -> dict[str, object]:
     ranges = wall_ranges_m(bearings, WALL_AHEAD_M, MAX_RANGE_M)
     link = B2Link(
         endpoint,
-        HelloParams(
-            vehicle_radius_m=VEHICLE_RADIUS_M,
-            safety_distance_m=SAFETY_DISTANCE_M,
-            sonar_max_range_m=MAX_RANGE_M,
-            sectors=SECTORS,
-            max_yaw_rate_dps=MAX_YAW_RATE_DPS,
-            client="auh-bench-b1-alone",
-        ),
+        hello_params("auh-bench-b1-alone"),
     )
     cycles = answered = 0
     try:

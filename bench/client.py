@@ -30,15 +30,12 @@ from bench.echo import PREFIX, recv_exact
 from bench.pacing import closed_loop, open_loop
 from bench.payload import (
     MAX_RANGE_M,
-    MAX_YAW_RATE_DPS,
-    SAFETY_DISTANCE_M,
-    SECTORS,
-    VEHICLE_RADIUS_M,
     cycle_frames,
     decide,
+    hello_params,
     wall_sweep,
 )
-from controller_b1.link import B2Link, HelloParams
+from controller_b1.link import B2Link
 from protocol import Heading
 from protocol.security import ClientCurve, client_curve
 from protocol.transport import dealer
@@ -114,14 +111,7 @@ class DecisionClient:
     def __init__(self, endpoint: str, timeout_s: float, curve: ClientCurve | None = None) -> None:
         self._link = B2Link(
             endpoint,
-            HelloParams(
-                vehicle_radius_m=VEHICLE_RADIUS_M,
-                safety_distance_m=SAFETY_DISTANCE_M,
-                sonar_max_range_m=MAX_RANGE_M,
-                sectors=SECTORS,
-                max_yaw_rate_dps=MAX_YAW_RATE_DPS,
-                client="auh-bench",
-            ),
+            hello_params("auh-bench"),
             curve=curve,
         )
         self._timeout_ns = round(timeout_s * 1e9)

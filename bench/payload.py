@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from controller_b1.link import HelloParams
 from protocol import Decide, Hello, Ranges, encode, float32_array, no_echo_m
 
 MAX_RANGE_M = 15.0
@@ -30,6 +31,18 @@ SECTORS = 360
 """alpha = 1 deg (the default sector count)."""
 TARGET_AHEAD_M = 20.0
 """Target waypoint straight ahead, behind the wall."""
+
+
+def hello_params(client: str) -> HelloParams:
+    """The HELLO of a benchmark's B1 stand-in: the Table 1 vehicle above, named ``client``."""
+    return HelloParams(
+        vehicle_radius_m=VEHICLE_RADIUS_M,
+        safety_distance_m=SAFETY_DISTANCE_M,
+        sonar_max_range_m=MAX_RANGE_M,
+        sectors=SECTORS,
+        max_yaw_rate_dps=MAX_YAW_RATE_DPS,
+        client=client,
+    )
 
 
 def wall_ranges_m(

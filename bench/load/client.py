@@ -12,14 +12,11 @@ from bench.load.world import world
 from bench.pacing import open_loop
 from bench.payload import (
     MAX_RANGE_M,
-    MAX_YAW_RATE_DPS,
-    SAFETY_DISTANCE_M,
-    SECTORS,
     SPEED_MPS,
     TARGET_AHEAD_M,
-    VEHICLE_RADIUS_M,
+    hello_params,
 )
-from controller_b1.link import B2Link, HelloParams
+from controller_b1.link import B2Link
 from protocol import Heading
 
 REPLY_TIMEOUT_S = 1.0
@@ -33,14 +30,7 @@ def client(endpoint: str, index: int, rate_hz: float, seconds: float, start_at_s
     w = world(index)
     link = B2Link(
         endpoint,
-        HelloParams(
-            VEHICLE_RADIUS_M,
-            SAFETY_DISTANCE_M,
-            MAX_RANGE_M,
-            SECTORS,
-            MAX_YAW_RATE_DPS,
-            client=f"load-{index}",
-        ),
+        hello_params(f"load-{index}"),
     )
     answers: dict[int, float | None] = {}
     order: list[int] = []
