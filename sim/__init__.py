@@ -1,4 +1,6 @@
-"""Host-only tools: the simulated world, sonar and vehicle, the SIL orchestrator, benchmarks.
+"""The simulator: the simulated world, sonar and vehicle (a B1 backend), scenarios, the SIL
+orchestrator, metrics, report and plots. Host only, except that B1 imports it when told to fly
+the simulator.
 
 ``sim.load_scenario(name_or_path)`` loads a scenario (see :mod:`sim.scenario`); it is imported on
 first use, so ``import sim`` stays cheap for the tools that do not need it.

@@ -5,7 +5,7 @@ id) and checks that B1 holds at the DECIDE the dead B2 cannot answer, the superv
 on the same port, B1 handshakes again, sweeps afresh for the new B2's empty grid, acts on its
 heading, and the mission completes with 0 collisions and no process left. Each trial prints its
 hold and recovery figures (``pytest -rP`` shows them);
-``python -m bench.b2kill`` prints them with the median and maximum.
+``auh-bench b2kill`` prints them with the median and maximum.
 """
 
 from __future__ import annotations
