@@ -28,6 +28,7 @@ from pathlib import Path
 from bench.argtypes import count, positive
 from bench.procs import PIN_MODES, ChildError
 from bench.table import json_safe
+from sim.supervisor import SilError
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -173,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         result, text = _run(args)
-    except (ChildError, ValueError, OSError) as exc:
+    except (ChildError, SilError, ValueError, OSError) as exc:
         print(f"auh-bench {args.command}: {exc}", file=sys.stderr)
         return 1
     print(text)
