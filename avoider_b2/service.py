@@ -27,6 +27,7 @@ import logging
 import math
 import os
 import signal
+import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -241,7 +242,24 @@ def warm_up(config: B2Config) -> float:
             if isinstance(answer, Error):
                 raise RuntimeError(f"warm-up failed: {answer}")
     LOG.setLevel(quiet)
+    loaded, compiled = _kernel_cache_use()
+    LOG.info("kernels: %d loaded from the numba cache, %d compiled", loaded, compiled)
     return time.perf_counter() - start
+
+
+def _kernel_cache_use() -> tuple[int, int]:
+    """(signatures loaded from numba's cache, signatures compiled) over our kernels so far: what
+    tells an operator whether ``$NUMBA_CACHE_DIR`` held a usable cache."""
+    kernels = {
+        id(value): value
+        for name, module in list(sys.modules.items())
+        if name.startswith("avoider_b2")
+        for value in vars(module).values()
+        if hasattr(value, "py_func") and hasattr(value, "stats")
+    }
+    loaded = sum(sum(k.stats.cache_hits.values()) for k in kernels.values())
+    compiled = sum(sum(k.stats.cache_misses.values()) for k in kernels.values())
+    return loaded, compiled
 
 
 class Stop:
