@@ -1,5 +1,5 @@
 """B1 on ARMv7, emulated: Debian bookworm's armhf python3.11, python3-msgpack, python3-zmq and
-python3-numpy, unpacked by deploy.armhf_rootfs and run with ``qemu-arm-static -L ROOT``.
+python3-numpy, unpacked by deploy.rootfs and run with ``qemu-arm-static -L ROOT``.
 
 The staged B1 wheel (unpacked, on PYTHONPATH) must import with those exact libraries and without
 numpy, numba or the simulator; the codec must round-trip on ARM; and B1 under emulation, with the
@@ -28,12 +28,12 @@ from deploy_helpers import (
     wait_for_message,
 )
 
-from deploy import armhf_rootfs, keys
+from deploy import keys, rootfs
 from protocol.transport import free_tcp_port
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
 
-QEMU = shutil.which("qemu-arm-static")
+QEMU = shutil.which(rootfs.ARMHF.qemu)
 FLIGHT_TIMEOUT_S = 540.0
 """paper-p2p under emulation takes a few minutes on one core; past this something is wrong."""
 B2_READY_TIMEOUT_S = 180.0
@@ -47,8 +47,8 @@ def armhf_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
         pytest.skip("qemu-user-static is not installed (.ci/run installs it when run as root)")
     root = tmp_path_factory.mktemp("armhf-root")
     try:
-        armhf_rootfs.build_rootfs(root)
-    except armhf_rootfs.ArchiveUnreachable as exc:
+        rootfs.build_rootfs(root, arch=rootfs.ARMHF)
+    except rootfs.ArchiveUnreachable as exc:
         pytest.skip(f"the Debian archive cannot be reached: {exc}")
     return root
 

@@ -1,5 +1,6 @@
-"""deploy.armhf_rootfs without the network: which mirror it takes from the host's apt sources,
-and how it finds cached .debs and makes the alternatives links."""
+"""deploy.rootfs without the network: which mirror it takes from the host's apt sources, how it
+finds cached .debs and makes the alternatives links, what it knows of each board's architecture,
+and that ``deploy.armhf_rootfs`` still builds B1's."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 from deploy_helpers import SOURCE
 
-from deploy import armhf_rootfs as rootfs
+from deploy import rootfs
 
 
 def test_mirror_from_a_deb822_sources_file(tmp_path: Path) -> None:
@@ -58,12 +59,22 @@ def test_cached_deb_names_carry_the_epoch_as_percent_3a(tmp_path: Path) -> None:
     assert apt.status.read_text() == ""
 
 
+def test_private_apt_is_for_the_architecture_it_is_given(tmp_path: Path) -> None:
+    """GIVEN the arm64 architecture WHEN its private apt is set up THEN apt is told arm64 only,
+    and its sources list asks the archive for arm64 packages."""
+    apt = rootfs.PrivateApt(tmp_path, "http://mirror.example/debian", rootfs.ARM64)
+    assert "-oAPT::Architecture=arm64" in apt.options
+    assert "-oAPT::Architectures=arm64" in apt.options
+    sources = (apt.base / "etc/sources.list").read_text()
+    assert sources.startswith("deb [arch=arm64 signed-by=")
+
+
 def test_unpack_makes_the_blas_and_lapack_links(tmp_path: Path) -> None:
     """GIVEN a root where libblas3/liblapack3 left their libraries under blas/ and lapack/
     WHEN unpack runs with no .debs
     THEN libblas.so.3 and liblapack.so.3 point there, relative, as update-alternatives would."""
     libdir = tmp_path / "usr/lib/arm-linux-gnueabihf"
-    for target in rootfs.ALTERNATIVES.values():
+    for _, target in rootfs.ARMHF.alternatives:
         (libdir / target).parent.mkdir(parents=True, exist_ok=True)
         (libdir / target).write_bytes(b"\x7fELF")
     rootfs.unpack([], tmp_path)
@@ -77,14 +88,29 @@ def test_unpack_without_the_libraries_says_which_is_missing(tmp_path: Path) -> N
         rootfs.unpack([], tmp_path)
 
 
+def test_unpack_for_arm64_makes_no_links(tmp_path: Path) -> None:
+    """GIVEN an empty root WHEN unpack runs for arm64 (numpy is PyPI's wheel, no Debian BLAS)
+    THEN it needs and makes no alternatives links."""
+    rootfs.unpack([], tmp_path, rootfs.ARM64)
+    assert list(tmp_path.rglob("*")) == []
+
+
 @pytest.mark.parametrize(
-    "how", [["-m", "deploy.armhf_rootfs"], ["deploy/armhf_rootfs.py"]], ids=["module", "path"]
+    "how",
+    [
+        ["-m", "deploy.rootfs"],
+        ["deploy/rootfs.py"],
+        ["-m", "deploy.armhf_rootfs"],
+        ["deploy/armhf_rootfs.py"],
+    ],
+    ids=["module", "path", "armhf-module", "armhf-path"],
 )
 def test_runs_as_a_module_and_by_path_with_the_standard_library_alone(how: list[str]) -> None:
     """GIVEN the source tree and an interpreter that sees no site-packages (-S: neither this
     project nor its dependencies installed), as a bare python3 on a fresh host
-    WHEN the builder is run as ``-m deploy.armhf_rootfs`` and as ``deploy/armhf_rootfs.py``
-    THEN both print its usage, naming ROOT, and exit 0."""
+    WHEN the builder is run as ``-m deploy.rootfs`` and as ``deploy/rootfs.py``, and under its
+    old name ``deploy.armhf_rootfs`` both ways
+    THEN each prints its usage, naming ROOT and the architectures, and exits 0."""
     result = subprocess.run(
         [sys.executable, "-S", *how, "--help"],
         cwd=SOURCE,
@@ -97,17 +123,52 @@ def test_runs_as_a_module_and_by_path_with_the_standard_library_alone(how: list[
     assert (result.returncode, result.stderr) == (0, "")
     assert result.stdout.startswith("usage: ")
     assert "directory to unpack the userland into" in result.stdout
+    assert "--arch {arm64,armhf}" in result.stdout
     assert rootfs.__doc__ is not None
     assert rootfs.__doc__.splitlines()[0] in " ".join(result.stdout.split())
 
 
-def test_the_architecture_is_armhf() -> None:
-    """GIVEN the builder WHEN its architecture is read THEN it is B1's: Debian armhf, the ARM
-    hard-float triplet, run by qemu-arm-static; and the download cache is kept per architecture."""
-    arch = rootfs.ARCH
+def test_the_default_architecture_is_armhf() -> None:
+    """GIVEN the builder WHEN its default architecture is read THEN it is B1's: Debian armhf, the
+    ARM hard-float triplet, run by qemu-arm-static, with Debian's msgpack, zmq and numpy and no
+    wheels from PyPI; and the download cache is kept per architecture."""
+    arch = rootfs.ARMHF
     assert (arch.debian, arch.triplet, arch.qemu) == (
         "armhf",
         "arm-linux-gnueabihf",
         "qemu-arm-static",
     )
+    assert arch.packages == ("python3.11", "python3-msgpack", "python3-zmq", "python3-numpy")
+    assert dict(arch.alternatives) == {
+        "libblas.so.3": "blas/libblas.so.3",
+        "liblapack.so.3": "lapack/liblapack.so.3",
+    }
     assert rootfs.default_cache().name == "armhf"
+    assert rootfs.ARCHES["armhf"] is arch
+    with pytest.raises(rootfs.RootfsError, match="armhf: the board installs no wheels"):
+        rootfs.pip_options(arch)
+
+
+def test_the_b2_architecture_is_arm64_with_pypis_aarch64_wheels() -> None:
+    """GIVEN the builder WHEN B2's architecture is read THEN it is Debian arm64, the aarch64
+    triplet, run by qemu-aarch64-static, with Debian's python3.11 and B2's libraries as PyPI's
+    binary aarch64 wheels for that Python; its cache is its own."""
+    arch = rootfs.ARCHES["arm64"]
+    assert (arch.debian, arch.triplet, arch.qemu) == (
+        "arm64",
+        "aarch64-linux-gnu",
+        "qemu-aarch64-static",
+    )
+    assert arch.packages[0] == "python3.11"
+    assert arch.alternatives == ()
+    assert set(arch.wheels) == {"numba", "numpy", "pyzmq", "msgpack"}
+    assert rootfs.default_cache(arch).name == "arm64"
+    assert rootfs.pip_options(arch, "3.10") == [
+        "--only-binary=:all:",
+        "--platform",
+        "manylinux_2_28_aarch64",
+        "--python-version",
+        "3.10",
+        "--implementation",
+        "cp",
+    ]
