@@ -53,10 +53,17 @@ class Architecture:
     alternatives: tuple[tuple[str, str], ...] = ()
     """Links under usr/lib/TRIPLET that a package loads, and what they point to: dpkg -x runs
     no maintainer scripts, so update-alternatives never makes them."""
-    wheel_platform: str | None = None
-    """The PyPI platform tag of the wheels the board installs from PyPI, if it installs any."""
+    wheel_platforms: tuple[str, ...] = ()
+    """The PyPI platform tags of the wheels the board installs from PyPI, if it installs any."""
     wheels: tuple[str, ...] = ()
     """What the board installs from PyPI, the default of :func:`install_wheels`."""
+
+
+def manylinux(machine: str, glibc_minor: int) -> tuple[str, ...]:
+    """The platform tags of the wheels that run on ``machine`` with glibc 2.GLIBC_MINOR, newest
+    first. pip takes each ``--platform`` literally, so every older manylinux must be named too."""
+    newer = tuple(f"manylinux_2_{minor}_{machine}" for minor in range(glibc_minor, 16, -1))
+    return (*newer, f"manylinux2014_{machine}")
 
 
 ARMHF = Architecture(
@@ -76,7 +83,9 @@ ARM64 = Architecture(
     qemu="qemu-aarch64-static",
     # libstdc++ and zlib: llvmlite's wheel links them from the system, python3.11 does not.
     packages=("python3.11", "libstdc++6", "zlib1g"),
-    wheel_platform="manylinux_2_28_aarch64",
+    # JetPack 6 is Ubuntu 22.04 (glibc 2.35) and bookworm has 2.36: what runs on the Jetson
+    # runs in this userland, and pip on the Jetson would take the same wheels.
+    wheel_platforms=manylinux("aarch64", 35),
     wheels=("numba", "numpy", "pyzmq", "msgpack"),
 )
 """B2's: the Jetson is aarch64; numba and numpy are PyPI's wheels, as on the board."""
@@ -288,12 +297,11 @@ def build_rootfs(
 
 def pip_options(arch: Architecture, python_version: str = PYTHON_VERSION) -> list[str]:
     """What makes pip choose ``arch``'s binary wheels for CPython ``python_version``."""
-    if arch.wheel_platform is None:
+    if not arch.wheel_platforms:
         raise RootfsError(f"{arch.debian}: the board installs no wheels from PyPI")
     return [
         "--only-binary=:all:",
-        "--platform",
-        arch.wheel_platform,
+        *(option for tag in arch.wheel_platforms for option in ("--platform", tag)),
         "--python-version",
         python_version,
         "--implementation",

@@ -163,12 +163,25 @@ def test_the_b2_architecture_is_arm64_with_pypis_aarch64_wheels() -> None:
     assert arch.alternatives == ()
     assert set(arch.wheels) == {"numba", "numpy", "pyzmq", "msgpack"}
     assert rootfs.default_cache(arch).name == "arm64"
-    assert rootfs.pip_options(arch, "3.10") == [
+    options = rootfs.pip_options(arch, "3.10")
+    assert options[:1] + options[-4:] == [
         "--only-binary=:all:",
-        "--platform",
-        "manylinux_2_28_aarch64",
         "--python-version",
         "3.10",
         "--implementation",
         "cp",
     ]
+    platforms = options[2:-4:2]
+    assert options[1:-4:2] == ["--platform"] * len(platforms)
+    assert platforms == list(rootfs.manylinux("aarch64", 35))
+
+
+def test_manylinux_names_every_glibc_down_to_manylinux2014() -> None:
+    """GIVEN glibc 2.35 on aarch64 (JetPack 6) WHEN its wheel platforms are listed THEN they run
+    from manylinux_2_35 down to manylinux_2_17 and its old name manylinux2014, newest first (pip
+    takes a --platform literally, so a wheel tagged only manylinux_2_17 needs its own)."""
+    tags = rootfs.manylinux("aarch64", 35)
+    assert tags[0] == "manylinux_2_35_aarch64"
+    assert tags[-2:] == ("manylinux_2_17_aarch64", "manylinux2014_aarch64")
+    assert len(tags) == 35 - 17 + 2
+    assert "manylinux_2_28_aarch64" in tags
