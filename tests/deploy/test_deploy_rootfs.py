@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -185,3 +186,27 @@ def test_manylinux_names_every_glibc_down_to_manylinux2014() -> None:
     assert tags[-2:] == ("manylinux_2_17_aarch64", "manylinux2014_aarch64")
     assert len(tags) == 35 - 17 + 2
     assert "manylinux_2_28_aarch64" in tags
+
+
+def test_wheels_in_the_cache_install_with_no_index(tmp_path: Path) -> None:
+    """GIVEN a cache whose wheels directory holds the one wheel asked for (a pure one, as pip
+    takes it for any platform)
+    WHEN it is installed for arm64 into a site directory
+    THEN it is installed from the cache, with no index asked (the name exists on no index)."""
+    cache = tmp_path / "cache"
+    (cache / "wheels").mkdir(parents=True)
+    name, dist_info = "auh_cache_probe", "auh_cache_probe-1.0.dist-info"
+    with zipfile.ZipFile(cache / "wheels" / f"{name}-1.0-py3-none-any.whl", "w") as wheel:
+        wheel.writestr(f"{name}.py", "CACHED = True\n")
+        wheel.writestr(
+            f"{dist_info}/METADATA", f"Metadata-Version: 2.1\nName: {name}\nVersion: 1.0\n"
+        )
+        wheel.writestr(
+            f"{dist_info}/WHEEL",
+            "Wheel-Version: 1.0\nGenerator: test\nRoot-Is-Purelib: true\nTag: py3-none-any\n",
+        )
+        wheel.writestr(f"{dist_info}/RECORD", "")
+    site = tmp_path / "site"
+    assert rootfs.install_wheels(site, [name], cache, rootfs.ARM64) == cache / "wheels"
+    assert (site / f"{name}.py").read_text() == "CACHED = True\n"
+    assert (site / dist_info / "METADATA").is_file()
