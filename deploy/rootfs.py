@@ -33,6 +33,8 @@ import os
 import re
 import subprocess
 import sys
+import urllib.error
+import urllib.request
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,6 +95,7 @@ ARCHES = {arch.debian: arch for arch in (ARMHF, ARM64)}
 SUITE = "bookworm"
 PYTHON_VERSION = "3.11"
 """The ``python3.11`` of SUITE: what the wheels are chosen for."""
+PYPI = "https://pypi.org/simple/"
 KEYRING = Path("/usr/share/keyrings/debian-archive-keyring.gpg")
 SOURCE_DIRS = (Path("/etc/apt/sources.list"), Path("/etc/apt/sources.list.d"))
 
@@ -318,6 +321,19 @@ def _pip(args: Sequence[str]) -> subprocess.CompletedProcess[str]:
     )
 
 
+def pypi_reachable(timeout_s: float = 10.0) -> bool:
+    """Whether the index pip uses (``$PIP_INDEX_URL``, else PyPI) answers: offline, pip only
+    says it found no matching distribution, as it does for a requirement that has none."""
+    index = os.environ.get("PIP_INDEX_URL") or PYPI
+    try:
+        with urllib.request.urlopen(index.rstrip("/") + "/pip/", timeout=timeout_s):
+            return True
+    except urllib.error.HTTPError:
+        return True
+    except (OSError, ValueError):
+        return False
+
+
 def install_wheels(
     site: Path,
     requirements: Sequence[str] | None = None,
@@ -347,7 +363,7 @@ def install_wheels(
         if local.suffix == ".whl" and local.is_file():
             (wheels / local.name).unlink(missing_ok=True)
     if fetched.returncode != 0:
-        error = RootfsError if "No matching distribution" in fetched.stderr else ArchiveUnreachable
+        error = RootfsError if pypi_reachable() else ArchiveUnreachable
         raise error(f"pip download failed: {fetched.stderr.strip()[-600:]}")
     result = _pip(offline)
     if result.returncode != 0:

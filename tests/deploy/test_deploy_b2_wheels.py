@@ -42,10 +42,6 @@ JETSON = {
     "platform_python_implementation": "CPython",
 }
 """The marker environment of JetPack 6's python3 (Ubuntu 22.04's 3.10.12)."""
-UNREACHABLE = re.compile(
-    r"NewConnectionError|Failed to establish a new connection|Temporary failure in name "
-    r"resolution|Network is unreachable|Max retries exceeded|Could not fetch URL"
-)
 
 
 def b2_requirements() -> list[str]:
@@ -91,14 +87,14 @@ def resolve(requirements: list[str], scratch: Path) -> list[dict]:
         check=False,
     )
     if result.returncode != 0:
+        if not rootfs.pypi_reachable():
+            pytest.skip(f"PyPI cannot be reached: {result.stderr.strip()[-300:]}")
         missing = re.search(r"No matching distribution found for (\S+)", result.stderr)
         if missing:
             pytest.fail(
                 f"{missing.group(1)}: no binary aarch64 wheel for CPython {JETPACK_PYTHON} "
                 f"and glibc 2.35\n{result.stderr[-2000:]}"
             )
-        if UNREACHABLE.search(result.stderr):
-            pytest.skip(f"PyPI cannot be reached: {result.stderr.strip()[-300:]}")
         pytest.fail(f"pip could not resolve {requirements}:\n{result.stderr[-2000:]}")
     return json.loads(report.read_text())["install"]
 

@@ -4,9 +4,11 @@ and that ``deploy.armhf_rootfs`` still builds B1's."""
 
 from __future__ import annotations
 
+import http.server
 import os
 import subprocess
 import sys
+import threading
 import zipfile
 from pathlib import Path
 
@@ -210,3 +212,25 @@ def test_wheels_in_the_cache_install_with_no_index(tmp_path: Path) -> None:
     assert rootfs.install_wheels(site, [name], cache, rootfs.ARM64) == cache / "wheels"
     assert (site / f"{name}.py").read_text() == "CACHED = True\n"
     assert (site / dist_info / "METADATA").is_file()
+
+
+def test_an_index_that_answers_is_reachable_one_that_refuses_is_not(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """GIVEN pip's index on a loopback port whose server answers every GET with an error status
+    (501), then the same port closed WHEN reachability is checked THEN an answer, even an error,
+    counts as reachable (pip then truly found no wheel) and a refused connection does not."""
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    index = f"http://127.0.0.1:{server.server_address[1]}/simple/"
+    monkeypatch.setenv("PIP_INDEX_URL", index)
+    monkeypatch.delenv("http_proxy", raising=False)
+    monkeypatch.delenv("HTTP_PROXY", raising=False)
+    try:
+        assert rootfs.pypi_reachable(timeout_s=5.0)
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join()
+    assert not rootfs.pypi_reachable(timeout_s=5.0)
