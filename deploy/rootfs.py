@@ -83,8 +83,8 @@ ARM64 = Architecture(
     debian="arm64",
     triplet="aarch64-linux-gnu",
     qemu="qemu-aarch64-static",
-    # libstdc++ and zlib: llvmlite's wheel links them from the system, python3.11 does not.
-    packages=("python3.11", "libstdc++6", "zlib1g"),
+    # numba's and llvmlite's wheels link libstdc++ from the system; python3.11 does not need it.
+    packages=("python3.11", "libstdc++6"),
     # JetPack 6 is Ubuntu 22.04 (glibc 2.35) and bookworm has 2.36: what runs on the Jetson
     # runs in this userland, and pip on the Jetson would take the same wheels.
     wheel_platforms=manylinux("aarch64", 35),
