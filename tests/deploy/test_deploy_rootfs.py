@@ -214,13 +214,20 @@ def test_wheels_in_the_cache_install_with_no_index(tmp_path: Path) -> None:
     assert (site / dist_info / "METADATA").is_file()
 
 
+class QuietHandler(http.server.BaseHTTPRequestHandler):
+    """Answers 501 to every GET (it implements no method) without logging it."""
+
+    def log_message(self, format: str, *args: object) -> None:
+        pass
+
+
 def test_an_index_that_answers_is_reachable_one_that_refuses_is_not(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """GIVEN pip's index on a loopback port whose server answers every GET with an error status
     (501), then the same port closed WHEN reachability is checked THEN an answer, even an error,
     counts as reachable (pip then truly found no wheel) and a refused connection does not."""
-    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    server = http.server.HTTPServer(("127.0.0.1", 0), QuietHandler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     index = f"http://127.0.0.1:{server.server_address[1]}/simple/"
