@@ -4,10 +4,10 @@ recipe (``deploy/auh-install``). Host only: the boards' wheel never carries this
 
 One module per job: :mod:`deploy.wheel` (the boards' wheel), :mod:`deploy.stage` (the tree a board
 gets), :mod:`deploy.push` (push and rollback over ssh), :mod:`deploy.keys` (the CURVE key pairs),
-:mod:`deploy.cli` (the ``auh-deploy`` command line); :mod:`deploy.armhf_rootfs` builds the Debian
-armhf userland the ARMv7 check runs B1 in.
+:mod:`deploy.cli` (the ``auh-deploy`` command line); :mod:`deploy.rootfs` builds the Debian
+userlands the emulated checks run the boards in (armhf for B1, arm64 for B2).
 
-This file imports nothing, so ``python3 -m deploy.armhf_rootfs`` runs with a bare ``python3`` in
+This file imports nothing, so ``python3 -m deploy.rootfs`` runs with a bare ``python3`` in
 the source tree, before this project is installed.
 """
 
