@@ -348,18 +348,22 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {type(value).__name__} to TOML")
 
 
-def _toml_table(name: str, config: Any) -> list[str]:
+def _toml_table(name: str, config: Any, defaults: bool = True) -> list[str]:
     lines = [f"[{name}]"]
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
+        if not defaults and value == f.default:
+            continue
         if value is not None:  # TOML has no null: an absent key is the None default
             lines.append(f"{f.name} = {_toml_value(value)}")
-    return [*lines, ""]
+    return [*lines, ""] if len(lines) > 1 or defaults else []
 
 
-def dumps_scenario(scenario: Scenario) -> str:
+def dumps_scenario(scenario: Scenario, defaults: bool = True) -> str:
     """The scenario as TOML text that :func:`loads_scenario` reads back to an equal scenario
-    (every setting written out, the area as points, polygons counter-clockwise)."""
+    (the area as points, polygons counter-clockwise). Every setting is written out, or with
+    ``defaults=False`` only those that differ from their default (a generated world then
+    leaves the vehicle and the sonar to whatever settings it is flown with)."""
     lines = [f"name = {_toml_value(scenario.name)}"]
     if scenario.seed is not None:
         lines.append(f"seed = {scenario.seed}")
@@ -374,9 +378,9 @@ def dumps_scenario(scenario: Scenario) -> str:
     if scenario.target is not None:
         tx, ty = scenario.target
         lines += ["[target]", f"x_m = {_toml_value(tx)}", f"y_m = {_toml_value(ty)}", ""]
-    lines += _toml_table("coverage", scenario.coverage)
-    lines += _toml_table("vehicle", scenario.vehicle)
-    lines += _toml_table("sonar", scenario.sonar)
+    lines += _toml_table("coverage", scenario.coverage, defaults)
+    lines += _toml_table("vehicle", scenario.vehicle, defaults)
+    lines += _toml_table("sonar", scenario.sonar, defaults)
     for obstacle in scenario.world.obstacles:
         lines.append("[[obstacles]]")
         if isinstance(obstacle, CircleObstacle):
