@@ -17,6 +17,7 @@ from sim.plots import DPI, OBSTACLE_COLOUR, map_size_in
 from sim.scenario import Scenario
 from sim.world import CircleObstacle
 from sim.worlds.base import plan_for
+from sim.worlds.shapes_geo import obstacle_points
 
 
 def world_figure(scenario: Scenario, title: str | None = None) -> Figure:
@@ -44,8 +45,10 @@ def world_figure(scenario: Scenario, title: str | None = None) -> Figure:
     handles, _ = ax.get_legend_handles_labels()
     handles.append(Patch(facecolor=OBSTACLE_COLOUR, edgecolor="black", label="obstacle"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    xs = np.concatenate([area[:, 0], planned[:, 0]])
-    ys = np.concatenate([area[:, 1], planned[:, 1]])
+    # Obstacles across the edge are drawn whole.
+    outlines = [np.asarray(obstacle_points(o)) for o in scenario.world.obstacles]
+    xs = np.concatenate([area[:, 0], planned[:, 0], *(o[:, 0] for o in outlines)])
+    ys = np.concatenate([area[:, 1], planned[:, 1], *(o[:, 1] for o in outlines)])
     ax.set_xlim(xs.min() - 2.0, xs.max() + 2.0)
     ax.set_ylim(ys.min() - 2.0, ys.max() + 2.0)
     ax.set_aspect("equal")

@@ -2,9 +2,9 @@
 
 The outline fills a drawn width x height box from the origin: an L is the box less a corner
 (35-60 % of each side), a U the box less a notch in the middle of a side (30-50 % wide, 40-70 %
-deep), and an irregular area a star-shaped polygon of 7-12 corners at 55-100 % of the box's
-half-sizes from its middle, with at least one reflex corner. Rocks are as in ``clutter``, wholly
-inside the area and apart.
+deep), and an irregular area a star-shaped polygon of 7-12 corners at 55-100 % of the radius,
+one of them dented in deep, stretched to fill the box. Rocks are as in ``clutter``, wholly inside
+the area and apart.
 """
 
 from __future__ import annotations
@@ -71,18 +71,21 @@ def u_shape_area(draw: Draw, w: float, h: float) -> list[Point]:
 
 
 def irregular(draw: Draw, w: float, h: float) -> list[Point]:
-    """A star-shaped polygon in the w x h box, with at least one reflex corner."""
+    """A star-shaped polygon filling the w x h box, one corner dented in."""
     n = draw.integer(7, 12)
-    angles = sorted((k + draw.uniform(-0.3, 0.3)) * 2.0 * math.pi / n for k in range(n))
+    step = 2.0 * math.pi / n
+    angles = sorted((k + draw.uniform(-0.3, 0.3)) * step for k in range(n))
     radii = [draw.uniform(0.55, 1.0) for _ in range(n)]
-    radii[draw.integer(0, n - 1)] = 0.5
-    pts = [
-        (0.5 * w * r * math.cos(a), 0.5 * h * r * math.sin(a))
-        for a, r in zip(angles, radii, strict=True)
-    ]
-    x0 = min(p[0] for p in pts)
-    y0 = min(p[1] for p in pts)
-    return [(x - x0, y - y0) for x, y in pts]
+    # One deep dent between two far corners: half-way in from the chord joining them (taken at
+    # the widest angle the jitter allows), so the outline is clearly concave.
+    k = draw.integer(0, n - 1)
+    radii[k - 1] = max(radii[k - 1], 0.85)
+    radii[(k + 1) % n] = max(radii[(k + 1) % n], 0.85)
+    radii[k] = 0.5 * 0.85 * math.cos(1.6 * step)
+    pts = [(r * math.cos(a), r * math.sin(a)) for a, r in zip(angles, radii, strict=True)]
+    x0, x1 = min(p[0] for p in pts), max(p[0] for p in pts)
+    y0, y1 = min(p[1] for p in pts), max(p[1] for p in pts)
+    return [(w * (x - x0) / (x1 - x0), h * (y - y0) / (y1 - y0)) for x, y in pts]
 
 
 def make(draw: Draw, knobs: Knobs) -> WorldBuilder:

@@ -62,7 +62,8 @@ def wall(builder: WorldBuilder, knobs: Knobs) -> list[PolygonObstacle]:
     lo, hi = -0.5 * length, 0.5 * length
     pieces = []
     for a, b in ((lo, centre - 0.5 * gap), (centre + 0.5 * gap, hi)):
-        if b - a > 0.5:
+        # A stub shorter than twice the thickness is no wall piece: leave it out.
+        if b - a >= 2.0 * thick:
             local = rectangle(thick, b - a)
             shifted = tuple((u, v + 0.5 * (a + b)) for u, v in local)
             pieces.append(PolygonObstacle(place(shifted, x, y, heading)))

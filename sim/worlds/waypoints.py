@@ -1,8 +1,8 @@
 """``waypoints``: obstacles on lane ends and lane turns, so that waypoints fall inside them.
 
 Each obstacle holds a waypoint of the plan B1 will fly (a lane end or start, or the middle of
-the turn between two lanes), its centre up to a third of its size off it. The first lane's
-waypoints stay clear, near the start. Lane ends lie on the area's edge, so these obstacles may
+the turn between two lanes) past the first lane, its centre up to a third of its size off it.
+Lane ends lie on the area's edge, so these obstacles may
 straddle it.
 """
 
