@@ -45,7 +45,7 @@ RADIUS_M = VehicleConfig().radius_m
 SAFETY_M = B1VehicleConfig().safety_distance_m
 """d_s: B1's default safety distance, which it sends B2 in HELLO."""
 SAFE_WIDTH_M = 2.0 * (RADIUS_M + SAFETY_M)
-"""The safe passing width 2 (r_r + d_s) (DESIGN.md): narrower gaps are refused by VFH+."""
+"""The safe passing width 2 (r_r + d_s) (README, coverage scoring): VFH+ refuses narrower gaps."""
 START_CLEAR_M = RADIUS_M + SAFETY_M
 """Every obstacle keeps this far from the start point: the vehicle's disk plus d_s."""
 LANE_SPACING_M = CoverageConfig().lane_spacing_m

@@ -10,7 +10,6 @@ built on it.
 from __future__ import annotations
 
 import hashlib
-import math
 import random
 from collections.abc import Sequence
 from typing import TypeVar
@@ -54,9 +53,3 @@ class Draw:
     def angle_deg(self) -> float:
         """A direction uniform in [0, 360) degrees."""
         return 360.0 * self._random.random()
-
-    def gauss(self, mean: float, sd: float) -> float:
-        """Normal (Box-Muller on :meth:`unit`; ``random.gauss`` keeps hidden state)."""
-        u1 = 1.0 - self._random.random()
-        u2 = self._random.random()
-        return mean + sd * math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)

@@ -38,10 +38,10 @@ def rules_of(scenario: Scenario, family: str) -> Rules:
     if family not in FAMILY_NAMES:
         raise WorldError(f"unknown family {family!r} (known: {', '.join(FAMILY_NAMES)})")
     if family != "mixed":
-        return BASE[family].RULES  # type: ignore[no-any-return]
+        return BASE[family].RULES
     drawn = scenario.name.rpartition("-")[2]
     if drawn in BASE:
-        return BASE[drawn].RULES  # type: ignore[no-any-return]
+        return BASE[drawn].RULES
     return MIXED_RULES
 
 
