@@ -15,7 +15,15 @@ on to that slot first.
   going below 0), ``min_clearance_m`` is the smallest clearance over all steps (``Infinity``,
   as Python's json writes it, in a world without obstacles);
 - ``truth_track.csv``: the true pose every 0.1 s of simulated time
-  (``t_s,x_m,y_m,heading_deg,speed_mps,clearance_m``), for coverage metrics and plots.
+  (``t_s,x_m,y_m,heading_deg,speed_mps,clearance_m``), for coverage metrics and plots;
+- ``sim.json``: how the run was flown: the profile, the seed, the physics step, the effective
+  ``sonar``, ``vehicle`` and ``nav`` tables, and what was drawn from the seed (``drawn``: the
+  current's east and north parts, the heading bias) (:meth:`SimBackend.settings`).
+
+Navigation (:mod:`sim.nav`): with any ``[nav]`` error on, ``vehicle`` (what B1 sees) is a
+:class:`sim.nav.NavVehicle` reporting the estimate, and ``true_vehicle`` the vehicle itself; the
+sonar casts from the truth and reports bearings in the estimated frame. Collisions, clearance and
+the track are always the truth's. With no error, ``vehicle`` is the true vehicle.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ from typing import Any
 
 from controller_b1.drivers import MissionSpec
 from protocol.tomlconf import ConfigError, build
+from sim.nav import NavConfig, NavError, NavVehicle
 from sim.scenario import Scenario, check_place, load_scenario
 from sim.sonar import SimSonar, SonarConfig
 from sim.vehicle import SimVehicle, VehicleConfig
@@ -69,11 +78,29 @@ class SimBackend:
         self.step_s = step_s
         self.world = scenario.world
         self.mission: MissionSpec = scenario.mission_spec()
-        self.vehicle = SimVehicle(
-            scenario.vehicle, scenario.start_x_m, scenario.start_y_m, scenario.start_heading_deg
+        self.true_vehicle = SimVehicle(
+            scenario.vehicle,
+            scenario.start_x_m,
+            scenario.start_y_m,
+            scenario.start_heading_deg,
+            seed=seed,
         )
+        self.nav: NavError | None = None
+        self.vehicle: SimVehicle | NavVehicle = self.true_vehicle
+        heading_estimate = None
+        if scenario.nav.enabled:
+            self.nav = NavError(scenario.nav, seed)
+            self.vehicle = NavVehicle(self.true_vehicle, self.nav)
+            heading_estimate = self._estimated_heading_deg
         self.sonar = SimSonar(
-            self.world, self.vehicle, scenario.sonar, seed, self.now_s, self._wait_until
+            self.world,
+            self.true_vehicle,
+            scenario.sonar,
+            seed,
+            self.now_s,
+            self._wait_until,
+            listen=self.advance,
+            heading_estimate=heading_estimate,
         )
         self._steps = 0
         self._requested_s = 0.0
@@ -81,10 +108,10 @@ class SimBackend:
         self._closed = False
         distance = self.world.signed_distance_m(scenario.start_x_m, scenario.start_y_m)
         self._min_distance_m = distance
-        self._in_contact = distance < self.vehicle.radius_m
+        self._in_contact = distance < self.true_vehicle.radius_m
         self.collisions = int(self._in_contact)
         self.track: list[tuple[float, float, float, float, float, float]] = []
-        self._record(distance - self.vehicle.radius_m)
+        self._record(distance - self.true_vehicle.radius_m)
 
     def now_s(self) -> float:
         """Simulated time in seconds: whole physics steps since the start."""
@@ -108,8 +135,11 @@ class SimBackend:
             raise ValueError(f"resume_at: t_s must be >= 0, got {t_s}")
         self._steps = round(t_s / self.step_s)
         self._requested_s = self._steps * self.step_s
-        self.vehicle.place(x_m, y_m, heading_deg, self.now_s())
-        self._record(self.world.signed_distance_m(x_m, y_m) - self.vehicle.radius_m)
+        # The persisted pose is B1's estimate; the fresh backend takes it as the truth.
+        self.true_vehicle.place(x_m, y_m, heading_deg, self.now_s())
+        if self.nav is not None:
+            self.nav.reset()
+        self._record(self.world.signed_distance_m(x_m, y_m) - self.true_vehicle.radius_m)
 
     def close(self) -> None:
         """Hover the vehicle and write the truth records (once; later calls do nothing)."""
@@ -123,11 +153,30 @@ class SimBackend:
             rows = [",".join(TRACK_COLUMNS)]
             rows += [",".join(repr(v) for v in row) for row in self.track]
             (self.out_dir / "truth_track.csv").write_text("\n".join(rows) + "\n")
+            (self.out_dir / "sim.json").write_text(json.dumps(self.settings(), indent=2) + "\n")
 
     @property
     def min_clearance_m(self) -> float:
         """The smallest clearance (disk edge to nearest obstacle) over every step so far."""
-        return self._min_distance_m - self.vehicle.radius_m
+        return self._min_distance_m - self.true_vehicle.radius_m
+
+    def settings(self) -> dict[str, Any]:
+        """How this run is flown: what ``sim.json`` holds."""
+        scenario = self.scenario
+        east, north = self.true_vehicle.drawn_current_mps
+        return {
+            "profile": scenario.profile,
+            "seed": self.seed,
+            "step_s": self.step_s,
+            "sonar": dataclasses.asdict(scenario.sonar),
+            "vehicle": dataclasses.asdict(scenario.vehicle),
+            "nav": dataclasses.asdict(scenario.nav),
+            "drawn": {
+                "current_east_mps": east,
+                "current_north_mps": north,
+                "heading_bias_deg": 0.0 if self.nav is None else self.nav.heading_bias_deg,
+            },
+        }
 
     def truth(self) -> dict[str, Any]:
         """The ground truth so far: what ``truth.json`` holds."""
@@ -139,6 +188,11 @@ class SimBackend:
             "dropouts": self.sonar.dropouts,
         }
 
+    def _estimated_heading_deg(self) -> float:
+        """The navigation's heading now (the bearing frame of the pings B1 gets)."""
+        assert self.nav is not None
+        return self.nav.heading_deg(self.true_vehicle.kinematics.heading_deg)
+
     def _wait_until(self, t_s: float) -> None:
         """Run the clock on to ``t_s`` (rounded up to a whole step) for a ping that must wait."""
         self._run_to_step(math.ceil(t_s / self.step_s - 1e-6))
@@ -147,15 +201,21 @@ class SimBackend:
     def _run_to_step(self, target_step: int) -> None:
         """Integrate up to physics step ``target_step``, checking the clearance after every step
         (a collision is clearance < 0; one episode per entry into contact)."""
-        vehicle, world, radius, step_s = (
-            self.vehicle,
+        vehicle, world, radius, step_s, nav = (
+            self.true_vehicle,
             self.world,
-            self.vehicle.radius_m,
+            self.true_vehicle.radius_m,
             self.step_s,
+            self.nav,
         )
         while self._steps < target_step:
             self._steps += 1
-            k = vehicle.step(step_s, self._steps * step_s)
+            if nav is None:
+                k = vehicle.step(step_s, self._steps * step_s)
+            else:
+                before = vehicle.kinematics
+                k = vehicle.step(step_s, self._steps * step_s)
+                nav.step(k.x_m - before.x_m, k.y_m - before.y_m)
             record = self._steps % self._track_every == 0
             # Exact only where it can matter: a new minimum, a contact, or a track sample.
             cutoff = math.inf if record else max(self._min_distance_m, radius)
@@ -171,7 +231,7 @@ class SimBackend:
 
     def _record(self, clearance_m: float) -> None:
         """Append the present true pose to the track."""
-        k = self.vehicle.kinematics
+        k = self.true_vehicle.kinematics
         self.track.append((self.now_s(), k.x_m, k.y_m, k.heading_deg, k.speed_mps, clearance_m))
 
 
@@ -203,15 +263,17 @@ def _override_value(value: Any) -> Any:
 
 
 def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[Scenario, float]:
-    """The scenario with ``[vehicle]``/``[sonar]`` settings replaced, and the physics step.
+    """The scenario with ``[vehicle]``/``[sonar]``/``[nav]`` settings replaced, and the physics
+    step.
 
-    Keys: ``vehicle`` or ``sonar`` (a mapping of that table's keys), ``vehicle.<key>`` or
-    ``sonar.<key>`` (one value), ``step_s``. Values are checked as in a scenario file; strings
-    are read as TOML values so command-line options work.
+    Keys: ``vehicle``, ``sonar`` or ``nav`` (a mapping of that table's keys), ``vehicle.<key>``,
+    ``sonar.<key>`` or ``nav.<key>`` (one value), ``step_s``. Values are checked as in a scenario
+    file; strings are read as TOML values so command-line options work.
     """
     tables: dict[str, dict[str, Any]] = {
         "vehicle": dataclasses.asdict(scenario.vehicle),
         "sonar": dataclasses.asdict(scenario.sonar),
+        "nav": dataclasses.asdict(scenario.nav),
     }
     step_s = DEFAULT_STEP_S
     for key, value in overrides.items():
@@ -231,6 +293,7 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[S
             raise ConfigError(f"overrides: {key}: unknown key")
     vehicle = build(VehicleConfig, tables["vehicle"], "overrides", "vehicle")
     sonar = build(SonarConfig, tables["sonar"], "overrides", "sonar")
+    nav = build(NavConfig, tables["nav"], "overrides", "nav")
     if vehicle.radius_m != scenario.vehicle.radius_m:
         check_place(
             scenario.world,
@@ -240,19 +303,25 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[S
             "overrides",
             "start",
         )
-    return dataclasses.replace(scenario, vehicle=vehicle, sonar=sonar), step_s
+    return dataclasses.replace(scenario, vehicle=vehicle, sonar=sonar, nav=nav), step_s
 
 
 def make_backend(
-    scenario: str, seed: int | None = None, out_dir: str | None = None, **overrides: Any
+    scenario: str,
+    seed: int | None = None,
+    out_dir: str | None = None,
+    profile: str | None = None,
+    **overrides: Any,
 ) -> SimBackend:
-    """B1's factory for ``--backend sim``: load ``scenario`` (a built-in name or a TOML path),
-    apply ``overrides`` (see :func:`apply_overrides`) and start the simulation at t = 0.
+    """B1's factory for ``--backend sim``: load ``scenario`` (a built-in name or a TOML path)
+    with ``profile``'s defaults under its own values (absent: the file's profile, else
+    ``ideal``; see :mod:`sim.profiles`), apply ``overrides`` on top (see
+    :func:`apply_overrides`) and start the simulation at t = 0.
 
-    The seed is ``seed`` if given, else the scenario's ``seed``, else 0: the same scenario and
-    seed give bit-identical pings and states.
+    The seed is ``seed`` if given, else the scenario's ``seed``, else 0: the same scenario,
+    profile and seed give bit-identical pings and states.
     """
-    loaded, step_s = apply_overrides(load_scenario(scenario), overrides)
+    loaded, step_s = apply_overrides(load_scenario(scenario, profile), overrides)
     if seed is None:
         seed = loaded.seed if loaded.seed is not None else 0
     return SimBackend(loaded, seed=int(seed), out_dir=out_dir, step_s=step_s)

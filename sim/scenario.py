@@ -5,10 +5,12 @@
 file fails with a :class:`protocol.tomlconf.ConfigError` saying ``"{file}: {key}: {problem}"``.
 
 The format, in full (every table but ``[area]`` and ``[start]`` is optional; the values shown for
-``[coverage]``, ``[vehicle]`` and ``[sonar]`` are the defaults)::
+``[coverage]``, ``[vehicle]``, ``[sonar]`` and ``[nav]`` are the ``ideal`` profile's defaults;
+:mod:`sim.profiles` says what ``realistic`` changes)::
 
     name = "example"          # required: what reports and plots call it
     seed = 7                  # optional: seeds the sonar's noise (make_backend's seed wins)
+    profile = "ideal"         # optional: the sim profile whose defaults the tables start from
 
     [area]                    # the survey area: a rectangle from the origin ...
     width_m = 64.0            #   x east, from 0
@@ -36,6 +38,15 @@ The format, in full (every table but ``[area]`` and ``[start]`` is optional; the
     max_yaw_rate_dps = 30.0
     current_east_mps = 0.0    # constant drift
     current_north_mps = 0.0
+    heading_time_constant_s = 0.0   # > 0: second-order heading response (0: exact slew)
+    heading_overshoot_pct = 0.0
+    heading_noise_sd_deg = 0.0      # heading wander about the autopilot's
+    heading_noise_time_s = 2.0
+    current_speed_min_mps = 0.0     # a current drawn from the seed, in [min, max] ...
+    current_speed_max_mps = 0.0
+    # current_direction_deg = 45.0  # ... setting towards this (absent: drawn)
+    current_variation_sd_mps = 0.0  # slow Gauss-Markov variation of each component
+    current_variation_time_s = 600.0
 
     [sonar]
     max_range_m = 15.0        # Table 1: detection range
@@ -50,6 +61,17 @@ The format, in full (every table but ``[area]`` and ``[start]`` is optional; the
     mount_bearing_deg = 0.0   # beam angle from the heading, clockwise
     mount_forward_m = 0.0     # transducer offset from the centre
     mount_starboard_m = 0.0
+    beam_model = "rays"       # or "cone": the exact nearest return inside the beam
+    min_range_m = 0.0         # blanking
+    time_of_flight = false    # a ping's call returns 2 r / c later
+    sound_speed_mps = 1500.0
+
+    [nav]                     # what B1 sees of its pose (all 0: the truth)
+    drift_fraction = 0.0      # RMS position error per metre travelled
+    drift_correlation_m = 500.0
+    heading_bias_deg = 0.0
+    heading_bias_sd_deg = 0.0 # a bias drawn once per run
+    heading_noise_sd_deg = 0.0
 
     [[obstacles]]             # any number, in order (obstacles[0], obstacles[1], ...)
     type = "polygon"
@@ -77,7 +99,9 @@ from typing import Any
 from controller_b1.drivers import MissionSpec
 from controller_b1.planar import Point, edges_of, signed_area
 from protocol.tomlconf import ConfigError, build, field, read_toml
+from sim import profiles
 from sim.geometry import first_self_crossing, polygon_signed_distance, polygons_overlap
+from sim.nav import NavConfig
 from sim.sonar import SonarConfig
 from sim.vehicle import VehicleConfig
 from sim.world import CircleObstacle, Obstacle, PolygonObstacle, World
@@ -152,14 +176,18 @@ class _ScenarioTable:
     area: _AreaTable
     start: _StartTable
     seed: int | None = field(None, min=0)
+    profile: str = field(profiles.IDEAL, choices=profiles.NAMES)
     coverage: CoverageConfig = field(CoverageConfig())
     vehicle: VehicleConfig = field(VehicleConfig())
     sonar: SonarConfig = field(SonarConfig())
+    nav: NavConfig = field(NavConfig())
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A loaded scenario. ``source`` names where it came from (not part of equality)."""
+    """A loaded scenario. ``source`` names where it came from (not part of equality);
+    ``profile`` is the sim profile its tables started from (their values are already in
+    ``vehicle``, ``sonar`` and ``nav``)."""
 
     name: str
     world: World
@@ -171,6 +199,8 @@ class Scenario:
     vehicle: VehicleConfig
     sonar: SonarConfig
     seed: int | None = None
+    nav: NavConfig = NavConfig()
+    profile: str = profiles.IDEAL
     source: str = dataclasses.field(default="", compare=False)
 
     def mission_spec(self) -> MissionSpec:
@@ -205,24 +235,46 @@ def scenario_path(name_or_path: str | Path) -> Path:
     return path
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load and check a built-in scenario by name, or a scenario file by path."""
+def load_scenario(name_or_path: str | Path, profile: str | None = None) -> Scenario:
+    """Load and check a built-in scenario by name, or a scenario file by path. ``profile``
+    (a :mod:`sim.profiles` name) wins over the file's own ``profile``; absent, the file's, else
+    ``ideal``."""
     path = scenario_path(name_or_path)
-    return scenario_from_table(read_toml(path), str(path))
+    return scenario_from_table(read_toml(path), str(path), profile)
 
 
-def loads_scenario(text: str, source: str = "<string>") -> Scenario:
+def loads_scenario(text: str, source: str = "<string>", profile: str | None = None) -> Scenario:
     """Load and check a scenario from TOML text; ``source`` names it in error messages."""
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML ({exc})") from None
-    return scenario_from_table(table, source)
+    return scenario_from_table(table, source, profile)
 
 
-def scenario_from_table(table: dict[str, Any], source: str) -> Scenario:
-    """Build a :class:`Scenario` from a parsed TOML table, checking every key and the geometry."""
+def with_profile(table: dict[str, Any], source: str, profile: str | None) -> dict[str, Any]:
+    """The scenario table with its profile's defaults under the file's own ``[sonar]``,
+    ``[vehicle]`` and ``[nav]`` values (the file wins), and ``profile`` set to the one chosen:
+    ``profile`` if given, else the file's, else ``ideal``."""
     table = dict(table)
+    name = profile if profile is not None else table.get("profile", profiles.IDEAL)
+    if profile is None and not isinstance(name, str):
+        return table  # the file's own bad value: build() names it
+    defaults = profiles.profile_tables(name, source)
+    table["profile"] = name
+    for section in profiles.TABLES:
+        own = table.get(section, {})
+        if isinstance(own, dict):
+            table[section] = {**defaults[section], **own}
+    return table
+
+
+def scenario_from_table(
+    table: dict[str, Any], source: str, profile: str | None = None
+) -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML table, checking every key and the geometry;
+    ``profile`` as in :func:`load_scenario`."""
+    table = with_profile(table, source, profile)
     raw_obstacles = table.pop("obstacles", [])
     raw_target = table.pop("target", None)
     top = build(_ScenarioTable, table, source)
@@ -253,6 +305,8 @@ def scenario_from_table(table: dict[str, Any], source: str) -> Scenario:
         vehicle=top.vehicle,
         sonar=top.sonar,
         seed=top.seed,
+        nav=top.nav,
+        profile=top.profile,
         source=source,
     )
 
@@ -348,10 +402,13 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {type(value).__name__} to TOML")
 
 
-def _toml_table(name: str, config: Any) -> list[str]:
+def _toml_table(name: str, config: Any, defaults: Any = None) -> list[str]:
+    """``[name]`` and its settings; with ``defaults``, only those that differ from them."""
     lines = [f"[{name}]"]
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
+        if defaults is not None and value == getattr(defaults, f.name):
+            continue
         if value is not None:  # TOML has no null: an absent key is the None default
             lines.append(f"{f.name} = {_toml_value(value)}")
     return [*lines, ""]
@@ -359,10 +416,17 @@ def _toml_table(name: str, config: Any) -> list[str]:
 
 def dumps_scenario(scenario: Scenario) -> str:
     """The scenario as TOML text that :func:`loads_scenario` reads back to an equal scenario
-    (every setting written out, the area as points, polygons counter-clockwise)."""
+    (the area as points, polygons counter-clockwise, every ``[coverage]`` setting written out).
+
+    ``[vehicle]``, ``[sonar]`` and ``[nav]`` hold only what differs from the scenario's profile
+    (named at the top unless ``ideal``), so that the file flown with ``--profile realistic`` (a
+    generated world, say) takes that profile's values for everything it does not set itself.
+    """
     lines = [f"name = {_toml_value(scenario.name)}"]
     if scenario.seed is not None:
         lines.append(f"seed = {scenario.seed}")
+    if scenario.profile != profiles.IDEAL:
+        lines.append(f"profile = {_toml_value(scenario.profile)}")
     lines += ["", "[area]", f"points = {_toml_value(scenario.world.area)}", ""]
     lines += [
         "[start]",
@@ -375,8 +439,12 @@ def dumps_scenario(scenario: Scenario) -> str:
         tx, ty = scenario.target
         lines += ["[target]", f"x_m = {_toml_value(tx)}", f"y_m = {_toml_value(ty)}", ""]
     lines += _toml_table("coverage", scenario.coverage)
-    lines += _toml_table("vehicle", scenario.vehicle)
-    lines += _toml_table("sonar", scenario.sonar)
+    defaults = profiles.profile_tables(scenario.profile)
+    lines += _toml_table(
+        "vehicle", scenario.vehicle, build(VehicleConfig, defaults["vehicle"], "profile")
+    )
+    lines += _toml_table("sonar", scenario.sonar, build(SonarConfig, defaults["sonar"], "profile"))
+    lines += _toml_table("nav", scenario.nav, build(NavConfig, defaults["nav"], "profile"))
     for obstacle in scenario.world.obstacles:
         lines.append("[[obstacles]]")
         if isinstance(obstacle, CircleObstacle):
