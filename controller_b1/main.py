@@ -2,6 +2,7 @@
 
     auh-b1 --config b1.toml --backend sim --scenario paper-case2 [--connect tcp://HOST:PORT]
            [--telemetry DIR] [--seed N] [--realtime] [--plaintext] [--log-level LEVEL]
+           [--profile NAME] [--sim-set KEY=VALUE ...]
 
 The link is CURVE unless the config (``security.mode``) or ``--plaintext`` says plaintext, which
 only a loopback ``connect`` may use. Key files that cannot be used exit 2 before connecting.
@@ -51,6 +52,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         default=[],
         metavar="KEY=VALUE",
         help="sim backend: override a scenario value, e.g. sonar.dropout_prob=0.05",
+    )
+    parser.add_argument(
+        "--profile",
+        help="sim backend: the sim profile (ideal, realistic) under the scenario's own values",
     )
     parser.add_argument("--state-dir", help="persist mission progress here and resume from it")
     parser.add_argument(
@@ -129,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     seed = None if config.seed < 0 else config.seed
     backend_options: dict[str, object] = {}
+    if args.profile is not None and config.backend != "sim":
+        log.error("config: --profile: only the sim backend has profiles, not %r", config.backend)
+        return 2
     if config.backend == "sim":
         overrides = dict(item.partition("=")[::2] for item in args.sim_set)
         backend_options = {
@@ -137,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
             "seed": seed,
             "out_dir": config.telemetry_dir or None,
         }
+        if args.profile is not None:
+            backend_options["profile"] = args.profile
     try:
         backend = load_backend(config.backend, **backend_options)
     except (BackendError, ConfigError, ValueError, OSError) as exc:

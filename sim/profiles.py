@@ -97,8 +97,7 @@ SOURCES: dict[str, str] = {
     ),
     "nav.drift_correlation_m": "our choice: longer than a lane, shorter than a mission",
     "nav.heading_bias_sd_deg": (
-        "our choice: 0.1 deg, about 0.17 % of the distance across the track, inside the same "
-        "budget"
+        "our choice: 0.1 deg, about 0.17 % of the distance across the track, inside the same budget"
     ),
     "nav.heading_noise_sd_deg": "our choice: 0.1 deg of white noise on each heading reading",
 }

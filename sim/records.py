@@ -3,7 +3,9 @@
 The files (written by :class:`controller_b1.telemetry.Telemetry` and the sim backend):
 ``trajectory.csv`` (one row per control step), ``decisions.csv`` (one row per DECIDE),
 ``histograms.jsonl`` (stage histograms of the first decisions of each avoidance), ``mission.json``
-(B1's summary) and ``truth.json`` (the simulator's ground truth: collisions, clearance). The
+(B1's summary), ``truth.json`` (the simulator's ground truth: collisions, clearance), ``sim.json``
+(how the simulator flew it: profile and settings; absent in runs older than profiles) and, when
+B1 flew on a navigation estimate, ``truth_track.csv`` (the true path). The
 readers check every header against the writer's own and every value, and name the file and line
 of anything wrong.
 """
@@ -11,6 +13,7 @@ of anything wrong.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from collections.abc import Sequence
@@ -21,6 +24,9 @@ from typing import Any
 import numpy as np
 
 from controller_b1.telemetry import DECISIONS_HEADER, TRAJECTORY_HEADER
+from protocol.tomlconf import build
+from sim.backend import read_track
+from sim.nav import NavConfig
 
 
 class ReportError(ValueError):
@@ -185,14 +191,42 @@ class RunRecord:
     histograms: list[dict[str, Any]]
     mission: dict[str, Any]
     truth: dict[str, Any]
+    sim: dict[str, Any] | None = None
+    """``sim.json``, or None where the run has none."""
+    truth_xy_m: np.ndarray | None = None
+    """The true path, (n, 2) metres from ``truth_track.csv``, read only when B1 flew on a
+    navigation estimate (elsewhere ``trajectory.csv`` is the truth itself)."""
+
+    @property
+    def nav_error(self) -> bool:
+        """Whether B1 saw a navigation estimate rather than the truth."""
+        if self.sim is None:
+            return False
+        return build(NavConfig, dict(self.sim.get("nav", {})), "sim.json", "nav").enabled
+
+
+def read_truth_xy(path: Path) -> np.ndarray:
+    """The (x, y) columns of ``truth_track.csv`` as an (n, 2) array, naming the file if bad."""
+    if not path.exists():
+        raise ReportError(f"{path}: missing")
+    try:
+        track = read_track(path)
+    except ValueError as exc:
+        raise ReportError(str(exc)) from None
+    return np.column_stack([track["x_m"], track["y_m"]])
 
 
 def load_run(out_dir: Path) -> RunRecord:
     """Read B1's telemetry and the simulator's truth from ``out_dir``."""
-    return RunRecord(
+    sim_path = out_dir / "sim.json"
+    record = RunRecord(
         trajectory=read_trajectory(out_dir / "trajectory.csv"),
         decisions=read_decisions(out_dir / "decisions.csv"),
         histograms=read_histograms(out_dir / "histograms.jsonl"),
         mission=read_json(out_dir / "mission.json"),
         truth=read_json(out_dir / "truth.json"),
+        sim=read_json(sim_path) if sim_path.exists() else None,
     )
+    if record.nav_error:
+        return dataclasses.replace(record, truth_xy_m=read_truth_xy(out_dir / "truth_track.csv"))
+    return record

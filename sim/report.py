@@ -9,6 +9,7 @@ record types are re-exported here, where the report's users have always found th
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Sequence
@@ -19,8 +20,10 @@ from typing import Any
 import numpy as np
 
 from controller_b1.stats import summary
+from protocol.tomlconf import build
 from sim import metrics
 from sim.metrics import Coverage
+from sim.nav import NavConfig
 from sim.records import (
     Decisions,
     ReportError,
@@ -33,6 +36,8 @@ from sim.records import (
     read_trajectory,
 )
 from sim.scenario import Scenario
+from sim.sonar import SonarConfig
+from sim.vehicle import VehicleConfig
 from sim.world import CircleObstacle, Obstacle, World
 
 __all__ = [
@@ -44,6 +49,7 @@ __all__ = [
     "RunRecord",
     "Trajectory",
     "avoidance_count",
+    "effective_scenario",
     "effective_seed",
     "first_passes",
     "heading_for_plot",
@@ -59,6 +65,7 @@ __all__ = [
     "score",
     "side_of_pass",
     "travelled_path",
+    "true_path",
     "write_report",
 ]
 
@@ -258,10 +265,32 @@ def obstacle_disc(obstacle: Obstacle) -> tuple[tuple[float, float], float]:
 
 
 def travelled_path(run: RunRecord) -> np.ndarray:
-    """The travelled polyline, (n, 2) metres: the start (where the vehicle was at t = 0, before
-    the first recorded step) and then every control step."""
+    """The travelled polyline as B1 logged it, (n, 2) metres: the start (where the vehicle was at
+    t = 0, before the first recorded step) and then every control step. The truth itself unless
+    B1 flew on a navigation estimate (see :func:`true_path`)."""
     start = np.asarray(run.mission["start"], dtype=np.float64).reshape(1, 2)
     return np.vstack([start, run.trajectory.xy_m])
+
+
+def true_path(run: RunRecord) -> np.ndarray:
+    """The path the vehicle really travelled: :func:`travelled_path` when B1 saw the truth (its
+    trajectory is the true pose at every control step, so an ideal run scores as it always did,
+    to the byte), else the simulator's truth track."""
+    return travelled_path(run) if run.truth_xy_m is None else run.truth_xy_m
+
+
+def effective_scenario(run: RunRecord, scenario: Scenario) -> Scenario:
+    """The scenario with the ``[vehicle]``, ``[sonar]`` and ``[nav]`` the simulator really flew
+    (``sim.json``: its profile and overrides), or as given for a run without ``sim.json``."""
+    if run.sim is None:
+        return scenario
+    return dataclasses.replace(
+        scenario,
+        vehicle=build(VehicleConfig, dict(run.sim["vehicle"]), "sim.json", "vehicle"),
+        sonar=build(SonarConfig, dict(run.sim["sonar"]), "sim.json", "sonar"),
+        nav=build(NavConfig, dict(run.sim["nav"]), "sim.json", "nav"),
+        profile=str(run.sim.get("profile", scenario.profile)),
+    )
 
 
 def effective_seed(mission: dict[str, Any], scenario: Scenario) -> int:
@@ -290,9 +319,16 @@ def score(
     clearance are the simulator's truth; ``wall_s`` (B1's wall seconds from its start to its
     exit) and ``b2_restarts`` are the orchestrator's.
     ``obstacle_passes`` gives, per obstacle, the side of its first pass (:func:`first_passes`).
+
+    Coverage and path length are the truth's (:func:`true_path`). When B1 flew on a navigation
+    estimate, ``coverage_fraction_nav`` and ``path_length_m_nav`` give the same on the path B1
+    believed it flew; a run on the truth has neither key. ``profile`` names a profile other than
+    ``ideal`` (an ideal run's report is what it always was, to the byte). The vehicle and sonar
+    settings are the ones the simulator flew (:func:`effective_scenario`).
     """
+    scenario = effective_scenario(run, scenario)
     mission, truth = run.mission, run.truth
-    path = travelled_path(run)
+    path = true_path(run)
     start = (float(mission["start"][0]), float(mission["start"][1]))
     covered = metrics.coverage(
         scenario.world, path, start, scenario.coverage.swath_m, scenario.vehicle.radius_m
@@ -332,6 +368,14 @@ def score(
         "dropouts": int(truth["dropouts"]),
         "obstacle_passes": [None if p is None else p.as_dict() for p in passes],
     }
+    if run.truth_xy_m is not None:
+        believed = travelled_path(run)
+        report["coverage_fraction_nav"] = metrics.coverage(
+            scenario.world, believed, start, scenario.coverage.swath_m, scenario.vehicle.radius_m
+        ).fraction
+        report["path_length_m_nav"] = metrics.path_length_m(believed)
+    if scenario.profile != "ideal":
+        report["profile"] = scenario.profile
     return report, covered
 
 

@@ -199,7 +199,7 @@ class Scenario:
     vehicle: VehicleConfig
     sonar: SonarConfig
     seed: int | None = None
-    nav: NavConfig = NavConfig()
+    nav: NavConfig = dataclasses.field(default_factory=NavConfig)
     profile: str = profiles.IDEAL
     source: str = dataclasses.field(default="", compare=False)
 
@@ -269,9 +269,7 @@ def with_profile(table: dict[str, Any], source: str, profile: str | None) -> dic
     return table
 
 
-def scenario_from_table(
-    table: dict[str, Any], source: str, profile: str | None = None
-) -> Scenario:
+def scenario_from_table(table: dict[str, Any], source: str, profile: str | None = None) -> Scenario:
     """Build a :class:`Scenario` from a parsed TOML table, checking every key and the geometry;
     ``profile`` as in :func:`load_scenario`."""
     table = with_profile(table, source, profile)

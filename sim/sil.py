@@ -96,6 +96,10 @@ class RunOptions:
     b2_config: Path | None = None
     start_timeout_s: float = START_TIMEOUT_S
     plots: bool = True
+    profile: str = "ideal"
+    """The sim profile; ``ideal`` leaves it to the scenario (whose own default is ``ideal``)."""
+    sim_set: tuple[str, ...] = ()
+    """``KEY=VALUE`` overrides of the scenario's ``[sonar]``, ``[vehicle]`` and ``[nav]``."""
 
 
 def scenario_argument(name_or_path: str) -> str:
@@ -140,6 +144,10 @@ def b1_command(options: RunOptions, endpoint: str) -> list[str]:
         argv.append("--realtime")
     if options.b1_config is not None:
         argv += ["--config", str(options.b1_config)]
+    if options.profile != "ideal":
+        argv += ["--profile", options.profile]
+    for item in options.sim_set:
+        argv += ["--sim-set", item]
     return argv
 
 
@@ -225,6 +233,18 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--b1-config", type=Path, help="B1's config file")
     run.add_argument("--b2-config", type=Path, help="B2's config file")
     run.add_argument("--no-plots", action="store_true", help="write report.json only")
+    run.add_argument(
+        "--profile",
+        default="ideal",
+        help="sim profile: ideal or realistic (default: the scenario's own, else ideal)",
+    )
+    run.add_argument(
+        "--sim-set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. nav.drift_fraction=0.003 (repeatable)",
+    )
     commands.add_parser("scenarios", help="list the built-in scenarios")
     return parser
 
@@ -267,6 +287,8 @@ def main(argv: list[str] | None = None) -> int:
         b1_config=args.b1_config,
         b2_config=args.b2_config,
         plots=not args.no_plots,
+        profile=args.profile,
+        sim_set=tuple(args.sim_set),
     )
     from protocol.tomlconf import ConfigError
 

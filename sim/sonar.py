@@ -147,9 +147,7 @@ class ConeGeometry:
     def __init__(self, world: World) -> None:
         self.world = world
         self._circles: list[tuple[float, float, float]] = []
-        self._polygons: list[
-            tuple[float, float, float, tuple[Point, ...], tuple[Edge, ...]]
-        ] = []
+        self._polygons: list[tuple[float, float, float, tuple[Point, ...], tuple[Edge, ...]]] = []
         for obstacle in world.obstacles:
             if isinstance(obstacle, CircleObstacle):
                 cx, cy = obstacle.center
