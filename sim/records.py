@@ -212,7 +212,10 @@ def read_truth_xy(path: Path) -> np.ndarray:
     try:
         track = read_track(path)
     except ValueError as exc:
-        raise ReportError(str(exc)) from None
+        message = str(exc)
+        raise ReportError(
+            message if message.startswith(str(path)) else f"{path}: {message}"
+        ) from None
     return np.column_stack([track["x_m"], track["y_m"]])
 
 

@@ -282,6 +282,72 @@ def test_stopping_half_way_covers_about_half(tmp_path: Path) -> None:
     assert built["coverage_fraction"] == pytest.approx(7.5 / 18.0, abs=0.01)
 
 
+def write_sim(out_dir: Path, true_path: np.ndarray | None, **nav: float) -> None:
+    """sim.json as the backend writes it (the small scenario's tables, ``nav`` set), and, given a
+    true path, truth_track.csv along it."""
+    import dataclasses
+
+    scenario = small()
+    settings = {
+        "profile": "realistic" if nav else "ideal",
+        "seed": 4,
+        "step_s": 0.02,
+        "sonar": dataclasses.asdict(scenario.sonar),
+        "vehicle": dataclasses.asdict(scenario.vehicle),
+        "nav": {**dataclasses.asdict(scenario.nav), **nav},
+        "drawn": {"current_east_mps": 0.0, "current_north_mps": 0.0, "heading_bias_deg": 0.0},
+    }
+    (out_dir / "sim.json").write_text(json.dumps(settings))
+    if true_path is not None:
+        rows = ["t_s,x_m,y_m,heading_deg,speed_mps,clearance_m"]
+        rows += [
+            f"{0.1 * i},{float(x)!r},{float(y)!r},0.0,0.8,5.0" for i, (x, y) in enumerate(true_path)
+        ]
+        (out_dir / "truth_track.csv").write_text("\n".join(rows) + "\n")
+
+
+def test_with_navigation_error_coverage_is_scored_on_the_truth(tmp_path: Path) -> None:
+    """GIVEN B1's log of the full lawnmower while the truth flew only its first two lanes (its
+    navigation drifted), and sim.json saying navigation error was on
+    WHEN scored
+    THEN coverage and path length are the truth's (the half run's, 7.5 / 18), the estimate's
+    full coverage and length stand beside them, and the profile is named; the same files with
+    navigation error off score B1's log as before, with no extra keys."""
+    waypoints, path = lawnmower()
+    half = path[path[:, 0] <= 6.0]
+    write_run(tmp_path, path, waypoints)
+    write_sim(tmp_path, half, drift_fraction=0.003)
+    built, covered = report.score(report.load_run(tmp_path), small(), wall_s=0.0, b2_restarts=0)
+    assert built["coverage_fraction"] == pytest.approx(7.5 / 18.0, abs=0.01)
+    assert covered.fraction == built["coverage_fraction"]
+    assert built["coverage_fraction_nav"] == 1.0
+    assert built["path_length_m"] == pytest.approx(float(np.hypot(*np.diff(half, axis=0).T).sum()))
+    assert built["path_length_m_nav"] == pytest.approx(66.0)
+    assert built["profile"] == "realistic"
+    write_sim(tmp_path, None)
+    plain, _ = report.score(report.load_run(tmp_path), small(), wall_s=0.0, b2_restarts=0)
+    (tmp_path / "sim.json").unlink()
+    old, _ = report.score(report.load_run(tmp_path), small(), wall_s=0.0, b2_restarts=0)
+    assert plain == old and plain["coverage_fraction"] == 1.0
+    assert not {"coverage_fraction_nav", "path_length_m_nav", "profile"} & set(plain)
+
+
+def test_the_report_uses_the_settings_the_simulator_flew(tmp_path: Path) -> None:
+    """GIVEN a run whose sim.json says the vehicle's radius was 3 m (an override), not the
+    scenario's 1 m
+    WHEN scored
+    THEN F is eroded by 3 m: the lanes at x = 2 and 18 now lie outside it, so its area is that
+    of x in [3, 17] by y in [3, 9]."""
+    waypoints, path = lawnmower()
+    write_run(tmp_path, path, waypoints)
+    write_sim(tmp_path, None)
+    settings = json.loads((tmp_path / "sim.json").read_text())
+    settings["vehicle"]["radius_m"] = 3.0
+    (tmp_path / "sim.json").write_text(json.dumps(settings))
+    built, _ = report.score(report.load_run(tmp_path), small(), wall_s=0.0, b2_restarts=0)
+    assert built["free_m2"] == pytest.approx(14.0 * 6.0, rel=0.02)
+
+
 def test_the_first_pass_of_each_obstacle_goes_into_the_report(tmp_path: Path) -> None:
     """GIVEN the rocky small area and a run whose lane x = 10 detours west of the rock at
     (10, 6) after an avoiding answer, and never avoids the square

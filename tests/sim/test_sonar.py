@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import random
 import statistics
 
 import pytest
 
 from controller_b1.drivers import Ping
 from sim.backend import SimBackend
-from sim.scenario import loads_scenario
+from sim.scenario import load_scenario, loads_scenario
 
 SEED = 4242
 PINGS = 10_000
@@ -225,3 +226,142 @@ def test_enabling_noise_keeps_the_dropout_pattern() -> None:
 
     alone = dropped("dropout_prob = 0.3")
     assert alone == dropped("dropout_prob = 0.3\nrange_noise_sd_m = 0.2\nspurious_prob = 0.2")
+
+
+# A sharp corner (7 deg) pointing back at the sonar: its tip 8 m away at bearing 3 deg, inside a
+# 10 deg beam, but its body lies wholly east of the beam's axis for the first 5 m.
+_TX, _TY = 50.0 + 8.0 * math.sin(math.radians(3.0)), 50.0 + 8.0 * math.cos(math.radians(3.0))
+CORNER = f"""
+[[obstacles]]
+type = "polygon"
+points = [[{_TX}, {_TY}], [{_TX + 0.3}, {_TY + 5.0}], [{_TX - 0.3}, {_TY + 5.0}]]
+"""
+
+
+def test_a_cone_sees_a_corner_that_a_ray_at_the_same_bearing_misses() -> None:
+    """GIVEN a sharp corner whose tip is 8 m away, 3 deg off the beam's axis
+    WHEN a single ray, a 10 deg beam of 5 rays and the exact 10 deg cone ping it
+    THEN the ray misses it; the rays see its flank late (over 0.4 m beyond the tip, their 2.5 deg
+    spacing is 35 cm wide at 8 m); the cone echoes from the tip itself, at 8 m."""
+    assert backend(obstacles=CORNER).sonar.ping().range_m is None
+    rays = backend("beam_width_deg = 10.0", CORNER).sonar.ping().range_m
+    cone = backend('beam_width_deg = 10.0\nbeam_model = "cone"', CORNER).sonar.ping()
+    assert cone is not None and cone.bearing_deg == 0.0
+    assert cone.range_m == pytest.approx(8.0, abs=1e-9)
+    assert rays is not None and rays > 8.4
+    narrow = backend('beam_width_deg = 5.0\nbeam_model = "cone"', CORNER).sonar.ping()
+    assert narrow.range_m > 8.5  # the tip, 3 deg off, is outside a 5 deg beam: only the flank
+
+
+def test_the_cone_is_the_limit_of_ever_denser_rays() -> None:
+    """GIVEN paper-case2's two obstacles plus a circle, and 300 random poses and beam widths
+    WHEN the exact cone and a fan of 2001 rays across the same beam ping from each
+    THEN they agree within 2 cm (the fan's rays are 0.0005 to 0.015 deg apart) and the cone is
+    never further: the fan only samples the wedge the cone covers whole."""
+    from sim.sonar import ConeGeometry, beam_range_m
+    from sim.world import CircleObstacle, World
+
+    base = load_scenario("paper-case2").world
+    world = World(base.area, (*base.obstacles, CircleObstacle((45.0, 10.0), 2.0)))
+    cone = ConeGeometry(world)
+    rng = random.Random(7)
+    seen = 0
+    for _ in range(300):
+        x, y = rng.uniform(10.0, 60.0), rng.uniform(5.0, 45.0)
+        bearing, width = rng.uniform(0.0, 360.0), rng.uniform(1.0, 30.0)
+        offsets = [-width / 2 + width * i / 2000 for i in range(2001)]
+        fan = beam_range_m(world, x, y, bearing, offsets, 15.0, False)
+        exact = cone.nearest_m(x, y, bearing, width, 15.0, False)
+        if fan is None:
+            assert exact is None or exact > 14.98
+            continue
+        seen += 1
+        assert exact is not None and exact <= fan + 1e-9
+        assert fan - exact < 0.02, (x, y, bearing, width)
+    assert seen > 40
+
+
+def test_blanking_hides_a_return_nearer_than_the_minimum_range() -> None:
+    """GIVEN a wall 0.4 m ahead of a transducer mounted 9.6 m forward (10 m from the centre)
+    WHEN the sounder pings with 0.5 m of blanking, 0.3 m of it, and none
+    THEN the 0.5 m blanking reports no echo, the others 0.4 m; and with a spurious echo on
+    every ping (uniform in (0, 15] m), none nearer than the blanking is ever reported, and those
+    between it and the wall show: (10 - 0.5) / 15 of the pings."""
+    mount = "mount_forward_m = 9.6\n"
+    assert backend(mount + "min_range_m = 0.5", WALL_NORTH_10M).sonar.ping().range_m is None
+    near = backend(mount + "min_range_m = 0.3", WALL_NORTH_10M).sonar.ping()
+    assert near.range_m == pytest.approx(0.4)
+    assert backend(mount, WALL_NORTH_10M).sonar.ping().range_m == pytest.approx(0.4)
+    noisy = backend("min_range_m = 0.5\nspurious_prob = 1.0", WALL_NORTH_10M)
+    ranges = [p.range_m for p in pings(noisy, 2000) if p is not None]
+    assert min(r for r in ranges if r is not None) >= 0.5
+    shown = sum(r is not None and r < 10.0 - 1e-9 for r in ranges) / 2000
+    assert shown == pytest.approx(9.5 / 15.0, abs=0.035)  # 3 binomial sd
+
+
+def test_time_of_flight_adds_2r_over_c_and_stamps_the_emission() -> None:
+    """GIVEN a wall 10 m ahead, sound at 1500 m/s, and 20 pings each followed by 0.1 s
+    WHEN time of flight is on, then also with sound at 1300 m/s, then pinging open water
+    THEN the clock ends 20 x 2 x 10 / 1500 s = 0.267 s later than without it (within one 20 ms
+    step), 20 x 20 / 1300 = 0.308 s at 1300 m/s, and 20 x 2 x 15 / 1500 = 0.4 s with no echo (the
+    whole listening window); each Ping is stamped when it left, the clock then being ahead."""
+
+    def end_s(settings: str, obstacles: str = WALL_NORTH_10M) -> tuple[float, list[Ping | None]]:
+        sim = backend(settings, obstacles)
+        got = []
+        for _ in range(20):
+            before = sim.now_s()
+            ping = sim.sonar.ping()
+            assert ping is None or ping.t_s == before
+            got.append(ping)
+            sim.advance(0.1)
+        return sim.now_s(), got
+
+    plain, _ = end_s("")
+    assert plain == pytest.approx(2.0)
+    flown, got = end_s("time_of_flight = true")
+    assert flown - plain == pytest.approx(20 * 2 * 10.0 / 1500.0, abs=0.02 + 1e-9)
+    assert all(p is not None and p.range_m == pytest.approx(10.0) for p in got)
+    slow, _ = end_s("time_of_flight = true\nsound_speed_mps = 1300.0")
+    assert slow - plain == pytest.approx(20 * 20.0 / 1300.0, abs=0.02 + 1e-9)
+    empty, _ = end_s("time_of_flight = true", obstacles="")
+    assert empty - plain == pytest.approx(20 * 30.0 / 1500.0, abs=0.02 + 1e-9)
+
+
+def test_a_ping_looks_along_the_true_heading_and_reports_the_estimated_one() -> None:
+    """GIVEN a 0.5 m pole 10 m due north, a vehicle heading north whose navigation has a 2 deg
+    heading bias, then a second-order autopilot turning the vehicle to 20 deg
+    WHEN it pings
+    THEN the geometry is the truth's (the pole, 9.5 m) and the bearing is the estimate's (2 deg);
+    mid-turn the bearing is the heading at that instant, not the command."""
+    pole = """
+[[obstacles]]
+type = "circle"
+center = [50.0, 60.0]
+radius_m = 0.5
+"""
+    text = f"""
+name = "sonar-test"
+[area]
+width_m = 100.0
+height_m = 100.0
+[start]
+x_m = 50.0
+y_m = 50.0
+heading_deg = 0.0
+[vehicle]
+heading_time_constant_s = 1.0
+heading_overshoot_pct = 10.0
+[nav]
+heading_bias_deg = 2.0
+{pole}
+"""
+    sim = SimBackend(loads_scenario(text, "sonar-test.toml"), seed=SEED)
+    first = sim.sonar.ping()
+    assert first.bearing_deg == pytest.approx(2.0) and first.range_m == pytest.approx(9.5)
+    assert sim.vehicle.state().heading_deg == pytest.approx(2.0)
+    sim.vehicle.command(0.0, 22.0)  # 20 deg true, in the estimated frame
+    sim.advance(0.5)
+    turning = sim.true_vehicle.kinematics.heading_deg
+    assert 2.0 < turning < 18.0
+    assert sim.sonar.ping().bearing_deg == pytest.approx(turning + 2.0)
