@@ -50,6 +50,7 @@ from sim.supervisor import (
     SilError,
     Supervisor,
 )
+from sim.worlds import cli as worlds_cli
 
 __all__ = [
     "DEFAULT_SCENARIO",
@@ -96,8 +97,9 @@ class RunOptions:
     b2_config: Path | None = None
     start_timeout_s: float = START_TIMEOUT_S
     plots: bool = True
-    profile: str = "ideal"
-    """The sim profile; ``ideal`` leaves it to the scenario (whose own default is ``ideal``)."""
+    profile: str | None = None
+    """The sim profile (``ideal``, ``realistic``); None leaves it to the scenario (whose own
+    default is ``ideal``)."""
     sim_set: tuple[str, ...] = ()
     """``KEY=VALUE`` overrides of the scenario's ``[sonar]``, ``[vehicle]`` and ``[nav]``."""
 
@@ -144,7 +146,7 @@ def b1_command(options: RunOptions, endpoint: str) -> list[str]:
         argv.append("--realtime")
     if options.b1_config is not None:
         argv += ["--config", str(options.b1_config)]
-    if options.profile != "ideal":
+    if options.profile is not None:
         argv += ["--profile", options.profile]
     for item in options.sim_set:
         argv += ["--sim-set", item]
@@ -235,7 +237,6 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="write report.json only")
     run.add_argument(
         "--profile",
-        default="ideal",
         help="sim profile: ideal or realistic (default: the scenario's own, else ideal)",
     )
     run.add_argument(
@@ -246,6 +247,7 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scenario value, e.g. nav.drift_fraction=0.003 (repeatable)",
     )
     commands.add_parser("scenarios", help="list the built-in scenarios")
+    worlds_cli.add_parser(commands)
     return parser
 
 
@@ -275,6 +277,8 @@ def _raise_interrupted(signum: int, _frame: object) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "worlds":
+        return worlds_cli.run(args)
     if args.command == "scenarios":
         return _print_scenarios()
     options = RunOptions(
