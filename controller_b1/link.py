@@ -57,6 +57,7 @@ class LinkCounters:
     received: int = 0
     bad_frames: int = 0
     errors: int = 0  # ERROR messages from B2
+    disconnects: int = 0  # established connections to B2 that dropped (the socket monitor)
     extra: dict[str, int] = field(default_factory=dict)
 
 
@@ -69,7 +70,6 @@ class HandshakeCounters:
     connected: int = 0
     succeeded: int = 0
     failed: int = 0
-    disconnected: int = 0
 
 
 _MONITORED = (
@@ -178,8 +178,9 @@ class B2Link:
         self._identity = f"{hello.client}-{os.getpid()}-{secrets.token_hex(4)}".encode()
         self._options = options
         self._monitor: zmq.Socket | None = None
-        self._open()
         self.handshake = HandshakeCounters()
+        self.counters = LinkCounters()
+        self._open()
         self.unanswered_hellos = 0
         self._handshake_logged_ns = 0
         self._handshake_failed_seen = 0
@@ -187,7 +188,6 @@ class B2Link:
         self._seq = 0
         self.hello_seq: int | None = None
         self.welcome: Welcome | None = None
-        self.counters = LinkCounters()
 
     @property
     def welcomed(self) -> bool:
@@ -282,10 +282,13 @@ class B2Link:
 
     def receive(self, timeout_s: float) -> list[Message]:
         """Every valid message that arrives within ``timeout_s`` (0: only those already here).
-        Returns as soon as at least one frame has been read."""
+        Returns as soon as at least one frame has been read, or the socket monitor reported an
+        event (a dropped connection shows in ``counters.disconnects`` at once)."""
         out: list[Message] = []
-        self.poll_handshake()
-        if not self._sock.poll(max(0, int(timeout_s * 1000))):
+        ready = dict(self._poller.poll(max(0, int(timeout_s * 1000))))
+        if self._monitor in ready:
+            self.poll_handshake()
+        if self._sock not in ready:
             return out
         while True:
             try:
@@ -305,7 +308,8 @@ class B2Link:
             out.append(message)
 
     def poll_handshake(self) -> HandshakeCounters:
-        """Count the socket monitor's events so far (CURVE links only; never blocks)."""
+        """Count the socket monitor's events so far (never blocks): connections and dropped
+        connections on every link, handshakes (that matter) on CURVE links."""
         while self._monitor is not None:
             try:
                 frames = self._monitor.recv_multipart(zmq.NOBLOCK)
@@ -319,7 +323,7 @@ class B2Link:
             elif event & _FAILED:
                 self.handshake.failed += 1
             elif event == zmq.EVENT_DISCONNECTED:
-                self.handshake.disconnected += 1
+                self.counters.disconnects += 1
         return self.handshake
 
     def check_handshake(
@@ -358,8 +362,14 @@ class B2Link:
         self._sock = dealer(
             self._context, self.endpoint, self._options, identity=self._identity, curve=self.curve
         )
-        if self.curve is not None:
-            self._monitor = self._sock.get_monitor_socket(_MONITORED)
+        # Every link is monitored: a dropped connection tells lockstep B1 at once that B2
+        # died (its DECIDE is lost), and CURVE links diagnose their handshakes from it. The
+        # monitor costs nothing per step: one poll covers both sockets.
+        monitor = self._sock.get_monitor_socket(_MONITORED)
+        self._monitor = monitor
+        self._poller = zmq.Poller()
+        self._poller.register(self._sock, zmq.POLLIN)
+        self._poller.register(monitor, zmq.POLLIN)
 
     def _close_socket(self) -> None:
         if self._monitor is not None:
