@@ -79,6 +79,13 @@ class B1Config:
     failsafe: FailsafeConfig = field(FailsafeConfig())
     security: SecurityConfig = field(SecurityConfig())
 
+    @property
+    def lockstep(self) -> bool:
+        """SIL in lockstep: the sim backend, not paced by the wall clock. The simulation waits for
+        B2 there (the session before the first step, each DECIDE's answer), and the DECIDE
+        deadline runs on the simulated clock (``failsafe.FailsafeConfig``)."""
+        return self.backend == "sim" and not self.realtime
+
     def __post_init__(self) -> None:
         if self.sweep.danger_range_m >= self.sweep.detection_range_m:
             raise ValueError(

@@ -16,7 +16,7 @@ from typing import Any
 
 from controller_b1.config import B1Config
 from controller_b1.drivers import VehicleState
-from controller_b1.failsafe import Pending, accept, expired
+from controller_b1.failsafe import Deadline, Pending, accept, expired
 from controller_b1.geo import bearing_deg
 from controller_b1.link import Link
 from controller_b1.pilot import Mode, Pilot
@@ -72,8 +72,9 @@ def histogram_record(
 
 
 class Decisions:
-    """The latest DECIDE in flight (``pending``) and what becomes of it. ``wall_ns``: the clock of
-    B2's deadline (monotonic nanoseconds)."""
+    """The latest DECIDE in flight (``pending``) and what becomes of it. ``wall_ns``: the wall
+    clock (monotonic nanoseconds); ``backend_s``: the backend's clock (seconds), which the
+    deadline runs on in lockstep (``config.lockstep``; :class:`controller_b1.failsafe.Deadline`)."""
 
     def __init__(
         self,
@@ -83,6 +84,7 @@ class Decisions:
         stats: LoopStats,
         telemetry: Telemetry,
         wall_ns: Callable[[], int],
+        backend_s: Callable[[], float],
     ) -> None:
         self.config = config
         self.link = link
@@ -90,6 +92,10 @@ class Decisions:
         self.stats = stats
         self.telemetry = telemetry
         self.wall_ns = wall_ns
+        self.backend_s = backend_s
+        failsafe = config.failsafe
+        stall_s = failsafe.lockstep_stall_s if config.lockstep else None
+        self.deadline = Deadline(failsafe.decide_deadline_s, stall_s)
         self.pending: Pending | None = None
         self._asked: Asked | None = None
         self._last_decide_ns = 0
@@ -112,22 +118,22 @@ class Decisions:
             seq, sent_ns = self.link.decide(
                 state.x_m, state.y_m, self.pilot.travel_deg, target, state.speed_mps, histograms
             )
-            self.pending = Pending(seq, sent_ns)
+            self.pending = Pending(seq, sent_ns, self.backend_s())
             self._asked = Asked(state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
             self._last_decide_ns = now
         return self.pending is not None
 
     def accept(self, reply: Heading, now_ns: int) -> bool:
         """The failsafe's rule: a HEADING that answers the DECIDE in flight, within the deadline."""
-        return accept(reply, self.pending, now_ns, self.config.failsafe.decide_deadline_s)
+        return accept(reply, self.pending, now_ns, self.backend_s(), self.deadline)
 
     def expired(self, now_ns: int) -> bool:
-        return expired(self.pending, now_ns, self.config.failsafe.decide_deadline_s)
+        return expired(self.pending, now_ns, self.backend_s(), self.deadline)
 
     def remaining_s(self, now_ns: int) -> float:
-        """How long the DECIDE in flight may still be answered (never negative)."""
+        """How much wall time the DECIDE in flight may still be answered in (never negative)."""
         assert self.pending is not None
-        remaining_s = self.config.failsafe.decide_deadline_s - (now_ns - self.pending.sent_ns) / 1e9
+        remaining_s = self.deadline.wall_limit_s - (now_ns - self.pending.sent_ns) / 1e9
         return max(0.0, remaining_s)
 
     def forget(self) -> None:
@@ -166,13 +172,30 @@ class Decisions:
         self._asked = None
         self.pilot.on_answer(reply.heading_deg, reply.mode, state)
 
-    def expire(self) -> None:
-        """The deadline passed with no fresh HEADING."""
+    def expire(self, now_ns: int) -> None:
+        """The deadline (in lockstep: or the stall limit) passed with no fresh HEADING."""
+        assert self.pending is not None
+        seq = self.pending.seq
+        deadline = self.deadline
+        if deadline.stall_s is not None and deadline.stalled(self.pending, now_ns):
+            why = (
+                f"no HEADING for DECIDE {seq} in {deadline.stall_s:g} s of wall time while the "
+                "simulation waited (failsafe.lockstep_stall_s): B2 stopped or hung"
+            )
+        else:
+            clock = " of simulated time" if deadline.lockstep else ""
+            why = f"no fresh HEADING for DECIDE {seq} within {deadline.deadline_s * 1e3:.0f} ms"
+            why += clock
+        self.stats.timeouts += 1
+        self.give_up(TIMEOUT, why)
+
+    def lost(self) -> None:
+        """The connection to B2 dropped while the DECIDE was in flight (lockstep): the frame or
+        its answer went with it, so the DECIDE is given up at once, as one that timed out."""
         assert self.pending is not None
         self.stats.timeouts += 1
-        deadline_ms = self.config.failsafe.decide_deadline_s * 1e3
         self.give_up(
-            TIMEOUT, f"no fresh HEADING for DECIDE {self.pending.seq} within {deadline_ms:.0f} ms"
+            TIMEOUT, f"the connection to B2 dropped: DECIDE {self.pending.seq} lost (B2 died?)"
         )
 
     def give_up(self, outcome: str, why: str) -> None:

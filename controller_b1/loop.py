@@ -5,8 +5,14 @@ one control step at a time.
 One step: read the pose; advance the mission; let the pilot command the vehicle; let the backend's
 time pass one control period; ping if the pilot asks and the sounder is due, stream the ping to
 B2; ask B2 to DECIDE when the pilot wants a heading, and act only on a fresh answer to the latest
-DECIDE. In lockstep (SIL, not realtime) the loop blocks on B2's answer up to the deadline, so the
-simulation runs as fast as B2 answers; otherwise it only polls and hovers meanwhile.
+DECIDE. Unless paced in real time the loop blocks on B2's answer, so the simulation runs as fast as
+B2 answers; in real time it only polls and hovers meanwhile.
+
+In lockstep (SIL, not realtime: ``B1Config.lockstep``) the simulation waits for B2 wherever B2's
+speed could change the mission, so that a mission's outcome does not depend on the host's load:
+the first step waits for the session (no step is flown or recorded before B2's WELCOME), and a
+DECIDE's deadline runs on the simulated clock, which stands still while B1 waits. A dead,
+stopped or hung B2 is met by a wall-clock stall limit, or at once when its connection drops.
 """
 
 from __future__ import annotations
@@ -107,7 +113,10 @@ class ControlLoop:
             self._resume(record_path, fresh)
         self.stats = LoopStats()
         self.stop = threading.Event()
-        self.decisions = Decisions(config, link, self.pilot, self.stats, telemetry, wall_ns)
+        self.lockstep = config.lockstep
+        self.decisions = Decisions(
+            config, link, self.pilot, self.stats, telemetry, wall_ns, backend.now_s
+        )
         self.session = SessionSchedule(int(config.failsafe.hello_period_s * 1e9))
         self.status_line = StatusLine(config.progress_period_s)
         self.pings = PingSchedule()
@@ -276,23 +285,35 @@ class ControlLoop:
             self._log_status(state, force=True)
 
     def _decide(self, state: VehicleState, target: tuple[float, float]) -> None:
-        """Ask B2 if due, then take what B2 sent: in lockstep, wait for the answer up to the
-        deadline; in real time, only what is already here (the vehicle hovers meanwhile)."""
+        """Ask B2 if due, then take what B2 sent: unless in real time, wait for the answer up to
+        the deadline (in lockstep: the stall limit, or until the connection drops); in real time,
+        only what is already here (the vehicle hovers meanwhile)."""
         decisions = self.decisions
         if not decisions.ask(state, target):
             return
+        disconnects = self.link.counters.disconnects
         while True:
             now = self.wall_ns()
             if decisions.expired(now):
-                decisions.expire()
+                decisions.expire(now)
                 return
-            wait_s = 0.0 if self.config.realtime else decisions.remaining_s(now)
+            if self.lockstep and self.link.counters.disconnects != disconnects:
+                decisions.lost()
+                return
+            wait_s = 0.0
+            if not self.config.realtime:
+                wait_s = decisions.remaining_s(now)
+                if self.lockstep:
+                    # In slices: the stall limit is seconds long, and SIGTERM and the watchdog
+                    # must not wait for it.
+                    wait_s = min(wait_s, self.config.control_period_s)
             reply = self._handle(self.link.receive(wait_s), state)
             if reply is not None:
                 decisions.answered(reply, state)
                 return
             if self.config.realtime or self.stop.is_set() or decisions.pending is None:
                 return
+            self._watchdog(self.wall_ns())
 
     def _command(self, state: VehicleState, target: tuple[float, float]) -> bool:
         """Send the pilot's command to the vehicle; returns whether the pilot wants a ping."""
@@ -350,12 +371,40 @@ class ControlLoop:
         self._log_status(state)
         self._watchdog(self.wall_ns())
 
+    def _await_session(self) -> None:
+        """Lockstep: the first step waits for the session. Until B2's WELCOME the backend is not
+        stepped and nothing is recorded, so a mission starts from the same state however long
+        B2 takes to answer; meanwhile B1 says HELLO every ``hello_period_s``, diagnoses a CURVE
+        handshake that does not complete, keeps the watchdog fed and honours the stop flag."""
+        self.backend.vehicle.hold()
+        state = self.backend.vehicle.state()
+        while not self._started and not self.stop.is_set():
+            self._keep_session(self.wall_ns())
+            self._handle(self.link.receive(self.config.control_period_s), state)
+            self._watchdog(self.wall_ns())
+        if not self._started:
+            log.warning(
+                "stopped while waiting for B2 at %s: it never welcomed us, so the mission "
+                "never started (no step flown)",
+                self.link.endpoint,
+            )
+
+    def _paced(self) -> bool:
+        """Whether this step waits out its control period on the wall clock: in real time, and
+        whenever B1 waits for B2 (no session, or, in lockstep, holding for want of an answer),
+        since unpaced holding would spin the simulated clock while B2 is away."""
+        if self.config.realtime or not self.link.welcomed:
+            return True
+        return self.lockstep and self.pilot.mode == Mode.HOLD
+
     def run(self) -> int:
         period_ns = int(self.config.control_period_s * 1e9)
         cpu_start = time.process_time()
         wall_start = self.wall_ns()
         self.link.hello()
         self.session.last_hello_ns = wall_start
+        # READY at once, before B2 answers (see the README: a B1 held back from "ready" would be
+        # killed at TimeoutStartSec= while it is the process keeping the vehicle hovering).
         self.notifier.ready("holding until B2 answers")
         log.info(
             "READY mission=%s waypoints=%d connect=%s",
@@ -363,20 +412,23 @@ class ControlLoop:
             len(self.waypoints),
             self.link.endpoint,
         )
-        tick = wall_start
         try:
+            if self.lockstep:
+                self._await_session()
+            tick = self.wall_ns()
             while not self.stop.is_set():
                 if self.pilot.mode == Mode.DONE:
                     break
                 self.step()
-                if self.config.realtime or not self.link.welcomed:
-                    # Unpaced holding would spin the simulated clock while B2 is away.
+                if self._paced():
                     tick += period_ns
                     delay = (tick - self.wall_ns()) / 1e9
                     if delay > 0:
                         self.sleep(delay)
                     else:
                         tick = self.wall_ns()
+                else:
+                    tick = self.wall_ns()
         finally:
             self.backend.vehicle.hold()
             self.notifier.stopping()

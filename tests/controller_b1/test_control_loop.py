@@ -133,6 +133,8 @@ class FakeLink:
         self.handshake_checks: list[tuple[int, int, int, str]] = []
         self.decide_ns: list[int] = []
         self.b2: Callable[[str, int], list[Message]] = self.welcoming_b2
+        self.on_wait: Callable[[], None] = lambda: None
+        """Called by every ``receive`` that finds nothing (after its wait)."""
         self._seq = 0
 
     @staticmethod
@@ -171,6 +173,7 @@ class FakeLink:
     def receive(self, timeout_s: float) -> list[Message]:
         if not self.inbox:
             self.clock.advance(timeout_s + 1e-6)
+            self.on_wait()
             return []
         out, self.inbox = self.inbox, []
         for message in out:
@@ -219,7 +222,7 @@ def _rig(realtime: bool = False, telemetry: Telemetry | None = None) -> Rig:
     link = FakeLink(clock)
     config = dataclasses.replace(B1Config(), realtime=realtime)
     loop = ControlLoop(
-        config, backend, link, telemetry or Telemetry(None), wall_ns=clock, sleep=lambda s: None
+        config, backend, link, telemetry or Telemetry(None), wall_ns=clock, sleep=clock.advance
     )
     return Rig(loop, backend, link, clock)
 
@@ -327,30 +330,233 @@ def test_a_fresh_heading_is_flown_and_recorded(tmp_path: Path) -> None:
     assert record["masked"] == [1, 1] and record["params"] == {"alpha_deg": 1.0}
 
 
-def test_a_decide_unanswered_past_the_deadline_holds_and_is_asked_again(tmp_path: Path) -> None:
-    """GIVEN a DECIDE in flight and a silent B2 (lockstep: the loop waits up to the deadline)
-    WHEN the 0.5 s deadline passes THEN the same step holds (timeouts 1, holds 1, a ``timeout``
-    row); WHEN its answer comes too late THEN it is stale, not flown; WHEN the 0.5 s retry
-    period has passed THEN B1 asks again with a new seq, and a second timeout is no new hold."""
+def test_in_real_time_a_decide_unanswered_past_the_deadline_holds_and_is_asked_again(
+    tmp_path: Path,
+) -> None:
+    """GIVEN a DECIDE in flight in real time and a silent B2 WHEN the 0.5 s wall-clock deadline
+    passes THEN the step that finds it expired holds (timeouts 1, holds 1, a ``timeout`` row);
+    WHEN its answer comes too late THEN it is stale, not flown; WHEN the 0.5 s retry period has
+    passed THEN B1 asks again with a new seq, and a second timeout is no new hold."""
     telemetry = Telemetry(tmp_path)
-    rig = _rig(telemetry=telemetry)
+    rig = _rig(realtime=True, telemetry=telemetry)
     seq = _decide_in_flight(rig)
-    # The step waited the deadline (plus the poll's microsecond), then one control period.
-    assert rig.clock() - rig.link.decide_ns[-1] == 600_001_000
-    assert rig.loop.pilot.mode == Mode.HOLD and rig.loop.decisions.pending is None
+    rig.step_until(lambda: rig.loop.pilot.mode == Mode.HOLD, limit=10)
+    waited_ns = rig.clock() - rig.link.decide_ns[-1]
+    assert 500_000_000 < waited_ns <= 600_000_000 + 10_000  # found at the next step's poll
+    assert rig.loop.decisions.pending is None
     assert rig.counters()["timeouts"] == 1 and rig.counters()["holds"] == 1
     rig.link.inbox.append(Heading(90, 0, seq, 90.0, "avoiding", 10.0))
     rig.step()
     assert rig.counters()["stale_replies"] == 1 and rig.loop.pilot.mode == Mode.HOLD
     assert rig.link.kinds().count("DECIDE") == 2 and rig.link.last("DECIDE") > seq
+    rig.step_until(lambda: rig.counters()["timeouts"] == 2, limit=10)
     counters = rig.counters()
-    assert counters["timeouts"] == 2 and counters["holds"] == 1 and counters["decisions"] == 0
+    assert counters["holds"] == 1 and counters["decisions"] == 0
     telemetry.close()
     rows = _decisions_csv(tmp_path)
     assert [(row[0], row[8]) for row in rows] == [
         (str(seq), "timeout"),
         (str(rig.link.last("DECIDE")), "timeout"),
     ]
+
+
+def _slow_b2(rig: Rig, answer_after_s: float) -> None:
+    """B2 welcomes every HELLO and answers every DECIDE ``answer_after_s`` of wall time later
+    (a loaded host): the wall clock moves on, the backend's does not."""
+
+    def slow(kind: str, seq: int) -> list[Message]:
+        if kind == "DECIDE":
+            rig.clock.advance(answer_after_s)
+            return [Heading(90, 0, seq, 90.0, "avoiding", 10.0)]
+        return FakeLink.welcoming_b2(kind, seq)
+
+    rig.link.b2 = slow
+
+
+def test_in_lockstep_a_slow_answer_is_flown_and_in_real_time_it_holds() -> None:
+    """GIVEN B2 answering each DECIDE 800 ms of wall time later (past the 500 ms deadline), the
+    simulated clock unmoved meanwhile WHEN the sweep's DECIDE goes out THEN in lockstep the
+    answer is flown in that step (no timeout, no hold, the backend's clock where it was when
+    B1 asked), while in real time the same answer is too late: B1 holds and counts it stale."""
+    lockstep = _rig()
+    _slow_b2(lockstep, 0.8)
+    _decide_in_flight(lockstep)
+    assert lockstep.loop.pilot.mode == Mode.AVOID and lockstep.loop.decisions.pending is None
+    counters = lockstep.counters()
+    assert counters["decisions"] == 1 and counters["timeouts"] == 0 and counters["holds"] == 0
+    assert counters["b2_rtt_us"]["max"] == pytest.approx(800_000.0)
+
+    real_time = _rig(realtime=True)
+    _slow_b2(real_time, 0.8)
+    _decide_in_flight(real_time)
+    assert real_time.loop.pilot.mode == Mode.HOLD
+    counters = real_time.counters()
+    assert counters["decisions"] == 0 and counters["timeouts"] == 1 and counters["holds"] == 1
+    real_time.step()
+    assert real_time.counters()["stale_replies"] == 1
+    assert real_time.counters()["decisions"] == 0
+
+
+def test_in_lockstep_a_silent_b2_holds_at_the_stall_limit(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """GIVEN a DECIDE in flight in lockstep and a silent B2 (dead or stopped, its connection
+    still up) WHEN the loop waits THEN it waits the whole 5 s stall limit within that one step
+    (in slices of at most a control period, the backend's clock unmoved), then holds (timeouts
+    1, holds 1, a ``timeout`` row) saying the stall limit passed; the late answer is stale."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(telemetry=telemetry)
+    waits: list[float] = []
+    rig.link.on_wait = lambda: (
+        waits.append(rig.backend.t_s) if rig.loop.decisions.pending is not None else None
+    )
+    with caplog.at_level(logging.WARNING, logger="auh-b1"):
+        seq = _decide_in_flight(rig)
+    stall_s = rig.loop.config.failsafe.lockstep_stall_s
+    waited_s = (rig.clock() - rig.link.decide_ns[-1]) / 1e9 - rig.loop.config.control_period_s
+    assert stall_s < waited_s < stall_s + 0.001
+    assert len(waits) == round(stall_s / rig.loop.config.control_period_s)
+    assert set(waits) == {rig.backend.t_s}  # the simulation stood still
+    assert rig.loop.pilot.mode == Mode.HOLD and rig.loop.decisions.pending is None
+    counters = rig.counters()
+    assert counters["timeouts"] == 1 and counters["holds"] == 1 and counters["decisions"] == 0
+    assert f"no HEADING for DECIDE {seq} in 5 s of wall time" in caplog.text
+    assert "failsafe.lockstep_stall_s" in caplog.text
+    rig.link.inbox.append(Heading(90, 0, seq, 90.0, "avoiding", 10.0))
+    rig.step()
+    assert rig.counters()["stale_replies"] == 1 and rig.loop.pilot.mode == Mode.HOLD
+    telemetry.close()
+    first = _decisions_csv(tmp_path)[0]
+    assert (first[0], first[8]) == (str(seq), "timeout")
+
+
+def test_in_lockstep_a_dropped_connection_gives_up_the_decide_at_once() -> None:
+    """GIVEN B2 dies as a DECIDE goes out (the socket monitor reports the connection dropped)
+    WHEN the loop waits for the answer THEN in lockstep it holds at once, without waiting out
+    the stall limit (timeouts 1, holds 1); in real time the wall-clock deadline alone counts,
+    so the DECIDE stays in flight."""
+
+    def dying_b2(rig: Rig) -> Callable[[str, int], list[Message]]:
+        def drop() -> None:
+            rig.link.counters.disconnects += 1
+            rig.link.on_wait = lambda: None
+
+        def b2(kind: str, seq: int) -> list[Message]:
+            if kind == "DECIDE":
+                rig.link.on_wait = drop  # the monitor's event is read by the next receive
+                return []
+            return FakeLink.welcoming_b2(kind, seq)
+
+        return b2
+
+    lockstep = _rig()
+    lockstep.link.b2 = dying_b2(lockstep)
+    _decide_in_flight(lockstep)
+    waited_ns = lockstep.clock() - lockstep.link.decide_ns[-1] - 100_000_000
+    assert waited_ns <= lockstep.loop.config.control_period_s * 1e9 + 1_000  # one slice
+    assert lockstep.loop.pilot.mode == Mode.HOLD and lockstep.loop.decisions.pending is None
+    assert lockstep.counters()["timeouts"] == 1 and lockstep.counters()["holds"] == 1
+
+    real_time = _rig(realtime=True)
+    real_time.link.b2 = dying_b2(real_time)
+    _decide_in_flight(real_time)
+    real_time.step()
+    assert real_time.loop.pilot.mode == Mode.SWEEP and real_time.loop.decisions.pending
+    assert real_time.counters()["timeouts"] == 0
+
+
+def test_in_lockstep_a_stop_while_waiting_for_an_answer_ends_the_wait() -> None:
+    """GIVEN a DECIDE in flight in lockstep and a silent B2 WHEN SIGTERM sets the stop flag
+    0.3 s into the wait THEN the step returns within a slice, not at the stall limit."""
+    rig = _rig()
+    rig.link.b2 = lambda kind, seq: FakeLink.welcoming_b2(kind, seq) if kind == "HELLO" else []
+
+    def stop_after_300_ms() -> None:
+        if rig.link.decide_ns and rig.clock() - rig.link.decide_ns[-1] >= 300_000_000:
+            rig.loop.stop.set()
+
+    rig.link.on_wait = stop_after_300_ms
+    _decide_in_flight(rig)
+    waited_ns = rig.clock() - rig.link.decide_ns[-1] - 100_000_000
+    assert 300_000_000 <= waited_ns < 300_010_000
+    assert rig.counters()["timeouts"] == 0 and rig.loop.decisions.pending is not None
+
+
+def _stop_at(rig: Rig, t_s: float) -> None:
+    """Set the loop's stop flag once the backend's clock reaches ``t_s``."""
+    advance = rig.backend.advance
+
+    def advance_and_stop(dt_s: float) -> None:
+        advance(dt_s)
+        if rig.backend.t_s >= t_s - 1e-9:
+            rig.loop.stop.set()
+
+    rig.backend.advance = advance_and_stop  # type: ignore[method-assign]
+
+
+def test_in_lockstep_the_first_step_waits_for_the_welcome(tmp_path: Path) -> None:
+    """GIVEN B2 that welcomes only the third HELLO (2 s of wall time after the first)
+    WHEN the lockstep loop runs THEN until the WELCOME it only says HELLO, once a second
+    (checking the CURVE handshake after each): the backend is not stepped, the vehicle is only
+    held, and nothing is recorded; the first recorded step is the first flown one, at
+    t_s=0.10, already out of hold; every row is a flown step."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(telemetry=telemetry)
+    rig.link.b2 = lambda kind, seq: [Welcome(1, 0, seq, {})] if kind == "HELLO" and seq == 3 else []
+    waits: list[tuple[float, list[tuple[Any, ...]]]] = []
+    rig.link.on_wait = lambda: waits.append((rig.backend.t_s, list(rig.backend.vehicle.commands)))
+    _stop_at(rig, 1.0)
+    assert rig.loop.run() == 0
+    telemetry.close()
+    kinds = rig.link.kinds()
+    assert kinds[:3] == ["HELLO"] * 3 and "HELLO" not in kinds[3:] and "RANGES" in kinds
+    assert len(rig.link.handshake_checks) == 2  # the two HELLOs the loop sent (run sent one)
+    assert len(waits) >= 20 and {t for t, _ in waits[:20]} == {0.0}
+    assert {tuple(commands) for _, commands in waits[:20]} == {(("hold",),)}
+    rows = (tmp_path / "trajectory.csv").read_text().splitlines()[1:]
+    assert len(rows) == rig.counters()["steps"] == 10
+    assert rows[0].startswith("0.10,") and "hold" not in {row.split(",")[4] for row in rows}
+    assert rig.backend.t_s == pytest.approx(1.0)
+
+
+def test_in_lockstep_a_stop_while_waiting_for_the_session_ends_cleanly(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """GIVEN a B2 that never answers WHEN the lockstep loop is stopped (SIGTERM) 2.5 s after
+    it started THEN run() returns 0, having said HELLO every second and never stepped the
+    backend nor recorded a step; its log says why the mission never started, and mission.json
+    records an incomplete mission of 0 steps."""
+    telemetry = Telemetry(tmp_path)
+    rig = _rig(telemetry=telemetry)
+    rig.link.b2 = lambda kind, seq: []
+    started_ns = rig.clock()
+    rig.link.on_wait = lambda: (
+        rig.loop.stop.set() if rig.clock() - started_ns >= 2_500_000_000 else None
+    )
+    with caplog.at_level(logging.INFO, logger="auh-b1"):
+        assert rig.loop.run() == 0
+    telemetry.close()
+    assert rig.link.kinds() == ["HELLO"] * 3
+    assert rig.backend.t_s == 0.0 and rig.backend.vehicle.commands[0] == ("hold",)
+    assert set(rig.backend.vehicle.commands) == {("hold",)}
+    assert "waiting for B2 at tcp://127.0.0.1:5555: holding" in caplog.text
+    assert "stopped while waiting for B2 at tcp://127.0.0.1:5555" in caplog.text
+    assert "the mission never started" in caplog.text
+    assert (tmp_path / "trajectory.csv").read_text().splitlines()[1:] == []
+    mission = json.loads((tmp_path / "mission.json").read_text())
+    assert mission["steps"] == 0 and mission["completed"] is False
+
+
+def test_in_real_time_the_loop_steps_and_holds_while_waiting_for_the_welcome() -> None:
+    """GIVEN B2 that welcomes only the second HELLO WHEN the real-time loop runs THEN it steps
+    and holds meanwhile, as on hardware (the vehicle's time goes on whatever B1 waits for)."""
+    rig = _rig(realtime=True)
+    rig.link.b2 = lambda kind, seq: [Welcome(1, 0, seq, {})] if kind == "HELLO" and seq == 2 else []
+    _stop_at(rig, 1.5)
+    assert rig.loop.run() == 0
+    kinds = rig.link.kinds()
+    assert rig.counters()["steps"] == 15 and kinds[:2] == ["HELLO"] * 2
+    assert "HELLO" not in kinds[2:] and "RANGES" in kinds
 
 
 def test_a_refused_decide_holds_at_once_without_waiting_out_the_deadline(tmp_path: Path) -> None:
