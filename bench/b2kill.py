@@ -54,11 +54,14 @@ RUN_TIMEOUT_S = 120.0
 EVENT = re.compile(r"^auh-b1 DEBUG (?:decision seq=\d+|mode \S+ -> avoid )")
 HOLD = re.compile(r"^auh-b1 DEBUG mode \S+ -> hold t_s=(\d+(?:\.\d*)?)")
 DECISION = re.compile(r"^auh-b1 DEBUG decision seq=(\d+) answer=(\S+) mode=(\S+)")
-# The DECIDE in flight at the kill either times out, or (a new B2 up within the deadline) is
-# refused with no_session: both hold the vehicle.
+# The DECIDE in flight at the kill is given up: in lockstep mostly at once, when the connection
+# to the dead B2 drops, else at the wall-clock stall limit; in real time at the 500 ms deadline;
+# or (a new B2 up first) it is refused with no_session. Each holds the vehicle.
 TIMED_OUT = re.compile(
-    r"^auh-b1 WARNING (?:no fresh HEADING for DECIDE (\d+) within \d+ ms"
-    r"|B2 refused DECIDE (\d+): no_session): holding"
+    r"^auh-b1 WARNING (?:no fresh HEADING for DECIDE (\d+) within \d+ ms[^:]*"
+    r"|no HEADING for DECIDE (\d+) in .*"
+    r"|the connection to B2 dropped: DECIDE (\d+) lost[^:]*"
+    r"|B2 refused DECIDE (\d+): no_session): holding$"
 )
 WELCOMED = "auh-b1 INFO B2 welcomed us at "
 LOST = "auh-b1 WARNING B2 lost our session (restarted?): handshaking again"
@@ -261,7 +264,7 @@ def measure(run: KillRun) -> Figures:
         recovery_wall_s=recovery.after_kill_s,
         recovery_steps=steps_between(trajectory, kill_t_s, recovery_t_s),
         recovery_answer=found.group(2),
-        timed_out_seq=int(timed_match.group(1) or timed_match.group(2)),
+        timed_out_seq=int(next(seq for seq in timed_match.groups() if seq is not None)),
         recovery_seq=recovery_seq,
     )
 

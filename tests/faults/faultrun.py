@@ -43,6 +43,14 @@ def b1_argv(endpoint: str, telemetry: Path, *extra: str) -> list[str]:
     ]
 
 
+def failsafe_config(path: Path, **failsafe: float) -> list[str]:
+    """``--config FILE`` for an ``auh-b1`` whose ``[failsafe]`` table sets ``failsafe`` (every
+    other key at its default), the file written to ``path``."""
+    lines = ["[failsafe]", *(f"{key} = {value!r}" for key, value in failsafe.items())]
+    path.write_text("\n".join(lines) + "\n")
+    return ["--config", str(path)]
+
+
 @dataclass
 class B1Run:
     returncode: int

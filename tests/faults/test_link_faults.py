@@ -8,11 +8,15 @@ import sys
 from pathlib import Path
 
 import pytest
-from faultrun import run_b1, start_and_wait
+from faultrun import failsafe_config, run_b1, start_and_wait
 
 from sim.faultproxy import LinkFaults, schedule
 
 pytestmark = [pytest.mark.fault]
+
+STALL_S = 1.0
+"""B1's lockstep stall limit here: a lost DECIDE or HEADING is waited out this long (the
+default 5 s would spend a minute on the losses), still far above the proxy's round trip."""
 
 
 def test_the_schedule_drops_delays_duplicates_and_reorders_at_the_configured_rates() -> None:
@@ -35,7 +39,8 @@ def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
     """GIVEN 20% loss and 100 ms delay each way, plus duplicated and reordered frames
     WHEN B1 flies paper-p2p through the proxy
     THEN it reaches the target with 0 collisions, and every HEADING it acted on answered its
-    latest DECIDE within the 500 ms deadline (lost ones were waited out holding, and asked again).
+    latest DECIDE within the lockstep stall limit (lost ones were waited out and held for, then
+    asked again).
     """
     proxy, match = start_and_wait(
         [
@@ -61,7 +66,8 @@ def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
         tmp_path / "proxy.log",
     )
     try:
-        run = run_b1(match.group(1), tmp_path, "--scenario", "paper-p2p")
+        config = failsafe_config(tmp_path / "b1.toml", lockstep_stall_s=STALL_S)
+        run = run_b1(match.group(1), tmp_path, "--scenario", "paper-p2p", *config)
     finally:
         proxy.stop()
     assert run.returncode == 0, run.log[-2000:]
@@ -73,7 +79,8 @@ def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
         rows = list(csv.DictReader(handle))
     acted = [r for r in rows if r["mode"] != "timeout"]
     assert acted, "no decision got through"
-    assert all(float(r["rtt_us"]) <= 500_000 for r in acted)
+    assert all(float(r["rtt_us"]) <= STALL_S * 1e6 for r in acted)
+    assert mission["timeouts"] >= 1  # 20 % loss each way: some round trip was lost
     # 100 ms each way: nothing acted on can have come back faster than the added delay.
     assert min(float(r["rtt_us"]) for r in acted) >= 200_000
     seqs = [int(r["seq"]) for r in rows]

@@ -1,4 +1,9 @@
-"""B1 never acts on a HEADING that does not answer its latest DECIDE, or that comes too late."""
+"""B1 never acts on a HEADING that does not answer its latest DECIDE, or that comes too late.
+
+B1 flies lockstep SIL here, where "too late" is past the wall-clock stall limit (the simulation
+waits for B2 up to it, and a slow answer within it is flown: tests/faults/test_slow_b2.py); the
+test sets that limit below the stand-in's delay. The real-time 500 ms rule has its unit tests
+(tests/controller_b1/test_control_loop.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import zmq
-from faultrun import b1_argv
+from faultrun import b1_argv, failsafe_config
 
 import protocol
 from protocol import transport
@@ -17,15 +22,21 @@ from sim.processes import LoggedProcess
 pytestmark = [pytest.mark.fault, pytest.mark.slow]
 
 
+STALL_S = 0.3
+"""B1's lockstep stall limit here: well below the stand-in's 600 ms, so every answer is late."""
+
+
 def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
     """GIVEN a B2 stand-in (a real ROUTER) that answers every DECIDE twice, once naming the
-    previous seq at once and once naming the right seq 600 ms later (past the 500 ms deadline)
-    WHEN B1 flies paper-p2p against it until it needs its first decision
+    previous seq at once and once naming the right seq 600 ms later (past B1's 300 ms stall
+    limit) WHEN B1 flies paper-p2p against it in lockstep until it needs its first decision
     THEN every DECIDE times out, B1 holds, and the vehicle never moves from where it asked."""
     context = zmq.Context()
     server = transport.router(context, "tcp://127.0.0.1:0")
     endpoint = transport.bound_endpoint(server)
-    b1 = LoggedProcess(b1_argv(endpoint, tmp_path, "--scenario", "paper-p2p"), tmp_path / "b1.log")
+    config = failsafe_config(tmp_path / "b1.toml", lockstep_stall_s=STALL_S)
+    argv = b1_argv(endpoint, tmp_path, "--scenario", "paper-p2p", *config)
+    b1 = LoggedProcess(argv, tmp_path / "b1.log")
     late: list[tuple[float, bytes, int]] = []
     decides: list[int] = []
     seq = 0
@@ -62,7 +73,8 @@ def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
     assert rows and {r["mode"] for r in rows} == {"timeout"}
     with open(tmp_path / "trajectory.csv") as handle:
         steps = list(csv.DictReader(handle))
-    first_ask = next(i for i, s in enumerate(steps) if s["mode"] == "hold" and i > 10)
+    assert steps[0]["mode"] == "cruise"  # lockstep: no hold before the session
+    first_ask = next(i for i, s in enumerate(steps) if s["mode"] == "hold")
     held = steps[first_ask:]
     x0, y0 = float(held[0]["x_m"]), float(held[0]["y_m"])
     assert all(abs(float(s["x_m"]) - x0) < 0.05 and abs(float(s["y_m"]) - y0) < 0.05 for s in held)

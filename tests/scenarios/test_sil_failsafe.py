@@ -1,9 +1,13 @@
 """The failsafe in a full SIL run: B2 paused (SIGSTOP) in the middle of an avoidance.
 
 The run goes through :func:`sim.sil.run_mission` in this process, so a hook on B1's debug log
-can pick the moment: the first ``mode ... -> avoid`` line. B2 stays stopped for a few deadlines,
-then gets SIGCONT. B1 runs ahead of its log in lockstep, so the pause bites at its next DECIDE of
-that avoidance (typically the sweep at the danger range that follows).
+can pick the moment: the first ``mode ... -> avoid`` line. B2 stays stopped for a few of B1's
+lockstep stall limits, then gets SIGCONT. B1 runs ahead of its log in lockstep, so the pause bites
+at its next DECIDE of that avoidance (typically the sweep at the danger range that follows).
+
+In lockstep the simulation waits for a slow B2, so only a B2 stopped past the wall-clock stall
+limit (``failsafe.lockstep_stall_s``) makes B1 hold; the test sets that limit to 1 s, below the
+ZMTP heartbeat timeout (1.5 s), so that it is the stall limit that fires.
 """
 
 from __future__ import annotations
@@ -20,13 +24,14 @@ import numpy as np
 import pytest
 from silrun import leftovers
 
-from controller_b1.failsafe import FailsafeConfig
 from sim import load_scenario, report, sil
 
 pytestmark = pytest.mark.slow
 
-PAUSE_S = 6 * FailsafeConfig().decide_deadline_s
-"""Wall seconds B2 stays stopped: several deadlines, so B1 holds and retries more than once."""
+STALL_S = 1.0
+"""B1's lockstep stall limit in this run (wall seconds)."""
+PAUSE_S = 3 * STALL_S
+"""Wall seconds B2 stays stopped: several stall limits, so B1 holds and retries more than once."""
 _AVOID = re.compile(r"auh-b1 DEBUG mode \S+ -> avoid t_s=(\d+(?:\.\d*)?)")
 
 
@@ -38,9 +43,10 @@ def _continue(pid: int) -> None:
 def test_a_paused_b2_makes_b1_hold_and_the_mission_completes_after(tmp_path: Path) -> None:
     """GIVEN paper-p2p flown with B1 at debug level
     WHEN B2 is stopped right after B1 enters avoid, and continued PAUSE_S later
-    THEN the next DECIDE times out and B1 holds at that very control step: no desired heading,
-    the heading frozen, the speed only falling (braking within v^2 / 2a) to exactly 0; after
-    SIGCONT it resumes and completes the mission with 0 collisions, and no process is left."""
+    THEN the next DECIDE times out (the stall limit) and B1 holds at that very control step:
+    no desired heading, the heading frozen, the speed only falling (braking within v^2 / 2a)
+    to exactly 0; after SIGCONT it resumes and completes the mission with 0 collisions, and no
+    process is left."""
     paused: dict[str, float] = {}
     timers: list[threading.Timer] = []
     pids: list[int] = []
@@ -56,8 +62,15 @@ def test_a_paused_b2_makes_b1_hold_and_the_mission_completes_after(tmp_path: Pat
         timers.append(timer)
         timer.start()
 
+    b1_config = tmp_path / "b1.toml"
+    b1_config.write_text(f"[failsafe]\nlockstep_stall_s = {STALL_S}\n")
     options = sil.RunOptions(
-        scenario="paper-p2p", out_dir=tmp_path, log_level="debug", timeout_s=600.0, plots=False
+        scenario="paper-p2p",
+        out_dir=tmp_path,
+        log_level="debug",
+        timeout_s=600.0,
+        plots=False,
+        b1_config=b1_config,
     )
     try:
         built = sil.run_mission(options, sil.Display(io.StringIO(), tty=False), pause_b2_in_avoid)
@@ -69,6 +82,8 @@ def test_a_paused_b2_makes_b1_hold_and_the_mission_completes_after(tmp_path: Pat
     assert built["completed"] is True
     assert built["collisions"] == 0
     assert built["holds"] >= 1 and built["timeouts"] >= 1
+    b1_log = (tmp_path / "b1.log").read_text()
+    assert f"in {STALL_S:g} s of wall time while the simulation waited" in b1_log
 
     decisions = report.read_decisions(tmp_path / "decisions.csv")
     trajectory = report.read_trajectory(tmp_path / "trajectory.csv")
