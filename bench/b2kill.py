@@ -13,6 +13,13 @@ B2 answered (B2 was alive when B1 was there). Step counts from the kill are ther
 bounds. Wall times are measured where the hook sees the lines (a pipe and a queue after B1
 writes them).
 
+What the hold measures is lockstep's rule, since the trials fly in lockstep (in real time one
+trial of paper-p2p would take four minutes): the simulation waits for B2, so B1 holds when it
+learns that B2 died, not at the 500 ms wall-clock deadline that real time and the boards keep
+(its unit tests are in ``tests/controller_b1/test_control_loop.py``). B1 learns it at once when
+the connection drops while it waits for an answer; when the kill falls while it flies between
+decisions, its next DECIDE waits for the restarted B2, which answers ``no_session``.
+
 ``auh-bench b2kill [--trials N] [--seed S] [--json FILE]`` runs the trials and prints a table of
 every trial with the median and maximum of each figure; the fault test
 (``tests/faults/test_b2_kill.py``) flies the same trials and checks them.

@@ -384,8 +384,8 @@ class ControlLoop:
             self._watchdog(self.wall_ns())
         if not self._started:
             log.warning(
-                "stopped while waiting for B2 at %s: it never welcomed us, so the mission "
-                "never started (no step flown)",
+                "stopped while waiting for B2 at %s: no WELCOME came, so the mission never "
+                "started (no step flown)",
                 self.link.endpoint,
             )
 

@@ -42,7 +42,7 @@ def _rows_at(trajectory: report.Trajectory, t_s: float) -> np.ndarray:
 
 
 def _check_hold(run: KillRun, figures: Figures, where: str) -> None:
-    """The first hold after the kill is the step where B1's DECIDE to the dead B2 expired, and
+    """The first hold after the kill is the step where B1 gave up its DECIDE to the dead B2, and
     B1 stays in hold, hovering with no desired heading, until the new B2 welcomes it."""
     decisions = report.read_decisions(run.out_dir / "decisions.csv")
     trajectory = report.read_trajectory(run.out_dir / "trajectory.csv")

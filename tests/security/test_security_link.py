@@ -113,8 +113,8 @@ def test_a_b1_given_the_wrong_server_key_refuses_to_proceed_and_holds(
     """GIVEN a real auh-b1 with the boards' B1 key but a stranger's key pinned as B2's
     WHEN it runs against the CURVE B2 for a few HELLO periods
     THEN it is never welcomed, holds, and logs that the CURVE handshake is not completing with
-    failed handshakes counted and the server key to check; SIGTERM then ends it cleanly (exit 0)
-    without the vehicle having moved."""
+    failed handshakes counted and the server key to check; SIGTERM then ends it cleanly (exit 0),
+    saying the mission never started, without a single step flown."""
     _, endpoint = curve_b2
     boards, stranger = key_dir / "boards", key_dir / "stranger"
     config = b1_config(
@@ -141,9 +141,10 @@ def test_a_b1_given_the_wrong_server_key_refuses_to_proceed_and_holds(
     assert code == 0, log
     assert "waiting for B2 at" in log
     assert "welcomed us" not in log
+    assert "stopped while waiting for B2 at" in log and "the mission never started" in log
+    # Lockstep: never welcomed, so the simulation never took a step (nothing moved, no row).
     trajectory = (tmp_path / "telemetry/trajectory.csv").read_text().splitlines()
-    positions = {tuple(row.split(",")[1:3]) for row in trajectory[1:]}
-    assert len(positions) <= 1, positions
+    assert trajectory[1:] == []
 
 
 def test_a_curve_b1_flies_paper_p2p_to_the_end_against_a_curve_b2(
