@@ -430,27 +430,31 @@ def test_in_lockstep_a_silent_b2_holds_at_the_stall_limit(
     assert (first[0], first[8]) == (str(seq), "timeout")
 
 
+def _dying_b2(rig: Rig) -> Callable[[str, int], list[Message]]:
+    """B2 that welcomes every HELLO and dies at each DECIDE: the next receive finds that the
+    socket monitor reported the connection dropped."""
+
+    def drop() -> None:
+        rig.link.counters.disconnects += 1
+        rig.link.on_wait = lambda: None
+
+    def b2(kind: str, seq: int) -> list[Message]:
+        if kind == "DECIDE":
+            rig.link.on_wait = drop
+            return []
+        return FakeLink.welcoming_b2(kind, seq)
+
+    return b2
+
+
 def test_in_lockstep_a_dropped_connection_gives_up_the_decide_at_once() -> None:
     """GIVEN B2 dies as a DECIDE goes out (the socket monitor reports the connection dropped)
     WHEN the loop waits for the answer THEN in lockstep it holds at once, without waiting out
     the stall limit (timeouts 1, holds 1); in real time the wall-clock deadline alone counts,
     so the DECIDE stays in flight."""
 
-    def dying_b2(rig: Rig) -> Callable[[str, int], list[Message]]:
-        def drop() -> None:
-            rig.link.counters.disconnects += 1
-            rig.link.on_wait = lambda: None
-
-        def b2(kind: str, seq: int) -> list[Message]:
-            if kind == "DECIDE":
-                rig.link.on_wait = drop  # the monitor's event is read by the next receive
-                return []
-            return FakeLink.welcoming_b2(kind, seq)
-
-        return b2
-
     lockstep = _rig()
-    lockstep.link.b2 = dying_b2(lockstep)
+    lockstep.link.b2 = _dying_b2(lockstep)
     _decide_in_flight(lockstep)
     waited_ns = lockstep.clock() - lockstep.link.decide_ns[-1] - 100_000_000
     assert waited_ns <= lockstep.loop.config.control_period_s * 1e9 + 1_000  # one slice
@@ -458,11 +462,36 @@ def test_in_lockstep_a_dropped_connection_gives_up_the_decide_at_once() -> None:
     assert lockstep.counters()["timeouts"] == 1 and lockstep.counters()["holds"] == 1
 
     real_time = _rig(realtime=True)
-    real_time.link.b2 = dying_b2(real_time)
+    real_time.link.b2 = _dying_b2(real_time)
     _decide_in_flight(real_time)
     real_time.step()
     assert real_time.loop.pilot.mode == Mode.SWEEP and real_time.loop.decisions.pending
     assert real_time.counters()["timeouts"] == 0
+
+
+def test_in_lockstep_steps_run_unpaced_but_holding_for_b2_is_paced() -> None:
+    """GIVEN the lockstep loop running and B2 dying at the first DECIDE WHEN it holds for want
+    of an answer THEN its steps until then took no wall time of their own (as fast as B2
+    answers), while each step spent holding waits out a control period on the wall clock, so
+    the simulated clock does not spin while B2 is away."""
+    rig = _rig()
+    rig.link.b2 = _dying_b2(rig)
+    steps: list[tuple[str, int]] = []
+    advance = rig.backend.advance
+
+    def record_and_advance(dt_s: float) -> None:
+        steps.append((rig.loop.pilot.mode.value, rig.clock()))
+        advance(dt_s)
+        if sum(1 for mode, _ in steps if mode == "hold") == 10:
+            rig.loop.stop.set()
+
+    rig.backend.advance = record_and_advance  # type: ignore[method-assign]
+    assert rig.loop.run() == 0
+    first_hold = next(i for i, (mode, _) in enumerate(steps) if mode == "hold")
+    gaps = [later - earlier for (_, earlier), (_, later) in itertools.pairwise(steps)]
+    assert first_hold > 20 and max(gaps[: first_hold - 1]) < 1_000_000  # under 1 ms each
+    assert min(gaps[first_hold:]) >= 100_000_000  # a control period each
+    assert rig.counters()["timeouts"] >= 1 and rig.counters()["holds"] == 1
 
 
 def test_in_lockstep_a_stop_while_waiting_for_an_answer_ends_the_wait() -> None:
