@@ -13,6 +13,13 @@ B2 answered (B2 was alive when B1 was there). Step counts from the kill are ther
 bounds. Wall times are measured where the hook sees the lines (a pipe and a queue after B1
 writes them).
 
+What the hold measures is lockstep's rule, since the trials fly in lockstep (in real time one
+trial of paper-p2p would take four minutes): the simulation waits for B2, so B1 holds when it
+learns that B2 died, not at the 500 ms wall-clock deadline that real time and the boards keep
+(its unit tests are in ``tests/controller_b1/test_control_loop.py``). B1 learns it at once when
+the connection drops while it waits for an answer; when the kill falls while it flies between
+decisions, its next DECIDE waits for the restarted B2, which answers ``no_session``.
+
 ``auh-bench b2kill [--trials N] [--seed S] [--json FILE]`` runs the trials and prints a table of
 every trial with the median and maximum of each figure; the fault test
 (``tests/faults/test_b2_kill.py``) flies the same trials and checks them.
@@ -54,11 +61,14 @@ RUN_TIMEOUT_S = 120.0
 EVENT = re.compile(r"^auh-b1 DEBUG (?:decision seq=\d+|mode \S+ -> avoid )")
 HOLD = re.compile(r"^auh-b1 DEBUG mode \S+ -> hold t_s=(\d+(?:\.\d*)?)")
 DECISION = re.compile(r"^auh-b1 DEBUG decision seq=(\d+) answer=(\S+) mode=(\S+)")
-# The DECIDE in flight at the kill either times out, or (a new B2 up within the deadline) is
-# refused with no_session: both hold the vehicle.
+# The DECIDE in flight at the kill is given up: in lockstep mostly at once, when the connection
+# to the dead B2 drops, else at the wall-clock stall limit; in real time at the 500 ms deadline;
+# or (a new B2 up first) it is refused with no_session. Each holds the vehicle.
 TIMED_OUT = re.compile(
-    r"^auh-b1 WARNING (?:no fresh HEADING for DECIDE (\d+) within \d+ ms"
-    r"|B2 refused DECIDE (\d+): no_session): holding"
+    r"^auh-b1 WARNING (?:no fresh HEADING for DECIDE (\d+) within \d+ ms[^:]*"
+    r"|no HEADING for DECIDE (\d+) in .*"
+    r"|the connection to B2 dropped: DECIDE (\d+) lost[^:]*"
+    r"|B2 refused DECIDE (\d+): no_session): holding$"
 )
 WELCOMED = "auh-b1 INFO B2 welcomed us at "
 LOST = "auh-b1 WARNING B2 lost our session (restarted?): handshaking again"
@@ -261,7 +271,7 @@ def measure(run: KillRun) -> Figures:
         recovery_wall_s=recovery.after_kill_s,
         recovery_steps=steps_between(trajectory, kill_t_s, recovery_t_s),
         recovery_answer=found.group(2),
-        timed_out_seq=int(timed_match.group(1) or timed_match.group(2)),
+        timed_out_seq=int(next(seq for seq in timed_match.groups() if seq is not None)),
         recovery_seq=recovery_seq,
     )
 
