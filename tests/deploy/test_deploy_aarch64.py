@@ -4,9 +4,9 @@ PyPI's aarch64 wheels of numba, numpy, pyzmq and msgpack, run with ``qemu-aarch6
 The staged B2 wheel is installed with its ``b2`` extra into a site directory for that Python, as
 pip would install it on the Jetson. From that site B2 must import on aarch64; compile its kernels
 into ``NUMBA_CACHE_DIR`` set as its unit sets it, and on a second start load them from there,
-sooner, saying so; and serve a host B1 flying ``paper-p2p`` so that the trajectory is byte for byte
-the one flown against a host (x86) B2, from the step B1 leaves the hold it keeps until B2's
-WELCOME (how many rows that hold lasts is wall-clock time, see :func:`initial_hold`).
+sooner, saying so; and serve a host B1 flying ``paper-p2p`` so that ``trajectory.csv`` is byte for
+byte the one flown against a host (x86) B2 (in lockstep B1 takes no step before B2's WELCOME, so
+how long an emulated B2 takes to answer its first HELLO changes nothing).
 """
 
 from __future__ import annotations
@@ -199,38 +199,8 @@ def test_b2_on_aarch64_loads_its_cache_and_steers_paper_p2p_as_on_x86(
         host = fly_paper_p2p(endpoint, tmp_path / "x86")
     finally:
         host_b2.stop()
-    held = {"aarch64": initial_hold(emulated), "x86": initial_hold(host)}
-    print(f"rows held at the start before WELCOME: {held}")
-    ours, theirs = after_initial_hold(emulated), after_initial_hold(host)
+    ours, theirs = emulated.splitlines(), host.splitlines()
     assert ours == theirs, f"trajectory.csv is not x86's: {first_difference(ours, theirs)}"
-
-
-def initial_hold(trajectory: bytes) -> int:
-    """How many rows B1 holds at its start pose before B2's WELCOME lets it go.
-
-    Until WELCOME, B1 steps the simulation at the wall-clock control period even in lockstep
-    (``controller_b1.loop``: unpaced holding would spin the simulated clock), so the count is
-    the WELCOME's round trip in periods: 0 or rarely 1 against a host B2, 1 or 2 against an
-    emulated one, whose first HELLO takes tens of milliseconds. Everything after it is lockstep.
-    """
-    rows = [row.split(b",") for row in trajectory.splitlines()[1:]]
-    held = next((n for n, row in enumerate(rows) if row[4] != b"hold"), len(rows))
-    assert all(row[1:4] == rows[0][1:4] for row in rows[:held]), "B1 moved before WELCOME"
-    return held
-
-
-def after_initial_hold(trajectory: bytes) -> list[bytes]:
-    """The header and every row from the first that leaves the initial hold, each with its time
-    made relative to that row's (the hold's length is wall-clock time, see :func:`initial_hold`):
-    byte for byte what must not depend on the architecture B2 runs on."""
-    header, *rows = trajectory.splitlines()
-    rest = rows[initial_hold(trajectory) :]
-    if not rest:
-        return [header]
-    origin = float(rest[0].split(b",", 1)[0])
-    return [header] + [
-        b"%.2f,%s" % (float(t_s) - origin, row) for t_s, row in (r.split(b",", 1) for r in rest)
-    ]
 
 
 def first_difference(ours: list[bytes], theirs: list[bytes]) -> str:
