@@ -1,0 +1,156 @@
+"""The mission list of a campaign, from its command line: pure (no processes, no clocks).
+
+A campaign is worlds x seeds x one profile. A world is a built-in scenario (by name), a scenario
+file (its text travels with the mission, so a cluster worker needs no shared file system) or a
+random world ``generate(family, world_seed)`` from :mod:`sim.worlds`, generated where it is flown.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from protocol.tomlconf import ConfigError
+from sim.scenario import builtin_names, scenario_path
+
+PROFILES = ("ideal", "realistic")
+"""The sim profiles of issue 12's section 2 (``ideal``: today's defaults, the paper's sensor)."""
+
+KEEP_CHOICES = ("small", "all")
+"""``--keep``: ``small`` keeps each mission's report, logs' tails and small records; ``all`` also
+the trajectory, the truth track and the histograms."""
+
+_ID_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
+
+
+@dataclass(frozen=True)
+class Mission:
+    """One mission: what to fly, picklable for the pool and for Dask.
+
+    ``world`` names the world in the CSV (the built-in's name, the file's stem, or
+    ``family-NNNN``); exactly one of ``builtin``, ``scenario_text`` and ``family`` says where the
+    world comes from (``world_seed`` goes with ``family``)."""
+
+    id: str
+    world: str
+    seed: int
+    profile: str
+    family: str = ""
+    world_seed: int | None = None
+    builtin: str | None = None
+    scenario_text: str | None = None
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What every mission of a campaign shares. Config files travel as their text."""
+
+    profile: str = "ideal"
+    timeout_s: float | None = None
+    keep: str = "small"
+    b1_config_text: str | None = None
+    b2_config_text: str | None = None
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"1-50"``, ``"3"``, ``"1,4,7-9"`` -> the seeds in the order given, each once. A bad
+    piece is a :class:`ConfigError` naming it."""
+    seeds: list[int] = []
+    for piece in text.split(","):
+        piece = piece.strip()
+        match = re.fullmatch(r"(\d+)(?:-(\d+))?", piece)
+        if match is None:
+            raise ConfigError(f"--seeds: {piece!r} is not N or N-M (non-negative integers)")
+        low = int(match.group(1))
+        high = int(match.group(2)) if match.group(2) is not None else low
+        if high < low:
+            raise ConfigError(f"--seeds: {piece!r} runs backwards")
+        seeds += [s for s in range(low, high + 1) if s not in seeds]
+    return seeds
+
+
+def mission_id(world: str, seed: int) -> str:
+    """The mission's directory name under ``OUT/missions/``: ``<world>-s<seed>``, with anything
+    that is not a plain file-name character replaced."""
+    return f"{_ID_UNSAFE.sub('_', world)}-s{seed}"
+
+
+def _world_sources(names: Sequence[str]) -> list[tuple[str, str | None, str | None]]:
+    """(world label, built-in name or None, scenario text or None) for each of ``--scenarios``;
+    a file is read now, a missing one or an unknown name is a :class:`ConfigError`."""
+    sources: list[tuple[str, str | None, str | None]] = []
+    builtins = set(builtin_names())
+    for name in names:
+        if name in builtins:
+            sources.append((name, name, None))
+            continue
+        path = scenario_path(name)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"--scenarios: {name}: cannot read ({exc.strerror})") from None
+        sources.append((Path(name).stem, None, text))
+    labels = [label for label, _, _ in sources]
+    duplicated = sorted({label for label in labels if labels.count(label) > 1})
+    if duplicated:
+        raise ConfigError(f"--scenarios: two worlds named {', '.join(duplicated)}")
+    return sources
+
+
+def scenario_missions(names: Sequence[str], seeds: Sequence[int], profile: str) -> list[Mission]:
+    """Every ``--scenarios`` world with every seed, world-major."""
+    missions = []
+    for label, builtin, text in _world_sources(names):
+        for seed in seeds:
+            missions.append(
+                Mission(
+                    id=mission_id(label, seed),
+                    world=label,
+                    seed=seed,
+                    profile=profile,
+                    builtin=builtin,
+                    scenario_text=text,
+                )
+            )
+    return missions
+
+
+def family_missions(
+    family: str, worlds: int, seeds: Sequence[int], profile: str, families: Sequence[str]
+) -> list[Mission]:
+    """Worlds 1..``worlds`` of ``family``, each with every seed. ``families`` are the known ones
+    (``sim.worlds.FAMILIES``)."""
+    if family not in families:
+        raise ConfigError(f"--family: unknown family {family!r} (known: {', '.join(families)})")
+    missions = []
+    for world_seed in range(1, worlds + 1):
+        label = f"{family}-{world_seed:04d}"
+        for seed in seeds:
+            missions.append(
+                Mission(
+                    id=mission_id(label, seed),
+                    world=label,
+                    seed=seed,
+                    profile=profile,
+                    family=family,
+                    world_seed=world_seed,
+                )
+            )
+    return missions
+
+
+def parameters(missions: Sequence[Mission], settings: Settings) -> dict[str, Any]:
+    """What makes two campaigns the same campaign, for ``campaign.json``: the missions and the
+    settings that change their outcome. Not the executor, the job count or the output options
+    that do not change a mission's result."""
+    return {
+        "missions": [asdict(m) for m in missions],
+        "profile": settings.profile,
+        "timeout_s": settings.timeout_s,
+        "keep": settings.keep,
+        "b1_config_text": settings.b1_config_text,
+        "b2_config_text": settings.b2_config_text,
+    }

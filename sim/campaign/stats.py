@@ -1,0 +1,86 @@
+"""The campaign's statistics, pure: the collision rate with its Wilson interval, the coverage
+percentiles by nearest rank (:func:`controller_b1.stats.nearest_rank`, the one copy), and the
+whole ``summary.json`` from the rows of ``campaign.csv``."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from controller_b1.stats import nearest_rank
+
+Z_95 = 1.959963984540054
+"""The standard normal's 97.5 % quantile: a two-sided 95 % interval."""
+
+OK = "ok"
+"""The ``exit_status`` of a mission that flew to its end and was scored."""
+
+
+def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float, float]:
+    """Wilson's score interval for a binomial proportion (Wilson 1927; Brown, Cai and DasGupta
+    2001 recommend it over the normal interval for small n and rates near 0). No trials: the
+    whole of [0, 1]."""
+    if not 0 <= successes <= trials:
+        raise ValueError(f"wilson_interval: need 0 <= successes <= trials: {successes}/{trials}")
+    if trials == 0:
+        return 0.0, 1.0
+    p = successes / trials
+    z2 = z * z
+    denominator = 1.0 + z2 / trials
+    centre = (p + z2 / (2.0 * trials)) / denominator
+    half = z * math.sqrt(p * (1.0 - p) / trials + z2 / (4.0 * trials * trials)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def coverage_percentiles(values: Sequence[float]) -> dict[str, float | None]:
+    """``{"min", "p5", "p50"}`` of the coverage fractions by nearest rank; None when empty."""
+    ordered = sorted(values)
+    if not ordered:
+        return {"min": None, "p5": None, "p50": None}
+    return {
+        "min": ordered[0],
+        "p5": nearest_rank(ordered, 0.05),
+        "p50": nearest_rank(ordered, 0.50),
+    }
+
+
+def worst_order(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The flown missions worst first: most collisions, then least coverage, then by id (so the
+    order is total and the same on every run)."""
+    flown = [r for r in rows if r["exit_status"] == OK]
+    return sorted(flown, key=lambda r: (-int(r["collisions"]), float(r["coverage"]), r["mission"]))
+
+
+def summarize(
+    rows: Sequence[Mapping[str, Any]], throughput: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """``summary.json``: the counts, the rate of missions with at least one collision among the
+    flown ones with its 95 % Wilson interval, the coverage percentiles of the flown ones, and
+    the throughput of this invocation (``missions_per_core_hour``) as measured by the caller."""
+    flown = [r for r in rows if r["exit_status"] == OK]
+    failed = [r for r in rows if r["exit_status"] != OK]
+    collided = sum(1 for r in flown if int(r["collisions"]) > 0)
+    low, high = wilson_interval(collided, len(flown))
+    statuses: dict[str, int] = {}
+    for r in failed:
+        statuses[r["exit_status"]] = statuses.get(r["exit_status"], 0) + 1
+    return {
+        "missions": len(rows),
+        "flown": len(flown),
+        "failed": len(failed),
+        "failed_by_status": dict(sorted(statuses.items())),
+        "completed": sum(1 for r in flown if r["completed"]),
+        "with_collisions": collided,
+        "collisions_total": sum(int(r["collisions"]) for r in flown),
+        "collision_rate": collided / len(flown) if flown else None,
+        "collision_rate_95": [low, high],
+        "coverage": coverage_percentiles([float(r["coverage"]) for r in flown]),
+        "throughput": dict(throughput) if throughput is not None else None,
+    }
+
+
+def median(values: Sequence[float]) -> float | None:
+    """The nearest-rank median (the progress line's running coverage); None when empty."""
+    ordered = sorted(values)
+    return nearest_rank(ordered, 0.5) if ordered else None
