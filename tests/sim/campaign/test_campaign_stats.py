@@ -1,0 +1,105 @@
+"""sim.campaign.stats: the Wilson interval, the nearest-rank coverage percentiles, the worst
+order and the summary of campaign rows."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from sim.campaign.stats import coverage_percentiles, summarize, wilson_interval, worst_order
+
+
+def _row(mission: str, collisions: int = 0, coverage: float = 1.0, status: str = "ok") -> dict:
+    return {
+        "mission": mission,
+        "completed": status == "ok",
+        "collisions": collisions if status == "ok" else None,
+        "coverage": coverage if status == "ok" else None,
+        "exit_status": status,
+    }
+
+
+def test_wilson_interval_matches_published_values() -> None:
+    """GIVEN counts with published 95 % Wilson intervals (Newcombe 1998, table I: 81/263 gives
+    0.2553-0.3662; 0/10 gives 0-0.2775) WHEN computed THEN they agree to 4 decimals, and the
+    interval holds the observed rate."""
+    low, high = wilson_interval(81, 263)
+    assert (round(low, 4), round(high, 4)) == (0.2553, 0.3662)
+    low, high = wilson_interval(0, 10)
+    assert low == 0.0 and round(high, 4) == 0.2775
+    low, high = wilson_interval(10, 10)
+    assert round(low, 4) == 0.7225 and high == 1.0
+
+
+def test_wilson_interval_without_trials_is_everything_and_bad_counts_fail() -> None:
+    """GIVEN no trials THEN [0, 1]; GIVEN more successes than trials THEN a ValueError."""
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+    with pytest.raises(ValueError, match="3/2"):
+        wilson_interval(3, 2)
+
+
+def test_wilson_interval_is_symmetric_and_narrows_with_n() -> None:
+    """GIVEN k of n and n - k of n THEN mirrored intervals; GIVEN the same rate at 10x n THEN a
+    narrower interval."""
+    rng = random.Random(12)
+    for _ in range(50):
+        n = rng.randint(1, 500)
+        k = rng.randint(0, n)
+        low, high = wilson_interval(k, n)
+        mlow, mhigh = wilson_interval(n - k, n)
+        assert math.isclose(low, 1.0 - mhigh, abs_tol=1e-12)
+        assert math.isclose(high, 1.0 - mlow, abs_tol=1e-12)
+        assert low <= k / n <= high
+    assert (lambda a, b: a[1] - a[0] > b[1] - b[0])(
+        wilson_interval(3, 20), wilson_interval(30, 200)
+    )
+
+
+def test_coverage_percentiles_are_nearest_rank_samples() -> None:
+    """GIVEN 20 coverages 0.81 .. 1.00 WHEN summarised THEN min is the smallest, p5 the 1st
+    sample (rank ceil(0.05 * 20) = 1) and p50 the 10th; with 21 samples p5 is the 2nd."""
+    values = [0.80 + 0.01 * i for i in range(20, 0, -1)]
+    result = coverage_percentiles(values)
+    assert result["min"] == pytest.approx(0.81)
+    assert result["p5"] == pytest.approx(0.81)
+    assert result["p50"] == pytest.approx(0.90)
+    assert coverage_percentiles([*values, 0.5])["p5"] == pytest.approx(0.81)
+    assert coverage_percentiles([]) == {"min": None, "p5": None, "p50": None}
+
+
+def test_summary_counts_failures_apart_and_rates_collisions_among_flown() -> None:
+    """GIVEN 4 flown missions (one with 2 collisions) and 2 failures WHEN summarised THEN the
+    collision rate is 1 of 4 with its Wilson interval, the failures are counted by status and
+    left out of the coverage."""
+    rows = [
+        _row("a", coverage=0.9),
+        _row("b", collisions=2, coverage=0.5),
+        _row("c", coverage=0.95),
+        _row("d", coverage=0.99),
+        _row("e", status="failed"),
+        _row("f", status="timeout"),
+    ]
+    summary = summarize(rows, {"missions_per_core_hour": 100.0})
+    assert summary["missions"] == 6 and summary["flown"] == 4 and summary["failed"] == 2
+    assert summary["failed_by_status"] == {"failed": 1, "timeout": 1}
+    assert summary["with_collisions"] == 1 and summary["collisions_total"] == 2
+    assert summary["collision_rate"] == 0.25
+    assert summary["collision_rate_95"] == list(wilson_interval(1, 4))
+    assert summary["coverage"] == {"min": 0.5, "p5": 0.5, "p50": 0.9}
+    assert summary["throughput"] == {"missions_per_core_hour": 100.0}
+
+
+def test_worst_order_is_collisions_then_coverage_then_id() -> None:
+    """GIVEN rows in any order WHEN ordered worst first THEN most collisions lead, ties go to
+    the lower coverage, then the id; failures are not in it."""
+    rows = [
+        _row("z", coverage=0.4),
+        _row("y", collisions=1, coverage=0.99),
+        _row("x", collisions=3, coverage=1.0),
+        _row("w", coverage=0.4),
+        _row("v", status="failed"),
+        _row("u", coverage=0.2),
+    ]
+    assert [r["mission"] for r in worst_order(rows)] == ["x", "y", "u", "w", "z"]
