@@ -13,6 +13,8 @@
 * ``auh-bench b2kill``: B2 SIGKILLed during an avoidance in full SIL runs, and how long B1 held
   and took to recover (see :mod:`bench.b2kill`).
 * ``auh-bench backend``: the sim backend's cost per B1 control cycle (see :mod:`bench.backend`).
+* ``auh-bench campaign``: missions per core-hour of ``auh-sil campaign`` on paper-case2 and on
+  ``mixed`` worlds, and where a mission's time goes (see :mod:`bench.campaign`).
 
 Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
 child processes the benchmarks spawn, with the few options of their child role.
@@ -103,6 +105,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     backend.add_argument("--cycles", type=count, default=20_000, help="timed cycles per scenario")
     backend.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    campaign = sub.add_parser("campaign", help="campaign missions per core-hour, and the split")
+    campaign.add_argument("--missions", type=count, default=40, help="paper-case2 seeds 1..N")
+    campaign.add_argument("--worlds", type=int, default=20, help="mixed worlds (0: skip them)")
+    campaign.add_argument("--jobs", type=count, help="local pool workers (default: the cores)")
+    campaign.add_argument("--profile", choices=("ideal", "realistic"), default="ideal")
+    campaign.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 
 
@@ -164,6 +173,13 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
 
         result = backend.run(args.scenario or backend.SCENARIOS, args.cycles)
         return result, backend.report(result)
+    if args.command == "campaign":
+        from bench import campaign
+
+        result = campaign.run(
+            args.missions, args.worlds, args.jobs, args.profile, progress=_progress
+        )
+        return result, campaign.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)

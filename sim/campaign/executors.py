@@ -77,16 +77,18 @@ def _pool_task(mission: Mission, settings: Settings, directory: Path) -> dict[st
 
 class LocalPool:
     """``--jobs`` worker processes on this machine (spawned, so no worker inherits the campaign
-    process's threads), each flying one mission at a time into ``out``."""
+    process's threads), each flying one mission at a time into ``out``. ``cores`` is the jobs,
+    or the machine's cores where there are fewer: more jobs than cores share them."""
 
     def __init__(self, jobs: int) -> None:
-        self.cores = jobs
+        self.jobs = jobs
+        self.cores = min(jobs, os.cpu_count() or jobs)
 
     def run(self, missions: Sequence[Mission], settings: Settings, out: Path) -> Iterator[Finished]:
         if not missions:
             return
         pool = ProcessPoolExecutor(
-            max_workers=min(self.cores, len(missions)),
+            max_workers=min(self.jobs, len(missions)),
             mp_context=multiprocessing.get_context("spawn"),
             initializer=_pool_worker_init,
             initargs=(os.getpid(),),
