@@ -96,7 +96,10 @@ def settings_of(args: argparse.Namespace) -> Settings:
 
 def executor_of(args: argparse.Namespace) -> Executor:
     if args.scheduler is not None:
-        return DaskCluster(args.scheduler)
+        try:
+            return DaskCluster(args.scheduler)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise ConfigError(f"--jobs: must be at least 1, got {jobs}")
@@ -180,6 +183,8 @@ def campaign(args: argparse.Namespace, stream: Any = sys.stderr) -> int:
     missions = missions_of(args)
     settings = settings_of(args)
     out: Path = args.out
+    # Connect first: a scheduler that cannot be reached must not leave a campaign directory.
+    executor = executor_of(args)
     results.start(out, plan.parameters(missions, settings))
     done = {m.id: r for m in missions if (r := results.load_result(out, m.id)) is not None}
     todo = [m for m in missions if m.id not in done]
@@ -189,7 +194,6 @@ def campaign(args: argparse.Namespace, stream: Any = sys.stderr) -> int:
         file=stream,
         flush=True,
     )
-    executor = executor_of(args)
     try:
         progress = CampaignProgress(stream, len(missions), [r["row"] for r in done.values()])
         started = time.monotonic()

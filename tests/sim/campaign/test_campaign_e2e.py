@@ -177,7 +177,7 @@ def test_resume_after_sigkill_does_not_fly_completed_missions_again(tmp_path: Pa
     finally:
         if first.poll() is None:
             first.kill()
-    gone, alive = psutil.wait_procs(children, timeout=20.0)
+    _gone, alive = psutil.wait_procs(children, timeout=20.0)
     assert alive == []
     complete = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("missions/*/result.json")}
     assert 2 <= len(complete) < 6
