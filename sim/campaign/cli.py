@@ -182,9 +182,24 @@ def campaign(args: argparse.Namespace, stream: Any = sys.stderr) -> int:
     """Plan, fly what is not yet done, and write campaign.csv, summary.json and the pictures."""
     missions = missions_of(args)
     settings = settings_of(args)
-    out: Path = args.out
     # Connect first: a scheduler that cannot be reached must not leave a campaign directory.
     executor = executor_of(args)
+    try:
+        return _campaign_on(executor, args, missions, settings, stream)
+    finally:
+        close = getattr(executor, "close", None)
+        if close is not None:
+            close()
+
+
+def _campaign_on(
+    executor: Executor,
+    args: argparse.Namespace,
+    missions: Sequence[Mission],
+    settings: Settings,
+    stream: Any,
+) -> int:
+    out: Path = args.out
     results.start(out, plan.parameters(missions, settings))
     done = {m.id: r for m in missions if (r := results.load_result(out, m.id)) is not None}
     todo = [m for m in missions if m.id not in done]
@@ -194,26 +209,21 @@ def campaign(args: argparse.Namespace, stream: Any = sys.stderr) -> int:
         file=stream,
         flush=True,
     )
-    try:
-        progress = CampaignProgress(stream, len(missions), [r["row"] for r in done.values()])
-        started = time.monotonic()
-        flown = fly_all(executor, todo, settings, out, progress)
-        wall_s = time.monotonic() - started
-        progress.finish()
-        done.update(flown)
-        rows = [done[m.id]["row"] for m in missions]
-        results.write_csv(out / results.CSV_FILE, rows)
-        summary = summarize(rows, _throughput(list(flown.values()), wall_s, executor.cores))
-        results.write_atomic(out / results.SUMMARY_FILE, results.dumps(summary))
-        if not args.no_plots:
-            from sim.campaign.plots import summary_figure
+    progress = CampaignProgress(stream, len(missions), [r["row"] for r in done.values()])
+    started = time.monotonic()
+    flown = fly_all(executor, todo, settings, out, progress)
+    wall_s = time.monotonic() - started
+    progress.finish()
+    done.update(flown)
+    rows = [done[m.id]["row"] for m in missions]
+    results.write_csv(out / results.CSV_FILE, rows)
+    summary = summarize(rows, _throughput(list(flown.values()), wall_s, executor.cores))
+    results.write_atomic(out / results.SUMMARY_FILE, results.dumps(summary))
+    if not args.no_plots:
+        from sim.campaign.plots import summary_figure
 
-            summary_figure(rows).savefig(out / "summary.png")
-            draw_worst(executor, missions, rows, settings, out)
-    finally:
-        close = getattr(executor, "close", None)
-        if close is not None:
-            close()
+        summary_figure(rows).savefig(out / "summary.png")
+        draw_worst(executor, missions, rows, settings, out)
     print(
         f"auh-sil campaign flown={summary['flown']} failed={summary['failed']} "
         f"with_collisions={summary['with_collisions']} coverage_p50={summary['coverage']['p50']}",
