@@ -168,7 +168,13 @@ def draw_worst(
         if mission.id in reflown and _differs(reflown[mission.id]["row"], original[mission.id]):
             print(f"auh-sil campaign warning: {mission.id} flew differently again", file=sys.stderr)
         path = directory / f"{rank:02d}-{mission.id}.png"
-        map_picture(run_dir, mission.builtin, path)
+        row = original[mission.id]
+        title = (
+            f"{rank}. {mission.id}: collisions {row['collisions']}, "
+            f"coverage {float(row['coverage']):.1%}, "
+            f"fence excursion {row['fence_excursion_m']:.2f} m"
+        )
+        map_picture(run_dir, mission.builtin, path, title)
         written.append(path)
     shutil.rmtree(runs, ignore_errors=True)
     return written

@@ -58,13 +58,13 @@ def summary_figure(rows: Sequence[Mapping[str, Any]]) -> Figure:
     return figure
 
 
-def map_picture(run_dir: Path, builtin: str | None, path: Path) -> None:
-    """Draw a flown mission's map (its world from ``world.toml`` or the built-in) to ``path``."""
+def map_picture(run_dir: Path, builtin: str | None, path: Path, title: str) -> None:
+    """Draw a flown mission's map (its world from ``world.toml`` or the built-in) to ``path``,
+    with ``title`` above it."""
     world = run_dir / WORLD_FILE
     scenario = load_scenario(world if world.exists() else str(builtin))
     run = report.load_run(run_dir)
     _, covered = report.score(run, scenario, wall_s=0.0, b2_restarts=0)
-    title = path.stem
     figure = sim_plots.map_figure(scenario, run.trajectory, run.mission, covered)
     figure.suptitle(title, fontsize=9)
     figure.savefig(path)
