@@ -100,6 +100,15 @@ def families() -> tuple[str, ...]:
     return tuple(worlds.FAMILIES)
 
 
+def drawn_family(family: str, world_name: str, known: tuple[str, ...]) -> str:
+    """The family a world was drawn from: ``mixed`` names the one it drew last in the world's
+    name (``mixed-3-traps``, :mod:`sim.worlds.mixed`); any other family is its own."""
+    suffix = world_name.rsplit("-", 1)[-1]
+    if world_name.startswith(f"{family}-") and suffix != family and suffix in known:
+        return suffix
+    return family
+
+
 def run_options(
     scenario: str, out_dir: Path, seed: int, settings: Settings, b1: Path | None, b2: Path | None
 ) -> RunOptions:
@@ -122,14 +131,18 @@ def run_options(
     )
 
 
-def prepare(mission: Mission, settings: Settings, mission_dir: Path) -> RunOptions:
+def prepare(mission: Mission, settings: Settings, mission_dir: Path) -> tuple[RunOptions, str]:
     """Write the mission's world (a file's text, or a generated world) and configs into its
-    directory, so that it can be flown again alone with ``auh-sil run``."""
+    directory, so that it can be flown again alone with ``auh-sil run``. Returns the run's
+    options and the family the world was drawn from (empty for a scenario)."""
     scenario = mission.builtin
     text = mission.scenario_text
+    family = mission.family
     if mission.family:
         assert mission.world_seed is not None
-        text = dumps_scenario(generate_world(mission.family, mission.world_seed))
+        world = generate_world(mission.family, mission.world_seed)
+        family = drawn_family(mission.family, world.name, families())
+        text = dumps_scenario(world)
     if text is not None:
         (mission_dir / WORLD_FILE).write_text(text, encoding="utf-8")
         scenario = str(mission_dir / WORLD_FILE)
@@ -145,7 +158,7 @@ def prepare(mission: Mission, settings: Settings, mission_dir: Path) -> RunOptio
             continue
         (mission_dir / name).write_text(config_text, encoding="utf-8")
         configs.append(mission_dir / name)
-    return run_options(scenario, mission_dir, mission.seed, settings, *configs)
+    return run_options(scenario, mission_dir, mission.seed, settings, *configs), family
 
 
 def fence_excursion_m(track: dict[str, list[float]], area: Any) -> float:
@@ -248,9 +261,10 @@ def fly(mission: Mission, settings: Settings, mission_dir: Path) -> dict[str, An
     watch = _Watch()
     report: dict[str, Any] | None = None
     status, failure = OK, ""
+    family = mission.family
     figures: dict[str, Any] = {}
     try:
-        options = prepare(mission, settings, mission_dir)
+        options, family = prepare(mission, settings, mission_dir)
         report = run_mission(options, _Quiet(), watch)
         figures = scored_row(mission, report, mission_dir)
     except RunTimeout as exc:
@@ -273,7 +287,7 @@ def fly(mission: Mission, settings: Settings, mission_dir: Path) -> dict[str, An
     row.update(
         mission=mission.id,
         world=mission.world,
-        family=mission.family,
+        family=family,
         seed=mission.seed,
         profile=mission.profile,
         wall_s=ended - started,

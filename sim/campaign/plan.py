@@ -31,8 +31,9 @@ class Mission:
     """One mission: what to fly, picklable for the pool and for Dask.
 
     ``world`` names the world in the CSV (the built-in's name, the file's stem, or
-    ``family-NNNN``); exactly one of ``builtin``, ``scenario_text`` and ``family`` says where the
-    world comes from (``world_seed`` goes with ``family``)."""
+    ``family-NNNN``; the CSV's family is the one a ``mixed`` world drew). Exactly one of
+    ``builtin``, ``scenario_text`` and ``family`` says where the world comes from
+    (``world_seed`` goes with ``family``)."""
 
     id: str
     world: str

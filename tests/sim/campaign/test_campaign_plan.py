@@ -91,7 +91,8 @@ def test_family_missions_generate_their_world_into_the_mission_dir(
     )
     assert [m.id for m in missions] == [f"mixed-{w:04d}-s{s}" for w in (1, 2, 3) for s in (1, 2)]
     assert {(m.family, m.world_seed) for m in missions[2:4]} == {("mixed", 2)}
-    options = one.prepare(missions[3], plan.Settings(), tmp_path)
+    options, family = one.prepare(missions[3], plan.Settings(), tmp_path)
+    assert family == "mixed"
     assert calls == [("mixed", 2)]
     assert options.scenario == str(tmp_path / "world.toml") and options.seed == 2
     assert not options.plots
@@ -99,6 +100,16 @@ def test_family_missions_generate_their_world_into_the_mission_dir(
     assert written == dataclasses.replace(load_scenario("paper-case1"), name="mixed-2")
     with pytest.raises(ConfigError, match="unknown family 'walls'"):
         cli.missions_of(_args("--family", "walls", "--out", "o"))
+
+
+def test_a_mixed_world_is_counted_under_the_family_it_drew() -> None:
+    """GIVEN sim.worlds' names (``mixed-3-traps``) THEN the drawn family; a name without a
+    known family, or a family that draws nothing, stays as it is."""
+    known = ("clutter", "traps", "mixed")
+    assert one.drawn_family("mixed", "mixed-3-traps", known) == "traps"
+    assert one.drawn_family("mixed", "mixed-3-unknown", known) == "mixed"
+    assert one.drawn_family("clutter", "clutter-12", known) == "clutter"
+    assert one.drawn_family("mixed", "other-3-traps", known) == "mixed"
 
 
 def test_family_without_sim_worlds_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
