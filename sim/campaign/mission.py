@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from protocol.tomlconf import ConfigError
-from sim.backend import read_track
+from sim.backend import TRACK_COLUMNS
 from sim.campaign.plan import Mission, Settings
 from sim.campaign.stats import OK
 from sim.display import Display
@@ -161,11 +161,23 @@ def prepare(mission: Mission, settings: Settings, mission_dir: Path) -> tuple[Ru
     return run_options(scenario, mission_dir, mission.seed, settings, *configs), family
 
 
-def fence_excursion_m(track: dict[str, list[float]], area: Any) -> float:
-    """The vehicle centre's largest distance outside the survey area over the truth track,
-    metres; 0 when it never left it."""
-    x = np.asarray(track["x_m"], dtype=np.float64)
-    y = np.asarray(track["y_m"], dtype=np.float64)
+def track_xy(mission_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The true positions from ``truth_track.csv``: numpy's C reader, since a long mission's
+    track has a few hundred thousand rows (:func:`sim.backend.read_track` reads every column
+    in Python, about ten times slower)."""
+    path = mission_dir / "truth_track.csv"
+    with open(path, encoding="utf-8") as handle:
+        header = tuple(handle.readline().strip().split(","))
+    if header != TRACK_COLUMNS:
+        raise ValueError(f"{path}: not a truth track (expected {','.join(TRACK_COLUMNS)})")
+    x_col, y_col = TRACK_COLUMNS.index("x_m"), TRACK_COLUMNS.index("y_m")
+    xy = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(x_col, y_col), ndmin=2)
+    return xy[:, 0], xy[:, 1]
+
+
+def fence_excursion_m(x: np.ndarray, y: np.ndarray, area: Any) -> float:
+    """The vehicle centre's largest distance outside the survey area over the true positions
+    ``x``, ``y``, metres; 0 when it never left it."""
     outside = ~inside_polygon(x, y, area)
     if not outside.any():
         return 0.0
@@ -185,7 +197,7 @@ def scored_row(mission: Mission, report: dict[str, Any], mission_dir: Path) -> d
         "ideal_length_m": float(report["free_m2"]) / scenario.coverage.lane_spacing_m,
         "mission_time_s": float(report["mission_time_s"]),
         "attempted_waypoints": len(report["attempted_waypoints"]),
-        "fence_excursion_m": fence_excursion_m(read_track(mission_dir), scenario.world.area),
+        "fence_excursion_m": fence_excursion_m(*track_xy(mission_dir), scenario.world.area),
     }
 
 

@@ -159,11 +159,20 @@ def test_realistic_profile_reaches_run_options_or_is_refused(tmp_path: Path) -> 
             one.run_options("open", tmp_path, 3, settings, None, None)
 
 
-def test_fence_excursion_is_the_largest_distance_outside() -> None:
-    """GIVEN a track inside a 10 x 10 area, then out by 0.5 m east and 1.5 m south THEN 1.5 m;
-    a track that stays inside gives 0."""
+def test_fence_excursion_is_the_largest_distance_outside(tmp_path: Path) -> None:
+    """GIVEN a truth track inside a 10 x 10 area, then out by 0.5 m east and 1.5 m south THEN
+    1.5 m; a track that stays inside gives 0; a file that is no truth track is refused."""
+    import numpy as np
+
     area = ((0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0))
-    inside = {"x_m": [1.0, 5.0, 9.9], "y_m": [1.0, 5.0, 9.9]}
-    assert one.fence_excursion_m(inside, area) == 0.0
-    out = {"x_m": [5.0, 10.5, 4.0, 5.0], "y_m": [5.0, 5.0, -1.5, 5.0]}
-    assert one.fence_excursion_m(out, area) == pytest.approx(1.5)
+    inside = np.array([1.0, 5.0, 9.9])
+    assert one.fence_excursion_m(inside, inside, area) == 0.0
+    header = "t_s,x_m,y_m,heading_deg,speed_mps,clearance_m\n"
+    rows = ["0.0,5.0,5.0,0,0,9", "0.1,10.5,5.0,0,0,9", "0.2,4.0,-1.5,0,0,9", "0.3,5.0,5.0,0,0,9"]
+    (tmp_path / "truth_track.csv").write_text(header + "\n".join(rows) + "\n")
+    x, y = one.track_xy(tmp_path)
+    assert list(x) == [5.0, 10.5, 4.0, 5.0] and list(y) == [5.0, 5.0, -1.5, 5.0]
+    assert one.fence_excursion_m(x, y, area) == pytest.approx(1.5)
+    (tmp_path / "truth_track.csv").write_text("t,x\n1,2\n")
+    with pytest.raises(ValueError, match="not a truth track"):
+        one.track_xy(tmp_path)
