@@ -20,6 +20,8 @@ from typing import Any
 from bench.table import render
 from sim.campaign import cli
 from sim.campaign import mission as one
+from sim.campaign.plan import Runner
+from sim.sil import RunOptions, run_mission
 
 SCENARIO = "paper-case2"
 """The paper's case 2, the workload the issue sets the goal on."""
@@ -52,7 +54,8 @@ def figures(summary: Mapping[str, Any]) -> dict[str, Any]:
 def _campaign(argv: list[str]) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="auh-bench-campaign-") as scratch:
         out = Path(scratch) / "c"
-        cli.main(["campaign", *argv, "--out", str(out), "--no-plots"])
+        runner = Runner(RunOptions, run_mission)
+        cli.main(["campaign", *argv, "--out", str(out), "--no-plots"], runner)
         summary: dict[str, Any] = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     return summary
 

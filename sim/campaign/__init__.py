@@ -12,5 +12,6 @@ command line (:mod:`.cli`).
 from __future__ import annotations
 
 from sim.campaign.cli import add_parser, run
+from sim.campaign.plan import Runner
 
-__all__ = ["add_parser", "run"]
+__all__ = ["Runner", "add_parser", "run"]

@@ -25,7 +25,7 @@ from protocol.tomlconf import ConfigError
 from sim.campaign import mission as one
 from sim.campaign import plan, results
 from sim.campaign.executors import DaskCluster, Executor, LocalPool
-from sim.campaign.plan import Mission, Settings
+from sim.campaign.plan import Mission, Runner, Settings
 from sim.campaign.progress import CampaignProgress
 from sim.campaign.stats import OK, summarize, worst_order
 from sim.supervisor import EXIT_FAILED, EXIT_OK, EXIT_USAGE
@@ -82,10 +82,11 @@ def missions_of(args: argparse.Namespace) -> list[Mission]:
     return plan.scenario_missions(names, seeds, args.profile)
 
 
-def settings_of(args: argparse.Namespace) -> Settings:
+def settings_of(args: argparse.Namespace, runner: Runner | None = None) -> Settings:
     if args.timeout is not None and args.timeout <= 0:
         raise ConfigError(f"--timeout: must be positive, got {args.timeout}")
     return Settings(
+        runner=runner,
         profile=args.profile,
         timeout_s=args.timeout,
         keep=args.keep,
@@ -184,10 +185,11 @@ def _differs(a: dict[str, Any], b: dict[str, Any]) -> bool:
     return any(a.get(k) != b.get(k) for k in one.COLUMNS if k not in one.WALL_CLOCK_COLUMNS)
 
 
-def campaign(args: argparse.Namespace, stream: Any = sys.stderr) -> int:
-    """Plan, fly what is not yet done, and write campaign.csv, summary.json and the pictures."""
+def campaign(args: argparse.Namespace, runner: Runner, stream: Any = sys.stderr) -> int:
+    """Plan, fly what is not yet done with ``runner``, and write campaign.csv, summary.json and
+    the pictures."""
     missions = missions_of(args)
-    settings = settings_of(args)
+    settings = settings_of(args, runner)
     # Connect first: a scheduler that cannot be reached must not leave a campaign directory.
     executor = executor_of(args)
     try:
@@ -239,10 +241,11 @@ def _campaign_on(
     return EXIT_OK if all(r["exit_status"] == OK for r in rows) else EXIT_FAILED
 
 
-def run(args: argparse.Namespace) -> int:
-    """``auh-sil campaign``'s entry: errors in the command line or ``--out`` exit 2."""
+def run(args: argparse.Namespace, runner: Runner) -> int:
+    """``auh-sil campaign``'s entry, flying with ``runner`` (sim.sil's RunOptions and
+    run_mission); errors in the command line or ``--out`` exit 2."""
     try:
-        return campaign(args)
+        return campaign(args, runner)
     except ConfigError as exc:
         print(f"auh-sil campaign: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -251,8 +254,8 @@ def run(args: argparse.Namespace) -> int:
         return 130
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m sim.campaign``: the same command as ``auh-sil campaign``."""
+def main(argv: list[str], runner: Runner) -> int:
+    """``auh-sil campaign ARGS`` as a function (``argv`` starts with ``campaign``)."""
     parser = argparse.ArgumentParser(prog="auh-sil")
     add_parser(parser.add_subparsers(dest="command", required=True))
-    return run(parser.parse_args(argv))
+    return run(parser.parse_args(argv), runner)

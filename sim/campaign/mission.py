@@ -1,8 +1,9 @@
 """One campaign mission: its world written into its directory, a full SIL run
-(:func:`sim.sil.run_mission`, both real processes on their own loopback port, plots off), and its
-row for ``campaign.csv``. Every way a mission can end is a row: ``ok``, ``failed`` (a child
-crashed or could not start), ``timeout``, ``leftover`` (a process outlived the run) or ``error``
-(the mission could not even be set up). Nothing here raises for a mission's failure.
+(``sim.sil.run_mission`` through the campaign's runner, both real processes on their own
+loopback port, plots off), and its row for ``campaign.csv``. Every way a mission can end is a
+row: ``ok``, ``failed`` (a child crashed or could not start), ``timeout``, ``leftover`` (a
+process outlived the run) or ``error`` (the mission could not even be set up). Nothing here
+raises for a mission's failure.
 
 Runs inside a pool worker or a Dask worker: it owns the mission's processes and files, and the
 wall clock that times them.
@@ -26,12 +27,12 @@ import numpy as np
 
 from protocol.tomlconf import ConfigError
 from sim.backend import TRACK_COLUMNS
-from sim.campaign.plan import Mission, Settings
+from sim.campaign.plan import Mission, Runner, Settings
 from sim.campaign.stats import OK
 from sim.display import Display
 from sim.metrics import boundary_distance, inside_polygon
 from sim.scenario import Scenario, dumps_scenario, load_scenario
-from sim.sil import READY_MARK, ChildFailed, RunOptions, RunTimeout, SilError, run_mission
+from sim.supervisor import READY_MARK, ChildFailed, RunTimeout, SilError
 
 COLUMNS = (
     "mission",
@@ -111,15 +112,16 @@ def drawn_family(family: str, world_name: str, known: tuple[str, ...]) -> str:
 
 def run_options(
     scenario: str, out_dir: Path, seed: int, settings: Settings, b1: Path | None, b2: Path | None
-) -> RunOptions:
-    """The RunOptions of one mission: plots off (only ``worst/`` is drawn, afterwards), the
-    campaign's profile, timeout and configs."""
+) -> Any:
+    """The ``sim.sil.RunOptions`` of one mission: plots off (only ``worst/`` is drawn,
+    afterwards), the campaign's profile, timeout and configs."""
+    runner = _runner(settings)
     extra: dict[str, Any] = {}
-    if "profile" in {f.name for f in dataclasses.fields(RunOptions)}:
+    if "profile" in {f.name for f in dataclasses.fields(runner.options)}:  # type: ignore[arg-type]
         extra["profile"] = settings.profile
     elif settings.profile != "ideal":
         raise ConfigError(f"profile {settings.profile!r}: this build flies the ideal profile only")
-    return RunOptions(
+    return runner.options(
         scenario=scenario,
         out_dir=out_dir,
         seed=seed,
@@ -131,7 +133,13 @@ def run_options(
     )
 
 
-def prepare(mission: Mission, settings: Settings, mission_dir: Path) -> tuple[RunOptions, str]:
+def _runner(settings: Settings) -> Runner:
+    if settings.runner is None:
+        raise ConfigError("campaign settings: no mission runner (sim.sil's) was given")
+    return settings.runner
+
+
+def prepare(mission: Mission, settings: Settings, mission_dir: Path) -> tuple[Any, str]:
     """Write the mission's world (a file's text, or a generated world) and configs into its
     directory, so that it can be flown again alone with ``auh-sil run``. Returns the run's
     options and the family the world was drawn from (empty for a scenario)."""
@@ -277,7 +285,7 @@ def fly(mission: Mission, settings: Settings, mission_dir: Path) -> dict[str, An
     figures: dict[str, Any] = {}
     try:
         options, family = prepare(mission, settings, mission_dir)
-        report = run_mission(options, _Quiet(), watch)
+        report = _runner(settings).run(options, _Quiet(), watch)
         figures = scored_row(mission, report, mission_dir)
     except RunTimeout as exc:
         status, failure = "timeout", str(exc)

@@ -8,7 +8,7 @@ random world ``generate(family, world_seed)`` from :mod:`sim.worlds`, generated 
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -46,9 +46,22 @@ class Mission:
 
 
 @dataclass(frozen=True)
-class Settings:
-    """What every mission of a campaign shares. Config files travel as their text."""
+class Runner:
+    """How one SIL mission is flown: ``sim.sil.RunOptions`` and ``sim.sil.run_mission``, handed
+    in by the command that runs the campaign. ``auh-sil`` imports this package for its
+    ``campaign`` subcommand, so this package must not import ``sim.sil`` back (no import
+    cycles); both pickle by reference, so a pool or Dask worker imports them itself."""
 
+    options: Callable[..., Any]
+    run: Callable[..., dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What every mission of a campaign shares. Config files travel as their text; ``runner``
+    is not a parameter of the campaign (it is how, not what, missions fly)."""
+
+    runner: Runner | None = None
     profile: str = "ideal"
     timeout_s: float | None = None
     keep: str = "small"

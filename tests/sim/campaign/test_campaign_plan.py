@@ -13,6 +13,7 @@ from protocol.tomlconf import ConfigError
 from sim.campaign import cli, plan, results
 from sim.campaign import mission as one
 from sim.scenario import SCENARIO_DIR, load_scenario, loads_scenario
+from sim.sil import RunOptions, run_mission
 
 
 def _args(*argv: str) -> argparse.Namespace:
@@ -91,7 +92,8 @@ def test_family_missions_generate_their_world_into_the_mission_dir(
     )
     assert [m.id for m in missions] == [f"mixed-{w:04d}-s{s}" for w in (1, 2, 3) for s in (1, 2)]
     assert {(m.family, m.world_seed) for m in missions[2:4]} == {("mixed", 2)}
-    options, family = one.prepare(missions[3], plan.Settings(), tmp_path)
+    runner = plan.Runner(RunOptions, run_mission)
+    options, family = one.prepare(missions[3], plan.Settings(runner=runner), tmp_path)
     assert family == "mixed"
     assert calls == [("mixed", 2)]
     assert options.scenario == str(tmp_path / "world.toml") and options.seed == 2
@@ -148,9 +150,7 @@ def test_realistic_profile_reaches_run_options_or_is_refused(tmp_path: Path) -> 
     WHEN it has none (a build before profiles) THEN the mission is refused, never flown ideal."""
     import dataclasses
 
-    from sim.sil import RunOptions
-
-    settings = plan.Settings(profile="realistic")
+    settings = plan.Settings(runner=plan.Runner(RunOptions, run_mission), profile="realistic")
     if "profile" in {f.name for f in dataclasses.fields(RunOptions)}:
         options = one.run_options("open", tmp_path, 3, settings, None, None)
         assert options.profile == "realistic"  # type: ignore[attr-defined]
