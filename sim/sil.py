@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from protocol.transport import free_tcp_port
+from sim import campaign
 from sim.display import Display, Progress, parse_progress, progress_bar
 from sim.processes import describe_exit
 from sim.supervisor import (
@@ -248,6 +249,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     commands.add_parser("scenarios", help="list the built-in scenarios")
     worlds_cli.add_parser(commands)
+    campaign.add_parser(commands)
     return parser
 
 
@@ -279,6 +281,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "worlds":
         return worlds_cli.run(args)
+    if args.command == "campaign":
+        return campaign.run(args, campaign.Runner(RunOptions, run_mission))
     if args.command == "scenarios":
         return _print_scenarios()
     options = RunOptions(
