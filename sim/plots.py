@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch
@@ -24,7 +25,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 from sim.metrics import Coverage
 from sim.report import RunRecord, Trajectory, heading_for_plot
 from sim.scenario import Scenario
-from sim.world import CircleObstacle
+from sim.world import CircleObstacle, World
 
 LARBOARD_RGB = (0.565, 0.933, 0.565)
 """Green for the larboard swath, as the paper's Figure 5b."""
@@ -35,6 +36,19 @@ LOG_RADIUS_ABOVE = 20.0
 """The primary histogram's radius turns logarithmic when its peak exceeds this many tau_low."""
 DPI = 110
 
+
+
+def draw_world(ax: Axes, world: World) -> None:
+    """The survey area's outline and the obstacles, as every map draws them."""
+    area = np.asarray(world.area)
+    ax.add_patch(PolygonPatch(area, closed=True, fill=False, edgecolor="black", lw=1.2, zorder=1))
+    for obstacle in world.obstacles:
+        if isinstance(obstacle, CircleObstacle):
+            patch: Patch = Circle(obstacle.center, obstacle.radius_m)
+        else:
+            patch = PolygonPatch(np.asarray(obstacle.points), closed=True)
+        patch.set(facecolor=OBSTACLE_COLOUR, edgecolor="black", zorder=2)
+        ax.add_patch(patch)
 
 def _figure(width_in: float, height_in: float) -> Figure:
     figure = Figure(figsize=(width_in, height_in), dpi=DPI)
@@ -85,15 +99,8 @@ def map_figure(
             interpolation="nearest",
             zorder=0,
         )
+    draw_world(ax, scenario.world)
     area = np.asarray(scenario.world.area)
-    ax.add_patch(PolygonPatch(area, closed=True, fill=False, edgecolor="black", lw=1.2, zorder=1))
-    for obstacle in scenario.world.obstacles:
-        if isinstance(obstacle, CircleObstacle):
-            patch: Patch = Circle(obstacle.center, obstacle.radius_m)
-        else:
-            patch = PolygonPatch(np.asarray(obstacle.points), closed=True)
-        patch.set(facecolor=OBSTACLE_COLOUR, edgecolor="black", zorder=2)
-        ax.add_patch(patch)
     planned = np.asarray([mission["start"], *mission["waypoints"]], dtype=np.float64)
     ax.plot(
         *planned.T,

@@ -10,12 +10,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Patch
-from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.patches import Patch
 
-from sim.plots import DPI, OBSTACLE_COLOUR, map_size_in
+from sim.plots import DPI, OBSTACLE_COLOUR, draw_world, map_size_in
 from sim.scenario import Scenario
-from sim.world import CircleObstacle
 from sim.worlds.base import plan_for
 from sim.worlds.shapes_geo import obstacle_points
 
@@ -25,15 +23,8 @@ def world_figure(scenario: Scenario, title: str | None = None) -> Figure:
     figure = Figure(figsize=map_size_in(scenario.world.area), dpi=DPI)
     FigureCanvasAgg(figure)
     ax = figure.add_subplot()
+    draw_world(ax, scenario.world)
     area = np.asarray(scenario.world.area)
-    ax.add_patch(PolygonPatch(area, closed=True, fill=False, edgecolor="black", lw=1.2, zorder=1))
-    for obstacle in scenario.world.obstacles:
-        if isinstance(obstacle, CircleObstacle):
-            patch: Patch = Circle(obstacle.center, obstacle.radius_m)
-        else:
-            patch = PolygonPatch(np.asarray(obstacle.points), closed=True)
-        patch.set(facecolor=OBSTACLE_COLOUR, edgecolor="black", zorder=2)
-        ax.add_patch(patch)
     start = (scenario.start_x_m, scenario.start_y_m)
     spec = scenario.mission_spec()
     plan = plan_for(scenario.world.area, start, spec.lane_heading_deg)
