@@ -54,6 +54,8 @@ class MissionSpec:
     point-to-point leg from the start to it instead of an area sweep (paper section 3.2).
     ``swath_m`` is the one-side swath w; ``overlap`` is eta (lane spacing 2(1 - eta)w).
     ``lane_heading_deg``: the lane direction, or None for along the area's longer side.
+    ``nogo_zones``: known polygons the vehicle must keep out of (a mission file's ``[[nogo]]``),
+    world metres.
     """
 
     name: str
@@ -65,6 +67,7 @@ class MissionSpec:
     swath_m: float
     overlap: float
     lane_heading_deg: float | None = None
+    nogo_zones: tuple[tuple[tuple[float, float], ...], ...] = ()
 
 
 @runtime_checkable

@@ -115,6 +115,7 @@ def parse_mission(table: dict[str, Any], source: str) -> MissionFile:
         swath_m=swath_m,
         overlap=overlap,
         lane_heading_deg=lane_heading_deg,
+        nogo_zones=tuple(zone.polygon for zone in nogo),
     )
     datum = _datum(table["datum"], source) if "datum" in table else None
     return MissionFile(spec=spec, datum=datum, nogo=nogo)

@@ -38,6 +38,7 @@ def test_a_good_file_gives_the_spec_the_datum_and_the_zones(tmp_path: Path) -> N
     assert mission.spec.overlap == 0.25 and mission.spec.target is None
     assert mission.datum is not None and mission.datum.projection == "ltp"
     assert [z.name for z in mission.nogo] == ["pier"]
+    assert mission.spec.nogo_zones == (((10, 10), (20, 10), (20, 20)),)
 
 
 @pytest.mark.parametrize(
