@@ -24,8 +24,9 @@ DEFAULT_EPOCH = 315532800
 BUILD_INPUT_FILES = ("pyproject.toml", "setup.cfg", "setup.py", "MANIFEST.in")
 BUILD_INPUT_PREFIXES = ("README", "LICENSE", "COPYING")
 SKIPPED_DIRS = {"__pycache__", "tests", "build", "dist"}
-HOST_ONLY_PACKAGES = ("bench", "deploy")
-"""Top-level packages that run only on a developer's host (the benchmarks, this tool): a board's
+HOST_ONLY_PACKAGES = ("bench", "deploy", "gis")
+"""Top-level packages that run only on a developer's host (the benchmarks, this tool, the mission
+and log converters of ``auh-mission`` with their pyproj, shapely and mcap): a board's
 wheel is built without them, and without the console scripts that point into them."""
 SKIPPED_SUFFIXES = (".pyc", ".pyo", ".nbi", ".nbc")
 

@@ -16,7 +16,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TOP_LEVEL = ("protocol", "controller_b1", "avoider_b2", "sim", "bench", "deploy", "tests")
+TOP_LEVEL = ("protocol", "controller_b1", "avoider_b2", "sim", "bench", "deploy", "gis", "tests")
 """Folders read, and the first names of the paths looked for (with ``OTHER_FOLDERS``)."""
 OTHER_FOLDERS = (".ci", "requirements")
 TOP_LEVEL_FILES = ("README.md", "ARCHITECTURE.md", "pyproject.toml", "Makefile", ".ci/run")

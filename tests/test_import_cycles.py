@@ -1,5 +1,5 @@
 """No import cycles among the project's modules (protocol, controller_b1, avoider_b2, sim, bench,
-deploy), read statically with ``ast`` so that nothing is imported.
+deploy, gis), read statically with ``ast`` so that nothing is imported.
 
 An edge A -> B is an ``import``/``from ... import`` in A naming B: relative imports resolved,
 ``from pkg import name`` going to ``pkg.name`` when that is a module and to ``pkg`` otherwise, and
@@ -22,7 +22,7 @@ from pathlib import Path
 from import_statements import runnable_imports
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("protocol", "controller_b1", "avoider_b2", "sim", "bench", "deploy")
+PACKAGES = ("protocol", "controller_b1", "avoider_b2", "sim", "bench", "deploy", "gis")
 
 
 @dataclass(frozen=True)

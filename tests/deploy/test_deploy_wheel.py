@@ -31,8 +31,8 @@ def test_the_wheel_holds_the_packages_and_no_tests(staged: dict[str, Path]) -> N
 def test_the_wheel_carries_no_host_only_code(staged: dict[str, Path]) -> None:
     """GIVEN the staged wheel (the same one both boards get)
     WHEN its members and console scripts are listed
-    THEN neither the benchmarks nor the deploy tool is in it, and no script points into them, while
-    the host's own install (this tree) does have both."""
+    THEN neither the benchmarks, the deploy tool nor the mission tools are in it, and no script
+    points into them, while the host's own install (this tree) does have them."""
     (wheel,) = staged["b1"].glob("opt/auh/releases/*/*.whl")
     with zipfile.ZipFile(wheel) as archive:
         names = archive.namelist()
@@ -41,6 +41,7 @@ def test_the_wheel_carries_no_host_only_code(staged: dict[str, Path]) -> None:
     assert tops.isdisjoint(HOST_ONLY_PACKAGES), sorted(tops)
     assert "auh-bench" not in entry_points
     assert "auh-deploy" not in entry_points
+    assert "auh-mission" not in entry_points
     assert "auh-sil = sim.sil:main" in entry_points
     for package in HOST_ONLY_PACKAGES:
         assert (SOURCE / package / "__init__.py").is_file()
