@@ -16,6 +16,9 @@ on to that slot first.
   as Python's json writes it, in a world without obstacles);
 - ``truth_track.csv``: the true pose every 0.1 s of simulated time
   (``t_s,x_m,y_m,heading_deg,speed_mps,clearance_m``), for coverage metrics and plots;
+- ``pings.csv``: every reading the sonar gave B1, with B1's pose when it asked
+  (``t_s,x_m,y_m,heading_deg,bearing_deg,range_m``; range empty for no echo; faulty readings,
+  which B1 drops, left out): the sensed echoes for the host's exporters;
 - ``sim.json``: how the run was flown: the profile, the seed, the physics step, the effective
   ``sonar``, ``vehicle`` and ``nav`` tables, and what was drawn from the seed (``drawn``: the
   current's east and north parts, the heading bias) (:meth:`SimBackend.settings`).
@@ -36,7 +39,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from controller_b1.drivers import MissionSpec
+from controller_b1.drivers import MissionSpec, Ping
 from protocol.tomlconf import ConfigError, build
 from sim.nav import NavConfig, NavError, NavVehicle
 from sim.scenario import Scenario, check_place, load_scenario
@@ -57,6 +60,9 @@ TRACK_PERIOD_S = 0.1
 
 TRACK_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "speed_mps", "clearance_m")
 """The columns of ``truth_track.csv``, in order."""
+
+PING_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "bearing_deg", "range_m")
+"""The columns of ``pings.csv``, in order."""
 
 
 class SimBackend:
@@ -102,6 +108,8 @@ class SimBackend:
             listen=self.advance,
             heading_estimate=heading_estimate,
         )
+        self.pings: list[str] = []
+        self.sonar.on_ping = self._record_ping
         self._steps = 0
         self._requested_s = 0.0
         self._track_every = max(1, round(TRACK_PERIOD_S / step_s))
@@ -154,6 +162,8 @@ class SimBackend:
             rows += [",".join(repr(v) for v in row) for row in self.track]
             (self.out_dir / "truth_track.csv").write_text("\n".join(rows) + "\n")
             (self.out_dir / "sim.json").write_text(json.dumps(self.settings(), indent=2) + "\n")
+            header = ",".join(PING_COLUMNS)
+            (self.out_dir / "pings.csv").write_text("\n".join([header, *self.pings, ""]))
 
     @property
     def min_clearance_m(self) -> float:
@@ -187,6 +197,17 @@ class SimBackend:
             "pings": self.sonar.pings,
             "dropouts": self.sonar.dropouts,
         }
+
+    def _record_ping(self, ping: Ping) -> None:
+        """One row of ``pings.csv``: the pose B1 sees now, and the reading it gets."""
+        r = ping.range_m
+        if r is not None and not 0.0 <= r <= self.sonar.max_range_m:
+            return  # a faulty reading: B1 counts and drops it
+        s = self.vehicle.state()
+        self.pings.append(
+            f"{ping.t_s:.2f},{s.x_m:.3f},{s.y_m:.3f},{s.heading_deg:.2f},{ping.bearing_deg:.2f},"
+            f"{'' if r is None else f'{r:.3f}'}"
+        )
 
     def _estimated_heading_deg(self) -> float:
         """The navigation's heading now (the bearing frame of the pings B1 gets)."""

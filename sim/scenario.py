@@ -82,6 +82,10 @@ The format, in full (every table but ``[area]`` and ``[start]`` is optional; the
     center = [22.0, 23.5]
     radius_m = 1.5
 
+    [[nogo]]                  # known no-go zones (a mission file's): B1 is told of them, and
+    name = "pier"             # the world holds each as an obstacle after the [[obstacles]]
+    polygon = [[40, 10], [44, 10], [44, 16], [40, 16]]
+
 Checks on load, beyond types and ranges: polygons need at least 3 points, a non-zero area and no
 crossing edges; an obstacle may straddle the area's edge but not lie entirely outside it; the
 start and the target lie inside the area, and the vehicle's disk there overlaps no obstacle.
@@ -97,6 +101,8 @@ from pathlib import Path
 from typing import Any
 
 from controller_b1.drivers import MissionSpec
+from controller_b1.missionfile import NoGoZone
+from controller_b1.missionfile import _nogo_zones as parse_nogo_zones
 from controller_b1.planar import Point, edges_of, signed_area
 from protocol.tomlconf import ConfigError, build, field, read_toml
 from sim import profiles
@@ -202,6 +208,8 @@ class Scenario:
     nav: NavConfig = dataclasses.field(default_factory=NavConfig)
     profile: str = profiles.IDEAL
     source: str = dataclasses.field(default="", compare=False)
+    nogo: tuple[NoGoZone, ...] = ()
+    """Known no-go zones; each is also the last of ``world.obstacles``, in order."""
 
     def mission_spec(self) -> MissionSpec:
         """What B1 is asked to do, as ``controller_b1.drivers.MissionSpec``."""
@@ -215,6 +223,7 @@ class Scenario:
             swath_m=self.coverage.swath_m,
             overlap=self.coverage.overlap,
             lane_heading_deg=self.coverage.lane_heading_deg,
+            nogo_zones=tuple(zone.polygon for zone in self.nogo),
         )
 
 
@@ -275,11 +284,13 @@ def scenario_from_table(table: dict[str, Any], source: str, profile: str | None 
     table = with_profile(table, source, profile)
     raw_obstacles = table.pop("obstacles", [])
     raw_target = table.pop("target", None)
+    raw_nogo = table.pop("nogo", [])
     top = build(_ScenarioTable, table, source)
     area = _area_points(top.area, source)
     _check_polygon(area, source, "area.points")
-    obstacles = _obstacles(raw_obstacles, area, source)
-    world = World(area, obstacles)
+    nogo = parse_nogo_zones(raw_nogo, area, source)  # B1's own rules for a mission's zones
+    known = tuple(PolygonObstacle(zone.polygon) for zone in nogo)
+    world = World(area, _obstacles(raw_obstacles, area, source) + known)
     target = None
     if raw_target is not None:
         t = build(_TargetTable, raw_target, source, "target")
@@ -306,6 +317,7 @@ def scenario_from_table(table: dict[str, Any], source: str, profile: str | None 
         nav=top.nav,
         profile=top.profile,
         source=source,
+        nogo=nogo,
     )
 
 
@@ -446,7 +458,8 @@ def dumps_scenario(scenario: Scenario, defaults: bool = True) -> str:
     )
     lines += _toml_table("sonar", scenario.sonar, build(SonarConfig, tables["sonar"], "profile"))
     lines += _toml_table("nav", scenario.nav, build(NavConfig, tables["nav"], "profile"))
-    for obstacle in scenario.world.obstacles:
+    obstacles = scenario.world.obstacles
+    for obstacle in obstacles[: len(obstacles) - len(scenario.nogo)]:
         lines.append("[[obstacles]]")
         if isinstance(obstacle, CircleObstacle):
             lines += [
@@ -457,4 +470,7 @@ def dumps_scenario(scenario: Scenario, defaults: bool = True) -> str:
         else:
             lines += ['type = "polygon"', f"points = {_toml_value(obstacle.points)}"]
         lines.append("")
+    for zone in scenario.nogo:
+        lines += ["[[nogo]]", f"name = {_toml_value(zone.name)}"]
+        lines += [f"polygon = {_toml_value(zone.polygon)}", ""]
     return "\n".join(lines)

@@ -1,8 +1,10 @@
 """``auh-sil``: the software-in-the-loop orchestrator.
 
-``auh-sil run [SCENARIO|FILE.toml] --out DIR`` flies one mission with the two real processes on
-this host, as they run on the two boards: ``auh-b2`` binds a ROUTER on a free loopback port,
-``auh-b1`` connects to it with the simulator as its backend and writes its telemetry into DIR.
+``auh-sil run [SCENARIO|FILE.toml|MISSION.toml] --out DIR`` flies one mission with the two real
+processes on this host, as they run on the two boards: ``auh-b2`` binds a ROUTER on a free
+loopback port, ``auh-b1`` connects to it with the simulator as its backend and writes its
+telemetry into DIR. A mission file (:mod:`controller_b1.missionfile`) flies as the scenario
+:mod:`sim.missionrun` makes of it.
 The orchestrator supervises them the way systemd supervises the units on the boards:
 
 * each child runs in its own process group (a new Unix session), so a Ctrl-C on the terminal reaches
@@ -27,13 +29,14 @@ handling under both :mod:`sim.processes`; this module is the command line and th
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import signal
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from protocol.transport import free_tcp_port
-from sim import campaign
+from sim import campaign, missionrun
 from sim.display import Display, Progress, parse_progress, progress_bar
 from sim.processes import describe_exit
 from sim.supervisor import (
@@ -103,6 +106,10 @@ class RunOptions:
     default is ``ideal``)."""
     sim_set: tuple[str, ...] = ()
     """``KEY=VALUE`` overrides of the scenario's ``[sonar]``, ``[vehicle]`` and ``[nav]``."""
+    obstacles: Path | None = None
+    """A file of ``[[obstacles]]`` added to the world, unknown to B1 (:mod:`sim.missionrun`)."""
+    mcap: bool = False
+    """Also write the run as ``run.mcap`` for Foxglove (:mod:`gis.mcaplog`, host only)."""
 
 
 def scenario_argument(name_or_path: str) -> str:
@@ -162,12 +169,14 @@ def run_mission(
     Raises :class:`SilError` (B1 failed, B2 could not be kept up, the timeout) after both
     children are stopped; a config or scenario error is raised before anything starts.
     """
-    from sim import load_scenario, report
+    from sim import report
 
     display = display or Display(sys.stderr)
-    scenario = load_scenario(options.scenario)
+    # A mission file (or extra obstacles) becomes a scenario file in the run directory for B1.
+    scenario, flown = missionrun.prepare_run(options.scenario, options.obstacles, options.out_dir)
+    if flown is not None:
+        options = dataclasses.replace(options, scenario=flown)
     out_dir = options.out_dir
-    out_dir.mkdir(parents=True, exist_ok=True)
     endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     display.message(f"scenario {options.scenario}, b2 on {endpoint}, telemetry in {out_dir}")
     supervisor = Supervisor(
@@ -191,6 +200,10 @@ def run_mission(
         from sim import plots
 
         plots.draw_all(out_dir, scenario, run, covered)
+    if options.mcap:
+        from gis.mcaplog import write_run_mcap
+
+        write_run_mcap(out_dir, out_dir / "run.mcap")
     return built
 
 
@@ -226,7 +239,7 @@ def _parser() -> argparse.ArgumentParser:
         "scenario",
         nargs="?",
         default=DEFAULT_SCENARIO,
-        help=f"a built-in name or a scenario file (default {DEFAULT_SCENARIO})",
+        help=f"a built-in name, a scenario file or a mission file (default {DEFAULT_SCENARIO})",
     )
     run.add_argument("--out", required=True, type=Path, help="directory for telemetry and report")
     run.add_argument("--seed", type=int, help="the simulator's seed (default: the scenario's)")
@@ -236,6 +249,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--b1-config", type=Path, help="B1's config file")
     run.add_argument("--b2-config", type=Path, help="B2's config file")
     run.add_argument("--no-plots", action="store_true", help="write report.json only")
+    run.add_argument("--obstacles", type=Path, help="[[obstacles]] to add, unknown to B1")
+    run.add_argument("--mcap", action="store_true", help="also write DIR/run.mcap (Foxglove)")
     run.add_argument(
         "--profile",
         help="sim profile: ideal or realistic (default: the scenario's own, else ideal)",
@@ -297,6 +312,8 @@ def main(argv: list[str] | None = None) -> int:
         plots=not args.no_plots,
         profile=args.profile,
         sim_set=tuple(args.sim_set),
+        obstacles=args.obstacles,
+        mcap=args.mcap,
     )
     from protocol.tomlconf import ConfigError
 

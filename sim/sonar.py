@@ -305,6 +305,8 @@ class SimSonar:
         # A fifth stream, spawned after the first four, leaves their patterns unchanged.
         self._fault = Draws(np.random.default_rng(streams[4]), normal=False)
         self.faults = 0
+        self.on_ping: Callable[[Ping], None] | None = None
+        """Called with every Ping returned (the backend's ping record)."""
 
     def ping(self) -> Ping | None:
         """Fire one ping along the heading (plus the mount angle); None on a dropout."""
@@ -349,7 +351,10 @@ class SimSonar:
             self._fly(None)
         else:
             self._fly(reading)
-        return Ping(t_s, bearing, reading)
+        ping = Ping(t_s, bearing, reading)
+        if self.on_ping is not None:
+            self.on_ping(ping)
+        return ping
 
     def _fly(self, range_m: float | None) -> None:
         """Let the time of flight pass: 2 r / c for an echo, the listening window for none."""

@@ -334,4 +334,6 @@ def test_documented_example_loads() -> None:
     example = loads_scenario(text, "example.toml")
     assert example.name == "example" and example.target == (4.0, 44.0)
     assert example.vehicle == VehicleConfig() and example.sonar == SonarConfig()
-    assert len(example.world.obstacles) == 2
+    assert len(example.world.obstacles) == 3  # two [[obstacles]], then the [[nogo]] zone
+    assert [zone.name for zone in example.nogo] == ["pier"]
+    assert example.mission_spec().nogo_zones == (example.world.obstacles[2].points,)
