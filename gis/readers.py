@@ -2,7 +2,8 @@
 
 * GeoJSON (RFC 7946): a Polygon, a Feature, or a FeatureCollection with one survey polygon;
   interior rings, and features whose ``properties.role`` is ``"exclusion"``, are no-go zones; a
-  Point feature with ``"role": "start"`` is the start.
+  Point feature with ``"role": "start"`` is the start; features of other roles (the layers of an
+  export) are left alone.
 * QGC ``.plan`` (QGroundControl's documented JSON): the polygon of the first survey complex item,
   else the first geofence inclusion polygon (else inclusion circle), is the area; geofence
   exclusion polygons and circles are no-go zones (a circle as a polygon that contains it); the
@@ -30,6 +31,10 @@ NAV_WAYPOINT = 16
 CIRCLE_SIDES = 36
 """Sides of the polygon a geofence circle becomes: its edges lie at most 0.4 % of the radius
 outside the circle (the polygon is circumscribed, so it always contains the circle)."""
+
+SURVEY_ROLES = (None, "survey", "area")
+"""GeoJSON ``properties.role`` values of the survey polygon; ``exclusion`` marks a no-go zone,
+``start`` the start Point, and features with any other role are other layers, not read."""
 
 SUFFIXES = {".geojson": "geojson", ".json": "geojson", ".plan": "plan", ".kml": "kml"}
 
@@ -147,17 +152,15 @@ def read_geojson(document: Any, source: str) -> SurveyArea:
             raise GisError(
                 f"{source}: {label}: a MultiPolygon; give each part as its own Polygon feature"
             )
+        if role not in SURVEY_ROLES and role != "exclusion":
+            continue  # another layer (an export's track, decisions, uncovered regions)
         if isinstance(geometry, dict) and geometry.get("type") != "Polygon" and role is None:
             continue  # lines and points beside the area (labels, tracks) are not the survey's
         outer, holes = _polygon_zones(geometry, source, label, name)
         if role == "exclusion":
             nogo.extend((outer, *holes))
-        elif role in (None, "survey", "area"):
-            surveys.append((label, outer, holes))
         else:
-            raise GisError(
-                f"{source}: {label}: unknown role {role!r} (expected survey, exclusion or start)"
-            )
+            surveys.append((label, outer, holes))
     if len(surveys) != 1:
         found = ", ".join(label for label, _, _ in surveys) or "none"
         raise GisError(
