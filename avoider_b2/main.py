@@ -8,6 +8,7 @@
 * Then it warms up every numba kernel, binds and serves (:mod:`avoider_b2.service`) until
   SIGTERM or SIGINT: close the socket, exit 0. A stop signal during the warm-up exits 0 at once.
 * A warm-up that fails or a bind that fails exits 1.
+* ``--check`` stops after the config and the key files: exit 0 (or 2, as above), nothing bound.
 
 Logs go to stderr, one line each, starting with ``auh-b2``.
 """
@@ -25,6 +26,7 @@ from avoider_b2.config import LOG_LEVELS, load_config, with_overrides
 from avoider_b2.service import LOG, Stop, serve, warm_up
 from protocol.security import KeyFileError, server_curve
 from protocol.tomlconf import ConfigError
+from protocol.version import add_version_argument
 
 
 def _configure_logging(level: str) -> None:
@@ -39,6 +41,12 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auh-b2",
         description="B2 avoider: certainty grid and VFH+ behind a ZeroMQ ROUTER (protocol v1).",
+    )
+    add_version_argument(parser)
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the config and key files and exit 0 or 2; binds nothing",
     )
     parser.add_argument("--config", metavar="FILE", help="TOML config (default: built-in defaults)")
     parser.add_argument(
@@ -68,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
         except KeyFileError as exc:
             print(f"auh-b2 ERROR keys: {exc}", file=sys.stderr)
             return 2
+    if args.check:
+        allowed = "" if curve is None else f", {len(curve.allowed)} allowed client key(s)"
+        print(f"auh-b2 check {args.config or '(defaults)'}: OK")
+        print(f"  bind {config.bind}, security {config.security.mode}{allowed}")
+        return 0
     _configure_logging(config.log_level)
     # Until the loop runs there is nothing to close: a stop signal during a (cold, possibly
     # long) compilation ends the process at once.

@@ -30,7 +30,13 @@ from pathlib import Path
 from bench.argtypes import count, positive
 from bench.procs import PIN_MODES, ChildError
 from bench.table import json_safe
+from protocol.version import add_version_argument
 from sim.supervisor import SilError
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+"""A benchmark that could not run (a child failed, a bad value); a bad option exits 2
+(argparse's usage error)."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -38,6 +44,7 @@ def _parser() -> argparse.ArgumentParser:
         prog="auh-bench",
         description="The benchmarks: each prints a table; --json FILE also saves the JSON.",
     )
+    add_version_argument(parser)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     latency = sub.add_parser("latency", help="decision latency against the loopback floor")
@@ -192,12 +199,12 @@ def main(argv: list[str] | None = None) -> int:
         result, text = _run(args)
     except (ChildError, SilError, ValueError, OSError) as exc:
         print(f"auh-bench {args.command}: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     print(text)
     if args.json is not None:
         args.json.write_text(json.dumps(json_safe(result), indent=2) + "\n", encoding="utf-8")
         print(f"wrote {args.json}")
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

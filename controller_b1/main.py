@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import TypedDict
 
 from controller_b1 import progress
+from controller_b1.check import run_check
 from controller_b1.config import B1Config, ConfigError, SecurityConfig, load_config
 from controller_b1.drivers import BackendError, load_backend
 from controller_b1.link import B2Link, HelloParams
@@ -30,6 +31,7 @@ from controller_b1.telemetry import Telemetry
 from protocol.sdnotify import Notifier
 from protocol.security import ClientCurve, KeyFileError, client_curve
 from protocol.transport import LinkOptions
+from protocol.version import add_version_argument
 
 log = logging.getLogger("auh-b1")
 
@@ -38,7 +40,16 @@ LOCKSTEP_SNDHWM = 100_000
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="auh-b1", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="auh-b1", description=__doc__.split("\n\n")[0].replace("``", "")
+    )
+    add_version_argument(parser)
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the config (keys, mission file, backend) and exit 0 or 2; "
+        "connects and moves nothing",
+    )
     parser.add_argument("--config", help="B1 config file (TOML); defaults apply without one")
     parser.add_argument("--backend", help='drivers: "sim" or module:factory')
     parser.add_argument("--scenario", help="sim backend: built-in scenario name or TOML file")
@@ -125,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, ValueError) as exc:
         log.error("config: %s", exc)
         return 2
+    if args.check:
+        return run_check(config, args.profile, args.config)
     curve: ClientCurve | None = None
     if config.security.mode == "curve":
         try:

@@ -16,10 +16,18 @@ from pathlib import Path
 from deploy import BOARDS, DeployError
 from deploy.push import push, rollback
 from deploy.stage import find_source_tree, stage
+from protocol.version import add_version_argument
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+"""A deploy step that failed (the message names it); a bad option exits 2 (argparse's usage
+error)."""
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="auh-deploy", description=__doc__.splitlines()[0])
+    description = __doc__.splitlines()[0].replace("``", "")  # help is plain text, not reST
+    parser = argparse.ArgumentParser(prog="auh-deploy", description=description)
+    add_version_argument(parser)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def board_options(p: argparse.ArgumentParser) -> None:
@@ -65,9 +73,9 @@ def main(argv: list[str] | None = None) -> int:
             made = keys.generate(args.out, boards)
         except (keys.KeysError, OSError) as exc:
             print(f"auh-deploy: {exc}", file=sys.stderr)
-            return 1
+            return EXIT_FAILED
         sys.stdout.write(keys.instructions(args.out, made))
-        return 0
+        return EXIT_OK
     try:
         if args.command == "stage":
             source = args.source or find_source_tree()
@@ -79,5 +87,5 @@ def main(argv: list[str] | None = None) -> int:
             rollback(args.board, args.host, args.dry_run)
     except DeployError as exc:
         print(f"auh-deploy: {exc}", file=sys.stderr)
-        return 1
-    return 0
+        return EXIT_FAILED
+    return EXIT_OK

@@ -12,11 +12,11 @@ feature and the problem, and nothing written; 1 an unexpected fault.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
 from gis.area import EXIT_OK, EXIT_USAGE, GisError, LonLat
+from gis.output import write_atomically
 from protocol.version import add_version_argument
 
 
@@ -60,17 +60,6 @@ def _parser() -> argparse.ArgumentParser:
         exp.add_argument(f"--{kind}", type=Path, help=f"write the {kind} file here")
     exp.add_argument("--origin", type=parse_origin, help="LAT,LON for a run flown without a datum")
     return parser
-
-
-def write_atomically(path: Path, data: str | bytes) -> None:
-    """Write ``path`` through a temporary file beside it, so a failure leaves nothing half-made."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if isinstance(data, str):
-        temporary.write_text(data, encoding="utf-8")
-    else:
-        temporary.write_bytes(data)
-    os.replace(temporary, path)
 
 
 def run_import(args: argparse.Namespace) -> int:

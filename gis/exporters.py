@@ -21,6 +21,7 @@ from typing import Any
 from shapely import LineString
 
 from gis.area import GisError, LonLat
+from gis.output import write_atomically
 from gis.projection import Projection
 from gis.rundir import Point, RunGeometry, load_run_dir
 
@@ -285,8 +286,6 @@ def gpx_text(ex: Exporter) -> str:
 
 def export_run(args: argparse.Namespace) -> list[str]:
     """``auh-mission export``: every file asked for; returns the lines to print."""
-    from gis.cli import write_atomically
-
     wanted = {k: getattr(args, k) for k in ("geojson", "plan", "kml", "gpx", "mcap")}
     if not any(wanted.values()):
         raise GisError("export: nothing to write; give --geojson, --plan, --kml, --gpx or --mcap")

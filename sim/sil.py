@@ -36,7 +36,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from protocol.transport import free_tcp_port
+from protocol.version import add_version_argument
 from sim import campaign, missionrun
+from sim import check as check_cli
 from sim.display import Display, Progress, parse_progress, progress_bar
 from sim.processes import describe_exit
 from sim.supervisor import (
@@ -233,6 +235,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auh-sil", description="Software-in-the-loop runs of the two real processes."
     )
+    add_version_argument(parser)
     commands = parser.add_subparsers(dest="command", required=True)
     run = commands.add_parser("run", help="fly one mission against the simulator")
     run.add_argument(
@@ -263,6 +266,7 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scenario value, e.g. nav.drift_fraction=0.003 (repeatable)",
     )
     commands.add_parser("scenarios", help="list the built-in scenarios")
+    check_cli.add_parser(commands)
     worlds_cli.add_parser(commands)
     campaign.add_parser(commands)
     return parser
@@ -300,6 +304,8 @@ def main(argv: list[str] | None = None) -> int:
         return campaign.run(args, campaign.Runner(RunOptions, run_mission))
     if args.command == "scenarios":
         return _print_scenarios()
+    if args.command == "check":
+        return check_cli.run(args)
     options = RunOptions(
         scenario=args.scenario,
         out_dir=args.out,

@@ -34,7 +34,8 @@ def test_help_lists_the_four_subcommands() -> None:
     text = help_text()
     listed = re.findall(r"^    (\w+)\s+\S", text, re.M)
     assert listed == ["stage", "push", "rollback", "keys"]
-    assert text.startswith("usage: auh-deploy [-h] COMMAND ...\n")
+    assert text.startswith("usage: auh-deploy [-h] [--version] COMMAND ...\n")
+    assert "``" not in text
 
 
 @pytest.mark.parametrize("command", OPTIONS)
