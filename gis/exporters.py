@@ -41,6 +41,8 @@ class Exporter:
     """A run and its projection, with every layer in (lon, lat)."""
 
     def __init__(self, run: RunGeometry) -> None:
+        if run.datum is None:
+            raise GisError(f"{run.directory}: no datum to place the run on the Earth")
         self.run = run
         self.projection = Projection(run.datum)
 
@@ -285,29 +287,35 @@ def gpx_text(ex: Exporter) -> str:
 
 
 def export_run(args: argparse.Namespace) -> list[str]:
-    """``auh-mission export``: every file asked for; returns the lines to print."""
+    """``auh-mission export``: every file asked for; returns the lines to print. Only MCAP can
+    do without a datum (its frame is the local one)."""
     wanted = {k: getattr(args, k) for k in ("geojson", "plan", "kml", "gpx", "mcap")}
     if not any(wanted.values()):
         raise GisError("export: nothing to write; give --geojson, --plan, --kml, --gpx or --mcap")
-    run = load_run_dir(args.run_dir, args.origin)
-    ex = Exporter(run)
+    geographic = any(path for kind, path in wanted.items() if kind != "mcap")
+    run = load_run_dir(args.run_dir, args.origin, need_datum=geographic)
     lines = [
-        f"run {run.directory}: datum {run.datum.projection} at lat {run.datum.lat_deg:.7f}, "
-        f"lon {run.datum.lon_deg:.7f}; {len(run.waypoints)} waypoints, "
-        f"{len(run.attempted)} attempted, {len(run.uncovered)} uncovered region(s), "
-        f"{len(run.echo_points())} echoes"
+        f"run {run.directory}: {len(run.waypoints)} waypoints, {len(run.attempted)} attempted, "
+        f"{len(run.uncovered)} uncovered region(s), {len(run.echo_points())} echoes"
     ]
-    if wanted["geojson"]:
-        write_atomically(wanted["geojson"], json.dumps(geojson_document(ex)) + "\n")
-    if wanted["plan"]:
-        write_atomically(wanted["plan"], json.dumps(plan_document(ex), indent=4) + "\n")
-    if wanted["kml"]:
-        write_atomically(wanted["kml"], kml_text(ex))
-    if wanted["gpx"]:
-        write_atomically(wanted["gpx"], gpx_text(ex))
+    if run.datum is not None:
+        datum = run.datum
+        lines.append(
+            f"datum: {datum.projection} at lat {datum.lat_deg:.7f}, lon {datum.lon_deg:.7f}"
+        )
+    if geographic:
+        ex = Exporter(run)
+        if wanted["geojson"]:
+            write_atomically(wanted["geojson"], json.dumps(geojson_document(ex)) + "\n")
+        if wanted["plan"]:
+            write_atomically(wanted["plan"], json.dumps(plan_document(ex), indent=4) + "\n")
+        if wanted["kml"]:
+            write_atomically(wanted["kml"], kml_text(ex))
+        if wanted["gpx"]:
+            write_atomically(wanted["gpx"], gpx_text(ex))
     if wanted["mcap"]:
         from gis.mcaplog import write_run_mcap
 
-        write_run_mcap(args.run_dir, wanted["mcap"])
+        write_run_mcap(args.run_dir, wanted["mcap"], args.origin)
     lines += [f"wrote {path}" for path in wanted.values() if path]
     return lines

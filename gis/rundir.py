@@ -71,7 +71,8 @@ class RunGeometry:
 
     directory: Path
     name: str
-    datum: Datum
+    datum: Datum | None
+    """None only when read with ``need_datum=False`` from a run without one (MCAP needs none)."""
     area: tuple[Point, ...]
     swath_m: float
     nogo: tuple[tuple[str, tuple[Point, ...]], ...]
@@ -139,7 +140,7 @@ def read_pings(path: Path) -> tuple[Echo, ...]:
     return tuple(out)
 
 
-def _datum(directory: Path, origin: LonLat | None) -> tuple[Datum, Any]:
+def _datum(directory: Path, origin: LonLat | None, need: bool) -> tuple[Datum | None, Any]:
     mission_path = directory / "mission.toml"
     mission = None
     if mission_path.exists():
@@ -149,6 +150,8 @@ def _datum(directory: Path, origin: LonLat | None) -> tuple[Datum, Any]:
             raise GisError(str(exc)) from None
     if origin is not None:
         return Datum(lat_deg=origin[1], lon_deg=origin[0]), mission
+    if (mission is None or mission.datum is None) and not need:
+        return None, mission
     if mission is None or mission.datum is None:
         what = "no mission.toml" if mission is None else "mission.toml has no [datum]"
         raise GisError(
@@ -158,11 +161,13 @@ def _datum(directory: Path, origin: LonLat | None) -> tuple[Datum, Any]:
     return mission.datum, mission
 
 
-def load_run_dir(directory: Path, origin: LonLat | None = None) -> RunGeometry:
+def load_run_dir(
+    directory: Path, origin: LonLat | None = None, need_datum: bool = True
+) -> RunGeometry:
     """Read a run directory (see the module docstring). Raises GisError naming the file."""
     if not (directory / "trajectory.csv").exists():
         raise GisError(f"{directory}: not a run directory (no trajectory.csv)")
-    datum, mission = _datum(directory, origin)
+    datum, mission = _datum(directory, origin, need_datum)
     try:
         record = read_json(directory / "mission.json")
         trajectory = read_trajectory(directory / "trajectory.csv")

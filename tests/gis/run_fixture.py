@@ -19,6 +19,7 @@ from sim.missionrun import scenario_from_mission
 from sim.scenario import dumps_scenario
 
 STEP_M = 0.4
+FAN_PINGS = 29
 
 
 def make_run_dir(mission_path: Path, run_dir: Path) -> dict:
@@ -43,8 +44,13 @@ def make_run_dir(mission_path: Path, run_dir: Path) -> dict:
         n = max(1, math.ceil(math.dist(a, b) / STEP_M))
         track += [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n)]
     track.append(flown[-1])
+    # A hover at step 100 sweeping a fan of 29 pings over heading 90 +- 14 deg.
+    track[100:100] = [track[100]] * FAN_PINGS
+    modes = ["sweep" if 100 <= i < 100 + FAN_PINGS else "cruise" for i in range(len(track))]
     rows = [",".join(TRAJECTORY_HEADER)]
-    rows += [f"{0.1 * (i + 1):.2f},{x:.3f},{y:.3f},0.00,cruise," for i, (x, y) in enumerate(track)]
+    rows += [
+        f"{0.1 * (i + 1):.2f},{x:.3f},{y:.3f},0.00,{modes[i]}," for i, (x, y) in enumerate(track)
+    ]
     (run_dir / "trajectory.csv").write_text("\n".join(rows) + "\n")
     decisions = [
         ",".join(DECISIONS_HEADER),
@@ -54,10 +60,12 @@ def make_run_dir(mission_path: Path, run_dir: Path) -> dict:
     (run_dir / "decisions.csv").write_text("\n".join(decisions) + "\n")
     (run_dir / "histograms.jsonl").write_text("")
     pings = [",".join(PING_COLUMNS)]
-    pings += [
-        f"{0.1 * (i + 1):.2f},{x:.3f},{y:.3f},0.00,90.00,{'' if i % 2 else '7.500'}"
-        for i, (x, y) in enumerate(track[:200])
-    ]
+    for i, (x, y) in enumerate(track[:200]):
+        fan = 100 <= i < 100 + FAN_PINGS
+        bearing = 76.0 + (i - 100) if fan else 90.0
+        pings.append(
+            f"{0.1 * (i + 1):.2f},{x:.3f},{y:.3f},0.00,{bearing:.2f},{'' if i % 2 else '7.500'}"
+        )
     (run_dir / "pings.csv").write_text("\n".join(pings) + "\n")
     record = {
         "waypoints": [list(w) for w in waypoints],
@@ -65,5 +73,17 @@ def make_run_dir(mission_path: Path, run_dir: Path) -> dict:
         "completed": True,
     }
     (run_dir / "mission.json").write_text(json.dumps(record))
-    (run_dir / "b1.log").write_text("auh-b1 INFO READY mission=harbour\nauh-b1 INFO done\n")
-    return {"waypoints": waypoints, "attempted": attempted, "track": track, "pings": 100}
+    (run_dir / "b1.log").write_text(
+        "auh-b1 INFO READY mission=harbour\n"
+        "auh-b1 INFO progress waypoint=2/50 mode=sweep t_s=10.5\n"
+        "auh-b1 WARNING something at t_s=12.0\n"
+        "auh-b1 INFO done\n"
+    )
+    (run_dir / "b2.log").write_text("auh-b2 INFO READY bind=tcp://127.0.0.1:1\n")
+    return {
+        "waypoints": waypoints,
+        "attempted": attempted,
+        "track": track,
+        "pings": 100,
+        "fan": FAN_PINGS,
+    }
