@@ -28,6 +28,12 @@ from protocol.security import KeyFileError, server_curve
 from protocol.tomlconf import ConfigError
 from protocol.version import add_version_argument
 
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+"""``auh-b2``'s exit codes: 0 stopped (or ``--check`` passed), 1 a failed warm-up or bind, 2 a bad
+config or key file (before anything binds)."""
+
 
 def _configure_logging(level: str) -> None:
     handler = logging.StreamHandler(sys.stderr)
@@ -68,19 +74,19 @@ def main(argv: list[str] | None = None) -> int:
         config = with_overrides(load_config(args.config), args)
     except ConfigError as exc:
         print(f"auh-b2 ERROR config: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     curve = None
     if config.security.mode == "curve":
         try:
             curve = server_curve(config.security.secret_key, config.security.authorized_dir)
         except KeyFileError as exc:
             print(f"auh-b2 ERROR keys: {exc}", file=sys.stderr)
-            return 2
+            return EXIT_USAGE
     if args.check:
         allowed = "" if curve is None else f", {len(curve.allowed)} allowed client key(s)"
         print(f"auh-b2 check {args.config or '(defaults)'}: OK")
         print(f"  bind {config.bind}, security {config.security.mode}{allowed}")
-        return 0
+        return EXIT_OK
     _configure_logging(config.log_level)
     # Until the loop runs there is nothing to close: a stop signal during a (cold, possibly
     # long) compilation ends the process at once.
@@ -94,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         seconds = warm_up(config)
     except Exception as exc:
         LOG.error("warm-up failed: %s: %s", type(exc).__name__, exc)
-        return 1
+        return EXIT_FAILED
     LOG.info("warm-up done in %.2fs", seconds)
     stop = Stop()
     signal.signal(signal.SIGTERM, stop)

@@ -5,6 +5,7 @@ plain-text help."""
 
 from __future__ import annotations
 
+import ast
 import importlib
 import socket
 import sys
@@ -24,6 +25,7 @@ SCRIPTS = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scrip
 
 EXIT_CODES = {
     "controller_b1.check": {"EXIT_OK": 0, "EXIT_FAILED": 1, "EXIT_USAGE": 2},
+    "avoider_b2.main": {"EXIT_OK": 0, "EXIT_FAILED": 1, "EXIT_USAGE": 2},
     "sim.supervisor": {"EXIT_OK": 0, "EXIT_FAILED": 1, "EXIT_USAGE": 2, "EXIT_TIMEOUT": 3},
     "sim.worlds.cli": {"EXIT_OK": 0, "EXIT_USAGE": 2},
     "gis.area": {"EXIT_OK": 0, "EXIT_FAILED": 1, "EXIT_USAGE": 2},
@@ -57,6 +59,25 @@ def test_exit_code_constants_match_the_table(module: str) -> None:
     loaded = importlib.import_module(module)
     found = {name: getattr(loaded, name) for name in dir(loaded) if name.startswith("EXIT_")}
     assert found == EXIT_CODES[module]
+
+
+@pytest.mark.parametrize(
+    ("path", "table"),
+    [("controller_b1/main.py", "controller_b1.check"), ("avoider_b2/main.py", "avoider_b2.main")],
+)
+def test_the_boards_mains_return_only_documented_codes(path: str, table: str) -> None:
+    """GIVEN a board's main module WHEN every ``return <int>`` and ``return EXIT_*`` in it is read
+    THEN each is one of the codes of its table (a new code needs a row in the README)."""
+    tree = ast.parse((ROOT / path).read_text())
+    codes = EXIT_CODES[table]
+    returned = set()
+    for node in ast.walk(tree):
+        value = node.value if isinstance(node, ast.Return) else None
+        if isinstance(value, ast.Constant) and type(value.value) is int:
+            returned.add(value.value)
+        elif isinstance(value, ast.Name) and value.id.startswith("EXIT_"):
+            returned.add(codes[value.id])
+    assert returned and returned <= set(codes.values())
 
 
 def test_b1_help_is_plain_text(capsys) -> None:
