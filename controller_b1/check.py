@@ -59,8 +59,13 @@ def check_config(config: B1Config, profile: str | None = None) -> list[str]:
     lines.append(f"backend {config.backend}: {_backend_factory(config.backend)}")
     if config.backend == "sim":
         # By name, as load_backend does: B1's own rooms never import the simulator statically.
-        scenarios: Any = importlib.import_module("sim.scenario")
-        scenario = scenarios.load_scenario(config.scenario, profile)
+        missions: Any = importlib.import_module("sim.missionrun")
+        if missions.is_mission_file(config.scenario):
+            scenario = missions.scenario_from_mission(config.scenario, profile=profile)
+        else:
+            scenario = importlib.import_module("sim.scenario").load_scenario(
+                config.scenario, profile
+            )
         lines.append(
             f"scenario {config.scenario}: {scenario.name!r}, "
             f"{len(scenario.world.obstacles)} obstacle(s), profile {scenario.profile}"

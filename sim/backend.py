@@ -41,6 +41,7 @@ from typing import Any
 
 from controller_b1.drivers import MissionSpec, Ping
 from protocol.tomlconf import ConfigError, build
+from sim.missionrun import is_mission_file, scenario_from_mission
 from sim.nav import NavConfig, NavError, NavVehicle
 from sim.scenario import Scenario, check_place, load_scenario
 from sim.sonar import SimSonar, SonarConfig
@@ -334,15 +335,19 @@ def make_backend(
     profile: str | None = None,
     **overrides: Any,
 ) -> SimBackend:
-    """B1's factory for ``--backend sim``: load ``scenario`` (a built-in name or a TOML path)
-    with ``profile``'s defaults under its own values (absent: the file's profile, else
-    ``ideal``; see :mod:`sim.profiles`), apply ``overrides`` on top (see
-    :func:`apply_overrides`) and start the simulation at t = 0.
+    """B1's factory for ``--backend sim``: load ``scenario`` (a built-in name, a scenario file or
+    a mission file, see :mod:`sim.missionrun`) with ``profile``'s defaults under its own values
+    (absent: the file's profile, else ``ideal``; see :mod:`sim.profiles`), apply ``overrides``
+    on top (see :func:`apply_overrides`) and start the simulation at t = 0.
 
     The seed is ``seed`` if given, else the scenario's ``seed``, else 0: the same scenario,
     profile and seed give bit-identical pings and states.
     """
-    loaded, step_s = apply_overrides(load_scenario(scenario, profile), overrides)
+    if is_mission_file(scenario):
+        base = scenario_from_mission(scenario, profile=profile)
+    else:
+        base = load_scenario(scenario, profile)
+    loaded, step_s = apply_overrides(base, overrides)
     if seed is None:
         seed = loaded.seed if loaded.seed is not None else 0
     return SimBackend(loaded, seed=int(seed), out_dir=out_dir, step_s=step_s)

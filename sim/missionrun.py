@@ -48,9 +48,12 @@ def read_obstacles(path: str | Path) -> list[Any]:
 
 
 def scenario_from_mission(
-    mission_path: str | Path, obstacles_path: str | Path | None = None
+    mission_path: str | Path,
+    obstacles_path: str | Path | None = None,
+    profile: str | None = None,
 ) -> Scenario:
-    """The scenario a mission file makes (see the module docstring). Raises ConfigError."""
+    """The scenario a mission file makes (see the module docstring), with ``profile``'s vehicle
+    and sonar (absent: ``ideal``). Raises ConfigError."""
     mission = load_mission_file(mission_path)
     spec = mission.spec
     coverage: dict[str, Any] = {"swath_m": spec.swath_m, "overlap": spec.overlap}
@@ -70,7 +73,7 @@ def scenario_from_mission(
     if obstacles_path is not None:
         table["obstacles"] = read_obstacles(obstacles_path)
     source = str(mission_path) if obstacles_path is None else f"{mission_path} + {obstacles_path}"
-    return scenario_from_table(table, source)
+    return scenario_from_table(table, source, profile)
 
 
 def prepare_run(

@@ -102,3 +102,13 @@ def test_the_backend_records_every_reading_b1_gets(mission: Path, tmp_path: Path
     for row in rows[1:]:
         assert (float(row[1]), float(row[2])) == (35.0, 10.0)
         assert float(row[5]) == pytest.approx(10.0, abs=0.01)
+
+
+def test_b1_sim_backend_flies_a_mission_file_directly(mission: Path) -> None:
+    """GIVEN a mission file WHEN B1's sim backend is made from it (``auh-b1 --backend sim
+    --scenario mission.toml``) THEN B1's mission names the pier as no-go and the realistic
+    profile, when asked for, sets the sonar."""
+    backend = make_backend(str(mission), profile="realistic")
+    assert backend.mission.nogo_zones == (((30.0, 20.0), (40.0, 20.0), (40.0, 30.0), (30.0, 30.0)),)
+    assert backend.scenario.profile == "realistic" and backend.sonar.config.beam_width_deg == 10.0
+    backend.close()
