@@ -86,7 +86,7 @@ def run_import(args: argparse.Namespace) -> int:
     )
     print(
         f"datum: {datum.projection}{zone} at lat {datum.lat_deg:.7f}, lon {datum.lon_deg:.7f} "
-        f"(WGS84); projection error over the area: {imported.projection_error_m:.6f} m"
+        f"(WGS84); projection error over the area: {imported.projection_error_m:.2g} m"
     )
     return EXIT_OK
 

@@ -184,7 +184,7 @@ def mission_text(
         f"# Imported by auh-mission from {survey.source}.",
         f"# Local metres, x east and y north of lat {datum.lat_deg:.7f}, lon {datum.lon_deg:.7f}"
         f" ({datum.projection}{' ' + datum.utm_zone if datum.utm_zone else ''}, WGS84);",
-        f"# projection error over the area: {error_m:.6f} m.",
+        f"# projection error over the area: {error_m:.2g} m.",
         f"name = {json.dumps(survey.name)}",
         f"swath_m = {options.swath_m!r}",
         f"overlap = {options.overlap!r}",

@@ -56,7 +56,8 @@ def test_harbour_plan_becomes_a_mission_b1_loads(tmp_path: Path, capsys) -> None
         math.hypot(6, 6), abs=0.01
     )
     assert mission.datum is not None and mission.datum.projection == "ltp"
-    assert "projection error over the area: 0.0000" in stdout
+    reported = stdout.split("projection error over the area: ")[1].split(" m")[0]
+    assert 0.0 < float(reported) < 1e-4  # geodesic and planar distances agree to 0.1 mm
     assert mission.spec.nogo_zones == (pier.polygon,)
 
 
