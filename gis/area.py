@@ -28,14 +28,16 @@ class Zone:
 
 @dataclass(frozen=True)
 class SurveyArea:
-    """What an input file says: the area, the known no-go zones, and where the vehicle starts
-    (None: the file does not say)."""
+    """What an input file says: the area, the known no-go zones, and where the vehicle may start:
+    ``starts`` holds (what the file calls it, position) in order of preference (a plan's first
+    waypoint, then its planned home); the first inside the free area is the start, and none at
+    all leaves the choice to the import."""
 
     source: str
     name: str
     area: Zone
     nogo: tuple[Zone, ...] = ()
-    start: LonLat | None = None
+    starts: tuple[tuple[str, LonLat], ...] = ()
 
 
 def open_ring(points: list[LonLat] | tuple[LonLat, ...]) -> tuple[LonLat, ...]:

@@ -26,7 +26,8 @@ from gis.validate import (
     check_lane,
     check_nogo_inside,
     check_simple,
-    check_start,
+    start_label,
+    start_problem,
 )
 from protocol.tomlconf import ConfigError
 
@@ -136,6 +137,23 @@ def default_start(area: Polygon, nogo: list[tuple[Zone, Polygon]]) -> Point:
     return (point.x, point.y)
 
 
+def choose_start(
+    survey: SurveyArea, projection: Projection, area: Polygon, nogo: list[tuple[Zone, Polygon]]
+) -> Point:
+    """The first of the file's start candidates in the free area; without candidates,
+    :func:`default_start`. Candidates that all fail are an error naming each and why."""
+    if not survey.starts:
+        return default_start(area, nogo)
+    problems = []
+    for label, position in survey.starts:
+        local = projection.to_local([position])[0]
+        problem = start_problem(local, area, nogo)
+        if not problem:
+            return local
+        problems.append(f"{start_label(label, position)} {problem}")
+    raise GisError(f"{survey.source}: no start: {'; '.join(problems)}")
+
+
 def import_area(survey: SurveyArea, options: ImportOptions) -> Imported:
     """The whole import of one survey area. Raises GisError naming the feature and problem."""
     _check_options(options)
@@ -151,11 +169,7 @@ def import_area(survey: SurveyArea, options: ImportOptions) -> Imported:
     )
     check_lane(area, survey.area, 2.0 * (1.0 - options.overlap) * options.swath_m, source)
     nogo = _nogo_polygons(survey, area, projection)
-    if survey.start is not None:
-        start = projection.to_local([survey.start])[0]
-        check_start(survey.start, start, area, nogo, source)
-    else:
-        start = default_start(area, nogo)
+    start = choose_start(survey, projection, area, nogo)
     error_m = projection_error_m(projection, survey.area.ring)
     text = mission_text(survey, options, datum, area, nogo, start, error_m)
     try:

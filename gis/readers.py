@@ -7,7 +7,8 @@
 * QGC ``.plan`` (QGroundControl's documented JSON): the polygon of the first survey complex item,
   else the first geofence inclusion polygon (else inclusion circle), is the area; geofence
   exclusion polygons and circles are no-go zones (a circle as a polygon that contains it); the
-  first NAV_WAYPOINT simple item, else ``plannedHomePosition``, is the start.
+  first NAV_WAYPOINT simple item, else ``plannedHomePosition`` (often on the quay), whichever
+  lies in the free area first, is the start.
 * KML: the first Polygon (in document order), its inner boundaries as no-go zones.
 
 Positions are checked here (numbers, finite, inside [-180, 180] x [-90, 90]); the geometry is
@@ -133,7 +134,7 @@ def read_geojson(document: Any, source: str) -> SurveyArea:
         raise GisError(f"{source}: FeatureCollection: features: expected a list")
     surveys: list[tuple[str, Zone, tuple[Zone, ...]]] = []
     nogo: list[Zone] = []
-    start: LonLat | None = None
+    starts: list[tuple[str, LonLat]] = []
     for index, feature in enumerate(features):
         if not isinstance(feature, dict) or feature.get("type") != "Feature":
             raise GisError(f"{source}: features[{index}]: expected a Feature")
@@ -146,7 +147,7 @@ def read_geojson(document: Any, source: str) -> SurveyArea:
         if role == "start":
             if not isinstance(geometry, dict) or geometry.get("type") != "Point":
                 raise GisError(f"{source}: {label}: a start must be a Point")
-            start = _position(geometry.get("coordinates"), source, f"{label} coordinates")
+            starts.append((label, _position(geometry.get("coordinates"), source, label)))
             continue
         if isinstance(geometry, dict) and geometry.get("type") == "MultiPolygon":
             raise GisError(
@@ -168,7 +169,7 @@ def read_geojson(document: Any, source: str) -> SurveyArea:
             'mark no-go zones with "role": "exclusion"'
         )
     _, area, holes = surveys[0]
-    return SurveyArea(source, area.name, area, (*holes, *nogo), start)
+    return SurveyArea(source, area.name, area, (*holes, *nogo), tuple(starts))
 
 
 # -- QGC .plan --------------------------------------------------------------------------------
@@ -205,7 +206,7 @@ def _survey_items(items: list[Any]) -> Iterator[tuple[int, dict[str, Any]]]:
             yield index, item
 
 
-def _first_waypoint(items: list[Any], source: str) -> LonLat | None:
+def _first_waypoint(items: list[Any], source: str) -> list[tuple[str, LonLat]]:
     for index, item in enumerate(items):
         if not isinstance(item, dict) or item.get("type") != "SimpleItem":
             continue
@@ -214,8 +215,9 @@ def _first_waypoint(items: list[Any], source: str) -> LonLat | None:
             continue
         if params[4] is None or params[5] is None or (params[4] == 0 and params[5] == 0):
             continue
-        return _position([params[4], params[5]], source, f"mission.items[{index}]", True)
-    return None
+        where = f"mission.items[{index}]"
+        return [(where, _position([params[4], params[5]], source, where, lat_first=True))]
+    return []
 
 
 def read_plan(document: Any, source: str) -> SurveyArea:
@@ -261,11 +263,12 @@ def read_plan(document: Any, source: str) -> SurveyArea:
             f"{source}: no survey area: the plan has no survey complex item and no geofence "
             "inclusion polygon or circle"
         )
-    start = _first_waypoint(items, source)
+    starts = list(_first_waypoint(items, source))
     home = mission.get("plannedHomePosition")
-    if start is None and home is not None:
-        start = _position(home, source, "mission.plannedHomePosition", lat_first=True)
-    return SurveyArea(source, name, area, tuple(nogo), start)
+    if home is not None:
+        where = "mission.plannedHomePosition"
+        starts.append((where, _position(home, source, where, lat_first=True)))
+    return SurveyArea(source, name, area, tuple(nogo), tuple(starts))
 
 
 # -- KML --------------------------------------------------------------------------------------

@@ -3,8 +3,8 @@ feature and the problem (``auh-mission`` exits 2 on it and writes nothing).
 
 On the degrees, before projecting: fewer than 3 points, an edge across the antimeridian, a
 latitude beyond :data:`POLAR_LIMIT_DEG`. On the local metres, with shapely: a self-intersecting
-ring, an area smaller than one lane, a no-go zone outside the area, a start outside the area or
-inside a no-go zone.
+ring, an area smaller than one lane, a no-go zone outside the area, and no start candidate of
+the file inside the free area.
 """
 
 from __future__ import annotations
@@ -90,18 +90,19 @@ def check_nogo_inside(area: Polygon, nogo: Polygon, zone: Zone, source: str) -> 
         raise GisError(f"{source}: {zone_label(zone, False)}: lies outside the area")
 
 
-def check_start(
-    start: LonLat,
-    local: tuple[float, float],
-    area: Polygon,
-    nogo: Sequence[tuple[Zone, Polygon]],
-    source: str,
-) -> None:
-    """The start must lie inside the area and outside every no-go zone."""
+def start_problem(
+    local: tuple[float, float], area: Polygon, nogo: Sequence[tuple[Zone, Polygon]]
+) -> str:
+    """Why the vehicle cannot start at ``local`` (metres): outside the area, or inside a no-go
+    zone; "" when it can."""
     point = ShapelyPoint(local)
-    where = f"start (lat {start[1]}, lon {start[0]})"
     if not area.contains(point):
-        raise GisError(f"{source}: {where}: outside the area")
+        return "outside the area"
     for zone, polygon in nogo:
         if polygon.intersects(point):
-            raise GisError(f"{source}: {where}: inside {zone_label(zone, False)}")
+            return f"inside {zone_label(zone, False)}"
+    return ""
+
+
+def start_label(label: str, start: LonLat) -> str:
+    return f"{label} (lat {start[1]}, lon {start[0]})"

@@ -18,6 +18,7 @@ from shapely import Polygon
 
 from controller_b1.missionfile import load_mission_file
 from gis.cli import main
+from gis.importer import ImportOptions, import_area
 from gis.projection import Projection
 from gis.readers import read_area
 
@@ -87,6 +88,19 @@ def test_round_trip_gives_back_the_area(exported: dict, kind: str) -> None:
     assert _hausdorff_m(exported, exported["files"][kind]) < 0.002
     again = read_area(exported["files"][kind])
     assert len(again.nogo) == 1
+
+
+def test_an_exported_plan_imports_again_from_the_runs_start(exported: dict) -> None:
+    """GIVEN the exported .plan, whose first item is a lane end on the area's edge
+    WHEN it is imported again
+    THEN the start is its planned home, the run's own start, the edge point being refused."""
+    again = import_area(read_area(exported["files"]["plan"]), ImportOptions(swath_m=5.0))
+    projection = Projection(exported["mission"].datum)
+    home = Projection(again.mission.datum).to_lonlat(
+        [(again.mission.spec.start_x_m, again.mission.spec.start_y_m)]
+    )
+    start = projection.to_local(home)[0]
+    assert math.dist(start, exported["run"]["track"][0]) < 0.002
 
 
 def test_geojson_is_valid_and_holds_every_layer(exported: dict) -> None:

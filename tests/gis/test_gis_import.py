@@ -214,7 +214,7 @@ BAD = {
             feature(polygon(ring(SQUARE)), name="bay"),
             feature({"type": "Point", "coordinates": [10.0, 59.0]}, role="start"),
         ),
-        "start (lat 59.0, lon 10.0): outside the area",
+        "no start: features[1] (lat 59.0, lon 10.0) outside the area",
     ),
     "two surveys": (
         collection(
@@ -241,6 +241,27 @@ def test_each_bad_input_exits_2_naming_feature_and_problem(
     assert stderr == f"auh-mission: error: {source}: {message}\n"
     assert not out.exists()
     assert list(tmp_path.iterdir()) == [source]
+
+
+def test_a_plan_whose_waypoint_and_home_both_lie_outside_has_no_start(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """GIVEN the harbour plan with its first waypoint moved onto the pier and its home on the
+    quay WHEN it is imported THEN exit 2 naming both candidates and why each fails."""
+    plan = json.loads((FIXTURES / "harbour.plan").read_text())
+    pier = plan["geoFence"]["polygons"][0]["polygon"]
+    inside_pier = [sum(p[0] for p in pier) / 4, sum(p[1] for p in pier) / 4]
+    plan["mission"]["items"][0]["params"][4:6] = inside_pier
+    source = tmp_path / "quay.plan"
+    source.write_text(json.dumps(plan))
+    code, _, stderr = run_import(capsys, source, tmp_path / "m.toml")
+    home = plan["mission"]["plannedHomePosition"]
+    assert code == 2
+    assert stderr == (
+        f"auh-mission: error: {source}: no start: mission.items[0] (lat {inside_pier[0]}, "
+        f"lon {inside_pier[1]}) inside no-go zone 'geoFence.polygons[0]'; "
+        f"mission.plannedHomePosition (lat {home[0]}, lon {home[1]}) outside the area\n"
+    )
 
 
 def test_bad_files_and_arguments_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
