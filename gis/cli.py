@@ -64,6 +64,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def run_import(args: argparse.Namespace) -> int:
     from gis.importer import ImportOptions, import_area
+    from gis.projection import format_error_m
     from gis.readers import read_area
 
     options = ImportOptions(
@@ -86,7 +87,7 @@ def run_import(args: argparse.Namespace) -> int:
     )
     print(
         f"datum: {datum.projection}{zone} at lat {datum.lat_deg:.7f}, lon {datum.lon_deg:.7f} "
-        f"(WGS84); projection error over the area: {imported.projection_error_m:.2g} m"
+        f"(WGS84); projection error over the area: {format_error_m(imported.projection_error_m)} m"
     )
     return EXIT_OK
 

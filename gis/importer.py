@@ -20,7 +20,13 @@ from shapely.ops import nearest_points
 
 from controller_b1.missionfile import Datum, MissionFile, parse_mission
 from gis.area import GisError, LonLat, SurveyArea, Zone
-from gis.projection import Projection, geodesic_size_m, projection_error_m, utm_zone_of
+from gis.projection import (
+    Projection,
+    format_error_m,
+    geodesic_size_m,
+    projection_error_m,
+    utm_zone_of,
+)
 from gis.validate import (
     check_geographic,
     check_lane,
@@ -198,7 +204,7 @@ def mission_text(
         f"# Imported by auh-mission from {survey.source}.",
         f"# Local metres, x east and y north of lat {datum.lat_deg:.7f}, lon {datum.lon_deg:.7f}"
         f" ({datum.projection}{' ' + datum.utm_zone if datum.utm_zone else ''}, WGS84);",
-        f"# projection error over the area: {error_m:.2g} m.",
+        f"# projection error over the area: {format_error_m(error_m)} m.",
         f"name = {json.dumps(survey.name)}",
         f"swath_m = {options.swath_m!r}",
         f"overlap = {options.overlap!r}",

@@ -125,3 +125,8 @@ def geodesic_size_m(ring: Sequence[LonLat]) -> float:
         for j in range(i + 1, len(ring)):
             best = max(best, _GEOD.inv(ring[i][0], ring[i][1], ring[j][0], ring[j][1])[2])
     return best
+
+
+def format_error_m(error_m: float) -> str:
+    """An error for people: millimetres as ``0.113``, anything smaller in two digits."""
+    return f"{error_m:.3f}" if error_m >= 0.01 else f"{error_m:.2g}"

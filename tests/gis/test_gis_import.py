@@ -139,32 +139,20 @@ def test_a_geofence_circle_becomes_a_polygon_containing_it(tmp_path: Path) -> No
 
 @pytest.mark.parametrize("projection", ["ltp", "utm"])
 def test_projection_error_over_a_5_km_area(projection: str) -> None:
-    """GIVEN a 5 x 5 km area at 60 deg north
+    """GIVEN a 5 x 5 km area at 60 deg north (fixtures/square-5km.geojson)
     WHEN it is projected to the local tangent plane at its centroid (and to UTM)
     THEN planar distances match geodesic ones within 0.1 m in the tangent plane; UTM, scaled
     by up to 0.9996 near its central meridian, is reported as it is, far above that."""
-    origin = (10.7, 60.0)
-    square = [
-        tuple(offset(e, n, origin))
-        for e, n in [(-2500, -2500), (2500, -2500), (2500, 2500), (-2500, 2500)]
-    ]
-    survey = read_area_from(square)
-    options = ImportOptions(swath_m=5.0, projection=projection)
-    imported = import_area(survey, options)
+    survey = read_area(FIXTURES / "square-5km.geojson")
+    imported = import_area(survey, ImportOptions(swath_m=5.0, projection=projection))
     assert imported.size_m == pytest.approx(5000 * math.sqrt(2), rel=1e-3)
-    error = projection_error_m(Projection(imported.mission.datum), square)
+    error = projection_error_m(Projection(imported.mission.datum), survey.area.ring)
     assert error == pytest.approx(imported.projection_error_m)
     if projection == "ltp":
         assert error < 0.1
     else:
         assert imported.mission.datum.utm_zone == "32N"
         assert error > 0.5
-
-
-def read_area_from(points: list[tuple[float, float]]):
-    from gis.area import SurveyArea, Zone
-
-    return SurveyArea("square.geojson", "square", Zone("square", tuple(points)))
 
 
 def _bad(tmp_path: Path, document: dict) -> Path:
