@@ -35,7 +35,8 @@ pytestmark = pytest.mark.slow
 def harbour(tmp_path_factory: pytest.TempPathFactory) -> dict:
     root = tmp_path_factory.mktemp("harbour")
     mission = root / "harbour.toml"
-    assert mission_main(["import", str(FIXTURE), "--swath", "5", "-o", str(mission)]) == 0
+    # A 10 m swath (lanes 16 m apart) halves the flight against 5 m; the geometry is the same.
+    assert mission_main(["import", str(FIXTURE), "--swath", "10", "-o", str(mission)]) == 0
     run = fly([str(mission), "--no-plots", "--mcap"], root / "run")
     run.require_ok()
     out = {kind: root / f"harbour.{kind}" for kind in ("geojson", "plan", "kml", "gpx")}
@@ -98,10 +99,16 @@ def test_the_mcap_of_the_run_reads_back_in_order(harbour: dict) -> None:
             summary.channels[k].topic: v
             for k, v in summary.statistics.channel_message_counts.items()
         }
-        times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
+        times, with_histograms = [], 0
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            times.append(message.log_time)
+            if channel.topic == "/decisions":
+                with_histograms += "histograms" in json.loads(message.data)
     assert times == sorted(times)
     report = harbour["run"].report
     assert times[-1] == pytest.approx(report["mission_time_s"] * 1e9, abs=0.2e9)
     assert counts["/decisions"] == report["decisions"]
+    recorded = (harbour["root"] / "run" / "histograms.jsonl").read_text().splitlines()
+    assert with_histograms == len(recorded) > 0
     assert counts["/sonar/fan"] > 0 and counts["/vehicle/fix"] == counts["/vehicle/pose"]
     assert counts["/vehicle/track"] == 1 and counts["/b1/log"] > 10
