@@ -72,6 +72,7 @@ class Avoider:
             echo_increment=params.echo_increment,
             free_decrement=params.free_decrement,
             certainty_max=params.certainty_max,
+            confirmed_certainty=params.confirmed_certainty,
         )
         self.work = Workspace(params.window_cells, params.sectors)
         self.previous_deg = math.nan

@@ -22,6 +22,7 @@ Example ``b2.toml`` (every key optional; the values shown are the defaults)::
     echo_increment = 3
     free_decrement = 1
     certainty_max = 15
+    confirmed_certainty = 6
 
     [vfh]
     magnitude_a = 10.0
@@ -117,8 +118,22 @@ class GridConfig:
         max=255,
         doc="Cap of a cell's certainty value c. 15, as in VFH and VFH+.",
     )
+    confirmed_certainty: int = field(
+        6,
+        min=0,
+        max=255,
+        doc="A cell at or above this certainty is confirmed: free beams no longer lower it "
+        "below this level (0: HIMM's plain rule, everything fades). 6, two echoes' worth: the "
+        "seafloor does not move, and grazing beams must not erase the tip of a corner, while "
+        "a single spurious echo (3) still fades within a sweep.",
+    )
 
     def __post_init__(self) -> None:
+        if self.confirmed_certainty > self.certainty_max:
+            raise ValueError(
+                f"confirmed_certainty: must be <= certainty_max ({self.certainty_max}), "
+                f"got {self.confirmed_certainty}"
+            )
         if self.window_cells % 2 == 0:
             raise ValueError(f"window_cells: must be odd, got {self.window_cells}")
         if self.window_cells > self.cells:

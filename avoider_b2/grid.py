@@ -14,6 +14,12 @@ Updates (Borenstein and Koren's HIMM rule, as VFH+ uses it), per RANGES message:
 * a no-echo beam (range ``max_range_m + 1``) goes down along its whole ``max_range_m``;
 * an unknown range (65535) is skipped.
 
+A cell at or above ``confirmed_certainty`` (two echoes' worth) is *confirmed*: free beams never
+take it below that level again. Seafloor obstacles do not move, and without this floor the tip of
+a sharp corner is forgotten: beams of a 1 deg sweep that pass the tip by a few centimetres cross
+its 0.5 m cell without an echo, each taking one away, until VFH+ no longer sees the corner and
+steers the vehicle into it. A single spurious echo (one increment, below the level) still fades.
+
 All decrements of one message are applied before its increments. Both kinds saturate (at 0 and
 at the cap), and applying them in two phases makes the result independent of the order of the
 beams; it also means a grazing beam cannot erase an echo that another beam of the same sweep
@@ -226,6 +232,7 @@ class CertaintyGrid:
         echo_increment: int = 3,
         free_decrement: int = 1,
         certainty_max: int = 15,
+        confirmed_certainty: int = 0,
     ) -> None:
         if not cell_m > 0.0:
             raise ValueError(f"cell_m: must be > 0, got {cell_m}")
@@ -238,6 +245,11 @@ class CertaintyGrid:
         self.echo_increment = int(echo_increment)
         self.free_decrement = int(free_decrement)
         self.certainty_max = int(certainty_max)
+        if not 0 <= confirmed_certainty <= certainty_max:
+            raise ValueError(
+                f"confirmed_certainty: must be in 0-{certainty_max}, got {confirmed_certainty}"
+            )
+        self.confirmed_certainty = int(confirmed_certainty)
         self.certainty = np.zeros((self.cells, self.cells), np.uint8)
         self.ox: int | None = None
         self.oy: int | None = None
@@ -275,7 +287,9 @@ class CertaintyGrid:
         if self._trig.shape[0] < bearings.shape[0]:
             self._trig = np.full((bearings.shape[0], 3), np.nan)
             self._ends = np.zeros((bearings.shape[0], 2), np.int64)
-        return int(
+        confirmed = self.confirmed_certainty
+        held = self.certainty >= confirmed if confirmed else None
+        landed = int(
             fuse_pings(
                 self.certainty,
                 int(self.ox),
@@ -293,6 +307,9 @@ class CertaintyGrid:
                 self._ends,
             )
         )
+        if held is not None:
+            np.maximum(self.certainty, confirmed, out=self.certainty, where=held)
+        return landed
 
     def certainty_at(self, x_m: float, y_m: float) -> int:
         """The certainty of the cell holding (``x_m``, ``y_m``); 0 outside the grid."""

@@ -54,6 +54,7 @@ class VfhParams:
     echo_increment: int = _GRID.echo_increment
     free_decrement: int = _GRID.free_decrement
     certainty_max: int = _GRID.certainty_max
+    confirmed_certainty: int = _GRID.confirmed_certainty
     magnitude_a: float = _VFH.magnitude_a
     mask_certainty: int = _VFH.mask_certainty
     s_max: int = _VFH.s_max
@@ -125,6 +126,7 @@ class VfhParams:
             echo_increment=grid.echo_increment,
             free_decrement=grid.free_decrement,
             certainty_max=grid.certainty_max,
+            confirmed_certainty=grid.confirmed_certainty,
             magnitude_a=vfh.magnitude_a,
             mask_certainty=vfh.mask_certainty,
             s_max=vfh.s_max,

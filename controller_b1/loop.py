@@ -327,6 +327,14 @@ class ControlLoop:
             vehicle.command(command.speed_mps, command.heading_deg)
         return command.ping
 
+    def _near_obstacle(self, state: VehicleState) -> bool:
+        """Whether the pilot's motion is guarded this step: it is moving and a confirmed echo
+        lies within ``motion.guard_radius_m`` (see :mod:`controller_b1.pilot`)."""
+        radius = self.config.motion.guard_radius_m
+        if radius <= 0.0 or self.pilot.mode not in (Mode.CRUISE, Mode.AVOID):
+            return False
+        return self.mission.echoes.confirmed_within(state.x_m, state.y_m, radius)
+
     def _log_mode(self, state: VehicleState) -> None:
         if self.pilot.mode != self._mode_logged:
             was = "start" if self._mode_logged is None else self._mode_logged.value
@@ -352,6 +360,7 @@ class ControlLoop:
         self._keep_session(now)
         self._advance_mission(state)
         target = self._target(state)
+        self.pilot.guarded = self._near_obstacle(state)
         wants_ping = self._command(state, target)
         self.backend.advance(period)
         if self.pilot.mode == Mode.HOLD:

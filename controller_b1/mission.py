@@ -10,8 +10,10 @@ points of a point-to-point leg) also once the vehicle is beyond the line through
 leg, as ArduPilot's waypoint navigation does, so that a detour round an obstacle never has to come
 back for a point on the straight line. It is *attempted* (marked and skipped, the
 triangles of the paper's Figure 12) when either
-* an obstacle point the sounder found lies within the VFH+ clearance r_rs = r_r + d_s of it:
-  it lies inside or against an obstacle, where VFH+ will never let the vehicle go; or
+* a *confirmed* obstacle point the sounder found (:mod:`controller_b1.echoes`: echoes repeated
+  from the same place, so one spurious echo never counts) lies within the VFH+ clearance
+  r_rs = r_r + d_s of it: it lies inside or against an obstacle, where VFH+ will never let the
+  vehicle go; or
 * its leg has taken longer than a budget that scales with the leg's length.
 The mission is done when every waypoint is reached or attempted.
 """
@@ -19,9 +21,9 @@ The mission is done when every waypoint is reached or attempted.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
+from controller_b1.echoes import EchoMap
 from controller_b1.geo import distance_m
 from protocol.tomlconf import field
 
@@ -40,9 +42,13 @@ class MissionConfig:
     """...plus this much (sweeps and detours cost time), before its waypoint is attempted."""
     transit_spacing_m: float = field(10.0, min=1.0)
     """Point-to-point legs get an intermediate waypoint every this many metres (paper 3.2)."""
-    echo_memory: int = field(4000, min=0, max=1_000_000)
-    """Obstacle points remembered for the unreachable-waypoint rule (bounded: a few minutes of
-    pings; memory must not grow with the survey)."""
+    echo_memory: int = field(200_000, min=0, max=10_000_000)
+    """Echo cells (0.5 m) remembered for the unreachable-waypoint rule and guarded motion
+    (bounded, so memory does not grow without limit with the survey: 200,000 cells are about
+    10 MB at most and far more obstacle face than a survey meets)."""
+    echo_confirm_hits: int = field(2, min=1, max=100)
+    """Echoes within one 3 x 3 block of 0.5 m cells that confirm an obstacle there. 2: a real
+    obstacle answers ping after ping, a spurious echo comes once."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +86,7 @@ class Mission:
         self.pass_through = pass_through or (False,) * len(waypoints)
         if len(self.pass_through) != len(waypoints):
             raise ValueError("pass_through: one flag per waypoint")
-        self._echoes: deque[tuple[float, float]] = deque(maxlen=config.echo_memory)
+        self.echoes = EchoMap(0.5, config.echo_confirm_hits, config.echo_memory)
         self.waypoints = waypoints
         self.config = config
         self.cruise_speed_mps = cruise_speed_mps
@@ -177,22 +183,39 @@ class Mission:
             return current
         along = ((x_m - ax) * dx + (y_m - ay) * dy) / length
         ahead = min(length, max(0.0, along) + self.config.lookahead_m)
-        if length - along <= self.config.lookahead_m:
+        ahead = self._first_clear(ax, ay, dx / length, dy / length, ahead, length)
+        if ahead >= length:
             return current
         return (ax + dx * ahead / length, ay + dy * ahead / length)
 
+    def _first_clear(
+        self, ax: float, ay: float, ux: float, uy: float, ahead: float, length: float
+    ) -> float:
+        """Rejoin: the first distance along the leg from ``ahead`` whose point lies clear of
+        every confirmed obstacle by ``clearance_m``. Where an obstacle sits on the lane, the
+        target jumps past it to where the lane can be flown again, instead of staying on the
+        obstacle's face, where VFH+ can never take the vehicle and would wander round it for
+        a way in (or cut across the lanes to one)."""
+        step = 0.5
+        clearance = self.clearance_m
+        while ahead < length and self.echoes.confirmed_within(
+            ax + ux * ahead, ay + uy * ahead, clearance
+        ):
+            ahead += step
+        return min(ahead, length)
+
     def note_echo(self, x_m: float, y_m: float) -> bool:
-        """Remember an obstacle point the sounder found (world metres). True when it makes the
-        current waypoint unreachable: it lies within ``clearance_m`` of the waypoint, where
-        VFH+'s enlarged obstacles never let the vehicle go."""
-        self._echoes.append((x_m, y_m))
+        """Remember an obstacle point the sounder found (world metres). True when it confirms
+        an obstacle within ``clearance_m`` of the current waypoint, where VFH+'s enlarged
+        obstacles never let the vehicle go."""
+        if not self.echoes.add(x_m, y_m):
+            return False
         current = self.current
-        return current is not None and distance_m(x_m, y_m, *current) < self.clearance_m
+        return current is not None and distance_m(x_m, y_m, *current) < self.clearance_m + 0.5
 
     def current_unreachable(self) -> bool:
-        """True when a remembered obstacle point lies within ``clearance_m`` of the current
-        waypoint (checked once per new waypoint: it scans the whole memory)."""
+        """True when a confirmed obstacle lies within ``clearance_m`` of the current waypoint."""
         current = self.current
         if current is None:
             return False
-        return any(distance_m(x, y, *current) < self.clearance_m for x, y in self._echoes)
+        return self.echoes.confirmed_within(*current, self.clearance_m)

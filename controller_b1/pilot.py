@@ -14,6 +14,20 @@ Modes (:class:`Mode`; their values appear in ``trajectory.csv``):
              ping along it shows nothing inside the danger range, the target is directly
              reachable: back to cruise.
 ``blocked``  B2 found no free sector: hover, sweep the whole circle, and ask again. Never guess.
+
+Two rules hold across the moving modes:
+
+* **Confirm before acting.** The first echo inside the detection range while cruising or avoiding
+  changes nothing by itself: the next ping goes along the same bearing, and only an echo from the
+  same place (within ``confirm_radius_m``) starts a survey or a sweep. One spurious echo costs one
+  ping (0.1 s, 8 cm at cruise speed), never a hover; a real obstacle inside the danger range is
+  acted on one ping later.
+* **Guarded motion.** Near a confirmed obstacle (the loop sets :attr:`Pilot.guarded` from B1's
+  echo map) the vehicle asks B2 for a decision on every control step while it moves, as Ulrich and
+  Borenstein run VFH+ every cycle, instead of flying blind between two sweeps: cruising, an
+  ``avoiding`` answer turns it onto VFH+'s heading; avoiding, each answer updates the heading.
+  Without this the vehicle cuts past the corner it has just detoured round, on the straight line
+  back to its lane, with the beam looking ahead and the corner beside it.
 ``hold``     the failsafe (set by the loop): no fresh answer; hover and ask again.
 ``done``     every waypoint reached or attempted; hover.
 """
@@ -67,6 +81,14 @@ class MotionConfig:
     from 6.4 m away, before the danger range. The path lengthens by under 1 %."""
     cruise_weave_step_deg: float = field(3.0, min=0.1, max=45.0)
     """Weave step per ping (3 deg per 0.1 s stays inside a 30 deg/s yaw-rate limit)."""
+    confirm_radius_m: float = field(1.0, min=0.0, max=10.0)
+    """An echo is acted on once a second ping puts an echo within this distance of the first
+    (0: act on every echo at once, the paper's rule). 1 m: a 3 deg weave step moves the beam by
+    0.8 m at the 15 m detection range."""
+    guard_radius_m: float = field(7.0, min=0.0, max=100.0)
+    """Guarded motion (one decision per control step while moving) when a confirmed obstacle
+    lies within this distance: r_rs (3 m) plus the 2 m avoid step plus 2 m to spare, so a
+    corner the vehicle passes stays inside every decision's reach. 0: off."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +122,10 @@ class Pilot:
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
+        self.guarded = False
+        """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
+        self._confirm: tuple[float, float] | None = None
+        self._confirm_deg = 0.0
 
     # --- mode changes -----------------------------------------------------------------------
 
@@ -108,6 +134,7 @@ class Pilot:
         self._set_cruise()
 
     def _set_cruise(self) -> None:
+        self._confirm = None
         self.mode = Mode.CRUISE
         self.desired_deg = None
         self.decision_wanted = False
@@ -160,6 +187,17 @@ class Pilot:
             self.desired_deg = None
             self._start_sweep(Mode.BLOCKED, full_circle(state.heading_deg, self.sweep))
             return
+        if self.mode == Mode.CRUISE:
+            # A guarded decision while cruising: a free target bearing changes nothing.
+            if b2_mode == "free":
+                return
+            self.episode += 1
+            self.episode_decisions = 1
+        elif self.mode == Mode.AVOID:
+            # A guarded decision mid-step: steer by it, and finish the step from where it began.
+            self.desired_deg = heading_deg
+            self._answer_free = b2_mode == "free"
+            return
         self.mode = Mode.AVOID
         self.desired_deg = heading_deg
         self._answer_free = b2_mode == "free"
@@ -186,14 +224,49 @@ class Pilot:
             if travelled >= self.motion.avoid_step_m:
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
+            self._guard(self.desired_deg)
             speed = self._speed(state, self.desired_deg, self.motion.avoid_speed_mps, math.inf)
             aimed = self._aimed(state, self.desired_deg)
             return Command(speed, self.desired_deg, aimed)
         course = bearing_deg(state.x_m, state.y_m, *target)
         self.desired_deg = course
-        aim = wrap_deg(course + self._weave_offset())
+        self._guard(course)
+        if self._confirm is not None:
+            aim = self._confirm_deg
+        else:
+            aim = wrap_deg(course + self._weave_offset())
         speed = self._speed(state, aim, self.motion.cruise_speed_mps, near_m)
         return Command(speed, aim, True)
+
+    def _guard(self, travel_deg: float) -> None:
+        """Guarded motion: ask for a decision this step (the loop sends it unless one is in
+        flight), telling B2 the direction the vehicle is travelling in."""
+        if self.guarded:
+            self.travel_deg = travel_deg
+            self.decision_wanted = True
+
+    def _confirmed(self, ping: Ping, state: VehicleState, kind: str) -> bool:
+        """Whether an echo of ``kind`` may be acted on (see "confirm before acting"). The first
+        echo is held as a candidate and the next ping aims along its bearing; an echo within
+        ``confirm_radius_m`` of the candidate confirms it, anything else replaces or drops it."""
+        radius = self.motion.confirm_radius_m
+        if radius <= 0.0:
+            return True
+        if kind not in ("danger", "detected") or ping.range_m is None:
+            self._confirm = None
+            return False
+        theta = math.radians(ping.bearing_deg)
+        point = (
+            state.x_m + ping.range_m * math.sin(theta),
+            state.y_m + ping.range_m * math.cos(theta),
+        )
+        candidate = self._confirm
+        if candidate is not None and distance_m(*candidate, *point) <= radius:
+            self._confirm = None
+            return True
+        self._confirm = point
+        self._confirm_deg = ping.bearing_deg
+        return False
 
     def _weave_offset(self) -> float:
         """A triangle wave over [-weave, +weave] in weave steps, advanced once per ping."""
@@ -218,6 +291,13 @@ class Pilot:
         if self.mode in (Mode.SWEEP, Mode.BLOCKED):
             self._next_bearing(state, target)
             return
+        if self.mode in (Mode.CRUISE, Mode.AVOID) and not self._confirmed(ping, state, kind):
+            if self._confirm is None and self.mode == Mode.CRUISE:
+                self._weave_index += 1
+            free = self.mode == Mode.AVOID and self._answer_free and kind != "danger"
+            if free and self._aimed(state, self.desired_deg or 0.0):
+                self._set_cruise()
+            return
         if kind == "danger":
             heading = self._travel_now(state)
             self._start_sweep(Mode.SWEEP, sweep_bearings(heading, course, self.sweep), heading)
@@ -233,6 +313,7 @@ class Pilot:
         self._weave_index += 1
         if kind == "detected":  # cruising
             self.mode = Mode.SURVEY
+            self.decision_wanted = False
             # The fan must see the obstacle itself: one stray echo costs one fan, no more.
             self._fan_saw_echo = False
             self._fan_center = course

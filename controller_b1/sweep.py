@@ -37,6 +37,13 @@ class SweepConfig:
     blocked_step_deg: float = field(5.0, min=0.5, max=45.0)
     """Our choice: when B2 answers "blocked" the vehicle sweeps the whole circle in these steps
     before asking again (72 pings), since the narrow fan saw too little to find a way out."""
+    danger_half_width_deg: float = field(45.0, min=0.0, max=180.0)
+    """Our change to the paper: the danger-range sweep around the travel heading spans this far
+    either side (0: the paper's fan, ``half_width_deg``). VFH+ enlarges an obstacle cell at
+    distance d by arcsin(r_rs / d), so a heading is only known to be safe once the beam has
+    looked that far beside it: 45 deg covers every cell beyond r_rs / sin 45 = 4.2 m (r_rs = 3 m).
+    With the paper's +-14 deg a sweep never looks at the corner of the obstacle being skirted,
+    VFH+ reads the unseen corner as free water, and the vehicle clips it."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
 
@@ -66,8 +73,9 @@ def sweep_bearings(heading_deg: float, target_deg: float, config: SweepConfig) -
     outside it, a second fan around the bearing to the target, so VFH+ has ranges both where the
     vehicle points and where it wants to go. Ordered so the vehicle turns one way through each."""
     width, step = config.half_width_deg, config.angle_step_deg
-    first = fan(heading_deg, width, step)
-    if abs(signed_diff_deg(target_deg, heading_deg)) <= width + step:
+    wide = max(width, config.danger_half_width_deg)
+    first = fan(heading_deg, wide, step)
+    if abs(signed_diff_deg(target_deg, heading_deg)) <= wide + step:
         return first
     return first + fan(target_deg, width, step)
 

@@ -1,0 +1,120 @@
+"""Where the sounder has met echoes, as B1 remembers them: a sparse map of echo counts. Pure,
+standard library only.
+
+Two questions are asked of it every control step, and both must cost the same on a 20 m test
+tank and a 1 km survey, so the map is a hash of cells rather than a list of points:
+
+* is a *confirmed* echo within a radius of the vehicle? (then the avoidance loop stays closed
+  while moving: :class:`controller_b1.pilot.Pilot`'s guarded motion);
+* is a confirmed echo within the clearance r_rs of a waypoint? (then the waypoint is attempted).
+
+An echo is confirmed when the cells around it (the 3 x 3 block of ``cell_m`` cells) hold at least
+``confirm_hits`` echoes: a real obstacle returns echo after echo from the same place, while a
+spurious echo (the realistic sounder's 0.5 %) comes once, and a single one must not mark a
+waypoint unreachable or keep the vehicle deciding.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class EchoMap:
+    """Echo counts per ``cell_m`` cell (world frame), at most ``max_cells`` distinct cells: when
+    full, new cells are dropped (the oldest knowledge is the least likely to matter, but dropping
+    what is known near the vehicle would be worse; 200,000 cells of 0.5 m are 50,000 m^2 of
+    obstacle faces, far more than any survey meets)."""
+
+    def __init__(self, cell_m: float = 0.5, confirm_hits: int = 2, max_cells: int = 200_000):
+        if not cell_m > 0.0:
+            raise ValueError(f"cell_m: must be > 0, got {cell_m}")
+        if confirm_hits < 1:
+            raise ValueError(f"confirm_hits: must be >= 1, got {confirm_hits}")
+        self.cell_m = float(cell_m)
+        self.confirm_hits = int(confirm_hits)
+        self.max_cells = int(max_cells)
+        self._hits: dict[tuple[int, int], int] = {}
+        self._confirmed: set[tuple[int, int]] = set()
+        self._coarse: dict[tuple[int, int], int] = {}
+        self.coarse_m = 4.0
+
+    def __len__(self) -> int:
+        return len(self._hits)
+
+    def _cell(self, x_m: float, y_m: float) -> tuple[int, int]:
+        return math.floor(x_m / self.cell_m), math.floor(y_m / self.cell_m)
+
+    def add(self, x_m: float, y_m: float) -> bool:
+        """Count an echo at (``x_m``, ``y_m``). Returns True when it confirms its cell (the cell
+        becomes confirmed now)."""
+        cell = self._cell(x_m, y_m)
+        if cell not in self._hits and len(self._hits) >= self.max_cells:
+            return False
+        self._hits[cell] = self._hits.get(cell, 0) + 1
+        if cell in self._confirmed:
+            return False
+        i, j = cell
+        around = sum(self._hits.get((i + di, j + dj), 0) for di in (-1, 0, 1) for dj in (-1, 0, 1))
+        if around < self.confirm_hits:
+            return False
+        self._confirmed.add(cell)
+        # A neighbour that the new echo confirms counts too: its block now holds enough.
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                other = (i + di, j + dj)
+                if other != cell and other in self._hits and other not in self._confirmed:
+                    self._confirmed.add(other)
+                    self._note_coarse(other)
+        self._note_coarse(cell)
+        return True
+
+    def _note_coarse(self, cell: tuple[int, int]) -> None:
+        cx, cy = self.centre(cell)
+        key = (math.floor(cx / self.coarse_m), math.floor(cy / self.coarse_m))
+        self._coarse[key] = self._coarse.get(key, 0) + 1
+
+    def centre(self, cell: tuple[int, int]) -> tuple[float, float]:
+        return ((cell[0] + 0.5) * self.cell_m, (cell[1] + 0.5) * self.cell_m)
+
+    def confirmed(self, x_m: float, y_m: float) -> bool:
+        """Whether the cell holding the point is a confirmed echo."""
+        return self._cell(x_m, y_m) in self._confirmed
+
+    def confirmed_within(self, x_m: float, y_m: float, radius_m: float) -> bool:
+        """Whether a confirmed echo cell's centre lies within ``radius_m`` of the point."""
+        return self.nearest_confirmed_m(x_m, y_m, radius_m) <= radius_m
+
+    def nearest_confirmed_m(self, x_m: float, y_m: float, radius_m: float) -> float:
+        """The distance to the nearest confirmed echo cell's centre, or inf when none lies
+        within ``radius_m`` (only the coarse blocks the disc touches are searched)."""
+        c = self.coarse_m
+        reach = radius_m + self.cell_m
+        k0, k1 = math.floor((x_m - reach) / c), math.floor((x_m + reach) / c)
+        l0, l1 = math.floor((y_m - reach) / c), math.floor((y_m + reach) / c)
+        if not any(
+            (k, m) in self._coarse for k in range(k0, k1 + 1) for m in range(l0, l1 + 1)
+        ):
+            return math.inf
+        i0, i1 = math.floor((x_m - reach) / self.cell_m), math.floor((x_m + reach) / self.cell_m)
+        j0, j1 = math.floor((y_m - reach) / self.cell_m), math.floor((y_m + reach) / self.cell_m)
+        best = math.inf
+        span = (i1 - i0 + 1) * (j1 - j0 + 1)
+        if span > len(self._confirmed):
+            candidates = [
+                cell for cell in self._confirmed if i0 <= cell[0] <= i1 and j0 <= cell[1] <= j1
+            ]
+        else:
+            candidates = [
+                (i, j)
+                for i in range(i0, i1 + 1)
+                for j in range(j0, j1 + 1)
+                if (i, j) in self._confirmed
+            ]
+        for cell in candidates:
+            cx, cy = self.centre(cell)
+            best = min(best, math.hypot(cx - x_m, cy - y_m))
+        return best if best <= radius_m else math.inf
+
+    def confirmed_cells(self) -> list[tuple[float, float]]:
+        """The centres of every confirmed cell (for reports and tests)."""
+        return [self.centre(cell) for cell in sorted(self._confirmed)]
