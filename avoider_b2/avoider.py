@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from avoider_b2.config import B2Config
+from avoider_b2.fence import Fence
 from avoider_b2.grid import CertaintyGrid
 from avoider_b2.params import VfhParams
 from avoider_b2.vfh.kernels import decide_kernel
@@ -75,6 +76,8 @@ class Avoider:
             confirmed_certainty=params.confirmed_certainty,
         )
         self.work = Workspace(params.window_cells, params.sectors)
+        self.fence: Fence | None = None
+        """The geofence from HELLO (protocol v2), laid over the grid at each decision."""
         self.previous_deg = math.nan
         self.decisions = 0
         self.last_target_deg = math.nan
@@ -115,11 +118,19 @@ class Avoider:
             robot_radius_m=hello.vehicle_radius_m,
             safety_distance_m=hello.safety_distance_m,
         )
-        return cls(
+        avoider = cls(
             params,
             max_yaw_rate_dps=hello.max_yaw_rate_dps,
             sonar_max_range_m=hello.sonar_max_range_m,
         )
+        if hello.fence_m is not None and hello.fence_margin_m is not None:
+            try:
+                avoider.fence = Fence.from_wire(
+                    hello.fence_m, hello.fence_margin_m, params.r_rs_m, params.cell_m
+                )
+            except ValueError as exc:
+                raise Refused(f"HELLO.fence_m: {exc}") from None
+        return avoider
 
     def welcome_params(self) -> dict[str, float]:
         """The VFH+ parameters this session uses (WELCOME's ``params``)."""
@@ -150,8 +161,11 @@ class Avoider:
         i0, j0, px, py = self.grid.window_origin(decide.x_m, decide.y_m, p.window_cells)
         w = self.work
         start_ns = time.perf_counter_ns()
+        certainty = self.grid.certainty
+        if self.fence is not None:
+            certainty = self.fence.overlay(certainty, i0, j0, p.window_cells, p.certainty_max)
         best, count, active, right, left = decide_kernel(
-            self.grid.certainty,
+            certainty,
             i0,
             j0,
             p.window_cells,

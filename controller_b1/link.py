@@ -48,6 +48,9 @@ class HelloParams:
     sectors: int
     max_yaw_rate_dps: float
     client: str = "auh-b1"
+    fence_margin_m: float | None = None
+    fence_m: tuple[tuple[tuple[float, float], ...], ...] = ()
+    """The geofence: the survey area, then the no-go zones (world metres); () for none."""
 
 
 @dataclass
@@ -223,6 +226,9 @@ class B2Link:
                 p.sonar_max_range_m,
                 p.sectors,
                 p.max_yaw_rate_dps,
+                p.fence_margin_m if p.fence_m else None,
+                tuple(float32_array(c for xy in polygon for c in xy) for polygon in p.fence_m)
+                or None,
             )
         )
         return seq

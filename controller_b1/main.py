@@ -23,7 +23,7 @@ from typing import TypedDict
 
 from controller_b1 import progress
 from controller_b1.config import B1Config, ConfigError, SecurityConfig, load_config
-from controller_b1.drivers import BackendError, load_backend
+from controller_b1.drivers import BackendError, MissionSpec, load_backend
 from controller_b1.link import B2Link, HelloParams
 from controller_b1.loop import ControlLoop
 from controller_b1.telemetry import Telemetry
@@ -35,6 +35,14 @@ log = logging.getLogger("auh-b1")
 
 LOCKSTEP_SNDHWM = 100_000
 """Send queue depth in lockstep SIL: more pings than a mission makes between two decisions."""
+
+
+def fence_polygons(spec: MissionSpec) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """The geofence told to B2: the survey area, then the no-go zones; none for a point-to-point
+    leg without an area."""
+    if len(spec.area_points) < 3:
+        return ()
+    return (tuple(spec.area_points), *spec.nogo_zones)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -159,6 +167,8 @@ def main(argv: list[str] | None = None) -> int:
         sonar_max_range_m=backend.sonar.max_range_m,
         sectors=config.vehicle.sectors,
         max_yaw_rate_dps=vehicle.max_yaw_rate_dps,
+        fence_margin_m=config.mission.fence_margin_m,
+        fence_m=fence_polygons(backend.mission),
     )
     # In lockstep SIL, B1 outruns B2 between two decisions: a deep send queue lets every ping
     # reach B2 in order however fast B2 happens to be (so a run does not depend on the host's

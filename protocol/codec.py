@@ -170,6 +170,30 @@ def _float32s(value: object) -> array.array:
     return out
 
 
+MAX_FENCE_POLYGONS = 65
+"""The survey area and up to 64 no-go zones."""
+
+
+def _polygons(value: object) -> tuple[array.array, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise _FieldError(f"expected a list of float32 x, y polygons, got {_describe(value)}")
+    if not 1 <= len(value) <= MAX_FENCE_POLYGONS:
+        raise _FieldError(f"expected 1 to {MAX_FENCE_POLYGONS} polygons, got {len(value)}")
+    out = []
+    for k, item in enumerate(value):
+        try:
+            points = _float32s(item)
+        except _FieldError as exc:
+            raise _FieldError(f"[{k}]: {exc}") from None
+        if len(points) % 2 or len(points) < 6:
+            raise _FieldError(f"[{k}]: expected at least 3 x, y pairs, got {len(points)} values")
+        for v in points:
+            if not math.isfinite(v) or abs(v) > MAX_COORDINATE_M:
+                raise _FieldError(f"[{k}]: expected finite metres within +-1e+07, got {v}")
+        out.append(points)
+    return tuple(out)
+
+
 def _bytes(value: object) -> bytes:
     if not isinstance(value, (bytes, bytearray)):
         raise _FieldError(f"expected bytes, got {_describe(value)}")
@@ -221,6 +245,8 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "sonar_max_range_m": _positive,
         "sectors": _count,
         "max_yaw_rate_dps": _yaw_rate,
+        "fence_margin_m": _optional(_non_negative),
+        "fence_m": _optional(_polygons),
     },
     Welcome: {"answers": _uint32, "params": _params},
     Ranges: {
@@ -331,6 +357,14 @@ def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
                 raise ProtocolError(
                     f"{name}.{field_name}{exc}", seq=values["seq"], field=f"{name}.{field_name}"
                 ) from None
+    elif cls is Hello and (values.get("fence_m") is None) != (
+        values.get("fence_margin_m") is None
+    ):
+        raise ProtocolError(
+            f"{name}.fence_m: fence_m and fence_margin_m come together",
+            seq=values["seq"],
+            field=f"{name}.fence_m",
+        )
     elif cls is Heading:
         blocked = values["mode"] == "blocked"
         if blocked != (values["heading_deg"] is None):
@@ -402,6 +436,8 @@ def _validate(raw: dict[Any, Any]) -> Message:
 
 
 def _wire_value(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_wire_value(item) for item in value]
     if isinstance(value, array.array):
         if _BIG_ENDIAN:
             value = array.array(value.typecode, value)

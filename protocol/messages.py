@@ -21,7 +21,7 @@ import array
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_FRAME_BYTES = 64 * 1024
 SEQ_MODULO = 2**32
 
@@ -48,6 +48,11 @@ class Hello:
     """B1 -> B2: open (or reopen) a session. B2 answers WELCOME, or ERROR saying why it refuses.
 
     B2 starts a fresh certainty grid and VFH+ state for the sender on every HELLO.
+
+    The geofence (protocol v2, optional): ``fence_m`` holds polygons as float32 x, y pairs in
+    world metres, the survey area first and then the no-go zones; ``fence_margin_m`` grows the
+    area into the fence the vehicle's centre must stay inside. Sent with every HELLO, so a
+    restarted B2 has it again with the new session. Both or neither.
     """
 
     seq: int
@@ -58,6 +63,8 @@ class Hello:
     sonar_max_range_m: float
     sectors: int
     max_yaw_rate_dps: float
+    fence_margin_m: float | None = None
+    fence_m: tuple[array.array, ...] | None = None
 
 
 @dataclass(frozen=True)
