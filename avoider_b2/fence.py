@@ -107,9 +107,10 @@ class Fence:
         lo, hi = centres.min(axis=0), centres.max(axis=0)
         middle = (lo + hi)[None, :] / 2.0
         half_diagonal = float(np.hypot(*(hi - lo))) / 2.0 + self.cell_m
-        clear_inside = bool(_inside(middle, self.area)[0]) and float(
-            _boundary_distance(middle, self.area)[0]
-        ) > half_diagonal
+        clear_inside = (
+            bool(_inside(middle, self.area)[0])
+            and float(_boundary_distance(middle, self.area)[0]) > half_diagonal
+        )
         if not clear_inside:
             outside = ~_inside(centres, self.area)
             gap = _boundary_distance(centres, self.area)

@@ -91,9 +91,7 @@ class EchoMap:
         reach = radius_m + self.cell_m
         k0, k1 = math.floor((x_m - reach) / c), math.floor((x_m + reach) / c)
         l0, l1 = math.floor((y_m - reach) / c), math.floor((y_m + reach) / c)
-        if not any(
-            (k, m) in self._coarse for k in range(k0, k1 + 1) for m in range(l0, l1 + 1)
-        ):
+        if not any((k, m) in self._coarse for k in range(k0, k1 + 1) for m in range(l0, l1 + 1)):
             return math.inf
         i0, i1 = math.floor((x_m - reach) / self.cell_m), math.floor((x_m + reach) / self.cell_m)
         j0, j1 = math.floor((y_m - reach) / self.cell_m), math.floor((y_m + reach) / self.cell_m)

@@ -216,7 +216,8 @@ class Mission:
         if not self.echoes.add(x_m, y_m):
             return False
         current = self.current
-        return current is not None and distance_m(x_m, y_m, *current) < self.clearance_m + 0.5
+        near = current is not None and distance_m(x_m, y_m, *current) < self.clearance_m + 1.0
+        return near and self.current_unreachable()
 
     def current_unreachable(self) -> bool:
         """True when a confirmed obstacle lies within ``clearance_m`` of the current waypoint."""

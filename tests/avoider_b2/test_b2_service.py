@@ -22,6 +22,7 @@ from protocol import (
     decode,
     encode,
 )
+from protocol.messages import PROTOCOL_VERSION
 
 ALICE, BOB = b"\x00alice", b"\x00bob"
 
@@ -92,16 +93,16 @@ def test_an_impossible_hello_is_refused() -> None:
     [
         ([b"\xc1garbage"], "bad_frame", None, "frame: not msgpack (FormatError)"),
         (
-            [msgpack.packb({"v": 1, "t": "DECIDE", "seq": 5, "stamp_ns": 0})],
+            [msgpack.packb({"v": PROTOCOL_VERSION, "t": "DECIDE", "seq": 5, "stamp_ns": 0})],
             "bad_frame",
             5,
             "DECIDE.x_m: missing",
         ),
         (
-            [msgpack.packb({"v": 2, "t": "HELLO", "seq": 6, "stamp_ns": 0})],
+            [msgpack.packb({"v": 1, "t": "HELLO", "seq": 6, "stamp_ns": 0})],
             "bad_version",
             6,
-            "v: protocol version 2, this side speaks 1",
+            "v: protocol version 1, this side speaks 2",
         ),
         ([b"one", b"two"], "bad_frame", None, "frame: expected one frame per message, got 2"),
     ],

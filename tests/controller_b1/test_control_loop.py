@@ -21,7 +21,8 @@ from controller_b1.config import B1Config
 from controller_b1.drivers import MissionSpec, Ping, VehicleState
 from controller_b1.link import LinkCounters
 from controller_b1.loop import ControlLoop
-from controller_b1.pilot import Mode
+from controller_b1.pilot import Mode, MotionConfig
+from controller_b1.sweep import SweepConfig
 from controller_b1.telemetry import Telemetry
 from protocol import Error, Heading, Message, Welcome, float32_array
 
@@ -220,7 +221,14 @@ def _rig(realtime: bool = False, telemetry: Telemetry | None = None) -> Rig:
     clock = WallClock()
     backend = FakeBackend()
     link = FakeLink(clock)
-    config = dataclasses.replace(B1Config(), realtime=realtime)
+    # The paper's rules (act on the first echo, the +-14 deg sweep): these tests are about the
+    # loop's mechanics, and count the pings of one sweep.
+    config = dataclasses.replace(
+        B1Config(),
+        realtime=realtime,
+        motion=MotionConfig(confirm_radius_m=0.0, guard_radius_m=0.0),
+        sweep=SweepConfig(danger_half_width_deg=0.0),
+    )
     loop = ControlLoop(
         config, backend, link, telemetry or Telemetry(None), wall_ns=clock, sleep=clock.advance
     )

@@ -39,13 +39,17 @@ def test_the_guidance_target_runs_ahead_on_the_leg_and_stops_at_its_end() -> Non
 
 def test_a_waypoint_against_a_sensed_obstacle_is_unreachable() -> None:
     """GIVEN a clearance r_rs = 3 m WHEN an echo lands 2.9 m from the current waypoint THEN the
-    waypoint is unreachable; an echo 3.1 m away does not make it so."""
+    waypoint is unreachable once a second echo confirms it; an echo 3.4 m away does not make it
+    so, confirmed or not."""
     mission = Mission(
         ((0.0, 10.0), (10.0, 10.0)), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0
     )
-    assert not mission.note_echo(0.0, 13.1)
+    assert not mission.note_echo(0.0, 13.4)
+    assert not mission.note_echo(0.1, 13.4)
     assert not mission.current_unreachable()
-    assert mission.note_echo(2.9, 10.0)
+    assert not mission.note_echo(2.7, 10.0)  # one echo: it could be spurious
+    assert not mission.current_unreachable()
+    assert mission.note_echo(2.7, 10.1)
     assert mission.current_unreachable()
     mission.attempt_current(5.0, 0.0, 5.0)
     assert not mission.current_unreachable()  # the next waypoint is clear of both echoes
@@ -68,3 +72,16 @@ def test_a_pass_through_waypoint_counts_once_the_vehicle_is_beyond_it() -> None:
     assert mission.update(1.0, -6.0, 9.9) is None
     assert mission.update(2.0, -6.0, 10.0) == "reached"
     assert mission.update(3.0, 3.0, 20.5) is None  # the last one must really be reached
+
+
+def test_the_guidance_target_jumps_past_an_obstacle_on_the_lane() -> None:
+    """GIVEN a lane north along x = 0 with a confirmed obstacle on it at y = 10 WHEN the vehicle
+    is at y = 5 THEN the target is the first lane point r_rs = 3 m clear of it, beyond it."""
+    mission = Mission(((0.0, 40.0),), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0)
+    assert mission.guidance_target(0.0, 5.0) == pytest.approx((0.0, 9.0))
+    for x in (-0.4, 0.0, 0.4):
+        mission.note_echo(x, 10.2)
+        mission.note_echo(x, 10.3)
+    x, y = mission.guidance_target(0.0, 5.0)
+    assert x == pytest.approx(0.0) and 13.0 <= y <= 14.0
+    assert mission.guidance_target(0.0, 20.0) == pytest.approx((0.0, 24.0))  # past it: normal

@@ -15,8 +15,14 @@ def _state(x: float = 0.0, y: float = 0.0, heading: float = 0.0) -> VehicleState
     return VehicleState(0.0, x, y, heading, 0.0, 0.0)
 
 
-def _pilot() -> Pilot:
-    pilot = Pilot(MotionConfig(), SweepConfig())
+PAPER_MOTION = MotionConfig(confirm_radius_m=0.0, guard_radius_m=0.0)
+"""The paper's rules: act on every echo at once, decide only after a sweep."""
+PAPER_SWEEP = SweepConfig(danger_half_width_deg=0.0)
+"""The paper's danger sweep: the +-14 deg fan."""
+
+
+def _pilot(motion: MotionConfig = PAPER_MOTION, sweep: SweepConfig = PAPER_SWEEP) -> Pilot:
+    pilot = Pilot(motion, sweep)
     pilot.start()
     return pilot
 
@@ -167,3 +173,53 @@ def test_modes_keep_the_strings_trajectory_readers_know() -> None:
         "done",
     ]
     assert Mode.HOLD == "hold" and Mode("avoid") is Mode.AVOID
+
+
+def test_one_spurious_echo_costs_one_ping_along_its_bearing_and_no_sweep() -> None:
+    pilot = _pilot(MotionConfig())
+    pilot.observe(Ping(0.0, 3.0, 4.0), _state(), TARGET)  # inside the danger range
+    assert pilot.mode == Mode.CRUISE
+    command = pilot.command(_state(), TARGET, 100.0)
+    assert command.heading_deg == pytest.approx(3.0) and command.ping  # looks again there
+    pilot.observe(Ping(0.0, 3.0, None), _state(heading=3.0), TARGET)
+    assert pilot.mode == Mode.CRUISE and not pilot.decision_wanted
+
+
+def test_a_repeated_echo_inside_the_danger_range_starts_the_sweep_one_ping_later() -> None:
+    pilot = _pilot(MotionConfig())
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    assert pilot.mode == Mode.CRUISE
+    pilot.observe(Ping(0.1, 0.0, 3.95), _state(y=0.05), TARGET)
+    assert pilot.mode == Mode.SWEEP
+
+
+def test_an_echo_somewhere_else_replaces_the_candidate_instead_of_confirming_it() -> None:
+    pilot = _pilot(MotionConfig())
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    pilot.observe(Ping(0.1, 0.0, 12.0), _state(), TARGET)  # 8 m further: not the same place
+    assert pilot.mode == Mode.CRUISE
+    pilot.observe(Ping(0.2, 0.0, 12.1), _state(), TARGET)
+    assert pilot.mode == Mode.SURVEY
+
+
+def test_guarded_cruise_asks_every_step_and_turns_onto_an_avoiding_answer() -> None:
+    pilot = _pilot(MotionConfig())
+    pilot.guarded = True
+    command = pilot.command(_state(), TARGET, 100.0)
+    assert pilot.decision_wanted and command.speed_mps > 0.0  # it keeps moving meanwhile
+    pilot.on_answer(0.0, "free", _state())
+    assert pilot.mode == Mode.CRUISE
+    pilot.command(_state(), TARGET, 100.0)
+    pilot.on_answer(40.0, "avoiding", _state())
+    assert pilot.mode == Mode.AVOID and pilot.desired_deg == 40.0
+    pilot.command(_state(heading=40.0), TARGET, 100.0)
+    assert pilot.decision_wanted and pilot.travel_deg == 40.0
+    pilot.on_answer(55.0, "avoiding", _state(heading=40.0))
+    assert pilot.mode == Mode.AVOID and pilot.desired_deg == 55.0
+
+
+def test_unguarded_cruise_never_asks() -> None:
+    pilot = _pilot(MotionConfig())
+    for _ in range(10):
+        pilot.command(_state(), TARGET, 100.0)
+    assert not pilot.decision_wanted

@@ -19,12 +19,22 @@ def test_table1_detection_number_gives_the_narrow_fan_of_29_directions() -> None
 
 
 def test_the_target_outside_the_fan_gets_its_own_fan() -> None:
-    config = SweepConfig()
+    config = SweepConfig(danger_half_width_deg=0.0)
     inside = sweep_bearings(0.0, 10.0, config)
     assert len(inside) == 29
     both = sweep_bearings(0.0, 90.0, config)
     assert len(both) == 58
     assert both[29] == pytest.approx(76.0) and both[-1] == pytest.approx(104.0)
+
+
+def test_the_danger_sweep_looks_45_degrees_either_side_of_the_heading_by_default() -> None:
+    bearings = sweep_bearings(0.0, 10.0, SweepConfig())
+    assert len(bearings) == 91
+    assert bearings[0] == pytest.approx(315.0) and bearings[-1] == pytest.approx(45.0)
+    inside = sweep_bearings(0.0, 40.0, SweepConfig())
+    assert len(inside) == 91  # the target lies inside the wide fan: no second fan
+    behind = sweep_bearings(0.0, 180.0, SweepConfig())
+    assert len(behind) == 91 + 29 and behind[91] == pytest.approx(166.0)
 
 
 def test_blocked_sweep_covers_the_whole_circle_once() -> None:

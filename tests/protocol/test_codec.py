@@ -25,6 +25,7 @@ from protocol import (
     float32_array,
     no_echo_m,
 )
+from protocol.messages import PROTOCOL_VERSION
 
 
 def _ranges(**overrides: object) -> Ranges:
@@ -73,12 +74,17 @@ def test_ranges_travel_as_little_endian_float32_bytes() -> None:
     raw = msgpack.unpackb(encode(_ranges()))
     assert raw["ranges_m"] == struct.pack("<4f", 0.0, 14.5, 16.0, 65535.0)
     assert raw["bearings_deg"] == struct.pack("<4f", 0.0, 1.0, 2.0, 3.0)
-    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (1, "RANGES", 7, 123_456_789)
+    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (
+        PROTOCOL_VERSION,
+        "RANGES",
+        7,
+        123_456_789,
+    )
 
 
 def _frame(**raw: object) -> bytes:
     base: dict[str, object] = {
-        "v": 1,
+        "v": PROTOCOL_VERSION,
         "t": "DECIDE",
         "seq": 3,
         "stamp_ns": 1,
@@ -103,7 +109,7 @@ _DROP = object()
         (b"\x93\x01\x02", "frame: not msgpack (ValueError)"),
         (msgpack.packb([1, 2]), "frame: expected a msgpack map, got list"),
         (b"\x00" * (64 * 1024 + 1), "frame: 65537 bytes, over the 65536-byte limit"),
-        (_frame(v=2), "v: protocol version 2, this side speaks 1"),
+        (_frame(v=1), "v: protocol version 1, this side speaks 2"),
         (_frame(v=_DROP), "v: missing"),
         (_frame(v="1"), "v: expected an integer protocol version, got '1'"),
         (_frame(t="STEER"), "t: unknown message type 'STEER'"),
@@ -135,14 +141,14 @@ def test_malformed_frames_name_the_field(frame: bytes, message: str) -> None:
 
 def test_bad_version_has_its_own_code_and_keeps_the_seq() -> None:
     with pytest.raises(ProtocolError) as caught:
-        decode(_frame(v=2, seq=41))
+        decode(_frame(v=1, seq=41))
     assert (caught.value.code, caught.value.seq, caught.value.field) == ("bad_version", 41, "v")
 
 
 def _ranges_frame(bearings: list[float], ranges: list[float], max_range_m: float = 15.0) -> bytes:
     return msgpack.packb(
         {
-            "v": 1,
+            "v": PROTOCOL_VERSION,
             "t": "RANGES",
             "seq": 9,
             "stamp_ns": 1,
@@ -203,7 +209,7 @@ def test_bad_ranges_and_bearings(bearings: list[float], ranges: list[float], mes
 def test_a_vanishing_yaw_rate_is_refused_in_hello() -> None:
     frame = msgpack.packb(
         {
-            "v": 1,
+            "v": PROTOCOL_VERSION,
             "t": "HELLO",
             "seq": 1,
             "stamp_ns": 0,
@@ -346,3 +352,17 @@ def test_property_random_bytes_give_only_protocol_error(data: bytes) -> None:
         decode(data)
     except ProtocolError as exc:
         assert str(exc)
+
+
+def test_the_geofence_travels_in_hello_and_a_broken_one_is_named() -> None:
+    fence = (float32_array([0, 0, 50, 0, 50, 50]), float32_array([10, 10, 20, 10, 20, 20]))
+    hello = Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, 2.0, fence)
+    back = decode(encode(hello))
+    assert isinstance(back, Hello) and back.fence_margin_m == 2.0
+    assert back.fence_m is not None and [list(p) for p in back.fence_m] == [list(p) for p in fence]
+    with pytest.raises(ProtocolError) as caught:
+        encode(Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, None, fence))
+    assert str(caught.value) == "HELLO.fence_m: fence_m and fence_margin_m come together"
+    with pytest.raises(ProtocolError) as caught:
+        encode(Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, 2.0, (float32_array([0, 0, 1, 1]),)))
+    assert str(caught.value) == "HELLO.fence_m: [0]: expected at least 3 x, y pairs, got 4 values"
