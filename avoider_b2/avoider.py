@@ -163,7 +163,19 @@ class Avoider:
         start_ns = time.perf_counter_ns()
         certainty = self.grid.certainty
         if self.fence is not None:
-            certainty = self.fence.overlay(certainty, i0, j0, p.window_cells, p.certainty_max)
+            reach_m = (
+                math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
+                + p.r_rs_m
+            )
+            certainty = self.fence.overlay(
+                certainty,
+                i0,
+                j0,
+                p.window_cells,
+                p.certainty_max,
+                (decide.x_m, decide.y_m),
+                reach_m,
+            )
         best, count, active, right, left = decide_kernel(
             certainty,
             i0,

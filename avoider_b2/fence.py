@@ -126,11 +126,29 @@ class Fence:
         return result
 
     def overlay(
-        self, certainty: np.ndarray, i0: int, j0: int, window_cells: int, value: int
+        self,
+        certainty: np.ndarray,
+        i0: int,
+        j0: int,
+        window_cells: int,
+        value: int,
+        centre: tuple[float, float],
+        reach_m: float,
     ) -> np.ndarray:
-        """``certainty`` (the grid's rolling storage) with the window's fence cells at
-        ``value``: a copy when there are any, else ``certainty`` itself."""
+        """``certainty`` (the grid's rolling storage) with the window's fence cells within
+        ``reach_m`` of ``centre`` at ``value``: a copy when there are any, else ``certainty``
+        itself.
+
+        The reach is the target's distance plus r_rs: VFH+ blocks a direction for an obstacle
+        however far beyond the target it lies, and a lane end on the area's edge, 2 m from the
+        target, must not be refused for the fence 6 m behind it."""
         ii, jj = self.cells(i0, j0, window_cells)
+        if len(ii) and np.isfinite(reach_m):
+            near = (
+                np.hypot((ii + 0.5) * self.cell_m - centre[0], (jj + 0.5) * self.cell_m - centre[1])
+                <= reach_m
+            )
+            ii, jj = ii[near], jj[near]
         if len(ii) == 0:
             return certainty
         n = certainty.shape[0]

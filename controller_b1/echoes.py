@@ -35,7 +35,7 @@ class EchoMap:
         self.max_cells = int(max_cells)
         self._hits: dict[tuple[int, int], int] = {}
         self._confirmed: set[tuple[int, int]] = set()
-        self._coarse: dict[tuple[int, int], int] = {}
+        self._coarse: dict[tuple[int, int], list[tuple[float, float]]] = {}
         self.coarse_m = 4.0
 
     def __len__(self) -> int:
@@ -71,7 +71,7 @@ class EchoMap:
     def _note_coarse(self, cell: tuple[int, int]) -> None:
         cx, cy = self.centre(cell)
         key = (math.floor(cx / self.coarse_m), math.floor(cy / self.coarse_m))
-        self._coarse[key] = self._coarse.get(key, 0) + 1
+        self._coarse.setdefault(key, []).append((cx, cy))
 
     def centre(self, cell: tuple[int, int]) -> tuple[float, float]:
         return ((cell[0] + 0.5) * self.cell_m, (cell[1] + 0.5) * self.cell_m)
@@ -86,32 +86,25 @@ class EchoMap:
 
     def nearest_confirmed_m(self, x_m: float, y_m: float, radius_m: float) -> float:
         """The distance to the nearest confirmed echo cell's centre, or inf when none lies
-        within ``radius_m`` (only the coarse blocks the disc touches are searched)."""
+        within ``radius_m``. Only the coarse blocks the disc touches are searched, so the cost
+        follows the obstacle face near the point, not the map's size."""
         c = self.coarse_m
-        reach = radius_m + self.cell_m
-        k0, k1 = math.floor((x_m - reach) / c), math.floor((x_m + reach) / c)
-        l0, l1 = math.floor((y_m - reach) / c), math.floor((y_m + reach) / c)
-        if not any((k, m) in self._coarse for k in range(k0, k1 + 1) for m in range(l0, l1 + 1)):
-            return math.inf
-        i0, i1 = math.floor((x_m - reach) / self.cell_m), math.floor((x_m + reach) / self.cell_m)
-        j0, j1 = math.floor((y_m - reach) / self.cell_m), math.floor((y_m + reach) / self.cell_m)
-        best = math.inf
-        span = (i1 - i0 + 1) * (j1 - j0 + 1)
-        if span > len(self._confirmed):
-            candidates = [
-                cell for cell in self._confirmed if i0 <= cell[0] <= i1 and j0 <= cell[1] <= j1
-            ]
-        else:
-            candidates = [
-                (i, j)
-                for i in range(i0, i1 + 1)
-                for j in range(j0, j1 + 1)
-                if (i, j) in self._confirmed
-            ]
-        for cell in candidates:
-            cx, cy = self.centre(cell)
-            best = min(best, math.hypot(cx - x_m, cy - y_m))
-        return best if best <= radius_m else math.inf
+        k0, k1 = math.floor((x_m - radius_m) / c), math.floor((x_m + radius_m) / c)
+        l0, l1 = math.floor((y_m - radius_m) / c), math.floor((y_m + radius_m) / c)
+        best2 = radius_m * radius_m
+        found = False
+        coarse = self._coarse
+        for k in range(k0, k1 + 1):
+            for m in range(l0, l1 + 1):
+                centres = coarse.get((k, m))
+                if centres is None:
+                    continue
+                for cx, cy in centres:
+                    d2 = (cx - x_m) ** 2 + (cy - y_m) ** 2
+                    if d2 <= best2:
+                        best2 = d2
+                        found = True
+        return math.sqrt(best2) if found else math.inf
 
     def confirmed_cells(self) -> list[tuple[float, float]]:
         """The centres of every confirmed cell (for reports and tests)."""

@@ -86,9 +86,13 @@ class MotionConfig:
     (0: act on every echo at once, the paper's rule). 1 m: a 3 deg weave step moves the beam by
     0.8 m at the 15 m detection range."""
     guard_radius_m: float = field(7.0, min=0.0, max=100.0)
-    """Guarded motion (one decision per control step while moving) when a confirmed obstacle
+    """Guarded motion (a decision every ``guard_period_s`` while moving) when a confirmed obstacle
     lies within this distance: r_rs (3 m) plus the 2 m avoid step plus 2 m to spare, so a
     corner the vehicle passes stays inside every decision's reach. 0: off."""
+    guard_period_s: float = field(0.3, min=0.0, max=10.0)
+    """How often guarded motion decides: 0.3 s is 24 cm at cruise speed and 12 cm at avoid
+    speed, small against the 2 m safety distance, at a third of B1's cost of deciding on every
+    0.1 s step."""
 
 
 @dataclass(frozen=True)
@@ -126,6 +130,7 @@ class Pilot:
         """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
         self._confirm: tuple[float, float] | None = None
         self._confirm_deg = 0.0
+        self._guarded_at_s = -math.inf
 
     # --- mode changes -----------------------------------------------------------------------
 
@@ -224,13 +229,13 @@ class Pilot:
             if travelled >= self.motion.avoid_step_m:
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
-            self._guard(self.desired_deg)
+            self._guard(self.desired_deg, state.t_s)
             speed = self._speed(state, self.desired_deg, self.motion.avoid_speed_mps, math.inf)
             aimed = self._aimed(state, self.desired_deg)
             return Command(speed, self.desired_deg, aimed)
         course = bearing_deg(state.x_m, state.y_m, *target)
         self.desired_deg = course
-        self._guard(course)
+        self._guard(course, state.t_s)
         if self._confirm is not None:
             aim = self._confirm_deg
         else:
@@ -238,10 +243,11 @@ class Pilot:
         speed = self._speed(state, aim, self.motion.cruise_speed_mps, near_m)
         return Command(speed, aim, True)
 
-    def _guard(self, travel_deg: float) -> None:
-        """Guarded motion: ask for a decision this step (the loop sends it unless one is in
-        flight), telling B2 the direction the vehicle is travelling in."""
-        if self.guarded:
+    def _guard(self, travel_deg: float, t_s: float) -> None:
+        """Guarded motion: ask for a decision when one is due (the loop sends it unless one is
+        in flight), telling B2 the direction the vehicle is travelling in."""
+        if self.guarded and t_s - self._guarded_at_s >= self.motion.guard_period_s - 1e-9:
+            self._guarded_at_s = t_s
             self.travel_deg = travel_deg
             self.decision_wanted = True
 

@@ -203,7 +203,7 @@ def test_an_echo_somewhere_else_replaces_the_candidate_instead_of_confirming_it(
 
 
 def test_guarded_cruise_asks_every_step_and_turns_onto_an_avoiding_answer() -> None:
-    pilot = _pilot(MotionConfig())
+    pilot = _pilot(MotionConfig(guard_period_s=0.0))
     pilot.guarded = True
     command = pilot.command(_state(), TARGET, 100.0)
     assert pilot.decision_wanted and command.speed_mps > 0.0  # it keeps moving meanwhile
@@ -216,6 +216,19 @@ def test_guarded_cruise_asks_every_step_and_turns_onto_an_avoiding_answer() -> N
     assert pilot.decision_wanted and pilot.travel_deg == 40.0
     pilot.on_answer(55.0, "avoiding", _state(heading=40.0))
     assert pilot.mode == Mode.AVOID and pilot.desired_deg == 55.0
+
+
+def test_guarded_motion_decides_once_per_guard_period() -> None:
+    pilot = _pilot(MotionConfig(guard_period_s=0.3))
+    pilot.guarded = True
+    asked = []
+    for k in range(10):
+        state = VehicleState(0.1 * k, 0.0, 0.0, 0.0, 0.0, 0.0)
+        pilot.command(state, TARGET, 100.0)
+        asked.append(pilot.decision_wanted)
+        if pilot.decision_wanted:
+            pilot.on_answer(0.0, "free", state)
+    assert asked == [True, False, False, True, False, False, True, False, False, True]
 
 
 def test_unguarded_cruise_never_asks() -> None:
