@@ -227,6 +227,7 @@ class ControlLoop:
 
     def _advance_mission(self, state: VehicleState) -> None:
         event = self.mission.update(state.t_s, state.x_m, state.y_m)
+        self.mission.track(state.t_s, state.x_m, state.y_m, self.pilot.mode == Mode.CRUISE)
         if event is not None:
             index = self.mission.progress.index - 1
             self._save_record(state)  # first: a kill after the log line must find it saved

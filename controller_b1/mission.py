@@ -46,6 +46,14 @@ class MissionConfig:
     """Echo cells (0.5 m) remembered for the unreachable-waypoint rule and guarded motion
     (bounded, so memory does not grow without limit with the survey: 200,000 cells are about
     10 MB at most and far more obstacle face than a survey meets)."""
+    lane_integral_gain: float = field(1.0, min=0.0, max=10.0)
+    """sigma of integral line-of-sight guidance (ILOS, Fossen): the look-ahead target moves
+    across the leg by sigma times the integrated cross-track error, so a steady cross current
+    is cancelled instead of leaving the vehicle beside its lane (pure pursuit alone settles at
+    lookahead x tan(drift angle): 0.5 m in a 0.1 m/s current at 0.8 m/s). 0: pure pursuit."""
+    lane_integral_limit_m: float = field(2.0, min=0.0, max=50.0)
+    """The integral's offset is held within this (anti-windup: a detour's large cross-track
+    error, which ILOS is not integrating, must not leave a bias behind)."""
     fence_margin_m: float = field(2.0, min=0.0, max=1000.0)
     """The geofence: the survey area grown by this much is a hard limit for the vehicle's centre
     (0: the area itself). B2 treats it as an obstacle (protocol v2 HELLO ``fence_m``), so no
@@ -96,6 +104,9 @@ class Mission:
         self.config = config
         self.cruise_speed_mps = cruise_speed_mps
         self.progress = Progress(0, (), (), t_s, start)
+        self.lane_offset_m = 0.0
+        """sigma * the ILOS integral: the target's offset to the left of the leg, metres."""
+        self._tracked_s: float | None = None
 
     @property
     def done(self) -> bool:
@@ -160,6 +171,9 @@ class Mission:
         # After an attempted waypoint the next leg starts from where the vehicle is, so the
         # vehicle does not first fly back towards the waypoint it could not reach.
         leg_from = self.waypoints[index] if reached or position is None else position
+        # A new leg has its own direction (boustrophedon lanes alternate), so the integral
+        # starts again from zero rather than with the last leg's sense of "left".
+        self.lane_offset_m = 0.0
         self.progress = Progress(
             index + 1,
             old.reached + ((index,) if reached else ()),
@@ -173,6 +187,35 @@ class Mission:
         if not 0 <= progress.index <= len(self.waypoints):
             raise ValueError(f"progress.index: {progress.index} outside 0..{len(self.waypoints)}")
         self.progress = progress
+
+    def cross_track_m(self, x_m: float, y_m: float) -> float:
+        """The signed distance from the current leg's line, positive to its left (metres)."""
+        current = self.current
+        if current is None:
+            return 0.0
+        ax, ay = self.progress.leg_from
+        dx, dy = current[0] - ax, current[1] - ay
+        length = math.hypot(dx, dy)
+        if length < 1e-9:
+            return 0.0
+        return (dx * (y_m - ay) - dy * (x_m - ax)) / length
+
+    def track(self, t_s: float, x_m: float, y_m: float, on_lane: bool) -> None:
+        """Integrate the cross-track error for ILOS (Fossen's integral law, with the look-ahead
+        distance as Delta). ``on_lane``: the vehicle is cruising along the leg; while it avoids
+        or sweeps the integral holds, since the error then is the detour, not the current."""
+        last, self._tracked_s = self._tracked_s, t_s
+        gain = self.config.lane_integral_gain
+        if gain <= 0.0 or last is None or not on_lane:
+            return
+        error = self.cross_track_m(x_m, y_m)
+        if abs(error) > self.config.lane_integral_limit_m:
+            return
+        delta = self.config.lookahead_m
+        dt = max(0.0, t_s - last)
+        rate = delta * error / (delta * delta + (error + self.lane_offset_m) ** 2)
+        limit = self.config.lane_integral_limit_m
+        self.lane_offset_m = max(-limit, min(limit, self.lane_offset_m + gain * rate * dt))
 
     def guidance_target(self, x_m: float, y_m: float) -> tuple[float, float]:
         """The pure-pursuit point: ``lookahead_m`` beyond the vehicle's projection on the leg,
@@ -191,7 +234,11 @@ class Mission:
         ahead = self._first_clear(ax, ay, dx / length, dy / length, ahead, length)
         if ahead >= length:
             return current
-        return (ax + dx * ahead / length, ay + dy * ahead / length)
+        # ILOS: aim to the right of the leg by the integral's offset when it has pushed the
+        # vehicle left (and vice versa), which cancels the steady set of the current.
+        nx, ny = -dy / length, dx / length
+        offset = -self.lane_offset_m
+        return (ax + dx * ahead / length + nx * offset, ay + dy * ahead / length + ny * offset)
 
     def _first_clear(
         self, ax: float, ay: float, ux: float, uy: float, ahead: float, length: float

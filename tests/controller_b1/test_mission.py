@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from controller_b1.mission import Mission, MissionConfig
@@ -85,3 +87,38 @@ def test_the_guidance_target_jumps_past_an_obstacle_on_the_lane() -> None:
     x, y = mission.guidance_target(0.0, 5.0)
     assert x == pytest.approx(0.0) and 13.0 <= y <= 14.0
     assert mission.guidance_target(0.0, 20.0) == pytest.approx((0.0, 24.0))  # past it: normal
+
+
+def _fly_lane_in_a_cross_current(gain: float) -> float:
+    """A point vehicle at 0.8 m/s heading for the guidance target, set east by 0.1 m/s, along a
+    lane north: its cross-track error after 300 m."""
+    mission = Mission(
+        ((0.0, 1000.0),), (0.0, 0.0), 0.8, MissionConfig(lane_integral_gain=gain), clearance_m=3.0
+    )
+    x, y, dt = 0.0, 0.0, 0.1
+    for k in range(3750):
+        mission.track(k * dt, x, y, on_lane=True)
+        tx, ty = mission.guidance_target(x, y)
+        course = math.atan2(tx - x, ty - y)
+        x += (0.8 * math.sin(course) + 0.1) * dt
+        y += 0.8 * math.cos(course) * dt
+    return mission.cross_track_m(x, y)
+
+
+def test_ilos_cancels_a_steady_cross_current_that_pure_pursuit_leaves() -> None:
+    """Pure pursuit settles beside the lane at lookahead x tan(drift) (4 m x 0.125 = 0.5 m, to the
+    right of a lane north under an east current); ILOS brings it back onto the line."""
+    assert _fly_lane_in_a_cross_current(0.0) == pytest.approx(-0.5, abs=0.03)
+    assert abs(_fly_lane_in_a_cross_current(1.0)) < 0.02
+
+
+def test_the_lane_integral_holds_while_avoiding_and_restarts_on_a_new_leg() -> None:
+    mission = Mission(((0.0, 100.0), (8.0, 100.0)), (0.0, 0.0), 0.8, MissionConfig())
+    mission.track(0.0, -1.0, 10.0, on_lane=True)
+    mission.track(10.0, -1.0, 10.0, on_lane=True)
+    offset = mission.lane_offset_m
+    assert offset > 0.0  # left of a lane north: the target moves right
+    mission.track(20.0, -1.5, 12.0, on_lane=False)
+    assert mission.lane_offset_m == offset
+    mission.update(30.0, 0.0, 100.0)  # waypoint 0 reached
+    assert mission.lane_offset_m == 0.0
