@@ -131,6 +131,8 @@ class Pilot:
         self._confirm: tuple[float, float] | None = None
         self._confirm_deg = 0.0
         self._guarded_at_s = -math.inf
+        self._aim_key: tuple[Mode, int, float] | None = None
+        self._aim_started_s = 0.0
 
     # --- mode changes -----------------------------------------------------------------------
 
@@ -222,7 +224,7 @@ class Pilot:
             speed = 0.0
             if self.mode == Mode.SURVEY:
                 speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
-            return Command(speed, aim, self._aimed(state, aim))
+            return Command(speed, aim, self._sweep_aimed(state, aim))
         if self.mode == Mode.AVOID:
             assert self.desired_deg is not None
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
@@ -344,6 +346,19 @@ class Pilot:
                 self._set_cruise()
             return
         self.decision_wanted = True
+
+    def _sweep_aimed(self, state: VehicleState, aim_deg: float) -> bool:
+        """Whether to ping this sweep bearing now: aimed within the tolerance, or, once
+        ``aim_settle_s`` has passed on it, within two angle steps (never stall on jitter)."""
+        key = (self.mode, self._index, aim_deg)
+        if key != self._aim_key:
+            self._aim_key, self._aim_started_s = key, state.t_s
+        if self._aimed(state, aim_deg):
+            return True
+        if state.t_s - self._aim_started_s < self.sweep.aim_settle_s:
+            return False
+        slack = max(self.sweep.aim_tolerance_deg, 2.0 * self.sweep.angle_step_deg)
+        return abs(signed_diff_deg(aim_deg, state.heading_deg)) <= slack
 
     def _aimed(self, state: VehicleState, aim_deg: float) -> bool:
         return abs(signed_diff_deg(aim_deg, state.heading_deg)) <= self.sweep.aim_tolerance_deg

@@ -46,6 +46,11 @@ class SweepConfig:
     VFH+ reads the unseen corner as free water, and the vehicle clips it."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
+    aim_settle_s: float = field(0.5, min=0.0, max=10.0)
+    """Our choice: a sweep bearing not aimed within this long is pinged anyway once the heading is
+    within two angle steps of it, so a sweep never stalls on an autopilot that overshoots or
+    jitters by more than the tolerance (each ping carries the bearing it was really taken at, and
+    B2 fuses it there). Half a second is five control steps; an exact autopilot aims sooner."""
 
     @property
     def half_width_deg(self) -> float:
