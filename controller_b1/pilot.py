@@ -133,6 +133,8 @@ class Pilot:
         self._guarded_at_s = -math.inf
         self._aim_key: tuple[Mode, int, float] | None = None
         self._aim_started_s = 0.0
+        self._lead = 0
+        self._approached = False
 
     # --- mode changes -----------------------------------------------------------------------
 
@@ -224,7 +226,9 @@ class Pilot:
             speed = 0.0
             if self.mode == Mode.SURVEY:
                 speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
-            return Command(speed, aim, self._sweep_aimed(state, aim))
+                return Command(speed, aim, self._sweep_aimed(state, aim))
+            aimed = self._sweep_aimed(state, aim)
+            return Command(0.0, self._lead_bearing(), aimed)
         if self.mode == Mode.AVOID:
             assert self.desired_deg is not None
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
@@ -297,6 +301,7 @@ class Pilot:
         kind = classify(ping.range_m, self.sweep)
         course = bearing_deg(state.x_m, state.y_m, *target)
         if self.mode in (Mode.SWEEP, Mode.BLOCKED):
+            self._adapt_lead(state)
             self._next_bearing(state, target)
             return
         if self.mode in (Mode.CRUISE, Mode.AVOID) and not self._confirmed(ping, state, kind):
@@ -347,13 +352,59 @@ class Pilot:
             return
         self.decision_wanted = True
 
+    def _turn_sign(self, index: int) -> float:
+        """+1 when the sweep turns clockwise from bearing ``index`` to the next, -1 when
+        anticlockwise, 0 at a fan's end (the next bearing is not one angle step on)."""
+        if index + 1 >= len(self._bearings):
+            return 0.0
+        step = signed_diff_deg(self._bearings[index + 1], self._bearings[index])
+        if abs(abs(step) - self.sweep.angle_step_deg) > 1e-6:
+            return 0.0
+        return 1.0 if step > 0 else -1.0
+
+    def _lead_bearing(self) -> float:
+        """The heading commanded during a hovering sweep: ``_lead`` bearings ahead of the one to
+        ping, within the same fan, once the heading is turning towards it from the side the fan
+        comes from. An autopilot that lags (a second-order heading hold) then turns on steadily
+        through the fan instead of creeping up on each 1 deg step, which took 0.5 to 0.7 s a
+        bearing and a minute a sweep while the current set the hovering vehicle aside; an exact
+        one (the paper's) keeps a lead of 0 and aims at each bearing."""
+        index = self._index
+        if not self._approached:
+            return self._bearings[index]
+        for _ in range(self._lead):
+            if self._turn_sign(index) == 0.0:
+                break
+            index += 1
+        return self._bearings[index]
+
+    def _adapt_lead(self, state: VehicleState) -> None:
+        """After a sweep ping: lengthen the lead when the bearing took longer than
+        ``lead_after_s`` to reach, shorten it when the heading has already passed the next
+        bearing (the turn outruns the pings)."""
+        waited = state.t_s - self._aim_started_s
+        sign = self._turn_sign(self._index)
+        ahead = sign * signed_diff_deg(state.heading_deg, self._bearings[self._index])
+        if sign != 0.0 and ahead > self.sweep.angle_step_deg:
+            self._lead = max(0, self._lead - 1)
+        elif waited > self.sweep.lead_after_s:
+            self._lead = min(self.sweep.max_lead_steps, self._lead + 1)
+
     def _sweep_aimed(self, state: VehicleState, aim_deg: float) -> bool:
-        """Whether to ping this sweep bearing now: aimed within the tolerance, or, once
-        ``aim_settle_s`` has passed on it, within two angle steps (never stall on jitter)."""
+        """Whether to ping this sweep bearing now: aimed within the tolerance; or reached by
+        turning through it in the fan's direction; or, once ``aim_settle_s`` has passed on it,
+        within two angle steps (never stall on jitter)."""
         key = (self.mode, self._index, aim_deg)
         if key != self._aim_key:
             self._aim_key, self._aim_started_s = key, state.t_s
+            self._approached = False
+        sign = self._turn_sign(self._index)
+        passed = sign * signed_diff_deg(state.heading_deg, aim_deg)
+        if sign != 0.0 and passed < 0.0:
+            self._approached = True
         if self._aimed(state, aim_deg):
+            return True
+        if self.mode != Mode.SURVEY and self._approached and passed > 0.0:
             return True
         if state.t_s - self._aim_started_s < self.sweep.aim_settle_s:
             return False

@@ -46,6 +46,12 @@ class SweepConfig:
     VFH+ reads the unseen corner as free water, and the vehicle clips it."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
+    lead_after_s: float = field(0.25, min=0.0, max=10.0)
+    """Our choice: a hovering sweep commands its heading one more bearing ahead whenever a
+    bearing took longer than this to reach (2.5 control steps; see ``Pilot._lead_bearing``)."""
+    max_lead_steps: int = field(10, min=0, max=90)
+    """The longest lead, in bearings: 10 at 1 deg turns a heading hold with a 1 s time constant
+    at about 10 deg/s, one bearing per 0.1 s ping. 0: stop on every bearing."""
     aim_settle_s: float = field(0.5, min=0.0, max=10.0)
     """Our choice: a sweep bearing not aimed within this long is pinged anyway once the heading is
     within two angle steps of it, so a sweep never stalls on an autopilot that overshoots or

@@ -236,3 +236,31 @@ def test_unguarded_cruise_never_asks() -> None:
     for _ in range(10):
         pilot.command(_state(), TARGET, 100.0)
     assert not pilot.decision_wanted
+
+
+def _lagging_sweep_time(motion: MotionConfig, sweep: SweepConfig) -> float:
+    """Seconds a danger sweep takes with a heading hold that closes 20 % of its error per 0.1 s
+    step (a first-order lag of about 0.5 s), pinging every step the pilot asks."""
+    pilot = _pilot(motion, sweep)
+    heading, t = 0.0, 0.0
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    while not pilot.decision_wanted:
+        state = VehicleState(t, 0.0, 0.0, heading % 360.0, 0.0, 0.0)
+        command = pilot.command(state, TARGET, 100.0)
+        assert command.heading_deg is not None
+        if command.ping:
+            pilot.observe(Ping(t, heading % 360.0, 12.0), state, TARGET)
+        heading += 0.2 * signed_diff(command.heading_deg, heading)
+        t += 0.1
+        assert t < 1000.0
+    return t
+
+
+def signed_diff(a: float, b: float) -> float:
+    return (a - b + 180.0) % 360.0 - 180.0
+
+
+def test_a_lagging_autopilot_sweeps_with_a_lead_instead_of_creeping_up_on_each_bearing() -> None:
+    no_lead = _lagging_sweep_time(PAPER_MOTION, SweepConfig(max_lead_steps=0))
+    lead = _lagging_sweep_time(PAPER_MOTION, SweepConfig())
+    assert lead < 0.5 * no_lead
