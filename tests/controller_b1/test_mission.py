@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from controller_b1.mission import Mission, MissionConfig
@@ -39,13 +41,17 @@ def test_the_guidance_target_runs_ahead_on_the_leg_and_stops_at_its_end() -> Non
 
 def test_a_waypoint_against_a_sensed_obstacle_is_unreachable() -> None:
     """GIVEN a clearance r_rs = 3 m WHEN an echo lands 2.9 m from the current waypoint THEN the
-    waypoint is unreachable; an echo 3.1 m away does not make it so."""
+    waypoint is unreachable once a second echo confirms it; an echo 3.4 m away does not make it
+    so, confirmed or not."""
     mission = Mission(
         ((0.0, 10.0), (10.0, 10.0)), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0
     )
-    assert not mission.note_echo(0.0, 13.1)
+    assert not mission.note_echo(0.0, 13.4)
+    assert not mission.note_echo(0.1, 13.4)
     assert not mission.current_unreachable()
-    assert mission.note_echo(2.9, 10.0)
+    assert not mission.note_echo(2.7, 10.0)  # one echo: it could be spurious
+    assert not mission.current_unreachable()
+    assert mission.note_echo(2.7, 10.1)
     assert mission.current_unreachable()
     mission.attempt_current(5.0, 0.0, 5.0)
     assert not mission.current_unreachable()  # the next waypoint is clear of both echoes
@@ -68,3 +74,51 @@ def test_a_pass_through_waypoint_counts_once_the_vehicle_is_beyond_it() -> None:
     assert mission.update(1.0, -6.0, 9.9) is None
     assert mission.update(2.0, -6.0, 10.0) == "reached"
     assert mission.update(3.0, 3.0, 20.5) is None  # the last one must really be reached
+
+
+def test_the_guidance_target_jumps_past_an_obstacle_on_the_lane() -> None:
+    """GIVEN a lane north along x = 0 with a confirmed obstacle on it at y = 10 WHEN the vehicle
+    is at y = 5 THEN the target is the first lane point r_rs = 3 m clear of it, beyond it."""
+    mission = Mission(((0.0, 40.0),), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0)
+    assert mission.guidance_target(0.0, 5.0) == pytest.approx((0.0, 9.0))
+    for x in (-0.4, 0.0, 0.4):
+        mission.note_echo(x, 10.2)
+        mission.note_echo(x, 10.3)
+    x, y = mission.guidance_target(0.0, 5.0)
+    assert x == pytest.approx(0.0) and 13.0 <= y <= 14.0
+    assert mission.guidance_target(0.0, 20.0) == pytest.approx((0.0, 24.0))  # past it: normal
+
+
+def _fly_lane_in_a_cross_current(gain: float) -> float:
+    """A point vehicle at 0.8 m/s heading for the guidance target, set east by 0.1 m/s, along a
+    lane north: its cross-track error after 300 m."""
+    mission = Mission(
+        ((0.0, 1000.0),), (0.0, 0.0), 0.8, MissionConfig(lane_integral_gain=gain), clearance_m=3.0
+    )
+    x, y, dt = 0.0, 0.0, 0.1
+    for k in range(3750):
+        mission.track(k * dt, x, y, on_lane=True)
+        tx, ty = mission.guidance_target(x, y)
+        course = math.atan2(tx - x, ty - y)
+        x += (0.8 * math.sin(course) + 0.1) * dt
+        y += 0.8 * math.cos(course) * dt
+    return mission.cross_track_m(x, y)
+
+
+def test_ilos_cancels_a_steady_cross_current_that_pure_pursuit_leaves() -> None:
+    """Pure pursuit settles beside the lane at lookahead x tan(drift) (4 m x 0.125 = 0.5 m, to the
+    right of a lane north under an east current); ILOS brings it back onto the line."""
+    assert _fly_lane_in_a_cross_current(0.0) == pytest.approx(-0.5, abs=0.03)
+    assert abs(_fly_lane_in_a_cross_current(1.0)) < 0.02
+
+
+def test_the_lane_integral_holds_while_avoiding_and_restarts_on_a_new_leg() -> None:
+    mission = Mission(((0.0, 100.0), (8.0, 100.0)), (0.0, 0.0), 0.8, MissionConfig())
+    mission.track(0.0, -1.0, 10.0, on_lane=True)
+    mission.track(10.0, -1.0, 10.0, on_lane=True)
+    offset = mission.lane_offset_m
+    assert offset > 0.0  # left of a lane north: the target moves right
+    mission.track(20.0, -1.5, 12.0, on_lane=False)
+    assert mission.lane_offset_m == offset
+    mission.update(30.0, 0.0, 100.0)  # waypoint 0 reached
+    assert mission.lane_offset_m == 0.0
