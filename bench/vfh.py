@@ -78,7 +78,7 @@ def cases() -> dict[str, Case]:
     """The sparse, dense and fan inputs (see the module docstring)."""
     sparse = tuple(float(b % 360) for b in range(-4, 5, 2))
     dense = tuple(float(b) for b in range(360))
-    fan = sweep_bearings(0.0, 0.0, SweepConfig())
+    fan = sweep_bearings(0.0, 0.0, SweepConfig(danger_half_width_deg=0.0))
     danger_m = SweepConfig().danger_range_m
     return {
         "sparse": Case("sparse", sparse, tuple(wall_ranges_m(list(sparse), 8.0, MAX_RANGE_M))),
