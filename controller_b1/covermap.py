@@ -1,0 +1,506 @@
+"""B1's coverage map: what its swath has covered and where it has met echoes, on its own
+navigation estimate (issue 13 item 5). Pure and standard library only (it runs on B1).
+
+**Grid.** A fixed grid of square cells over the survey area's bounding box grown by a margin;
+cell (row i, column j) has index ``i * cols + j`` and its centre at
+``(x0 + (j + 0.5) c, y0 + (i + 0.5) c)``. World frame: x east, y north, metres.
+
+**Cell size.** 0.5 m by default: a tenth of the paper's one-side swath (5 m), so a swath's edge
+is placed within 0.25 m, and a fifth of the vehicle's 2 m diameter, so a 6 m safe passing width
+is resolved to a cell. If the grid would exceed ``max_cells`` cells the cell grows until it fits
+(rounded up to the centimetre), which bounds the memory for any area.
+
+**Memory.** Two bytes per cell while flying: ``covered`` and ``free`` (one byte each, so the 10 Hz
+stamping is a C-speed slice assignment). The area and fence masks are kept as per-row column
+runs, the echoes as a dict of the cells that have any. A 300 x 200 m area with the default 5 m
+margin is 620 x 420 cells: 0.52 MB. With the default ``max_cells`` (1,000,000) a 1 km x 1 km area
+gets 1.01 m cells and stays under 2 MB; planning needs about 7 more bytes per cell while it runs
+(see :mod:`controller_b1.revisit`).
+
+**Covered** means a cell's centre lay within the one-side swath w of the track (the same rule as
+``sim.metrics``, which scores coverage on the truth): :meth:`CoverMap.mark_swept` stamps the
+capsule of radius w around one straight track segment, row by row.
+
+**Echoes** keep their exact positions (up to :data:`POINTS_PER_CELL` distinct ones per cell, the
+whole cell beyond that), so the clearance that planning grows around them is exact, not rounded
+to the grid.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+from controller_b1.planar import Point
+
+DEFAULT_CELL_M = 0.5
+DEFAULT_MARGIN_M = 5.0
+"""Grid margin around the area's bounding box: room for the fence (2 m by default) and for the
+swath that reaches past the boundary, so echoes met just outside are kept too."""
+DEFAULT_MAX_CELLS = 1_000_000
+POINTS_PER_CELL = 4
+"""Distinct echo positions kept per cell; more than this and the whole cell counts as the echo
+(conservative: the clearance is then measured from the cell's square)."""
+
+Run = tuple[int, int, int]
+"""A run of cells in one row: ``(row, first column, last column + 1)``."""
+
+
+@dataclass(frozen=True)
+class Region:
+    """A 4-connected component of uncovered in-area cells, no echo cell among them.
+
+    ``area_m2``: its area; ``point``: the region's cell nearest its centroid (world metres, a
+    cell centre inside the region); ``bbox``: ``(x_min, y_min, x_max, y_max)`` of its cells'
+    edges, metres; ``runs``: its cells as row runs (see :data:`Run`), rows ascending."""
+
+    area_m2: float
+    point: Point
+    bbox: tuple[float, float, float, float]
+    runs: tuple[Run, ...]
+    cols: int
+
+    @property
+    def cell_count(self) -> int:
+        """How many cells the region has."""
+        return sum(c1 - c0 for _, c0, c1 in self.runs)
+
+    def cells(self) -> Iterator[int]:
+        """The region's cell indices, row by row."""
+        for row, c0, c1 in self.runs:
+            base = row * self.cols
+            yield from range(base + c0, base + c1)
+
+
+class Components:
+    """4-connected components of the set cells of a 0/1 mask, labelled run by run (a union-find
+    over row runs: a few thousand runs for a whole survey, where a cell flood would visit every
+    cell from Python)."""
+
+    def __init__(self, mask: bytearray | bytes, rows: int, cols: int) -> None:
+        self.rows, self.cols = rows, cols
+        self.starts: list[list[int]] = []
+        self.ends: list[list[int]] = []
+        self.labels: list[list[int]] = []
+        parent: list[int] = []
+        prev_s: list[int] = []
+        prev_e: list[int] = []
+        prev_l: list[int] = []
+        for row in range(rows):
+            starts, ends = _row_runs(mask, row * cols, cols)
+            labels = []
+            k = 0
+            for s, e in zip(starts, ends, strict=True):
+                label = len(parent)
+                parent.append(label)
+                while k < len(prev_s) and prev_e[k] <= s:
+                    k += 1
+                m = k
+                while m < len(prev_s) and prev_s[m] < e:
+                    _union(parent, label, prev_l[m])
+                    m += 1
+                labels.append(label)
+            self.starts.append(starts)
+            self.ends.append(ends)
+            self.labels.append(labels)
+            prev_s, prev_e, prev_l = starts, ends, labels
+        self._parent = parent
+        for labels in self.labels:
+            for n, label in enumerate(labels):
+                labels[n] = _find(parent, label)
+
+    def label_at(self, row: int, col: int) -> int:
+        """The component label of cell (row, col), or -1 if it is not set (or off the grid)."""
+        if not (0 <= row < self.rows and 0 <= col < self.cols):
+            return -1
+        starts = self.starts[row]
+        lo, hi = 0, len(starts)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if starts[mid] <= col:
+                lo = mid + 1
+            else:
+                hi = mid
+        n = lo - 1
+        if n >= 0 and col < self.ends[row][n]:
+            return self.labels[row][n]
+        return -1
+
+    def groups(self) -> dict[int, list[Run]]:
+        """Every component's runs by label, rows ascending."""
+        out: dict[int, list[Run]] = {}
+        for row in range(self.rows):
+            for s, e, label in zip(self.starts[row], self.ends[row], self.labels[row], strict=True):
+                out.setdefault(label, []).append((row, s, e))
+        return out
+
+
+def _find(parent: list[int], a: int) -> int:
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+def _union(parent: list[int], a: int, b: int) -> None:
+    ra, rb = _find(parent, a), _find(parent, b)
+    if ra != rb:
+        parent[max(ra, rb)] = min(ra, rb)
+
+
+def _row_runs(mask: bytearray | bytes, base: int, cols: int) -> tuple[list[int], list[int]]:
+    """The runs of non-zero bytes in ``mask[base:base + cols]`` as column starts and ends,
+    found with ``bytes.find`` (C speed); the mask must hold only 0 and 1."""
+    starts: list[int] = []
+    ends: list[int] = []
+    end = base + cols
+    pos = mask.find(1, base, end)
+    while pos >= 0:
+        stop = mask.find(0, pos, end)
+        if stop < 0:
+            stop = end
+        starts.append(pos - base)
+        ends.append(stop - base)
+        pos = mask.find(1, stop, end) if stop < end else -1
+    return starts, ends
+
+
+class CoverMap:
+    """The coverage and echo map over one survey area (see the module docstring). Build it with
+    :meth:`for_area`. Marking is cheap (it runs every control step); the region and planning
+    queries are meant for once per lane or per revisit decision."""
+
+    def __init__(
+        self,
+        area_points: Sequence[Point],
+        x0_m: float,
+        y0_m: float,
+        cell_m: float,
+        cols: int,
+        rows: int,
+        fence_margin_m: float,
+    ) -> None:
+        self.area = tuple((float(x), float(y)) for x, y in area_points)
+        self.x0_m, self.y0_m, self.cell_m = x0_m, y0_m, cell_m
+        self.cols, self.rows = cols, rows
+        self.fence_margin_m = fence_margin_m
+        self.covered = bytearray(cols * rows)
+        """1 where the swath has covered the cell's centre."""
+        self.free = bytearray(cols * rows)
+        """1 where a ping has passed through the cell without an echo (known free)."""
+        self.echo_hits: dict[int, int] = {}
+        """Echoes met per cell, for the cells that have any."""
+        self.echo_points: dict[int, list[Point]] = {}
+        """Distinct echo positions per cell; an empty list means the whole cell."""
+        self.ones_row = b"\x01" * cols
+        self._track: Point | None = None
+        self.area_runs = _polygon_runs(self.area, x0_m, y0_m, cell_m, cols, rows)
+        """Per row, the (first, last + 1) columns whose centres lie inside the area."""
+        self.fence_runs = self._fence_runs(fence_margin_m)
+        """Per row, the columns within ``fence_margin_m`` of the area (the area included)."""
+        self.area_cells = sum(e - s for runs in self.area_runs for s, e in runs)
+
+    @classmethod
+    def for_area(
+        cls,
+        area_points: Sequence[Sequence[float]],
+        cell_m: float = DEFAULT_CELL_M,
+        margin_m: float = DEFAULT_MARGIN_M,
+        fence_margin_m: float = 0.0,
+        max_cells: int = DEFAULT_MAX_CELLS,
+    ) -> CoverMap:
+        """A map over the polygon ``area_points`` (world metres, at least 3 points): cells of
+        ``cell_m`` (grown if the grid would exceed ``max_cells``) over its bounding box grown by
+        ``margin_m``. ``fence_margin_m`` (<= ``margin_m``): how far past the area's edge planning
+        may go (the geofence's margin, or less). Raises ValueError naming the bad argument."""
+        points = [(float(p[0]), float(p[1])) for p in area_points]
+        if len(points) < 3 or not all(math.isfinite(v) for p in points for v in p):
+            raise ValueError(f"area_points: need at least 3 finite points, got {area_points!r}")
+        if not (math.isfinite(cell_m) and cell_m > 0.0):
+            raise ValueError(f"cell_m: must be a finite number > 0, got {cell_m!r}")
+        if not (math.isfinite(margin_m) and margin_m >= 0.0):
+            raise ValueError(f"margin_m: must be a finite number >= 0, got {margin_m!r}")
+        if not (0.0 <= fence_margin_m <= margin_m):
+            raise ValueError(f"fence_margin_m: must be in [0, margin_m], got {fence_margin_m!r}")
+        if max_cells < 1:
+            raise ValueError(f"max_cells: must be >= 1, got {max_cells!r}")
+        xs, ys = [p[0] for p in points], [p[1] for p in points]
+        width = max(xs) - min(xs) + 2.0 * margin_m
+        height = max(ys) - min(ys) + 2.0 * margin_m
+        if width * height / (cell_m * cell_m) > max_cells:
+            cell_m = math.ceil(100.0 * math.sqrt(width * height / max_cells)) / 100.0
+        cols = max(1, math.ceil(width / cell_m))
+        rows = max(1, math.ceil(height / cell_m))
+        while cols * rows > max_cells:
+            cell_m += 0.01
+            cols, rows = math.ceil(width / cell_m), math.ceil(height / cell_m)
+        x0, y0 = min(xs) - margin_m, min(ys) - margin_m
+        return cls(points, x0, y0, cell_m, cols, rows, fence_margin_m)
+
+    # -- cells ---------------------------------------------------------------------------
+
+    def cell_of(self, x_m: float, y_m: float) -> int:
+        """The index of the cell holding (x_m, y_m), or -1 off the grid."""
+        j = math.floor((x_m - self.x0_m) / self.cell_m)
+        i = math.floor((y_m - self.y0_m) / self.cell_m)
+        if 0 <= i < self.rows and 0 <= j < self.cols:
+            return i * self.cols + j
+        return -1
+
+    def centre_of(self, index: int) -> Point:
+        """The centre (world metres) of cell ``index``."""
+        i, j = divmod(index, self.cols)
+        return (self.x0_m + (j + 0.5) * self.cell_m, self.y0_m + (i + 0.5) * self.cell_m)
+
+    def in_area(self, index: int) -> bool:
+        """True if the cell's centre lies inside the survey area."""
+        i, j = divmod(index, self.cols)
+        return any(s <= j < e for s, e in self.area_runs[i])
+
+    def memory_bytes(self) -> int:
+        """The bytes held by the per-cell layers (the runs and echo dicts are small)."""
+        return len(self.covered) + len(self.free)
+
+    def mask_of_runs(self, runs_per_row: Sequence[Sequence[tuple[int, int]]]) -> bytearray:
+        """A 0/1 cell mask with the given per-row column runs set."""
+        mask = bytearray(self.cols * self.rows)
+        ones = self.ones_row
+        for i, runs in enumerate(runs_per_row):
+            base = i * self.cols
+            for s, e in runs:
+                mask[base + s : base + e] = ones[: e - s]
+        return mask
+
+    # -- marking (every control step) ----------------------------------------------------
+
+    def mark_swept(self, x0: float, y0: float, x1: float, y1: float, half_width_m: float) -> None:
+        """Mark covered every cell whose centre lies within ``half_width_m`` (the one-side swath
+        w) of the track segment (x0, y0)-(x1, y1), world metres. Consecutive segments of a track
+        overlap at their shared end, so turns are covered as the truth metric counts them."""
+        stamp_capsule(self, self.covered, x0, y0, x1, y1, half_width_m)
+
+    def mark_track(self, x_m: float, y_m: float, half_width_m: float) -> bool:
+        """Extend the swept track to (x_m, y_m): stamps the segment from the last stamped point
+        once the vehicle has moved half a cell from it (so a 10 Hz loop at 0.8 m/s stamps every
+        third step; nothing is lost, the segment is longer). The first call only remembers the
+        point. Returns True when it stamped. :meth:`break_track` starts a new track."""
+        last = self._track
+        if last is None:
+            self._track = (x_m, y_m)
+            return False
+        if math.hypot(x_m - last[0], y_m - last[1]) < 0.5 * self.cell_m:
+            return False
+        self.mark_swept(last[0], last[1], x_m, y_m, half_width_m)
+        self._track = (x_m, y_m)
+        return True
+
+    def break_track(self) -> None:
+        """Forget the last tracked point (after a jump of the navigation estimate, say)."""
+        self._track = None
+
+    def mark_echo(self, x_m: float, y_m: float) -> int:
+        """Record an echo at (x_m, y_m), world metres; returns the cell's hit count (0 off the
+        grid: an echo beyond the margin cannot matter to a plan inside the fence)."""
+        index = self.cell_of(x_m, y_m)
+        if index < 0:
+            return 0
+        hits = self.echo_hits.get(index, 0) + 1
+        self.echo_hits[index] = hits
+        points = self.echo_points.setdefault(index, [(x_m, y_m)])
+        if hits > 1 and points:
+            near = 0.25 * self.cell_m
+            if all(abs(x_m - px) > near or abs(y_m - py) > near for px, py in points):
+                if len(points) < POINTS_PER_CELL:
+                    points.append((x_m, y_m))
+                else:
+                    points.clear()
+        return hits
+
+    def mark_free_ray(self, x0: float, y0: float, x1: float, y1: float) -> None:
+        """Mark known free the cells a ping passed through from (x0, y0) to (x1, y1), world
+        metres: the echo's own cell (or the end of an open ray) is not marked."""
+        c = self.cell_m
+        length = math.hypot(x1 - x0, y1 - y0)
+        steps = int(length / (0.5 * c))
+        if steps <= 0:
+            return
+        sx, sy = (x1 - x0) / length * 0.5 * c, (y1 - y0) / length * 0.5 * c
+        end = self.cell_of(x1, y1)
+        free = self.free
+        for k in range(steps):
+            index = self.cell_of(x0 + k * sx, y0 + k * sy)
+            if index >= 0 and index != end:
+                free[index] = 1
+
+    # -- queries ------------------------------------------------------------------------
+
+    def covered_fraction(self) -> float:
+        """The share of the area's cells that are covered (0 for an area with no cell)."""
+        if self.area_cells == 0:
+            return 0.0
+        covered = self.covered
+        hit = 0
+        for i, runs in enumerate(self.area_runs):
+            base = i * self.cols
+            for s, e in runs:
+                hit += covered.count(1, base + s, base + e)
+        return hit / self.area_cells
+
+    def echo_cells(self, min_hits: int = 1) -> list[int]:
+        """The cells with at least ``min_hits`` echoes."""
+        return [index for index, hits in self.echo_hits.items() if hits >= min_hits]
+
+    def uncovered_mask(self, min_hits: int = 1) -> bytearray:
+        """0/1 mask: in-area cells neither covered nor holding ``min_hits`` echoes or more."""
+        n = self.cols * self.rows
+        area = int.from_bytes(self.mask_of_runs(self.area_runs), "little")
+        left = area & ~int.from_bytes(self.covered, "little")
+        mask = bytearray(left.to_bytes(n, "little"))
+        for index in self.echo_cells(min_hits):
+            mask[index] = 0
+        return mask
+
+    def uncovered_regions(self, min_area_m2: float = 0.0, min_hits: int = 1) -> list[Region]:
+        """The 4-connected components of uncovered in-area cells that hold no echo confirmed
+        by ``min_hits`` hits, at least ``min_area_m2`` each, largest first."""
+        comps = Components(self.uncovered_mask(min_hits), self.rows, self.cols)
+        cell_area = self.cell_m * self.cell_m
+        out = []
+        for runs in comps.groups().values():
+            count = sum(e - s for _, s, e in runs)
+            if count * cell_area >= min_area_m2:
+                out.append(self._region(runs, count * cell_area))
+        out.sort(key=lambda r: -r.area_m2)
+        return out
+
+    def _region(self, runs: list[Run], area_m2: float) -> Region:
+        c = self.cell_m
+        n = 0
+        sx = sy = 0.0
+        for row, s, e in runs:
+            k = e - s
+            n += k
+            sx += k * (0.5 * (s + e))
+            sy += k * (row + 0.5)
+        cx, cy = sx / n, sy / n  # in cell units: columns and rows
+        best = min(
+            ((row, min(max(cx - 0.5, s), e - 1)) for row, s, e in runs),
+            key=lambda rc: (rc[1] + 0.5 - cx) ** 2 + (rc[0] + 0.5 - cy) ** 2,
+        )
+        point = (self.x0_m + (int(best[1]) + 0.5) * c, self.y0_m + (best[0] + 0.5) * c)
+        bbox = (
+            self.x0_m + min(s for _, s, _ in runs) * c,
+            self.y0_m + runs[0][0] * c,
+            self.x0_m + max(e for _, _, e in runs) * c,
+            self.y0_m + (runs[-1][0] + 1) * c,
+        )
+        return Region(area_m2, point, bbox, tuple(runs), self.cols)
+
+    def _fence_runs(self, margin_m: float) -> list[list[tuple[int, int]]]:
+        """The area's runs, merged with the capsule of radius ``margin_m`` around each edge."""
+        if margin_m <= 0.0:
+            return [list(r) for r in self.area_runs]
+        mask = self.mask_of_runs(self.area_runs)
+        n = len(self.area)
+        for k in range(n):
+            (ax, ay), (bx, by) = self.area[k], self.area[(k + 1) % n]
+            stamp_capsule(self, mask, ax, ay, bx, by, margin_m)
+        out = []
+        for i in range(self.rows):
+            starts, ends = _row_runs(mask, i * self.cols, self.cols)
+            out.append(list(zip(starts, ends, strict=True)))
+        return out
+
+
+def stamp_capsule(
+    cmap: CoverMap, mask: bytearray, x0: float, y0: float, x1: float, y1: float, w: float
+) -> None:
+    """Set in ``mask`` every cell whose centre lies within ``w`` metres of the segment
+    (x0, y0)-(x1, y1): one slice assignment per row, so a 10 Hz step costs a few tens of
+    microseconds whatever the swath."""
+    if not w > 0.0:
+        return
+    c = cmap.cell_m
+    i_lo = max(0, math.ceil((min(y0, y1) - w - cmap.y0_m) / c - 0.5))
+    i_hi = min(cmap.rows - 1, math.floor((max(y0, y1) + w - cmap.y0_m) / c - 0.5))
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    ux, uy = (dx / length, dy / length) if length > 0.0 else (0.0, 0.0)
+    cols, ones = cmap.cols, cmap.ones_row
+    for i in range(i_lo, i_hi + 1):
+        yc = cmap.y0_m + (i + 0.5) * c
+        span = _capsule_span(x0, y0, x1, y1, ux, uy, length, w, yc)
+        if span is None:
+            continue
+        j_lo = max(0, math.ceil((span[0] - cmap.x0_m) / c - 0.5))
+        j_hi = min(cols - 1, math.floor((span[1] - cmap.x0_m) / c - 0.5))
+        if j_hi >= j_lo:
+            base = i * cols
+            mask[base + j_lo : base + j_hi + 1] = ones[: j_hi - j_lo + 1]
+
+
+def _capsule_span(
+    x0: float,
+    y0: float,
+    x1: float,
+    y1: float,
+    ux: float,
+    uy: float,
+    length: float,
+    w: float,
+    yc: float,
+) -> tuple[float, float] | None:
+    """The x interval of the horizontal line y = yc within distance w of the segment
+    (x0, y0)-(x1, y1) (unit direction (ux, uy), ``length`` metres): the hull of its end discs'
+    and its rectangle's intervals, exact because the capsule is convex."""
+    lo, hi = math.inf, -math.inf
+    for px, py in ((x0, y0), (x1, y1)):
+        d = yc - py
+        if -w <= d <= w:
+            half = math.sqrt(w * w - d * d)
+            lo, hi = min(lo, px - half), max(hi, px + half)
+    if length > 0.0:
+        # Points (x, yc) with 0 <= s <= length and |t| <= w, both linear in x.
+        ry = yc - y0
+        s_lo, s_hi = _linear_span(ux, ry * uy, 0.0, length, x0)
+        t_lo, t_hi = _linear_span(-uy, ry * ux, -w, w, x0)
+        a, b = max(s_lo, t_lo), min(s_hi, t_hi)
+        if a <= b:
+            lo, hi = min(lo, a), max(hi, b)
+    return (lo, hi) if lo <= hi else None
+
+
+def _linear_span(k: float, offset: float, low: float, high: float, x0: float) -> Point:
+    """The x interval where low <= k (x - x0) + offset <= high."""
+    if k == 0.0:
+        return (-math.inf, math.inf) if low <= offset <= high else (math.inf, -math.inf)
+    a, b = x0 + (low - offset) / k, x0 + (high - offset) / k
+    return (a, b) if a <= b else (b, a)
+
+
+def _polygon_runs(
+    polygon: Sequence[Point], x0: float, y0: float, c: float, cols: int, rows: int
+) -> list[list[tuple[int, int]]]:
+    """Per row, the column runs whose centres lie inside ``polygon`` (the crossing rule of
+    :func:`controller_b1.planar.point_in_polygon`, one scanline per row)."""
+    out: list[list[tuple[int, int]]] = []
+    n = len(polygon)
+    for i in range(rows):
+        y = y0 + (i + 0.5) * c
+        xs = []
+        px, py = polygon[n - 1]
+        for k in range(n):
+            qx, qy = polygon[k]
+            if (qy > y) != (py > y):
+                xs.append((px - qx) * (y - qy) / (py - qy) + qx)
+            px, py = qx, qy
+        xs.sort()
+        runs = []
+        for a, b in zip(xs[0::2], xs[1::2], strict=True):
+            j0 = max(0, math.ceil((a - x0) / c - 0.5))
+            j1 = min(cols, math.ceil((b - x0) / c - 0.5))
+            if j1 > j0:
+                runs.append((j0, j1))
+        out.append(runs)
+    return out

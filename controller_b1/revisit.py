@@ -1,0 +1,469 @@
+"""Revisits of what the lanes missed, and the way out of dead ends (issue 13 item 5; after BA*,
+boustrophedon plus A* backtracking, and C*, which finds coverage holes and covers them).
+
+Pure and standard library only (it runs on B1). World frame: x east, y north, metres; headings
+clockwise from north in degrees. Takes the :class:`~controller_b1.covermap.CoverMap`, the pose
+and the geometry as arguments; owns no clock and no socket.
+
+:func:`plan_revisits`, in stages:
+
+1. **Regions**: the map's uncovered regions of at least ``min_region_m2``.
+2. **Passes**: each region gets short boustrophedon passes parallel to the main lanes, spaced
+   w_t like them and centred on the region by the main plan's edge rule (``ceil(D / w_t)`` lanes
+   over a region D deep). Each pass runs along the safe cells (r_rs from every echo) that the
+   vehicle's safe component holds; where the centre line of a strip is not safe the pass slides
+   across, as far as the swath still reaches the whole strip, to the line that keeps the most.
+3. **Unreachable**: a region with no pass gets a reason: ``narrow`` (reachable inside the fence
+   only closer than r_rs to an echo: through a passage narrower than 2 r_rs, or it lies within
+   r_rs of echoes), ``fence`` (reachable only from outside the fence) or ``enclosed`` (no way
+   past the echoes at all).
+4. **Order**: nearest-next from the vehicle, then 2-opt (reversing a run of regions flies each
+   of them backwards), also from the regions' index order; the shorter wins, so the transit is
+   never longer than visiting them in index order (by straight-line distance).
+5. **Transits**: A* over the safe cells between passes, pulled straight (:mod:`.gridpath`).
+
+:func:`find_escape` is the dead-end helper: how the vehicle gets from where it is to the nearest
+goal over safe cells, backing out over cells where only its body fits if it has to. The vehicle is
+*trapped* (in a pocket whose free exits are all narrower than 2 r_rs) when that backing out is
+longer than r_rs plus a cell: more than the step away from a wall any vehicle may need.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Final
+
+from controller_b1.coverage.frame import lane_frame, to_world
+from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
+from controller_b1.covermap import Components, CoverMap, Region
+from controller_b1.gridpath import (
+    astar,
+    clearance_mask,
+    echo_cell_mask,
+    line_clear,
+    nearest_set_cell,
+    path_length_m,
+    smooth,
+)
+from controller_b1.planar import Point
+from protocol.tomlconf import field
+
+ENCLOSED: Final = "enclosed"
+NARROW: Final = "narrow"
+FENCE: Final = "fence"
+
+
+@dataclass(frozen=True)
+class RevisitConfig:
+    """Revisits of uncovered regions. None of these come from the paper: each is our choice."""
+
+    enabled: bool = True
+    """Plan revisits once the lanes are done."""
+    cell_m: float = field(0.5, min=0.05, max=10.0)
+    """The coverage map's cell: a tenth of the 5 m swath, a fifth of the 2 m vehicle (grown
+    automatically if the area would need more than ``max_cells``)."""
+    margin_m: float = field(5.0, min=0.0, max=100.0)
+    """The map's margin around the area's bounding box: room for the fence and the swath."""
+    max_cells: int = field(1_000_000, min=1000, max=20_000_000)
+    """The map's largest grid: 2 bytes per cell while flying, about 7 more while planning, so
+    a 1 km x 1 km area (1.01 m cells) stays under 9 MB."""
+    min_region_m2: float = field(10.0, min=0.0)
+    """Smallest uncovered region worth a revisit: about a 3 x 3 m patch, under which the transit
+    costs more path than the area is worth."""
+    echo_min_hits: int = field(2, min=1, max=1000)
+    """Echoes in a cell before planning treats it as an obstacle: a single spurious echo (0.5 %
+    of pings in the realistic profile) must not close a passage; real obstacles are hit many
+    times per sweep."""
+    unknown_cost: float = field(1.25, min=1.0, max=100.0)
+    """A* cost per metre over cells neither swept nor passed by a ping, relative to known ones."""
+    dead_end_window_m: float = field(60.0, min=1.0, max=2000.0)
+    """How far (Chebyshev, metres) the escape search looks for the way out of a pocket: twice
+    the 30 m deepest trap of the ``traps`` family."""
+
+
+DEFAULT_CONFIG: Final = RevisitConfig()
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """What a revisit plan needs of the vehicle and the main plan: ``radius_m`` r_r,
+    ``safety_m`` d_s (the clearance kept is r_rs = r_r + d_s), ``swath_m`` the one-side swath w,
+    ``lane_spacing_m`` w_t and ``lane_heading_deg`` the main lanes' heading."""
+
+    radius_m: float
+    safety_m: float
+    swath_m: float
+    lane_spacing_m: float
+    lane_heading_deg: float
+
+    @property
+    def clearance_m(self) -> float:
+        """r_rs = r_r + d_s."""
+        return self.radius_m + self.safety_m
+
+    def check(self) -> None:
+        """Raise ValueError naming the first bad field."""
+        for name in ("radius_m", "swath_m", "lane_spacing_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if not (math.isfinite(self.safety_m) and self.safety_m >= 0.0):
+            raise ValueError(f"safety_m: must be a finite number >= 0, got {self.safety_m!r}")
+        if not math.isfinite(self.lane_heading_deg):
+            raise ValueError(f"lane_heading_deg: must be finite, got {self.lane_heading_deg!r}")
+
+
+@dataclass(frozen=True)
+class Pass:
+    """One revisit pass, world metres, in the direction it is flown."""
+
+    start: Point
+    end: Point
+
+    def reversed(self) -> Pass:
+        """The same pass flown the other way."""
+        return Pass(self.end, self.start)
+
+
+@dataclass(frozen=True)
+class Unreachable:
+    """A region no revisit can reach, and why: :data:`NARROW`, :data:`FENCE` or
+    :data:`ENCLOSED`."""
+
+    region: Region
+    reason: str
+
+
+@dataclass(frozen=True)
+class RevisitPlan:
+    """The revisits in flying order. ``waypoints``: transit, lane_start and lane_end waypoints
+    from the pose on; ``regions``: the regions covered, in flying order; ``unreachable``: the
+    regions that cannot be; ``transit_m`` and ``passes_m``: the lengths flown between passes and
+    along them, metres."""
+
+    waypoints: tuple[Waypoint, ...]
+    regions: tuple[Region, ...]
+    unreachable: tuple[Unreachable, ...]
+    transit_m: float
+    passes_m: float
+
+
+class _Grids:
+    """The masks and labels one planning call shares."""
+
+    def __init__(self, cmap: CoverMap, config: RevisitConfig, clearance_m: float) -> None:
+        self.cmap, self.config = cmap, config
+        self.safe = clearance_mask(cmap, clearance_m, config.echo_min_hits)
+        self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
+        self._raw: dict[bool, Components] = {}
+
+    def safe_label(self, p: Point) -> int:
+        """The safe component of the point's cell, or -1."""
+        c = self.cmap.cell_m
+        col = math.floor((p[0] - self.cmap.x0_m) / c)
+        row = math.floor((p[1] - self.cmap.y0_m) / c)
+        return self.safe_parts.label_at(row, col)
+
+    def raw(self, fenced: bool) -> Components:
+        """Components of the cells holding no confirmed echo: inside the fence, or anywhere."""
+        if fenced not in self._raw:
+            cmap = self.cmap
+            if fenced:
+                mask = cmap.mask_of_runs(cmap.fence_runs)
+            else:
+                mask = bytearray(cmap.ones_row * cmap.rows)
+            echo_cell_mask(cmap, self.config.echo_min_hits, mask)
+            self._raw[fenced] = Components(mask, cmap.rows, cmap.cols)
+        return self._raw[fenced]
+
+
+def plan_revisits(
+    cmap: CoverMap,
+    pose: Sequence[float],
+    geometry: Geometry,
+    config: RevisitConfig = DEFAULT_CONFIG,
+) -> RevisitPlan:
+    """Plan the revisits of ``cmap``'s uncovered regions from ``pose`` (x, y), world metres.
+    Raises ValueError naming a bad argument. See the module docstring for the stages."""
+    geometry.check()
+    start = (float(pose[0]), float(pose[1]))
+    if not all(math.isfinite(v) for v in start):
+        raise ValueError(f"pose: must be finite, got {pose!r}")
+    grids = _Grids(cmap, config, geometry.clearance_m)
+    entry, label = _entry(cmap, grids, start, geometry.clearance_m)
+    regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits)
+    planned: list[tuple[Region, list[Pass]]] = []
+    unreachable = []
+    for region in regions:
+        passes = region_passes(cmap, grids, region, label, geometry) if label >= 0 else []
+        if passes:
+            planned.append((region, passes))
+        else:
+            unreachable.append(Unreachable(region, _reason(cmap, grids, region, start)))
+    origin = entry[-1] if entry else start
+    order = order_segments(origin, [(p[0].start, p[-1].end) for _, p in planned])
+    waypoints = [Waypoint(x, y, TRANSIT) for x, y in entry]
+    here = origin
+    transit_m = path_length_m(start, entry)
+    passes_m = 0.0
+    for index, flipped in order:
+        passes = planned[index][1]
+        if flipped:
+            passes = [p.reversed() for p in reversed(passes)]
+        for flown in passes:
+            legs = transit(cmap, grids.safe, here, flown.start, config.unknown_cost)
+            transit_m += path_length_m(here, legs)
+            waypoints.extend(Waypoint(x, y, TRANSIT) for x, y in legs[:-1])
+            waypoints.append(Waypoint(*flown.start, LANE_START))
+            waypoints.append(Waypoint(*flown.end, LANE_END))
+            passes_m += math.dist(flown.start, flown.end)
+            here = flown.end
+    return RevisitPlan(
+        tuple(waypoints),
+        tuple(planned[index][0] for index, _ in order),
+        tuple(unreachable),
+        transit_m,
+        passes_m,
+    )
+
+
+def _entry(
+    cmap: CoverMap, grids: _Grids, start: Point, clearance_m: float
+) -> tuple[list[Point], int]:
+    """How the plan starts: from a safe cell, the vehicle's own if it is safe, else the nearest
+    one within r_rs plus a cell (a step away from the wall it is near). Returns the transit
+    points to it (none if the vehicle's cell is safe) and its safe component (-1: none near)."""
+    label = grids.safe_label(start)
+    if label >= 0:
+        return [], label
+    index = nearest_set_cell(cmap, grids.safe, start[0], start[1], clearance_m + cmap.cell_m)
+    if index < 0:
+        return [], -1
+    point = cmap.centre_of(index)
+    return [point], grids.safe_label(point)
+
+
+def _reason(cmap: CoverMap, grids: _Grids, region: Region, start: Point) -> str:
+    """Why no pass reaches ``region`` (see the module docstring)."""
+    row, c0, _ = region.runs[0]
+    c = cmap.cell_m
+    col = math.floor((start[0] - cmap.x0_m) / c)
+    srow = math.floor((start[1] - cmap.y0_m) / c)
+    for fenced, reason in ((True, NARROW), (False, FENCE)):
+        parts = grids.raw(fenced)
+        mine = parts.label_at(srow, col)
+        if mine >= 0 and parts.label_at(row, c0) == mine:
+            return reason
+    return ENCLOSED
+
+
+def region_passes(
+    cmap: CoverMap, grids: _Grids, region: Region, label: int, geometry: Geometry
+) -> list[Pass]:
+    """The boustrophedon passes over ``region`` along safe cells of component ``label``: strip
+    by strip across the lanes, alternating direction (see the module docstring)."""
+    along, across = lane_frame(geometry.lane_heading_deg % 180.0)
+    spacing = geometry.lane_spacing_m
+    c = cmap.cell_m
+    strips = _strips(cmap, region, along, across, spacing)
+    reach = geometry.swath_m - 0.5 * c
+    out: list[Pass] = []
+    forward = True
+    for t_lane, t_lo, t_hi, s_lo, s_hi in strips:
+        stretches = _best_stretches(
+            cmap, grids, label, along, across, (t_lane, t_hi - reach, t_lo + reach), (s_lo, s_hi)
+        )
+        if not forward:
+            stretches = [(b, a, t) for a, b, t in reversed(stretches)]
+        for s_a, s_b, t in stretches:
+            out.append(Pass(to_world((s_a, t), along, across), to_world((s_b, t), along, across)))
+        if stretches:
+            forward = not forward
+    return out
+
+
+def _strips(
+    cmap: CoverMap, region: Region, along: Point, across: Point, spacing: float
+) -> list[tuple[float, float, float, float, float]]:
+    """The region's strips across the lanes: (lane t, cells' t min and max, s min and max), the
+    lanes spaced ``spacing`` and centred on the region by the main plan's edge rule."""
+    c = cmap.cell_m
+    centres = []
+    for row, c0, c1 in region.runs:
+        y = cmap.y0_m + (row + 0.5) * c
+        for col in range(c0, c1):
+            x = cmap.x0_m + (col + 0.5) * c
+            centres.append((x * along[0] + y * along[1], x * across[0] + y * across[1]))
+    t_min = min(t for _, t in centres)
+    t_max = max(t for _, t in centres)
+    depth = t_max - t_min + c
+    count = max(1, math.ceil(depth / spacing - 1e-9))
+    first = t_min - 0.5 * c + 0.5 * (depth - (count - 1) * spacing)
+    bounds = [[math.inf, -math.inf, math.inf, -math.inf] for _ in range(count)]
+    for s, t in centres:
+        k = min(count - 1, max(0, round((t - first) / spacing)))
+        b = bounds[k]
+        b[0], b[1] = min(b[0], t), max(b[1], t)
+        b[2], b[3] = min(b[2], s), max(b[3], s)
+    return [
+        (first + k * spacing, b[0], b[1], b[2], b[3]) for k, b in enumerate(bounds) if b[0] <= b[1]
+    ]
+
+
+def _best_stretches(
+    cmap: CoverMap,
+    grids: _Grids,
+    label: int,
+    along: Point,
+    across: Point,
+    ts: tuple[float, float, float],
+    ss: tuple[float, float],
+) -> list[tuple[float, float, float]]:
+    """The safe stretches (s from, s to, t) of the lane line that keeps the most of [s_lo, s_hi]:
+    the strip's own line first, then lines slid across within [t_min, t_max] a cell at a time."""
+    t_lane, t_min, t_max = ts
+    c = cmap.cell_m
+    best: list[tuple[float, float, float]] = []
+    best_len = -1.0
+    full = ss[1] - ss[0]
+    for k in range(0, 2 * math.ceil(max(t_lane - t_min, t_max - t_lane) / c) + 1):
+        offset = (k + 1) // 2 * c * (1 if k % 2 else -1)
+        t = t_lane + offset
+        if k and not (t_min <= t <= t_max):
+            continue
+        stretches = _safe_stretches(cmap, grids, label, along, across, t, ss)
+        length = sum(b - a for a, b, _ in stretches) + 1e-9 * len(stretches)
+        if length > best_len + 1e-9:
+            best, best_len = stretches, length
+        if best_len >= full:
+            break
+    return best
+
+
+def _safe_stretches(
+    cmap: CoverMap,
+    grids: _Grids,
+    label: int,
+    along: Point,
+    across: Point,
+    t: float,
+    ss: tuple[float, float],
+) -> list[tuple[float, float, float]]:
+    """Maximal runs of the line t = const, s in [s_lo, s_hi] (sampled every half cell), whose
+    cells are safe and in component ``label``, as (s from, s to, t)."""
+    s_lo, s_hi = ss
+    step = 0.5 * cmap.cell_m
+    count = max(1, math.ceil((s_hi - s_lo) / step - 1e-9)) + 1
+    out: list[tuple[float, float, float]] = []
+    run_from: float | None = None
+    prev = s_lo
+    for n in range(count):
+        s = min(s_lo + n * step, s_hi)
+        ok = grids.safe_label(to_world((s, t), along, across)) == label
+        if ok and run_from is None:
+            run_from = s
+        elif not ok and run_from is not None:
+            out.append((run_from, prev, t))
+            run_from = None
+        prev = s
+    if run_from is not None:
+        out.append((run_from, prev, t))
+    return out
+
+
+def transit(
+    cmap: CoverMap, mask: bytearray, here: Point, there: Point, unknown_cost: float
+) -> list[Point]:
+    """The way from ``here`` to ``there`` over ``mask``'s set cells: straight if the line is
+    clear, else A* pulled straight; always ends with ``there``. Falls back to the straight line if
+    the cells are not connected (the caller checked they are)."""
+    if line_clear(cmap, mask, here, there):
+        return [there]
+    a, b = cmap.cell_of(*here), cmap.cell_of(*there)
+    cells = astar(cmap, mask, a, b, unknown_cost) if a >= 0 and b >= 0 else None
+    if not cells:
+        return [there]
+    legs = smooth(cmap, mask, here, cells)
+    if legs and line_clear(cmap, mask, legs[-1], there):
+        legs[-1] = there
+    else:
+        legs.append(there)
+    return legs
+
+
+def order_segments(start: Point, segments: Sequence[tuple[Point, Point]]) -> list[tuple[int, bool]]:
+    """Stage 4: the order (index, flown backwards) that keeps the straight-line transit from
+    ``start`` through the segments (entry, exit) short: nearest-next then 2-opt, and 2-opt from
+    the index order; the shorter of the two."""
+    if not segments:
+        return []
+    greedy = _nearest_next(start, segments)
+    plain = [(k, False) for k in range(len(segments))]
+    best = min(
+        (_two_opt(start, segments, greedy), _two_opt(start, segments, plain)),
+        key=lambda order: transit_length(start, segments, order),
+    )
+    return best
+
+
+def transit_length(
+    start: Point, segments: Sequence[tuple[Point, Point]], order: Sequence[tuple[int, bool]]
+) -> float:
+    """The straight-line transit of ``order`` from ``start``, metres."""
+    total = 0.0
+    here = start
+    for index, flipped in order:
+        entry, exit_ = segments[index][::-1] if flipped else segments[index]
+        total += math.dist(here, entry)
+        here = exit_
+    return total
+
+
+def _nearest_next(start: Point, segments: Sequence[tuple[Point, Point]]) -> list[tuple[int, bool]]:
+    left = set(range(len(segments)))
+    here = start
+    out = []
+    while left:
+        index, flipped = min(
+            ((k, f) for k in left for f in (False, True)),
+            key=lambda kf: (math.dist(here, segments[kf[0]][1 if kf[1] else 0]), kf),
+        )
+        out.append((index, flipped))
+        here = segments[index][0 if flipped else 1]
+        left.remove(index)
+    return out
+
+
+def _two_opt(
+    start: Point, segments: Sequence[tuple[Point, Point]], order: list[tuple[int, bool]]
+) -> list[tuple[int, bool]]:
+    """Reverse runs of the order (each segment in it flown backwards) while that shortens it;
+    a run of one flips a single segment. At most 50 sweeps."""
+
+    def ends(item: tuple[int, bool]) -> tuple[Point, Point]:
+        a, b = segments[item[0]]
+        return (b, a) if item[1] else (a, b)
+
+    order = list(order)
+    n = len(order)
+    for _ in range(50):
+        improved = False
+        for i in range(n):
+            before = start if i == 0 else ends(order[i - 1])[1]
+            for j in range(i, n):
+                first_in, last_out = ends(order[i])[0], ends(order[j])[1]
+                after = ends(order[j + 1])[0] if j + 1 < n else None
+                old = math.dist(before, first_in)
+                new = math.dist(before, last_out)
+                if after is not None:
+                    old += math.dist(last_out, after)
+                    new += math.dist(first_in, after)
+                if new < old - 1e-9:
+                    order[i : j + 1] = [(k, not f) for k, f in reversed(order[i : j + 1])]
+                    improved = True
+                    before = start if i == 0 else ends(order[i - 1])[1]
+        if not improved:
+            break
+    return order
