@@ -1,0 +1,239 @@
+"""controller_b1.covermap: the swath stamped cell for cell against the distance rule, holes found
+with their area, echoes and free rays, the grid's size bound, and the run labelling against a
+cell flood."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+from collections import deque
+
+import pytest
+
+from controller_b1.covermap import Components, CoverMap
+from controller_b1.planar import segment_distance
+
+AREA = [(0.0, 0.0), (100.0, 0.0), (100.0, 60.0), (0.0, 60.0)]
+W = 5.0
+
+
+def brute_swept(cmap: CoverMap, segments: list[tuple[float, float, float, float]]) -> set[int]:
+    """Cells whose centre lies within W of any segment, by the distance rule cell by cell."""
+    out = set()
+    for index in range(cmap.cols * cmap.rows):
+        x, y = cmap.centre_of(index)
+        if any(segment_distance(x, y, seg) <= W for seg in segments):
+            out.add(index)
+    return out
+
+
+def covered_set(cmap: CoverMap) -> set[int]:
+    return {i for i, v in enumerate(cmap.covered) if v}
+
+
+def test_a_lane_marks_exactly_the_cells_within_the_swath() -> None:
+    """GIVEN a straight lane WHEN swept with w = 5 m THEN the cells covered are exactly those whose
+    centre is within w of it, and their area is the capsule's within one cell row."""
+    cmap = CoverMap.for_area(AREA)
+    cmap.mark_swept(10.0, 30.0, 90.0, 30.0, W)
+    assert covered_set(cmap) == brute_swept(cmap, [(10.0, 30.0, 90.0, 30.0)])
+    area = len(covered_set(cmap)) * cmap.cell_m**2
+    capsule = 80.0 * 2 * W + math.pi * W * W
+    perimeter = 2 * 80.0 + 2 * math.pi * W
+    assert abs(area - capsule) <= perimeter * cmap.cell_m
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_slanted_segments_match_the_distance_rule(seed: int) -> None:
+    """GIVEN random segments at any angle (some of zero length, some past the grid's edge) WHEN
+    swept THEN the covered cells are exactly the distance rule's."""
+    rng = random.Random(seed)
+    cmap = CoverMap.for_area(AREA, cell_m=1.0)
+    segments = []
+    for _ in range(12):
+        x0, y0 = rng.uniform(-10, 110), rng.uniform(-10, 70)
+        if rng.random() < 0.2:
+            x1, y1 = x0, y0
+        else:
+            x1, y1 = x0 + rng.uniform(-30, 30), y0 + rng.uniform(-30, 30)
+        segments.append((x0, y0, x1, y1))
+        cmap.mark_swept(x0, y0, x1, y1, W)
+    assert covered_set(cmap) == brute_swept(cmap, segments), f"seed {seed}"
+
+
+def test_mark_track_covers_what_the_whole_polyline_covers() -> None:
+    """GIVEN a track fed point by point at 10 Hz and 0.8 m/s WHEN stamped with mark_track THEN
+    it covers what sweeping the polyline of its stamped points covers, and stamps only every few
+    steps."""
+    cmap = CoverMap.for_area(AREA)
+    points = [(5.0 + 0.08 * k, 20.0 + 5.0 * math.sin(0.01 * k)) for k in range(800)]
+    stamped = [points[0]]
+    stamps = 0
+    for x, y in points:
+        if cmap.mark_track(x, y, W):
+            stamped.append((x, y))
+            stamps += 1
+    assert stamps < len(points) / 2
+    ref = CoverMap.for_area(AREA)
+    for (ax, ay), (bx, by) in itertools.pairwise(stamped):
+        ref.mark_swept(ax, ay, bx, by, W)
+    assert cmap.covered == ref.covered
+    assert math.dist(stamped[-1], points[-1]) < 0.5 * cmap.cell_m
+
+
+def lanes_with_a_gap(cmap: CoverMap) -> None:
+    """Lanes 8 m apart along x; the one at y = 28 is flown only up to x = 30 and from x = 60."""
+    for k in range(8):
+        y = 4.0 + 8.0 * k
+        if y == 28.0:
+            cmap.mark_swept(0.0, y, 30.0, y, W)
+            cmap.mark_swept(60.0, y, 100.0, y, W)
+        else:
+            cmap.mark_swept(0.0, y, 100.0, y, W)
+
+
+def test_a_hole_left_between_lanes_is_found_with_its_area() -> None:
+    """GIVEN full lanes but one broken between x = 30 and 60 WHEN the regions are asked for THEN
+    one region is found, its area the analytic hole's (the strip between the neighbours' swaths
+    less the two lane ends' discs) within half a cell along its outline."""
+    cmap = CoverMap.for_area(AREA)
+    lanes_with_a_gap(cmap)
+    regions = cmap.uncovered_regions(min_area_m2=1.0)
+    assert len(regions) == 1
+    hole = regions[0]
+    half = 3.0  # the strip between y = 25 and y = 31
+    cap = 2 * (0.5 * half * math.sqrt(W * W - half * half) + 0.5 * W * W * math.asin(half / W))
+    expected = 30.0 * 2 * half - 2 * cap
+    perimeter = 2 * 30.0 + 4 * half
+    assert abs(hole.area_m2 - expected) <= 0.5 * perimeter * cmap.cell_m
+    assert hole.cell_count * cmap.cell_m**2 == pytest.approx(hole.area_m2)
+    x, y = hole.point
+    assert 30.0 < x < 60.0 and 25.0 < y < 31.0
+    assert not cmap.covered[cmap.cell_of(x, y)]
+    x0, y0, x1, y1 = hole.bbox
+    assert 30.0 <= x0 < x1 <= 60.0 and 25.0 <= y0 < y1 <= 31.0
+    assert cmap.covered_fraction() == pytest.approx(1.0 - hole.area_m2 / 6000.0)
+
+
+def test_regions_below_the_minimum_and_echo_cells_are_left_out() -> None:
+    """GIVEN the hole WHEN the minimum exceeds its area THEN no region; WHEN confirmed echoes
+    split it THEN its cells with echoes are not part of any region."""
+    cmap = CoverMap.for_area(AREA)
+    lanes_with_a_gap(cmap)
+    area = cmap.uncovered_regions(1.0)[0].area_m2
+    assert cmap.uncovered_regions(area + 0.01) == []
+    for y in (25.25, 25.75, 26.25, 26.75, 27.25, 27.75, 28.25, 28.75, 29.25, 29.75, 30.25, 30.75):
+        cmap.mark_echo(45.1, y)
+    assert len(cmap.uncovered_regions(1.0, min_hits=2)) == 1
+    split = cmap.uncovered_regions(1.0, min_hits=1)
+    assert len(split) == 2
+    echo = cmap.cell_of(45.1, 28.25)
+    assert all(echo not in set(r.cells()) for r in split)
+
+
+def test_echo_hits_count_per_cell_and_off_grid_echoes_are_dropped() -> None:
+    """GIVEN echoes WHEN marked THEN each cell counts its hits and keeps distinct positions;
+    one off the grid returns 0."""
+    cmap = CoverMap.for_area(AREA)
+    assert cmap.mark_echo(20.1, 20.1) == 1
+    assert cmap.mark_echo(20.12, 20.1) == 2
+    assert cmap.mark_echo(20.4, 20.4) == 3
+    index = cmap.cell_of(20.1, 20.1)
+    assert cmap.echo_points[index] == [(20.1, 20.1), (20.4, 20.4)]
+    assert cmap.mark_echo(500.0, 20.0) == 0
+    assert cmap.echo_cells(3) == [index]
+    assert cmap.echo_cells(4) == []
+
+
+def test_a_free_ray_marks_the_cells_it_passed_but_not_its_echo() -> None:
+    """GIVEN a ping from (10, 10) with its echo at (20, 10) WHEN marked free THEN the cells
+    between are known free and the echo's cell is not."""
+    cmap = CoverMap.for_area(AREA)
+    cmap.mark_free_ray(10.0, 10.0, 20.0, 10.0)
+    for x in (10.1, 12.0, 15.0, 19.6):
+        assert cmap.free[cmap.cell_of(x, 10.0)]
+    assert not cmap.free[cmap.cell_of(20.0, 10.0)]
+    assert not cmap.free[cmap.cell_of(15.0, 11.0)]
+
+
+def test_the_grid_is_bounded_for_any_area() -> None:
+    """GIVEN a 300 x 200 m area THEN 0.5 m cells, two bytes each; GIVEN 1 km x 1 km THEN the cell
+    grows so that the grid keeps within max_cells."""
+    small = CoverMap.for_area([(0, 0), (300, 0), (300, 200), (0, 200)])
+    assert small.cell_m == 0.5 and (small.cols, small.rows) == (620, 420)
+    assert small.memory_bytes() == 2 * 620 * 420
+    big = CoverMap.for_area([(0, 0), (1000, 0), (1000, 1000), (0, 1000)])
+    assert big.cols * big.rows <= 1_000_000 and big.cell_m == pytest.approx(1.01)
+    assert big.memory_bytes() <= 2_000_000
+
+
+def test_fence_cells_reach_the_margin_past_the_area() -> None:
+    """GIVEN a 2 m fence margin THEN cells 1.5 m outside the area are in the fence and 2.6 m
+    outside are not; the area's own cells are."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    mask = cmap.mask_of_runs(cmap.fence_runs)
+    assert mask[cmap.cell_of(50.0, -1.4)] and mask[cmap.cell_of(101.4, 30.0)]
+    assert not mask[cmap.cell_of(50.0, -2.6)] and not mask[cmap.cell_of(-2.6, -2.6)]
+    assert mask[cmap.cell_of(50.0, 30.0)] and cmap.in_area(cmap.cell_of(50.0, 30.0))
+    assert not cmap.in_area(cmap.cell_of(50.0, -1.4))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"area_points": [(0, 0), (1, 1)]}, "area_points: need at least 3 finite points"),
+        ({"cell_m": 0.0}, "cell_m: must be a finite number > 0, got 0.0"),
+        ({"margin_m": -1.0}, "margin_m: must be a finite number >= 0, got -1.0"),
+        ({"fence_margin_m": 9.0}, "fence_margin_m: must be in [0, margin_m], got 9.0"),
+        ({"max_cells": 0}, "max_cells: must be >= 1, got 0"),
+    ],
+)
+def test_bad_map_arguments_are_named(kwargs: dict, message: str) -> None:
+    """GIVEN a bad argument THEN ValueError names it."""
+    args = {"area_points": AREA, **kwargs}
+    with pytest.raises(ValueError) as info:
+        CoverMap.for_area(**args)
+    assert str(info.value).startswith(message)
+
+
+def flood_components(mask: bytearray, rows: int, cols: int) -> list[set[int]]:
+    """Reference: 4-connected components by a cell-by-cell breadth-first flood."""
+    seen = set()
+    out = []
+    for start in range(rows * cols):
+        if not mask[start] or start in seen:
+            continue
+        part = {start}
+        queue = deque([start])
+        seen.add(start)
+        while queue:
+            cell = queue.popleft()
+            i, j = divmod(cell, cols)
+            for ni, nj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+                nb = ni * cols + nj
+                if 0 <= ni < rows and 0 <= nj < cols and mask[nb] and nb not in seen:
+                    seen.add(nb)
+                    part.add(nb)
+                    queue.append(nb)
+        out.append(part)
+    return out
+
+
+@pytest.mark.parametrize("seed", [4, 5, 6])
+def test_run_labels_match_a_cell_flood(seed: int) -> None:
+    """GIVEN random masks (sparse to dense) WHEN labelled run by run THEN the components are
+    exactly the flood's, and label_at agrees with membership."""
+    rng = random.Random(seed)
+    rows, cols = 37, 53
+    for density in (0.3, 0.55, 0.8):
+        mask = bytearray(1 if rng.random() < density else 0 for _ in range(rows * cols))
+        comps = Components(mask, rows, cols)
+        got = sorted(
+            sorted(r * cols + c for r, s, e in runs for c in range(s, e))
+            for runs in comps.groups().values()
+        )
+        want = sorted(sorted(part) for part in flood_components(mask, rows, cols))
+        assert got == want, f"seed {seed} density {density}"
+        for cell in range(rows * cols):
+            assert (comps.label_at(*divmod(cell, cols)) >= 0) == bool(mask[cell])

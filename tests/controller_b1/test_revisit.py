@@ -1,0 +1,283 @@
+"""controller_b1.revisit and controller_b1.deadend: revisits that cover the holes they are
+planned for, keep r_rs from every echo, refuse passages narrower than 2 r_rs with the right
+reason, order the regions no worse than index order, and find the way out of a U-trap."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+
+import pytest
+
+from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
+from controller_b1.covermap import CoverMap
+from controller_b1.deadend import find_escape
+from controller_b1.revisit import (
+    ENCLOSED,
+    FENCE,
+    NARROW,
+    Geometry,
+    RevisitConfig,
+    order_segments,
+    plan_revisits,
+    transit_length,
+)
+from protocol.tomlconf import ConfigError, build
+
+AREA = [(0.0, 0.0), (100.0, 0.0), (100.0, 60.0), (0.0, 60.0)]
+W = 5.0
+GEOMETRY = Geometry(
+    radius_m=1.0, safety_m=2.0, swath_m=W, lane_spacing_m=8.0, lane_heading_deg=90.0
+)
+R_RS = GEOMETRY.clearance_m
+
+
+def wall(
+    cmap: CoverMap, a: tuple[float, float], b: tuple[float, float]
+) -> list[tuple[float, float]]:
+    """Echoes every 0.2 m from a to b, each hit twice (confirmed); returns the points."""
+    n = max(1, math.ceil(math.dist(a, b) / 0.2))
+    points = [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n + 1)]
+    for x, y in points:
+        cmap.mark_echo(x, y)
+        cmap.mark_echo(x, y)
+    return points
+
+
+def rock(cmap: CoverMap, x: float, y: float, radius: float) -> list[tuple[float, float]]:
+    """Echoes every 2 deg around a circle, each hit twice."""
+    points = []
+    for k in range(180):
+        a = math.radians(2 * k)
+        p = (x + radius * math.cos(a), y + radius * math.sin(a))
+        cmap.mark_echo(*p)
+        cmap.mark_echo(*p)
+        points.append(p)
+    return points
+
+
+def lanes(cmap: CoverMap, skip: dict[float, tuple[float, float]] | None = None) -> None:
+    """The main plan's lanes along x, 8 m apart; ``skip``: per lane y, the x stretch not flown."""
+    for k in range(8):
+        y = 4.0 + 8.0 * k
+        if skip and y in skip:
+            a, b = skip[y]
+            cmap.mark_swept(0.0, y, a, y, W)
+            cmap.mark_swept(b, y, 100.0, y, W)
+        else:
+            cmap.mark_swept(0.0, y, 100.0, y, W)
+
+
+def fly(cmap: CoverMap, start: tuple[float, float], waypoints: tuple[Waypoint, ...]) -> None:
+    """Sweep the plan's polyline as the vehicle would."""
+    here = start
+    for wp in waypoints:
+        cmap.mark_swept(here[0], here[1], wp.x_m, wp.y_m, W)
+        here = (wp.x_m, wp.y_m)
+
+
+def segment_point_distance(p, a, b) -> float:
+    ax, ay = a
+    ex, ey = b[0] - ax, b[1] - ay
+    ll = ex * ex + ey * ey
+    s = 0.0 if ll == 0 else max(0.0, min(1.0, ((p[0] - ax) * ex + (p[1] - ay) * ey) / ll))
+    return math.hypot(p[0] - ax - s * ex, p[1] - ay - s * ey)
+
+
+def path_clearance(start, waypoints, echoes) -> float:
+    """The least distance from any point of the polyline to any echo."""
+    best = math.inf
+    here = start
+    for wp in waypoints:
+        there = (wp.x_m, wp.y_m)
+        for e in echoes:
+            best = min(best, segment_point_distance(e, here, there))
+        here = there
+    return best
+
+
+def test_a_hole_behind_a_rock_is_revisited_and_covered_at_clearance() -> None:
+    """GIVEN lanes broken around a rock (the hole on both sides of it) WHEN revisits are planned
+    from the area's far corner and flown THEN no region worth a revisit is left but (part of)
+    the rock's inside, which is reported enclosed; every point of the path keeps r_rs from every
+    echo and lies in the fence; the kinds pair up lane_start, lane_end."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    lanes(cmap, {28.0: (30.0, 60.0)})
+    echoes = rock(cmap, 45.0, 28.0, 3.0)
+    start = (100.0, 60.0)
+    plan = plan_revisits(cmap, start, GEOMETRY)
+    assert len(plan.regions) == 2
+    assert [u.reason for u in plan.unreachable] == [ENCLOSED]
+    kinds = [wp.kind for wp in plan.waypoints if wp.kind != TRANSIT]
+    assert kinds == [LANE_START, LANE_END] * (len(kinds) // 2) and kinds
+    assert path_clearance(start, plan.waypoints, echoes) >= R_RS
+    fence = cmap.mask_of_runs(cmap.fence_runs)
+    assert all(fence[cmap.cell_of(wp.x_m, wp.y_m)] for wp in plan.waypoints)
+    fly(cmap, start, plan.waypoints)
+    inside = set(plan.unreachable[0].region.cells())
+    for region in cmap.uncovered_regions(RevisitConfig().min_region_m2, 2):
+        assert set(region.cells()) <= inside
+    assert all(math.dist(cmap.centre_of(c), (45.0, 28.0)) < 3.0 for c in inside)
+    assert plan.passes_m > 0 and plan.transit_m > 0
+
+
+def test_the_revisit_of_a_big_hole_is_boustrophedon_w_t_apart() -> None:
+    """GIVEN a 30 m stretch of three lanes never flown WHEN revisited THEN three passes along x,
+    8 m apart, alternating direction, and flying them covers the hole."""
+    cmap = CoverMap.for_area(AREA)
+    lanes(cmap, {20.0: (40.0, 70.0), 28.0: (40.0, 70.0), 36.0: (40.0, 70.0)})
+    plan = plan_revisits(cmap, (0.0, 0.0), GEOMETRY)
+    starts = [wp for wp in plan.waypoints if wp.kind == LANE_START]
+    ends = [wp for wp in plan.waypoints if wp.kind == LANE_END]
+    assert len(starts) == 3
+    ys = [wp.y_m for wp in starts]
+    assert [b - a for a, b in itertools.pairwise(ys)] in ([8.0, 8.0], [-8.0, -8.0])
+    assert all(s.y_m == e.y_m for s, e in zip(starts, ends, strict=True))
+    directions = [math.copysign(1.0, e.x_m - s.x_m) for s, e in zip(starts, ends, strict=True)]
+    assert directions[0] == -directions[1] == directions[2]
+    fly(cmap, (0.0, 0.0), plan.waypoints)
+    assert cmap.uncovered_regions(1.0) == []
+
+
+def divided(gap_m: float, wall_to_edge: bool = False) -> tuple[CoverMap, list]:
+    """The area cut by a wall at x = 50 with a gap of ``gap_m`` centred at y = 30; the west half
+    covered. ``wall_to_edge``: no gap, and the wall runs past the 2 m fence (to 2.5 m beyond
+    the area)."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    for k in range(8):
+        cmap.mark_swept(0.0, 4.0 + 8.0 * k, 44.0, 4.0 + 8.0 * k, W)
+    if wall_to_edge:
+        echoes = wall(cmap, (50.0, -2.5), (50.0, 62.5))
+    else:
+        echoes = wall(cmap, (50.0, 0.0), (50.0, 30.0 - gap_m / 2)) + wall(
+            cmap, (50.0, 30.0 + gap_m / 2), (50.0, 60.0)
+        )
+    return cmap, echoes
+
+
+def test_a_passage_narrower_than_2_r_rs_is_refused_as_narrow() -> None:
+    """GIVEN a 5.5 m gap (2 r_rs = 6 m) into the unswept half WHEN planned THEN the half behind
+    is reported narrow and no waypoint is planned; GIVEN 8 m THEN it is revisited through the gap
+    at clearance r_rs."""
+    cmap, _ = divided(5.5)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    assert plan.waypoints == ()
+    big = [u for u in plan.unreachable if u.region.area_m2 > 1000.0]
+    assert [u.reason for u in big] == [NARROW]
+    cmap, echoes = divided(8.0)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS
+
+
+def test_a_region_reachable_only_outside_the_fence_or_not_at_all() -> None:
+    """GIVEN a wall from edge to edge WHEN the map's margin leaves a way round it beyond the
+    fence THEN the half behind it is 'fence'; GIVEN it closed by walls along the margin too THEN
+    'enclosed'."""
+    cmap, _ = divided(0.0, wall_to_edge=True)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [FENCE]
+    wall(cmap, (50.0, 62.5), (50.0, 70.0))
+    wall(cmap, (50.0, -10.0), (50.0, -2.5))
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [ENCLOSED]
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9, 10])
+def test_ordering_is_never_longer_than_index_order(seed: int) -> None:
+    """GIVEN random segments WHEN ordered THEN each is flown once and the straight-line transit
+    is at most that of the index order."""
+    rng = random.Random(seed)
+    segments = []
+    for _ in range(rng.randint(3, 15)):
+        a = (rng.uniform(0, 300), rng.uniform(0, 200))
+        segments.append((a, (a[0] + rng.uniform(-20, 20), a[1] + rng.uniform(-20, 20))))
+    start = (0.0, 0.0)
+    order = order_segments(start, segments)
+    assert sorted(k for k, _ in order) == list(range(len(segments)))
+    plain = [(k, False) for k in range(len(segments))]
+    assert transit_length(start, segments, order) <= transit_length(start, segments, plain)
+
+
+def test_regions_are_flown_nearest_first() -> None:
+    """GIVEN holes west, middle and east, listed largest first WHEN planned from the west edge
+    THEN they are flown west to east."""
+    cmap = CoverMap.for_area(AREA)
+    lanes(cmap, {12.0: (10.0, 25.0), 28.0: (40.0, 70.0), 44.0: (75.0, 95.0)})
+    plan = plan_revisits(cmap, (0.0, 30.0), GEOMETRY)
+    xs = [r.point[0] for r in plan.regions]
+    assert len(xs) == 3 and xs == sorted(xs)
+
+
+def u_trap(cmap: CoverMap, inner_m: float) -> list[tuple[float, float]]:
+    """A U open to the west: walls from x = 40 to 60 at y = 30 -/+ inner / 2, closed at x = 60."""
+    lo, hi = 30.0 - inner_m / 2, 30.0 + inner_m / 2
+    return (
+        wall(cmap, (40.0, lo), (60.0, lo))
+        + wall(cmap, (40.0, hi), (60.0, hi))
+        + wall(cmap, (60.0, lo), (60.0, hi))
+    )
+
+
+def test_the_dead_end_detector_finds_the_exit_of_a_narrow_u_trap() -> None:
+    """GIVEN the vehicle deep in a U 5 m wide (narrower than 2 r_rs) WHEN asked for the way to a
+    goal beyond its closed end THEN it is trapped, it backs out through the mouth before turning,
+    and past the mouth every leg keeps r_rs from the walls."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    echoes = u_trap(cmap, 5.0)
+    escape = find_escape(cmap, (57.0, 30.0), GEOMETRY, goals=[(80.0, 30.0)])
+    assert escape is not None and escape.trapped
+    assert escape.goal == (80.0, 30.0)
+    first = escape.waypoints[0]
+    assert first.x_m < 40.0 and abs(first.y_m - 30.0) < 2.5
+    assert 17.0 <= escape.backing_m <= 25.0
+    out = escape.waypoints
+    assert path_clearance((first.x_m, first.y_m), out[1:], echoes) >= R_RS
+    assert (out[-1].x_m, out[-1].y_m) == (80.0, 30.0)
+    assert all(wp.kind == TRANSIT for wp in out)
+
+
+def test_a_wide_pocket_is_not_a_trap_but_still_gets_its_way_out() -> None:
+    """GIVEN the vehicle in a U 10 m wide WHEN asked for the same goal THEN not trapped, and the
+    way out keeps r_rs all along."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    echoes = u_trap(cmap, 10.0)
+    escape = find_escape(cmap, (55.0, 30.0), GEOMETRY, goals=[(80.0, 30.0)])
+    assert escape is not None and not escape.trapped
+    assert escape.backing_m == 0.0
+    assert path_clearance((55.0, 30.0), escape.waypoints, echoes) >= R_RS
+
+
+def test_no_escape_from_a_closed_box() -> None:
+    """GIVEN the vehicle inside a closed box of echoes WHEN asked THEN None."""
+    cmap = CoverMap.for_area(AREA)
+    for a, b in (
+        ((30, 20), (50, 20)),
+        ((50, 20), (50, 40)),
+        ((50, 40), (30, 40)),
+        ((30, 40), (30, 20)),
+    ):
+        wall(cmap, a, b)
+    assert find_escape(cmap, (40.0, 30.0), GEOMETRY, goals=[(80.0, 30.0)]) is None
+
+
+def test_config_loads_with_ranges_checked() -> None:
+    """GIVEN TOML tables WHEN built THEN defaults fill in, an unknown key and an out-of-range
+    value are named."""
+    config = build(RevisitConfig, {"min_region_m2": 4.0}, "b1.toml", "revisit")
+    assert config.min_region_m2 == 4.0 and config.cell_m == 0.5 and config.enabled
+    with pytest.raises(ConfigError, match=r"^b1.toml: revisit.cell: unknown key$"):
+        build(RevisitConfig, {"cell": 1.0}, "b1.toml", "revisit")
+    with pytest.raises(ConfigError, match=r"^b1.toml: revisit.echo_min_hits: must be >= 1, got 0$"):
+        build(RevisitConfig, {"echo_min_hits": 0}, "b1.toml", "revisit")
+
+
+def test_bad_geometry_is_named() -> None:
+    """GIVEN a non-positive swath or a NaN pose THEN ValueError names it."""
+    cmap = CoverMap.for_area(AREA)
+    bad = Geometry(1.0, 2.0, 0.0, 8.0, 90.0)
+    with pytest.raises(ValueError, match=r"^swath_m: must be a finite number > 0, got 0.0$"):
+        plan_revisits(cmap, (0.0, 0.0), bad)
+    with pytest.raises(ValueError, match=r"^pose: must be finite"):
+        plan_revisits(cmap, (math.nan, 0.0), GEOMETRY)
