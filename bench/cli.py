@@ -15,6 +15,8 @@
 * ``auh-bench backend``: the sim backend's cost per B1 control cycle (see :mod:`bench.backend`).
 * ``auh-bench campaign``: missions per core-hour of ``auh-sil campaign`` on paper-case2 and on
   ``mixed`` worlds, and where a mission's time goes (see :mod:`bench.campaign`).
+* ``auh-bench revisit``: B1's revisit plan of a 300 x 200 m survey, its dead-end escape, the
+  coverage map's size and the swath stamping per control step (see :mod:`bench.revisit`).
 
 Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
 child processes the benchmarks spawn, with the few options of their child role.
@@ -112,6 +114,11 @@ def _parser() -> argparse.ArgumentParser:
     campaign.add_argument("--jobs", type=count, help="local pool workers (default: the cores)")
     campaign.add_argument("--profile", choices=("ideal", "realistic"), default="ideal")
     campaign.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    revisit = sub.add_parser("revisit", help="B1's revisit planning, escape and coverage map")
+    revisit.add_argument("--runs", type=count, default=7, help="timed plans (the median is shown)")
+    revisit.add_argument("--stamps", type=count, default=5000, help="timed mark_swept calls")
+    revisit.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 
 
@@ -180,6 +187,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
             args.missions, args.worlds, args.jobs, args.profile, progress=_progress
         )
         return result, campaign.report(result)
+    if args.command == "revisit":
+        from bench import revisit
+
+        result = revisit.run(args.runs, args.stamps)
+        return result, revisit.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)

@@ -32,6 +32,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
+from controller_b1.gridruns import Components, Run, row_runs
 from controller_b1.planar import Point
 
 DEFAULT_CELL_M = 0.5
@@ -39,12 +40,11 @@ DEFAULT_MARGIN_M = 5.0
 """Grid margin around the area's bounding box: room for the fence (2 m by default) and for the
 swath that reaches past the boundary, so echoes met just outside are kept too."""
 DEFAULT_MAX_CELLS = 1_000_000
+_FLIP = bytes([1, 0]) + bytes(254)
+"""``bytes.translate`` table that turns a 0/1 byte into its complement."""
 POINTS_PER_CELL = 4
 """Distinct echo positions kept per cell; more than this and the whole cell counts as the echo
 (conservative: the clearance is then measured from the cell's square)."""
-
-Run = tuple[int, int, int]
-"""A run of cells in one row: ``(row, first column, last column + 1)``."""
 
 
 @dataclass(frozen=True)
@@ -71,99 +71,6 @@ class Region:
         for row, c0, c1 in self.runs:
             base = row * self.cols
             yield from range(base + c0, base + c1)
-
-
-class Components:
-    """4-connected components of the set cells of a 0/1 mask, labelled run by run (a union-find
-    over row runs: a few thousand runs for a whole survey, where a cell flood would visit every
-    cell from Python)."""
-
-    def __init__(self, mask: bytearray | bytes, rows: int, cols: int) -> None:
-        self.rows, self.cols = rows, cols
-        self.starts: list[list[int]] = []
-        self.ends: list[list[int]] = []
-        self.labels: list[list[int]] = []
-        parent: list[int] = []
-        prev_s: list[int] = []
-        prev_e: list[int] = []
-        prev_l: list[int] = []
-        for row in range(rows):
-            starts, ends = _row_runs(mask, row * cols, cols)
-            labels = []
-            k = 0
-            for s, e in zip(starts, ends, strict=True):
-                label = len(parent)
-                parent.append(label)
-                while k < len(prev_s) and prev_e[k] <= s:
-                    k += 1
-                m = k
-                while m < len(prev_s) and prev_s[m] < e:
-                    _union(parent, label, prev_l[m])
-                    m += 1
-                labels.append(label)
-            self.starts.append(starts)
-            self.ends.append(ends)
-            self.labels.append(labels)
-            prev_s, prev_e, prev_l = starts, ends, labels
-        self._parent = parent
-        for labels in self.labels:
-            for n, label in enumerate(labels):
-                labels[n] = _find(parent, label)
-
-    def label_at(self, row: int, col: int) -> int:
-        """The component label of cell (row, col), or -1 if it is not set (or off the grid)."""
-        if not (0 <= row < self.rows and 0 <= col < self.cols):
-            return -1
-        starts = self.starts[row]
-        lo, hi = 0, len(starts)
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if starts[mid] <= col:
-                lo = mid + 1
-            else:
-                hi = mid
-        n = lo - 1
-        if n >= 0 and col < self.ends[row][n]:
-            return self.labels[row][n]
-        return -1
-
-    def groups(self) -> dict[int, list[Run]]:
-        """Every component's runs by label, rows ascending."""
-        out: dict[int, list[Run]] = {}
-        for row in range(self.rows):
-            for s, e, label in zip(self.starts[row], self.ends[row], self.labels[row], strict=True):
-                out.setdefault(label, []).append((row, s, e))
-        return out
-
-
-def _find(parent: list[int], a: int) -> int:
-    while parent[a] != a:
-        parent[a] = parent[parent[a]]
-        a = parent[a]
-    return a
-
-
-def _union(parent: list[int], a: int, b: int) -> None:
-    ra, rb = _find(parent, a), _find(parent, b)
-    if ra != rb:
-        parent[max(ra, rb)] = min(ra, rb)
-
-
-def _row_runs(mask: bytearray | bytes, base: int, cols: int) -> tuple[list[int], list[int]]:
-    """The runs of non-zero bytes in ``mask[base:base + cols]`` as column starts and ends,
-    found with ``bytes.find`` (C speed); the mask must hold only 0 and 1."""
-    starts: list[int] = []
-    ends: list[int] = []
-    end = base + cols
-    pos = mask.find(1, base, end)
-    while pos >= 0:
-        stop = mask.find(0, pos, end)
-        if stop < 0:
-            stop = end
-        starts.append(pos - base)
-        ends.append(stop - base)
-        pos = mask.find(1, stop, end) if stop < end else -1
-    return starts, ends
 
 
 class CoverMap:
@@ -282,14 +189,15 @@ class CoverMap:
 
     def mark_track(self, x_m: float, y_m: float, half_width_m: float) -> bool:
         """Extend the swept track to (x_m, y_m): stamps the segment from the last stamped point
-        once the vehicle has moved half a cell from it (so a 10 Hz loop at 0.8 m/s stamps every
-        third step; nothing is lost, the segment is longer). The first call only remembers the
-        point. Returns True when it stamped. :meth:`break_track` starts a new track."""
+        once the vehicle has moved a cell from it (so a 10 Hz loop at 0.8 m/s stamps every
+        seventh step; the track between is taken as the chord, a 0.5 m chord of a 10 m turn
+        being 3 mm off it). The first call only remembers the point. Returns True when it
+        stamped. :meth:`break_track` starts a new track."""
         last = self._track
         if last is None:
             self._track = (x_m, y_m)
             return False
-        if math.hypot(x_m - last[0], y_m - last[1]) < 0.5 * self.cell_m:
+        if math.hypot(x_m - last[0], y_m - last[1]) < self.cell_m:
             return False
         self.mark_swept(last[0], last[1], x_m, y_m, half_width_m)
         self._track = (x_m, y_m)
@@ -352,11 +260,16 @@ class CoverMap:
         return [index for index, hits in self.echo_hits.items() if hits >= min_hits]
 
     def uncovered_mask(self, min_hits: int = 1) -> bytearray:
-        """0/1 mask: in-area cells neither covered nor holding ``min_hits`` echoes or more."""
-        n = self.cols * self.rows
-        area = int.from_bytes(self.mask_of_runs(self.area_runs), "little")
-        left = area & ~int.from_bytes(self.covered, "little")
-        mask = bytearray(left.to_bytes(n, "little"))
+        """0/1 mask: in-area cells neither covered nor holding ``min_hits`` echoes or more.
+        Built row by row, so it needs no more memory than itself."""
+        cols = self.cols
+        mask = bytearray(cols * self.rows)
+        covered = self.covered
+        for i, runs in enumerate(self.area_runs):
+            base = i * cols
+            for s, e in runs:
+                # 1 - covered, over the run: translate maps byte 0 to 1 and 1 to 0.
+                mask[base + s : base + e] = covered[base + s : base + e].translate(_FLIP)
         for index in self.echo_cells(min_hits):
             mask[index] = 0
         return mask
@@ -408,7 +321,7 @@ class CoverMap:
             stamp_capsule(self, mask, ax, ay, bx, by, margin_m)
         out = []
         for i in range(self.rows):
-            starts, ends = _row_runs(mask, i * self.cols, self.cols)
+            starts, ends = row_runs(mask, i * self.cols, self.cols)
             out.append(list(zip(starts, ends, strict=True)))
         return out
 
@@ -418,65 +331,63 @@ def stamp_capsule(
 ) -> None:
     """Set in ``mask`` every cell whose centre lies within ``w`` metres of the segment
     (x0, y0)-(x1, y1): one slice assignment per row, so a 10 Hz step costs a few tens of
-    microseconds whatever the swath."""
+    microseconds whatever the swath.
+
+    Each row's span is the hull of the end discs' and the rectangle's spans on the row's centre
+    line, exact because the capsule is convex. The rectangle is the points with
+    0 <= s <= length along the segment and |t| <= w across it, both linear in x."""
     if not w > 0.0:
         return
-    c = cmap.cell_m
-    i_lo = max(0, math.ceil((min(y0, y1) - w - cmap.y0_m) / c - 0.5))
-    i_hi = min(cmap.rows - 1, math.floor((max(y0, y1) + w - cmap.y0_m) / c - 0.5))
+    c, gx, gy = cmap.cell_m, cmap.x0_m, cmap.y0_m
+    i_lo = max(0, math.ceil((min(y0, y1) - w - gy) / c - 0.5))
+    i_hi = min(cmap.rows - 1, math.floor((max(y0, y1) + w - gy) / c - 0.5))
     dx, dy = x1 - x0, y1 - y0
     length = math.hypot(dx, dy)
     ux, uy = (dx / length, dy / length) if length > 0.0 else (0.0, 0.0)
-    cols, ones = cmap.cols, cmap.ones_row
+    cols, ones, last = cmap.cols, cmap.ones_row, cmap.cols - 1
+    w2, inf = w * w, math.inf
     for i in range(i_lo, i_hi + 1):
-        yc = cmap.y0_m + (i + 0.5) * c
-        span = _capsule_span(x0, y0, x1, y1, ux, uy, length, w, yc)
-        if span is None:
+        yc = gy + (i + 0.5) * c
+        lo, hi = inf, -inf
+        d0, d1 = yc - y0, yc - y1
+        if -w <= d0 <= w:
+            half = math.sqrt(w2 - d0 * d0)
+            lo, hi = x0 - half, x0 + half
+        if -w <= d1 <= w:
+            half = math.sqrt(w2 - d1 * d1)
+            lo, hi = min(lo, x1 - half), max(hi, x1 + half)
+        if length > 0.0:
+            along, across = d0 * uy, d0 * ux
+            if ux != 0.0:
+                sa, sb = x0 - along / ux, x0 + (length - along) / ux
+                if sa > sb:
+                    sa, sb = sb, sa
+            elif 0.0 <= along <= length:
+                sa, sb = -inf, inf
+            else:
+                sa, sb = inf, -inf
+            if uy != 0.0:
+                ta, tb = x0 + (w + across) / uy, x0 + (across - w) / uy
+                if ta > tb:
+                    ta, tb = tb, ta
+            elif -w <= across <= w:
+                ta, tb = -inf, inf
+            else:
+                ta, tb = inf, -inf
+            a, b = max(sa, ta), min(sb, tb)
+            if a <= b:
+                lo, hi = min(lo, a), max(hi, b)
+        if lo > hi:
             continue
-        j_lo = max(0, math.ceil((span[0] - cmap.x0_m) / c - 0.5))
-        j_hi = min(cols - 1, math.floor((span[1] - cmap.x0_m) / c - 0.5))
+        j_lo = math.ceil((lo - gx) / c - 0.5)
+        j_hi = math.floor((hi - gx) / c - 0.5)
+        if j_lo < 0:
+            j_lo = 0
+        if j_hi > last:
+            j_hi = last
         if j_hi >= j_lo:
             base = i * cols
             mask[base + j_lo : base + j_hi + 1] = ones[: j_hi - j_lo + 1]
-
-
-def _capsule_span(
-    x0: float,
-    y0: float,
-    x1: float,
-    y1: float,
-    ux: float,
-    uy: float,
-    length: float,
-    w: float,
-    yc: float,
-) -> tuple[float, float] | None:
-    """The x interval of the horizontal line y = yc within distance w of the segment
-    (x0, y0)-(x1, y1) (unit direction (ux, uy), ``length`` metres): the hull of its end discs'
-    and its rectangle's intervals, exact because the capsule is convex."""
-    lo, hi = math.inf, -math.inf
-    for px, py in ((x0, y0), (x1, y1)):
-        d = yc - py
-        if -w <= d <= w:
-            half = math.sqrt(w * w - d * d)
-            lo, hi = min(lo, px - half), max(hi, px + half)
-    if length > 0.0:
-        # Points (x, yc) with 0 <= s <= length and |t| <= w, both linear in x.
-        ry = yc - y0
-        s_lo, s_hi = _linear_span(ux, ry * uy, 0.0, length, x0)
-        t_lo, t_hi = _linear_span(-uy, ry * ux, -w, w, x0)
-        a, b = max(s_lo, t_lo), min(s_hi, t_hi)
-        if a <= b:
-            lo, hi = min(lo, a), max(hi, b)
-    return (lo, hi) if lo <= hi else None
-
-
-def _linear_span(k: float, offset: float, low: float, high: float, x0: float) -> Point:
-    """The x interval where low <= k (x - x0) + offset <= high."""
-    if k == 0.0:
-        return (-math.inf, math.inf) if low <= offset <= high else (math.inf, -math.inf)
-    a, b = x0 + (low - offset) / k, x0 + (high - offset) / k
-    return (a, b) if a <= b else (b, a)
 
 
 def _polygon_runs(

@@ -25,10 +25,18 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from controller_b1.coverage.plan import TRANSIT, Waypoint
-from controller_b1.covermap import Components, CoverMap
-from controller_b1.gridpath import SQRT2, clearance_mask, nearest_set_cell, path_length_m, smooth
+from controller_b1.covermap import CoverMap
+from controller_b1.gridpath import (
+    SQRT2,
+    Router,
+    clearance_mask,
+    nearest_set_cell,
+    path_length_m,
+    pull_straight,
+)
+from controller_b1.gridruns import Components
 from controller_b1.planar import Point
-from controller_b1.revisit import DEFAULT_CONFIG, Geometry, RevisitConfig, transit
+from controller_b1.revisit import DEFAULT_CONFIG, Geometry, RevisitConfig
 
 
 @dataclass(frozen=True)
@@ -77,14 +85,16 @@ def find_escape(
     cells = _backing(cmap, body, first, window, lambda cell: _label(parts, cmap, cell) in labels)
     if cells is None:
         return None
-    backing = smooth(cmap, body, start, cells) if len(cells) > 1 else []
+    skip = 1 if cmap.cell_of(*start) == cells[0] else 0
+    centres = [cmap.centre_of(index) for index in cells[skip:]]
+    backing = pull_straight(cmap, body, start, centres) if centres else []
     exit_point = backing[-1] if backing else start
     label = _label(parts, cmap, cells[-1])
     goal = min(
         (p for p, (lab, _) in targets.items() if lab == label),
         key=lambda p: math.dist(exit_point, p),
     )
-    onward = transit(cmap, safe, exit_point, targets[goal][1], config.unknown_cost)
+    onward = Router(cmap, safe, config.unknown_cost).route(exit_point, targets[goal][1])
     if targets[goal][1] != goal:
         onward.append(goal)
     backing_m = path_length_m(start, backing)

@@ -11,7 +11,7 @@
 
 **A*** moves between the 8 neighbours of a cell, a diagonal only if both cells beside it are
 set too (no corner cutting), so its connectivity is exactly the 4-connectivity that
-:class:`covermap.Components` labels with: a goal in the start's component is always found.
+:class:`gridruns.Components` labels with: a goal in the start's component is always found.
 Unknown cells (neither swept nor passed by a ping) are allowed, at ``unknown_cost`` times the
 length: every revisit target is unknown space, the sonar sweeps ahead and VFH+ guards every metre
 of the way, so forbidding them would forbid the revisits; the small premium prefers the way
@@ -34,7 +34,6 @@ from controller_b1.covermap import CoverMap
 from controller_b1.planar import Point
 
 SQRT2 = math.sqrt(2.0)
-_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
 def echo_dilation(cmap: CoverMap, radius_m: float, min_hits: int, mask: bytearray) -> None:
@@ -62,18 +61,29 @@ def _clear_box(
     zeros: bytes,
 ) -> None:
     c, x0, y0, cols = cmap.cell_m, cmap.x0_m, cmap.y0_m, cmap.cols
+    last_col = cols - 1
     bx0, by0, bx1, by1 = box
+    r2 = r * r
     i_lo = max(0, math.floor((by0 - r - y0) / c) - 1)
     i_hi = min(cmap.rows - 1, math.floor((by1 + r - y0) / c))
     for i in range(i_lo, i_hi + 1):
         ylo = y0 + i * c
-        dy = max(0.0, ylo - by1, by0 - ylo - c)
+        if ylo > by1:
+            dy = ylo - by1
+        elif by0 > ylo + c:
+            dy = by0 - ylo - c
+        else:
+            dy = 0.0
         if dy > r:
             continue
-        half = math.sqrt(r * r - dy * dy)
+        half = math.sqrt(r2 - dy * dy)
         # Columns whose square [x0 + j c, x0 + (j + 1) c] meets [bx0 - half, bx1 + half].
-        j_lo = max(0, math.ceil((bx0 - half - x0) / c) - 1)
-        j_hi = min(cols - 1, math.floor((bx1 + half - x0) / c))
+        j_lo = math.ceil((bx0 - half - x0) / c) - 1
+        j_hi = math.floor((bx1 + half - x0) / c)
+        if j_lo < 0:
+            j_lo = 0
+        if j_hi > last_col:
+            j_hi = last_col
         if j_hi >= j_lo:
             base = i * cols
             mask[base + j_lo : base + j_hi + 1] = zeros[: j_hi - j_lo + 1]
@@ -87,75 +97,100 @@ def echo_cell_mask(cmap: CoverMap, min_hits: int, mask: bytearray) -> None:
 
 def clearance_mask(cmap: CoverMap, clearance_m: float, min_hits: int) -> bytearray:
     """0/1: cells inside the fence whose every point is at least ``clearance_m`` from every
-    echo with ``min_hits`` hits or more."""
+    echo with ``min_hits`` hits or more. The grid's border cells are always clear, so that a
+    search over the mask needs no bounds checks."""
     mask = cmap.mask_of_runs(cmap.fence_runs)
     echo_dilation(cmap, clearance_m, min_hits, mask)
+    cols, rows = cmap.cols, cmap.rows
+    mask[:cols] = bytes(cols)
+    mask[(rows - 1) * cols :] = bytes(cols)
+    for i in range(rows):
+        mask[i * cols] = 0
+        mask[i * cols + cols - 1] = 0
     return mask
 
 
 def astar(
-    cmap: CoverMap,
     mask: bytearray | bytes,
+    cols: int,
     start: int,
     goal: int,
+    known: tuple[bytes | bytearray, bytes | bytearray] | None = None,
     unknown_cost: float = 1.0,
     max_expansions: int = 0,
 ) -> list[int] | None:
-    """The cheapest 8-connected path of set cells from cell ``start`` to cell ``goal`` (both
-    included), or None if there is none (or ``max_expansions`` > 0 runs out)."""
+    """The cheapest 8-connected path of set cells of ``mask`` (a grid ``cols`` wide) from cell
+    ``start`` to cell ``goal`` (both included), or None if there is none. The mask's border
+    cells must be clear (as :func:`clearance_mask` leaves them). Costs are in cells: 1 along a
+    row or column, sqrt(2) diagonally, times ``unknown_cost`` into a cell that is 0 in both
+    masks of ``known`` (the map's ``covered`` and ``free``; all known if None).
+    ``max_expansions`` > 0: give up (None) after that many cells expanded. Scratch: 5 bytes
+    per cell of the grid (float32 cost, parent move) for the duration of the search."""
     if not (mask[start] and mask[goal]):
         return None
-    cols, rows = cmap.cols, cmap.rows
-    n = cols * rows
+    n = len(mask)
     cost = array("f", [math.inf]) * n
-    parent = bytearray(n)  # 1 + the index into _STEPS of the move that reached the cell
-    covered, free = cmap.covered, cmap.free
+    parent = bytearray(n)  # 1 + the index into the moves of the move that reached the cell
+    seen, passed = (mask, mask) if known is None else known
     gi, gj = divmod(goal, cols)
+    straight = ((1, 1), (-1, 2), (cols, 3), (-cols, 4))
+    diagonal = (
+        (cols + 1, 1, cols, 5),
+        (cols - 1, -1, cols, 6),
+        (1 - cols, 1, -cols, 7),
+        (-1 - cols, -1, -cols, 8),
+    )
+    unknown_diagonal = SQRT2 * unknown_cost
     cost[start] = 0.0
+    # Ties broken towards the deeper node (larger g): far fewer expansions over open water.
     heap = [(0.0, 0.0, start)]
+    pop, push = heapq.heappop, heapq.heappush
     expansions = 0
     while heap:
-        _, g, cell = heapq.heappop(heap)
+        _, neg_g, cell = pop(heap)
+        g = -neg_g
         if cell == goal:
-            return _walk_back(parent, goal, cols)
+            return _walk_back(parent, goal, _moves(cols))
         if g > cost[cell]:
             continue
         expansions += 1
-        if max_expansions and expansions > max_expansions:
+        if expansions == max_expansions:
             return None
-        i, j = divmod(cell, cols)
-        for k, (dj, di) in enumerate(_STEPS):
-            ni, nj = i + di, j + dj
-            if not (0 <= ni < rows and 0 <= nj < cols):
-                continue
-            nb = ni * cols + nj
-            if not mask[nb]:
-                continue
-            if k >= 4:
-                if not (mask[i * cols + nj] and mask[ni * cols + j]):
-                    continue
-                step = SQRT2
-            else:
-                step = 1.0
-            if not (covered[nb] or free[nb]):
-                step *= unknown_cost
-            ng = g + step
-            if ng < cost[nb]:
-                cost[nb] = ng
-                ng = cost[nb]  # as stored (float32), so that the pop below compares alike
-                parent[nb] = k + 1
-                ddi, ddj = abs(gi - ni), abs(gj - nj)
-                h = (ddi + ddj) + (SQRT2 - 2.0) * min(ddi, ddj)
-                heapq.heappush(heap, (ng + 1.0001 * h, ng, nb))
+        for delta, code in straight:
+            nb = cell + delta
+            if mask[nb]:
+                ng = g + (1.0 if seen[nb] or passed[nb] else unknown_cost)
+                if ng < cost[nb]:
+                    cost[nb] = ng
+                    ng = cost[nb]  # as stored (float32), so that the pop compares alike
+                    parent[nb] = code
+                    di, dj = divmod(nb, cols)
+                    di, dj = abs(gi - di), abs(gj - dj)
+                    push(heap, (ng + di + dj + (SQRT2 - 2.0) * min(di, dj), -ng, nb))
+        for delta, side_a, side_b, code in diagonal:
+            nb = cell + delta
+            if mask[nb] and mask[cell + side_a] and mask[cell + side_b]:
+                ng = g + (SQRT2 if seen[nb] or passed[nb] else unknown_diagonal)
+                if ng < cost[nb]:
+                    cost[nb] = ng
+                    ng = cost[nb]
+                    parent[nb] = code
+                    di, dj = divmod(nb, cols)
+                    di, dj = abs(gi - di), abs(gj - dj)
+                    push(heap, (ng + di + dj + (SQRT2 - 2.0) * min(di, dj), -ng, nb))
     return None
 
 
-def _walk_back(parent: bytearray, goal: int, cols: int) -> list[int]:
+def _moves(cols: int) -> tuple[int, ...]:
+    """The index step of each parent code (code 0: the start)."""
+    return (0, 1, -1, cols, -cols, cols + 1, cols - 1, 1 - cols, -1 - cols)
+
+
+def _walk_back(parent: bytearray, goal: int, moves: tuple[int, ...]) -> list[int]:
     path = [goal]
     cell = goal
     while parent[cell]:
-        dj, di = _STEPS[parent[cell] - 1]
-        cell -= di * cols + dj
+        cell -= moves[parent[cell]]
         path.append(cell)
     path.reverse()
     return path
@@ -208,17 +243,15 @@ def line_clear(cmap: CoverMap, mask: bytearray | bytes, a: Point, b: Point) -> b
     return i == i_end and j == j_end
 
 
-def smooth(
-    cmap: CoverMap, mask: bytearray | bytes, start: Point, cells: Sequence[int]
+def pull_straight(
+    cmap: CoverMap, mask: bytearray | bytes, start: Point, points: Sequence[Point]
 ) -> list[Point]:
-    """The cell path ``cells`` from the point ``start`` as few straight legs over set cells:
-    the corner points (cell centres) after ``start``, the last one the final cell's centre."""
-    if not cells:
-        return []
-    points = [cmap.centre_of(index) for index in cells]
+    """The path from ``start`` through ``points`` (each in sight of the one before, as
+    neighbouring cells' centres are) as few straight legs over set cells: the corners kept,
+    ``points[-1]`` last."""
     out: list[Point] = []
     anchor = start
-    k = 0
+    k = -1  # the anchor's index in points (-1: start)
     last = len(points) - 1
     while k < last:
         # Jump as far along the path as the anchor sees, doubling then backing off.
@@ -230,14 +263,114 @@ def smooth(
             step //= 2
             if best + step <= last and line_clear(cmap, mask, anchor, points[best + step]):
                 best += step
-        if best == k:
-            best = k + 1  # neighbouring cells: always connected
+        best = max(best, k + 1)
         out.append(points[best])
         anchor = points[best]
         k = best
-    if not out:
-        out.append(points[-1])
     return out
+
+
+BUDGET_PER_CELL = 10.0
+BUDGET_CELLS = 1000.0
+"""The cell A* of a transit gives up after BUDGET_CELLS + BUDGET_PER_CELL expansions per cell of
+straight-line distance, and the block A* takes over: short detours (round a rock) keep the
+cells' exact shortest way, long ones (round a wall) cost milliseconds instead of a tenth of a
+second, for about 5 % more transit in the benchmark's survey."""
+
+
+class Router:
+    """Transits over one mask (:func:`clearance_mask`): the straight line if it is clear, else
+    A* over the cells within a budget (:data:`BUDGET_CELLS`), else A* over blocks of ``block``
+    x ``block`` cells that are all set (``block`` squared times fewer nodes), else A* over the
+    cells without a budget (a passage too thin for a whole block); then pulled straight.
+    ``unknown_cost`` as in :func:`astar` (the blocks count as known)."""
+
+    def __init__(
+        self, cmap: CoverMap, mask: bytearray, unknown_cost: float = 1.0, block: int = 3
+    ) -> None:
+        self.cmap, self.mask, self.unknown_cost, self.block = cmap, mask, unknown_cost, block
+        self._coarse: bytearray | None = None
+        self.budget_per_cell = BUDGET_PER_CELL
+        self.budget_cells = BUDGET_CELLS
+        self.coarse_cols = cmap.cols // block
+        self.coarse_rows = cmap.rows // block
+
+    def route(self, here: Point, there: Point) -> list[Point]:
+        """The legs from ``here`` to ``there`` (the last point); just ``[there]`` if they are
+        in sight of each other or not connected at all (the caller checks they are)."""
+        cmap, mask = self.cmap, self.mask
+        if line_clear(cmap, mask, here, there):
+            return [there]
+        a, b = cmap.cell_of(*here), cmap.cell_of(*there)
+        budget = self.budget_per_cell * math.dist(here, there) / cmap.cell_m + self.budget_cells
+        known = (cmap.covered, cmap.free)
+        cells = astar(mask, cmap.cols, a, b, known, self.unknown_cost, int(budget))
+        points = None
+        if cells is None:
+            points = self._coarse_route(here, there)
+        if points is None and cells is None:
+            cells = astar(mask, cmap.cols, a, b, known, self.unknown_cost)
+            if not cells:
+                return [there]
+        if cells is not None:
+            points = [cmap.centre_of(index) for index in cells[1:-1]]
+        assert points is not None
+        return pull_straight(cmap, mask, here, [*points, there])
+
+    def _coarse_mask(self) -> bytearray:
+        """1 for each block whose cells are all set; the outer blocks clear. Built block row by
+        block row: the AND of its ``block`` rows, then of ``block`` neighbouring bytes, as
+        integers of one row each."""
+        if self._coarse is None:
+            cmap, k, mask = self.cmap, self.block, self.mask
+            cols = cmap.cols
+            cb, rb = self.coarse_cols, self.coarse_rows
+            coarse = bytearray(cb * rb)
+            for bi in range(1, rb - 1):
+                base = bi * k * cols
+                rows_and = int.from_bytes(mask[base : base + cols], "little")
+                for di in range(1, k):
+                    start = base + di * cols
+                    rows_and &= int.from_bytes(mask[start : start + cols], "little")
+                both = rows_and
+                for dj in range(1, k):
+                    both &= rows_and >> (8 * dj)
+                row = both.to_bytes(cols, "little")
+                coarse[bi * cb + 1 : bi * cb + cb - 1] = row[k : (cb - 1) * k : k]
+            self._coarse = coarse
+        return self._coarse
+
+    def _block_centre(self, index: int) -> Point:
+        bi, bj = divmod(index, self.coarse_cols)
+        c, k = self.cmap.cell_m, self.block
+        return (self.cmap.x0_m + (bj + 0.5) * k * c, self.cmap.y0_m + (bi + 0.5) * k * c)
+
+    def _attach(self, p: Point, coarse: bytearray) -> int:
+        """The nearest whole block within two blocks whose centre ``p`` sees, or -1."""
+        cmap, k, cb = self.cmap, self.block, self.coarse_cols
+        bj = math.floor((p[0] - cmap.x0_m) / (k * cmap.cell_m))
+        bi = math.floor((p[1] - cmap.y0_m) / (k * cmap.cell_m))
+        near = [
+            (i * cb + j)
+            for i in range(max(0, bi - 2), min(self.coarse_rows, bi + 3))
+            for j in range(max(0, bj - 2), min(cb, bj + 3))
+            if coarse[i * cb + j]
+        ]
+        near.sort(key=lambda b: math.dist(p, self._block_centre(b)))
+        for b in near:
+            if line_clear(cmap, self.mask, p, self._block_centre(b)):
+                return b
+        return -1
+
+    def _coarse_route(self, here: Point, there: Point) -> list[Point] | None:
+        coarse = self._coarse_mask()
+        a, b = self._attach(here, coarse), self._attach(there, coarse)
+        if a < 0 or b < 0:
+            return None
+        blocks = astar(coarse, self.coarse_cols, a, b)
+        if blocks is None:
+            return None
+        return [self._block_centre(index) for index in blocks]
 
 
 def path_length_m(start: Point, points: Sequence[Point]) -> float:

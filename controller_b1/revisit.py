@@ -17,15 +17,15 @@ and the geometry as arguments; owns no clock and no socket.
    only closer than r_rs to an echo: through a passage narrower than 2 r_rs, or it lies within
    r_rs of echoes), ``fence`` (reachable only from outside the fence) or ``enclosed`` (no way
    past the echoes at all).
-4. **Order**: nearest-next from the vehicle, then 2-opt (reversing a run of regions flies each
-   of them backwards), also from the regions' index order; the shorter wins, so the transit is
-   never longer than visiting them in index order (by straight-line distance).
-5. **Transits**: A* over the safe cells between passes, pulled straight (:mod:`.gridpath`).
+4. **Order**: a region's passes are cut into chains where an obstacle stands between one
+   pass's end and the next one's start; the chains are ordered nearest-next from the vehicle,
+   then 2-opt (reversing a run of chains flies each of them backwards), also from the index
+   order; the shorter wins, so the transit is never longer than flying the chains in index
+   order (by straight-line distance).
+5. **Transits**: between passes, the straight line if it is clear, else A* over the safe
+   cells (on blocks of 3 x 3 cells first), pulled straight (:class:`.gridpath.Router`).
 
-:func:`find_escape` is the dead-end helper: how the vehicle gets from where it is to the nearest
-goal over safe cells, backing out over cells where only its body fits if it has to. The vehicle is
-*trapped* (in a pocket whose free exits are all narrower than 2 r_rs) when that backing out is
-longer than r_rs plus a cell: more than the step away from a wall any vehicle may need.
+:func:`controller_b1.deadend.find_escape` is the dead-end helper that goes with it.
 """
 
 from __future__ import annotations
@@ -37,16 +37,16 @@ from typing import Final
 
 from controller_b1.coverage.frame import lane_frame, to_world
 from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
-from controller_b1.covermap import Components, CoverMap, Region
+from controller_b1.covermap import CoverMap, Region
 from controller_b1.gridpath import (
-    astar,
+    Router,
     clearance_mask,
     echo_cell_mask,
     line_clear,
     nearest_set_cell,
     path_length_m,
-    smooth,
 )
+from controller_b1.gridruns import Components
 from controller_b1.planar import Point
 from protocol.tomlconf import field
 
@@ -166,6 +166,10 @@ class _Grids:
         row = math.floor((p[1] - self.cmap.y0_m) / c)
         return self.safe_parts.label_at(row, col)
 
+    def drop_raw(self) -> None:
+        """Free the masks :meth:`raw` built."""
+        self._raw.clear()
+
     def raw(self, fenced: bool) -> Components:
         """Components of the cells holding no confirmed echo: inside the fence, or anywhere."""
         if fenced not in self._raw:
@@ -199,21 +203,25 @@ def plan_revisits(
     for region in regions:
         passes = region_passes(cmap, grids, region, label, geometry) if label >= 0 else []
         if passes:
-            planned.append((region, passes))
+            planned.extend((region, chain) for chain in chains(cmap, grids.safe, passes))
         else:
             unreachable.append(Unreachable(region, _reason(cmap, grids, region, start)))
+    grids.drop_raw()  # the classification's masks are not needed while routing
     origin = entry[-1] if entry else start
     order = order_segments(origin, [(p[0].start, p[-1].end) for _, p in planned])
     waypoints = [Waypoint(x, y, TRANSIT) for x, y in entry]
     here = origin
     transit_m = path_length_m(start, entry)
     passes_m = 0.0
+    router = Router(cmap, grids.safe, config.unknown_cost)
+    flown_regions: dict[int, Region] = {}
     for index, flipped in order:
-        passes = planned[index][1]
+        region, passes = planned[index]
+        flown_regions.setdefault(id(region), region)
         if flipped:
             passes = [p.reversed() for p in reversed(passes)]
         for flown in passes:
-            legs = transit(cmap, grids.safe, here, flown.start, config.unknown_cost)
+            legs = router.route(here, flown.start)
             transit_m += path_length_m(here, legs)
             waypoints.extend(Waypoint(x, y, TRANSIT) for x, y in legs[:-1])
             waypoints.append(Waypoint(*flown.start, LANE_START))
@@ -222,11 +230,24 @@ def plan_revisits(
             here = flown.end
     return RevisitPlan(
         tuple(waypoints),
-        tuple(planned[index][0] for index, _ in order),
+        tuple(flown_regions.values()),
         tuple(unreachable),
         transit_m,
         passes_m,
     )
+
+
+def chains(cmap: CoverMap, safe: bytearray, passes: list[Pass]) -> list[list[Pass]]:
+    """A region's passes cut where the next one's start is out of sight of the last one's end
+    (an obstacle between them): each piece is ordered as a whole with the other regions', so
+    the vehicle is not sent round an obstacle and back between two neighbouring passes."""
+    out = [[passes[0]]]
+    for flown in passes[1:]:
+        if line_clear(cmap, safe, out[-1][-1].end, flown.start):
+            out[-1].append(flown)
+        else:
+            out.append([flown])
+    return out
 
 
 def _entry(
@@ -288,25 +309,39 @@ def _strips(
     cmap: CoverMap, region: Region, along: Point, across: Point, spacing: float
 ) -> list[tuple[float, float, float, float, float]]:
     """The region's strips across the lanes: (lane t, cells' t min and max, s min and max), the
-    lanes spaced ``spacing`` and centred on the region by the main plan's edge rule."""
-    c = cmap.cell_m
-    centres = []
+    lanes spaced ``spacing`` and centred on the region by the main plan's edge rule. s and t
+    are linear along a run, so a run whose two ends fall in one strip is taken by its ends."""
+    c, x0, y0 = cmap.cell_m, cmap.x0_m, cmap.y0_m
+    ends = []
     for row, c0, c1 in region.runs:
-        y = cmap.y0_m + (row + 0.5) * c
-        for col in range(c0, c1):
-            x = cmap.x0_m + (col + 0.5) * c
-            centres.append((x * along[0] + y * along[1], x * across[0] + y * across[1]))
-    t_min = min(t for _, t in centres)
-    t_max = max(t for _, t in centres)
+        y = y0 + (row + 0.5) * c
+        xa, xb = x0 + (c0 + 0.5) * c, x0 + (c1 - 0.5) * c
+        ends.append((row, c0, c1, y, xa, xb))
+    ts = [x * across[0] + y * across[1] for _, _, _, y, xa, xb in ends for x in (xa, xb)]
+    t_min, t_max = min(ts), max(ts)
     depth = t_max - t_min + c
     count = max(1, math.ceil(depth / spacing - 1e-9))
     first = t_min - 0.5 * c + 0.5 * (depth - (count - 1) * spacing)
     bounds = [[math.inf, -math.inf, math.inf, -math.inf] for _ in range(count)]
-    for s, t in centres:
-        k = min(count - 1, max(0, round((t - first) / spacing)))
-        b = bounds[k]
+
+    def strip(t: float) -> int:
+        return min(count - 1, max(0, round((t - first) / spacing)))
+
+    def add(s: float, t: float) -> None:
+        b = bounds[strip(t)]
         b[0], b[1] = min(b[0], t), max(b[1], t)
         b[2], b[3] = min(b[2], s), max(b[3], s)
+
+    for _, c0, c1, y, xa, xb in ends:
+        sa, ta = xa * along[0] + y * along[1], xa * across[0] + y * across[1]
+        sb, tb = xb * along[0] + y * along[1], xb * across[0] + y * across[1]
+        if strip(ta) == strip(tb):
+            add(sa, ta)
+            add(sb, tb)
+            continue
+        for col in range(c0, c1):
+            x = x0 + (col + 0.5) * c
+            add(x * along[0] + y * along[1], x * across[0] + y * across[1])
     return [
         (first + k * spacing, b[0], b[1], b[2], b[3]) for k, b in enumerate(bounds) if b[0] <= b[1]
     ]
@@ -373,26 +408,6 @@ def _safe_stretches(
     return out
 
 
-def transit(
-    cmap: CoverMap, mask: bytearray, here: Point, there: Point, unknown_cost: float
-) -> list[Point]:
-    """The way from ``here`` to ``there`` over ``mask``'s set cells: straight if the line is
-    clear, else A* pulled straight; always ends with ``there``. Falls back to the straight line if
-    the cells are not connected (the caller checked they are)."""
-    if line_clear(cmap, mask, here, there):
-        return [there]
-    a, b = cmap.cell_of(*here), cmap.cell_of(*there)
-    cells = astar(cmap, mask, a, b, unknown_cost) if a >= 0 and b >= 0 else None
-    if not cells:
-        return [there]
-    legs = smooth(cmap, mask, here, cells)
-    if legs and line_clear(cmap, mask, legs[-1], there):
-        legs[-1] = there
-    else:
-        legs.append(there)
-    return legs
-
-
 def order_segments(start: Point, segments: Sequence[tuple[Point, Point]]) -> list[tuple[int, bool]]:
     """Stage 4: the order (index, flown backwards) that keeps the straight-line transit from
     ``start`` through the segments (entry, exit) short: nearest-next then 2-opt, and 2-opt from
@@ -441,29 +456,26 @@ def _two_opt(
 ) -> list[tuple[int, bool]]:
     """Reverse runs of the order (each segment in it flown backwards) while that shortens it;
     a run of one flips a single segment. At most 50 sweeps."""
-
-    def ends(item: tuple[int, bool]) -> tuple[Point, Point]:
-        a, b = segments[item[0]]
-        return (b, a) if item[1] else (a, b)
-
+    entry = {(k, f): (b if f else a) for k, (a, b) in enumerate(segments) for f in (False, True)}
+    leave = {(k, f): (a if f else b) for k, (a, b) in enumerate(segments) for f in (False, True)}
+    dist = math.dist
     order = list(order)
     n = len(order)
     for _ in range(50):
         improved = False
         for i in range(n):
-            before = start if i == 0 else ends(order[i - 1])[1]
+            before = start if i == 0 else leave[order[i - 1]]
             for j in range(i, n):
-                first_in, last_out = ends(order[i])[0], ends(order[j])[1]
-                after = ends(order[j + 1])[0] if j + 1 < n else None
-                old = math.dist(before, first_in)
-                new = math.dist(before, last_out)
-                if after is not None:
-                    old += math.dist(last_out, after)
-                    new += math.dist(first_in, after)
+                first_in, last_out = entry[order[i]], leave[order[j]]
+                old = dist(before, first_in)
+                new = dist(before, last_out)
+                if j + 1 < n:
+                    after = entry[order[j + 1]]
+                    old += dist(last_out, after)
+                    new += dist(first_in, after)
                 if new < old - 1e-9:
                     order[i : j + 1] = [(k, not f) for k, f in reversed(order[i : j + 1])]
                     improved = True
-                    before = start if i == 0 else ends(order[i - 1])[1]
         if not improved:
             break
     return order

@@ -11,7 +11,8 @@ from collections import deque
 
 import pytest
 
-from controller_b1.covermap import Components, CoverMap
+from controller_b1.covermap import CoverMap
+from controller_b1.gridruns import Components
 from controller_b1.planar import segment_distance
 
 AREA = [(0.0, 0.0), (100.0, 0.0), (100.0, 60.0), (0.0, 60.0)]
