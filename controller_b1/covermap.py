@@ -28,6 +28,7 @@ to the grid.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -53,13 +54,22 @@ class Region:
 
     ``area_m2``: its area; ``point``: the region's cell nearest its centroid (world metres, a
     cell centre inside the region); ``bbox``: ``(x_min, y_min, x_max, y_max)`` of its cells'
-    edges, metres; ``runs``: its cells as row runs (see :data:`Run`), rows ascending."""
+    edges, metres; ``runs``: its cells as row runs (see :data:`Run`), rows ascending;
+    ``free_m2``: the part pings have passed through (0 for the inside of an obstacle seen all
+    round, which is an uncovered region enclosed by its echoes)."""
 
     area_m2: float
     point: Point
     bbox: tuple[float, float, float, float]
     runs: tuple[Run, ...]
     cols: int
+    free_m2: float = 0.0
+
+    def holds(self, index: int) -> bool:
+        """True if cell ``index`` belongs to the region."""
+        row, col = divmod(index, self.cols)
+        k = bisect.bisect_right(self.runs, (row, col, 1 << 62)) - 1
+        return k >= 0 and self.runs[k][0] == row and self.runs[k][1] <= col < self.runs[k][2]
 
     @property
     def cell_count(self) -> int:
@@ -308,7 +318,10 @@ class CoverMap:
             self.x0_m + max(e for _, _, e in runs) * c,
             self.y0_m + (runs[-1][0] + 1) * c,
         )
-        return Region(area_m2, point, bbox, tuple(runs), self.cols)
+        free = sum(
+            self.free.count(1, row * self.cols + s, row * self.cols + e) for row, s, e in runs
+        )
+        return Region(area_m2, point, bbox, tuple(runs), self.cols, free * c * c)
 
     def _fence_runs(self, margin_m: float) -> list[list[tuple[int, int]]]:
         """The area's runs, merged with the capsule of radius ``margin_m`` around each edge."""

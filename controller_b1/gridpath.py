@@ -270,12 +270,12 @@ def pull_straight(
     return out
 
 
-BUDGET_PER_CELL = 10.0
-BUDGET_CELLS = 1000.0
+BUDGET_PER_CELL = 4.0
+BUDGET_CELLS = 400.0
 """The cell A* of a transit gives up after BUDGET_CELLS + BUDGET_PER_CELL expansions per cell of
 straight-line distance, and the block A* takes over: short detours (round a rock) keep the
-cells' exact shortest way, long ones (round a wall) cost milliseconds instead of a tenth of a
-second, for about 5 % more transit in the benchmark's survey."""
+cells' shortest way, long ones (round a wall) cost milliseconds instead of tens of them. On the
+``auh-bench revisit`` survey: 9 % more transit than cell A* alone, in 40 % of its time."""
 
 
 class Router:

@@ -48,6 +48,7 @@ from controller_b1.gridpath import (
 )
 from controller_b1.gridruns import Components
 from controller_b1.planar import Point
+from controller_b1.tour import order_segments
 from protocol.tomlconf import field
 
 ENCLOSED: Final = "enclosed"
@@ -183,14 +184,30 @@ class _Grids:
         return self._raw[fenced]
 
 
+def cover_map(
+    area_points: Sequence[Sequence[float]],
+    config: RevisitConfig = DEFAULT_CONFIG,
+    fence_margin_m: float = 0.0,
+) -> CoverMap:
+    """The coverage map of a survey area as ``config`` sizes it (:meth:`CoverMap.for_area`);
+    ``fence_margin_m``: how far past the area's edge revisits may go (at most ``margin_m``)."""
+    return CoverMap.for_area(
+        area_points, config.cell_m, config.margin_m, fence_margin_m, config.max_cells
+    )
+
+
 def plan_revisits(
     cmap: CoverMap,
     pose: Sequence[float],
     geometry: Geometry,
     config: RevisitConfig = DEFAULT_CONFIG,
+    ahead: Sequence[Sequence[float]] = (),
 ) -> RevisitPlan:
     """Plan the revisits of ``cmap``'s uncovered regions from ``pose`` (x, y), world metres.
-    Raises ValueError naming a bad argument. See the module docstring for the stages."""
+    ``ahead``: points the remaining plan will still fly (its next waypoints, say): a region
+    holding one is left to the plan, so revisits can be planned before the lanes are done, for
+    the holes the lanes have already closed off. Raises ValueError naming a bad argument. See
+    the module docstring for the stages."""
     geometry.check()
     start = (float(pose[0]), float(pose[1]))
     if not all(math.isfinite(v) for v in start):
@@ -198,6 +215,8 @@ def plan_revisits(
     grids = _Grids(cmap, config, geometry.clearance_m)
     entry, label = _entry(cmap, grids, start, geometry.clearance_m)
     regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits)
+    later = [cmap.cell_of(float(p[0]), float(p[1])) for p in ahead]
+    regions = [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]
     planned: list[tuple[Region, list[Pass]]] = []
     unreachable = []
     for region in regions:
@@ -406,76 +425,3 @@ def _safe_stretches(
     if run_from is not None:
         out.append((run_from, prev, t))
     return out
-
-
-def order_segments(start: Point, segments: Sequence[tuple[Point, Point]]) -> list[tuple[int, bool]]:
-    """Stage 4: the order (index, flown backwards) that keeps the straight-line transit from
-    ``start`` through the segments (entry, exit) short: nearest-next then 2-opt, and 2-opt from
-    the index order; the shorter of the two."""
-    if not segments:
-        return []
-    greedy = _nearest_next(start, segments)
-    plain = [(k, False) for k in range(len(segments))]
-    best = min(
-        (_two_opt(start, segments, greedy), _two_opt(start, segments, plain)),
-        key=lambda order: transit_length(start, segments, order),
-    )
-    return best
-
-
-def transit_length(
-    start: Point, segments: Sequence[tuple[Point, Point]], order: Sequence[tuple[int, bool]]
-) -> float:
-    """The straight-line transit of ``order`` from ``start``, metres."""
-    total = 0.0
-    here = start
-    for index, flipped in order:
-        entry, exit_ = segments[index][::-1] if flipped else segments[index]
-        total += math.dist(here, entry)
-        here = exit_
-    return total
-
-
-def _nearest_next(start: Point, segments: Sequence[tuple[Point, Point]]) -> list[tuple[int, bool]]:
-    left = set(range(len(segments)))
-    here = start
-    out = []
-    while left:
-        index, flipped = min(
-            ((k, f) for k in left for f in (False, True)),
-            key=lambda kf: (math.dist(here, segments[kf[0]][1 if kf[1] else 0]), kf),
-        )
-        out.append((index, flipped))
-        here = segments[index][0 if flipped else 1]
-        left.remove(index)
-    return out
-
-
-def _two_opt(
-    start: Point, segments: Sequence[tuple[Point, Point]], order: list[tuple[int, bool]]
-) -> list[tuple[int, bool]]:
-    """Reverse runs of the order (each segment in it flown backwards) while that shortens it;
-    a run of one flips a single segment. At most 50 sweeps."""
-    entry = {(k, f): (b if f else a) for k, (a, b) in enumerate(segments) for f in (False, True)}
-    leave = {(k, f): (a if f else b) for k, (a, b) in enumerate(segments) for f in (False, True)}
-    dist = math.dist
-    order = list(order)
-    n = len(order)
-    for _ in range(50):
-        improved = False
-        for i in range(n):
-            before = start if i == 0 else leave[order[i - 1]]
-            for j in range(i, n):
-                first_in, last_out = entry[order[i]], leave[order[j]]
-                old = dist(before, first_in)
-                new = dist(before, last_out)
-                if j + 1 < n:
-                    after = entry[order[j + 1]]
-                    old += dist(last_out, after)
-                    new += dist(first_in, after)
-                if new < old - 1e-9:
-                    order[i : j + 1] = [(k, not f) for k, f in reversed(order[i : j + 1])]
-                    improved = True
-        if not improved:
-            break
-    return order

@@ -19,10 +19,9 @@ from controller_b1.revisit import (
     NARROW,
     Geometry,
     RevisitConfig,
-    order_segments,
     plan_revisits,
-    transit_length,
 )
+from controller_b1.tour import order_segments, transit_length
 from protocol.tomlconf import ConfigError, build
 
 AREA = [(0.0, 0.0), (100.0, 0.0), (100.0, 60.0), (0.0, 60.0)]
@@ -281,3 +280,60 @@ def test_bad_geometry_is_named() -> None:
         plan_revisits(cmap, (0.0, 0.0), bad)
     with pytest.raises(ValueError, match=r"^pose: must be finite"):
         plan_revisits(cmap, (math.nan, 0.0), GEOMETRY)
+
+
+@pytest.mark.parametrize("heading_deg", [30.0, 135.0])
+def test_passes_follow_slanted_main_lanes_and_cover_the_hole(heading_deg: float) -> None:
+    """GIVEN main lanes at 30 or 135 deg WHEN a hole is revisited THEN every pass runs along
+    that heading (either way) and flying them leaves no region worth a revisit."""
+    cmap = CoverMap.for_area(AREA)
+    lanes(cmap, {20.0: (40.0, 70.0), 28.0: (40.0, 70.0)})
+    geometry = Geometry(1.0, 2.0, W, 8.0, heading_deg)
+    plan = plan_revisits(cmap, (0.0, 0.0), geometry)
+    starts = [wp for wp in plan.waypoints if wp.kind == LANE_START]
+    ends = [wp for wp in plan.waypoints if wp.kind == LANE_END]
+    assert starts
+    ux, uy = math.sin(math.radians(heading_deg)), math.cos(math.radians(heading_deg))
+    for s, e in zip(starts, ends, strict=True):
+        dx, dy = e.x_m - s.x_m, e.y_m - s.y_m
+        assert abs(dx * uy - dy * ux) < 1e-6 * max(1.0, math.hypot(dx, dy))
+    fly(cmap, (0.0, 0.0), plan.waypoints)
+    assert cmap.uncovered_regions(RevisitConfig().min_region_m2) == []
+
+
+def test_regions_ahead_are_left_to_the_plan() -> None:
+    """GIVEN the lanes flown up to y = 28 with a hole among them, the rest of the area still to
+    fly WHEN planned with a waypoint of the remaining plan as 'ahead' THEN only the hole is
+    revisited; without it the unflown half is planned too."""
+    cmap = CoverMap.for_area(AREA)
+    for k in range(4):
+        y = 4.0 + 8.0 * k
+        if y == 12.0:
+            cmap.mark_swept(0.0, y, 40.0, y, W)
+            cmap.mark_swept(70.0, y, 100.0, y, W)
+        else:
+            cmap.mark_swept(0.0, y, 100.0, y, W)
+    plan = plan_revisits(cmap, (100.0, 28.0), GEOMETRY, ahead=[(0.0, 36.0), (100.0, 36.0)])
+    assert len(plan.regions) == 1
+    x0, y0, x1, y1 = plan.regions[0].bbox
+    assert 40.0 <= x0 < x1 <= 70.0 and 9.0 <= y0 < y1 <= 15.0
+    everything = plan_revisits(cmap, (100.0, 28.0), GEOMETRY)
+    assert max(r.area_m2 for r in everything.regions) > 1000.0
+
+
+def test_pings_tell_open_water_from_an_obstacles_inside() -> None:
+    """GIVEN a hole crossed by pings and a rock seen all round WHEN the regions are listed THEN
+    the hole has free area and the rock's inside, enclosed, has none."""
+    cmap = CoverMap.for_area(AREA)
+    lanes(cmap, {28.0: (30.0, 95.0)})
+    rock(cmap, 80.0, 28.0, 3.0)
+    for y in (26.0, 28.0, 30.0):
+        cmap.mark_free_ray(30.0, y, 60.0, y)
+    regions = cmap.uncovered_regions(1.0, 2)
+    hole = next(r for r in regions if r.bbox[0] < 60.0)
+    inside = next(r for r in regions if r.bbox[0] > 70.0)
+    assert hole.free_m2 > 10.0 and inside.free_m2 == 0.0
+    assert hole.holds(cmap.cell_of(45.0, 28.0)) and not hole.holds(cmap.cell_of(80.0, 28.0))
+    plan = plan_revisits(cmap, (0.0, 0.0), GEOMETRY)
+    assert [u.reason for u in plan.unreachable] == [ENCLOSED]
+    assert plan.unreachable[0].region.free_m2 == 0.0
