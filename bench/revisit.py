@@ -14,6 +14,7 @@ Figures:
   planning scratch B1 pays on top of the map;
 - ``escape``: :func:`controller_b1.deadend.find_escape` from deep inside a 5 m U-trap to a
   point beyond its closed end;
+- ``plan_large``: the same on a survey 4 times larger each way (1200 x 800 m), once;
 - ``map``: the per-cell bytes of the map for 300 x 200 m and 1 km x 1 km (cell sizes, grids);
 - ``stamp``: ``mark_swept`` of one 0.08 m control step (0.8 m/s at 10 Hz) with w = 5 m, timed
   call by call, and ``mark_track`` averaged over the same steps (it stamps every few steps).
@@ -44,34 +45,40 @@ HOLES = 8
 WALLS = 2
 SEED = 13
 RUNS = 7
+LARGE_SCALE = 4
+"""The large survey: 1200 x 800 m (its map gets 0.99 m cells), 16 times the rocks, walls and
+holes, planned once."""
 STAMP_CALLS = 5000
 
 
-def survey(seed: int = SEED) -> tuple[CoverMap, int]:
-    """The benchmark's map (see the module docstring) and its number of echo points."""
+def survey(seed: int = SEED, scale: int = 1) -> tuple[CoverMap, int]:
+    """The benchmark's map (see the module docstring) and its number of echo points.
+    ``scale``: the area's sides times this, with as many more rocks, walls and holes as area."""
+    width, height = scale * WIDTH_M, scale * HEIGHT_M
+    rocks, walls, holes = (n * scale * scale for n in (ROCKS, WALLS, HOLES))
     rng = random.Random(seed)
-    area = [(0.0, 0.0), (WIDTH_M, 0.0), (WIDTH_M, HEIGHT_M), (0.0, HEIGHT_M)]
+    area = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)]
     cmap = CoverMap.for_area(area, fence_margin_m=2.0)
     breaks: dict[float, list[tuple[float, float]]] = {}
-    lane_ys = [4.0 + SPACING_M * k for k in range(int(HEIGHT_M / SPACING_M))]
+    lane_ys = [4.0 + SPACING_M * k for k in range(int(height / SPACING_M))]
     echoes = 0
-    for _ in range(ROCKS):
+    for _ in range(rocks):
         radius = rng.uniform(1.5, 4.0)
-        cx, cy = rng.uniform(30.0, WIDTH_M - 30.0), rng.uniform(20.0, HEIGHT_M - 20.0)
+        cx, cy = rng.uniform(30.0, width - 30.0), rng.uniform(20.0, height - 20.0)
         for k in range(90):
             a = math.radians(4.0 * k)
             for _ in range(2):
                 cmap.mark_echo(cx + radius * math.cos(a), cy + radius * math.sin(a))
             echoes += 1
         _break_lanes(breaks, lane_ys, cx - radius, cx + radius, cy - radius, cy + radius)
-    for _ in range(WALLS):
+    for _ in range(walls):
         # Walls across the lanes: the transits between the holes they leave need A*.
-        cx, cy = rng.uniform(60.0, WIDTH_M - 60.0), rng.uniform(50.0, HEIGHT_M - 50.0)
+        cx, cy = rng.uniform(60.0, width - 60.0), rng.uniform(50.0, height - 50.0)
         echoes += _wall(cmap, (cx, cy - 30.0), (cx, cy + 30.0))
         _break_lanes(breaks, lane_ys, cx, cx, cy - 30.0, cy + 30.0)
-    for _ in range(HOLES):
+    for _ in range(holes):
         y = rng.choice(lane_ys)
-        x = rng.uniform(20.0, WIDTH_M - 70.0)
+        x = rng.uniform(20.0, width - 70.0)
         breaks.setdefault(y, []).append((x, x + rng.uniform(20.0, 50.0)))
     for y in lane_ys:
         x = 0.0
@@ -79,8 +86,8 @@ def survey(seed: int = SEED) -> tuple[CoverMap, int]:
             if a > x:
                 cmap.mark_swept(x, y, a, y, SWATH_M)
             x = max(x, b)
-        if x < WIDTH_M:
-            cmap.mark_swept(x, y, WIDTH_M, y, SWATH_M)
+        if x < width:
+            cmap.mark_swept(x, y, width, y, SWATH_M)
     return cmap, echoes
 
 
@@ -128,16 +135,18 @@ def _timed(call: Callable[[], object], runs: int) -> tuple[list[float], object]:
     return times, result
 
 
-def measure_plan(runs: int, seed: int = SEED) -> dict:
-    """The plan's median and max time (s), what it planned, and its peak allocations."""
-    cmap, echoes = survey(seed)
-    pose = (WIDTH_M, HEIGHT_M)
+def measure_plan(runs: int, seed: int = SEED, scale: int = 1) -> dict:
+    """The plan's median and max time (s), what it planned, and its growth of peak RSS."""
+    cmap, echoes = survey(seed, scale)
+    pose = (scale * WIDTH_M, scale * HEIGHT_M)
     before = memory_kib(os.getpid())["VmHWM"]
     times, plan = _timed(lambda: plan_revisits(cmap, pose, GEOMETRY), runs)
     after = memory_kib(os.getpid())["VmHWM"]
     assert plan is not None
     regions = cmap.uncovered_regions(0.0, 2)
     return {
+        "area": f"{pose[0]:g} x {pose[1]:g} m",
+        "cell_m": cmap.cell_m,
         "runs": runs,
         "median_s": stats.median(times),
         "max_s": max(times),
@@ -203,6 +212,7 @@ def run(runs: int = RUNS, stamp_calls: int = STAMP_CALLS) -> dict:
     return {
         "area_m": [WIDTH_M, HEIGHT_M],
         "plan": measure_plan(runs),
+        "plan_large": measure_plan(1, scale=LARGE_SCALE),
         "escape": measure_escape(runs),
         "map": measure_map(),
         "stamp": measure_stamp(stamp_calls),
@@ -212,6 +222,7 @@ def run(runs: int = RUNS, stamp_calls: int = STAMP_CALLS) -> dict:
 def report(result: dict) -> str:
     """The human tables of a revisit result."""
     plan, escape, stamp = result["plan"], result["escape"], result["stamp"]
+    large = result["plan_large"]
     swept = stamp["mark_swept"]
     lines = [
         f"revisit plan, 300 x 200 m, {plan['echo_points']} echo points, "
@@ -234,6 +245,11 @@ def report(result: dict) -> str:
             ],
             digits=3,
         ),
+        "",
+        f"revisit plan, {large['area']}, {large['echo_points']} echo points, "
+        f"{large['uncovered_regions']} uncovered regions, one run: {large['median_s']:.3f} s, "
+        f"{large['planned_regions']} regions planned, peak RSS growth "
+        f"{large['hwm_growth_kib'] / 1024.0:.3f} MB",
         "",
         "coverage map size",
         render(

@@ -278,12 +278,18 @@ cells' shortest way, long ones (round a wall) cost milliseconds instead of tens 
 ``auh-bench revisit`` survey: 9 % more transit than cell A* alone, in 40 % of its time."""
 
 
+WINDOW_M = 30.0
+"""The budgeted cell A* searches the cells within this of the transit's ends' bounding box: a
+detour round a rock fits, and its scratch stays a fraction of the grid's."""
+
+
 class Router:
     """Transits over one mask (:func:`clearance_mask`): the straight line if it is clear, else
-    A* over the cells within a budget (:data:`BUDGET_CELLS`), else A* over blocks of ``block``
-    x ``block`` cells that are all set (``block`` squared times fewer nodes), else A* over the
-    cells without a budget (a passage too thin for a whole block); then pulled straight.
-    ``unknown_cost`` as in :func:`astar` (the blocks count as known)."""
+    A* over the cells within a budget and a window (:data:`BUDGET_CELLS`, :data:`WINDOW_M`),
+    else A* over blocks of ``block`` x ``block`` cells that are all set (``block`` squared
+    times fewer nodes), else A* over all the cells without a budget (a passage too thin for a
+    whole block); then pulled straight. ``unknown_cost`` as in :func:`astar` (the blocks count
+    as known)."""
 
     def __init__(
         self, cmap: CoverMap, mask: bytearray, unknown_cost: float = 1.0, block: int = 3
@@ -303,8 +309,8 @@ class Router:
             return [there]
         a, b = cmap.cell_of(*here), cmap.cell_of(*there)
         budget = self.budget_per_cell * math.dist(here, there) / cmap.cell_m + self.budget_cells
+        cells = self._windowed(a, b, int(budget))
         known = (cmap.covered, cmap.free)
-        cells = astar(mask, cmap.cols, a, b, known, self.unknown_cost, int(budget))
         points = None
         if cells is None:
             points = self._coarse_route(here, there)
@@ -316,6 +322,34 @@ class Router:
             points = [cmap.centre_of(index) for index in cells[1:-1]]
         assert points is not None
         return pull_straight(cmap, mask, here, [*points, there])
+
+    def _windowed(self, a: int, b: int, budget: int) -> list[int] | None:
+        """The budgeted cell A* from cell ``a`` to ``b``, run on a copy of the cells within
+        :data:`WINDOW_M` of their bounding box (its edge cleared): its scratch is the window's,
+        not the whole grid's. The path in the grid's indices, or None."""
+        cmap, mask = self.cmap, self.mask
+        cols = cmap.cols
+        (ai, aj), (bi, bj) = divmod(a, cols), divmod(b, cols)
+        grow = math.ceil(WINDOW_M / cmap.cell_m)
+        i0, i1 = max(0, min(ai, bi) - grow), min(cmap.rows, max(ai, bi) + grow + 1)
+        j0, j1 = max(0, min(aj, bj) - grow), min(cols, max(aj, bj) + grow + 1)
+        width = j1 - j0
+        sub, seen, passed = bytearray(), bytearray(), bytearray()
+        for i in range(i0, i1):
+            lo, hi = i * cols + j0, i * cols + j1
+            sub += mask[lo:hi]
+            seen += cmap.covered[lo:hi]
+            passed += cmap.free[lo:hi]
+        sub[:width] = bytes(width)
+        sub[len(sub) - width :] = bytes(width)
+        for k in range(0, len(sub), width):
+            sub[k] = sub[k + width - 1] = 0
+        start = (ai - i0) * width + aj - j0
+        goal = (bi - i0) * width + bj - j0
+        path = astar(sub, width, start, goal, (seen, passed), self.unknown_cost, budget)
+        if path is None:
+            return None
+        return [(k // width + i0) * cols + k % width + j0 for k in path]
 
     def _coarse_mask(self) -> bytearray:
         """1 for each block whose cells are all set; the outer blocks clear. Built block row by

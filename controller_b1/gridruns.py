@@ -9,6 +9,8 @@ visit every cell from Python.
 
 from __future__ import annotations
 
+from array import array
+
 Run = tuple[int, int, int]
 """A run of cells in one row: ``(row, first column, last column + 1)``."""
 
@@ -20,10 +22,12 @@ class Components:
 
     def __init__(self, mask: bytearray | bytes, rows: int, cols: int) -> None:
         self.rows, self.cols = rows, cols
-        self.starts: list[list[int]] = []
-        self.ends: list[list[int]] = []
-        self.labels: list[list[int]] = []
-        parent: list[int] = []
+        # Compact arrays, not lists of ints: a whole survey mid-mission has tens of thousands
+        # of runs, and B1 counts its megabytes.
+        self.starts: list[array] = []
+        self.ends: list[array] = []
+        self.labels: list[array] = []
+        parent = array("i")
         prev_s: list[int] = []
         prev_e: list[int] = []
         prev_l: list[int] = []
@@ -41,14 +45,13 @@ class Components:
                     _union(parent, label, prev_l[m])
                     m += 1
                 labels.append(label)
-            self.starts.append(starts)
-            self.ends.append(ends)
-            self.labels.append(labels)
+            self.starts.append(array("i", starts))
+            self.ends.append(array("i", ends))
+            self.labels.append(array("i", labels))
             prev_s, prev_e, prev_l = starts, ends, labels
-        self._parent = parent
-        for labels in self.labels:
-            for n, label in enumerate(labels):
-                labels[n] = _find(parent, label)
+        for row_labels in self.labels:
+            for n, label in enumerate(row_labels):
+                row_labels[n] = _find(parent, label)
 
     def label_at(self, row: int, col: int) -> int:
         """The component label of cell (row, col), or -1 if it is not set (or off the grid)."""
@@ -76,14 +79,14 @@ class Components:
         return out
 
 
-def _find(parent: list[int], a: int) -> int:
+def _find(parent: array, a: int) -> int:
     while parent[a] != a:
         parent[a] = parent[parent[a]]
         a = parent[a]
     return a
 
 
-def _union(parent: list[int], a: int, b: int) -> None:
+def _union(parent: array, a: int, b: int) -> None:
     ra, rb = _find(parent, a), _find(parent, b)
     if ra != rb:
         parent[max(ra, rb)] = min(ra, rb)

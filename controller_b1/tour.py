@@ -12,20 +12,22 @@ from collections.abc import Sequence
 
 from controller_b1.planar import Point
 
+TWO_OPT_BUDGET = 100_000
+"""Move evaluations 2-opt may spend: a full sweep of up to about 450 segments, several sweeps
+of the tens a survey usually leaves (a 300 x 200 m survey's plan: well under 0.1 s)."""
+
 
 def order_segments(start: Point, segments: Sequence[tuple[Point, Point]]) -> list[tuple[int, bool]]:
     """Stage 4: the order (index, flown backwards) that keeps the straight-line transit from
-    ``start`` through the segments (entry, exit) short: nearest-next then 2-opt, and 2-opt from
-    the index order; the shorter of the two."""
+    ``start`` through the segments (entry, exit) short: nearest-next then 2-opt (within
+    :data:`TWO_OPT_BUDGET`); the index order if that were shorter, so it never is longer."""
     if not segments:
         return []
-    greedy = _nearest_next(start, segments)
+    tour = _two_opt(start, segments, _nearest_next(start, segments))
     plain = [(k, False) for k in range(len(segments))]
-    best = min(
-        (_two_opt(start, segments, greedy), _two_opt(start, segments, plain)),
-        key=lambda order: transit_length(start, segments, order),
-    )
-    return best
+    if transit_length(start, segments, plain) < transit_length(start, segments, tour):
+        return plain
+    return tour
 
 
 def transit_length(
@@ -60,15 +62,20 @@ def _two_opt(
     start: Point, segments: Sequence[tuple[Point, Point]], order: list[tuple[int, bool]]
 ) -> list[tuple[int, bool]]:
     """Reverse runs of the order (each segment in it flown backwards) while that shortens it;
-    a run of one flips a single segment. At most 50 sweeps."""
+    a run of one flips a single segment. Stops when a sweep finds nothing or the budget is
+    spent."""
     entry = {(k, f): (b if f else a) for k, (a, b) in enumerate(segments) for f in (False, True)}
     leave = {(k, f): (a if f else b) for k, (a, b) in enumerate(segments) for f in (False, True)}
     dist = math.dist
     order = list(order)
     n = len(order)
-    for _ in range(50):
+    budget = TWO_OPT_BUDGET
+    while budget > 0:
         improved = False
         for i in range(n):
+            if budget <= 0:
+                break
+            budget -= n - i
             before = start if i == 0 else leave[order[i - 1]]
             for j in range(i, n):
                 first_in, last_out = entry[order[i]], leave[order[j]]
