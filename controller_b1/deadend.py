@@ -3,11 +3,12 @@ width 2 r_rs, and how does it get out (issue 13 item 5; the ``traps`` world fami
 
 Pure and standard library only (it runs on B1). World metres.
 
-**The way out.** From the vehicle, a Dijkstra search over the ``body`` cells (where its disk fits,
-r_r from every confirmed echo) to the nearest ``safe`` cell (r_rs from every echo) whose safe
-component holds a goal; then A* over the safe cells to the nearest such goal; both pulled
-straight (:mod:`.gridpath`). Goals are the caller's (the remaining plan's next waypoints) or, if
-it gives none, the representative points of the map's uncovered regions.
+**The way out.** From the vehicle, a Dijkstra search over the cells where it keeps r_r + d_s / 2
+from every confirmed echo (or, if there is no such way, r_r: where its disk fits) to the nearest
+``safe`` cell (r_rs from every echo) whose safe component holds a goal; then A* over the safe
+cells to the nearest such goal; both pulled straight (:mod:`.gridpath`). Goals are the caller's
+(the remaining plan's next waypoints) or, if it gives none, the representative points of the
+map's uncovered regions.
 
 **Trapped** means the first part, the backing out below the safe clearance, is longer than r_rs
 plus a cell: a vehicle beside a wall in open water needs at most that to step away from it,
@@ -37,6 +38,11 @@ from controller_b1.gridpath import (
 from controller_b1.gridruns import Components
 from controller_b1.planar import Point
 from controller_b1.revisit import DEFAULT_CONFIG, Geometry, RevisitConfig
+
+BACKING_SHARES = (0.5, 0.0)
+"""The clearance the backing out keeps, r_r plus these shares of d_s, the first that finds a
+way: down the middle of a pocket if it has room (a 5 m pocket leaves a 1 m band at r_r + d_s /
+2), along a wall at the body's own clearance only if it has not."""
 
 
 @dataclass(frozen=True)
@@ -74,17 +80,24 @@ def find_escape(
     targets = _goal_cells(cmap, safe, parts, goals, r_rs, config)
     if not targets:
         return None
-    body = clearance_mask(cmap, geometry.radius_m, hits)
-    first = cmap.cell_of(*start)
-    if first < 0 or not body[first]:
-        first = nearest_set_cell(cmap, body, start[0], start[1], geometry.radius_m + cmap.cell_m)
-    if first < 0:
-        return None
     labels = {label for label, _ in targets.values()}
     window = max(1, math.ceil(config.dead_end_window_m / cmap.cell_m))
-    cells = _backing(cmap, body, first, window, lambda cell: _label(parts, cmap, cell) in labels)
-    if cells is None:
+    found = None
+    for share in BACKING_SHARES:
+        clearance = geometry.radius_m + share * geometry.safety_m
+        body = clearance_mask(cmap, clearance, hits)
+        first = cmap.cell_of(*start)
+        if first < 0 or not body[first]:
+            first = nearest_set_cell(cmap, body, start[0], start[1], clearance + cmap.cell_m)
+        if first >= 0:
+            found = _backing(
+                cmap, body, first, window, lambda cell: _label(parts, cmap, cell) in labels
+            )
+        if found is not None:
+            break
+    if found is None:
         return None
+    cells = found
     skip = 1 if cmap.cell_of(*start) == cells[0] else 0
     centres = [cmap.centre_of(index) for index in cells[skip:]]
     backing = pull_straight(cmap, body, start, centres) if centres else []

@@ -406,16 +406,24 @@ def _safe_stretches(
     ss: tuple[float, float],
 ) -> list[tuple[float, float, float]]:
     """Maximal runs of the line t = const, s in [s_lo, s_hi] (sampled every half cell), whose
-    cells are safe and in component ``label``, as (s from, s to, t)."""
+    cells are safe and in component ``label``, as (s from, s to, t). Along a row or a column
+    every point between two samples lies in one of their cells; on a slanted line the cells
+    between are checked too (the line may clip a third cell's corner)."""
     s_lo, s_hi = ss
     step = 0.5 * cmap.cell_m
     count = max(1, math.ceil((s_hi - s_lo) / step - 1e-9)) + 1
+    slanted = along[0] != 0.0 and along[1] != 0.0
     out: list[tuple[float, float, float]] = []
     run_from: float | None = None
     prev = s_lo
+    last_point: Point | None = None
     for n in range(count):
         s = min(s_lo + n * step, s_hi)
-        ok = grids.safe_label(to_world((s, t), along, across)) == label
+        point = to_world((s, t), along, across)
+        ok = grids.safe_label(point) == label
+        if ok and slanted and run_from is not None and last_point is not None:
+            ok = line_clear(cmap, grids.safe, last_point, point)
+        last_point = point
         if ok and run_from is None:
             run_from = s
         elif not ok and run_from is not None:

@@ -219,19 +219,24 @@ def u_trap(cmap: CoverMap, inner_m: float) -> list[tuple[float, float]]:
     )
 
 
-def test_the_dead_end_detector_finds_the_exit_of_a_narrow_u_trap() -> None:
-    """GIVEN the vehicle deep in a U 5 m wide (narrower than 2 r_rs) WHEN asked for the way to a
-    goal beyond its closed end THEN it is trapped, it backs out through the mouth before turning,
-    and past the mouth every leg keeps r_rs from the walls."""
+@pytest.mark.parametrize(("inner_m", "kept_m"), [(5.0, 2.0), (3.5, 1.0)])
+def test_the_dead_end_detector_finds_the_exit_of_a_narrow_u_trap(
+    inner_m: float, kept_m: float
+) -> None:
+    """GIVEN the vehicle deep in a U narrower than 2 r_rs WHEN asked for the way to a goal
+    beyond its closed end THEN it is trapped, it backs out through the mouth before turning,
+    keeping r_r + d_s / 2 from the walls where the pocket has room for it (5 m) and r_r where it
+    has not (3.5 m), and past the mouth every leg keeps r_rs."""
     cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
-    echoes = u_trap(cmap, 5.0)
+    echoes = u_trap(cmap, inner_m)
     escape = find_escape(cmap, (57.0, 30.0), GEOMETRY, goals=[(80.0, 30.0)])
     assert escape is not None and escape.trapped
     assert escape.goal == (80.0, 30.0)
     first = escape.waypoints[0]
-    assert first.x_m < 40.0 and abs(first.y_m - 30.0) < 2.5
+    assert first.x_m < 40.0 and abs(first.y_m - 30.0) < inner_m / 2
     assert 17.0 <= escape.backing_m <= 25.0
     out = escape.waypoints
+    assert path_clearance((57.0, 30.0), out, echoes) >= kept_m
     assert path_clearance((first.x_m, first.y_m), out[1:], echoes) >= R_RS
     assert (out[-1].x_m, out[-1].y_m) == (80.0, 30.0)
     assert all(wp.kind == TRANSIT for wp in out)
