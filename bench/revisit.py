@@ -17,7 +17,8 @@ Figures:
 - ``plan_large``: the same on a survey 4 times larger each way (1200 x 800 m), once;
 - ``map``: the per-cell bytes of the map for 300 x 200 m and 1 km x 1 km (cell sizes, grids);
 - ``stamp``: ``mark_swept`` of one 0.08 m control step (0.8 m/s at 10 Hz) with w = 5 m, timed
-  call by call, and ``mark_track`` averaged over the same steps (it stamps every few steps).
+  call by call, and ``mark_track`` averaged over the same steps (it stamps every few steps);
+  one ping's ``mark_free_ray`` (15 m) and ``mark_echo``, averaged.
   Their sum with B1's control step (146.4 us, ``auh-bench sil``) is the budget they spend from.
 """
 
@@ -203,7 +204,24 @@ def measure_stamp(calls: int) -> dict:
     for k in range(calls):
         cmap.mark_track(10.0 + (k * step) % (WIDTH_M - 20.0), 60.0, SWATH_M)
     track_us = (time.perf_counter_ns() - start) / calls / 1000.0
-    return {"calls": calls, "mark_swept": swept, "mark_track_mean_us": track_us}
+    # One ping per step: its free ray over the 15 m range, and its echo at the end.
+    start = time.perf_counter_ns()
+    for k in range(calls):
+        x = 10.0 + (k * step) % (WIDTH_M - 20.0)
+        a = math.radians(k % 360)
+        cmap.mark_free_ray(x, 60.0, x + 15.0 * math.sin(a), 60.0 + 15.0 * math.cos(a))
+    ray_us = (time.perf_counter_ns() - start) / calls / 1000.0
+    start = time.perf_counter_ns()
+    for k in range(calls):
+        cmap.mark_echo(10.0 + (k * step) % (WIDTH_M - 20.0), 75.0)
+    echo_us = (time.perf_counter_ns() - start) / calls / 1000.0
+    return {
+        "calls": calls,
+        "mark_swept": swept,
+        "mark_track_mean_us": track_us,
+        "mark_free_ray_mean_us": ray_us,
+        "mark_echo_mean_us": echo_us,
+    }
 
 
 def run(runs: int = RUNS, stamp_calls: int = STAMP_CALLS) -> dict:
@@ -267,6 +285,8 @@ def report(result: dict) -> str:
             [
                 ["mark_swept", swept["p50_us"], swept["p99_us"], swept["max_us"]],
                 ["mark_track (mean)", stamp["mark_track_mean_us"], None, None],
+                ["mark_free_ray 15 m (mean)", stamp["mark_free_ray_mean_us"], None, None],
+                ["mark_echo (mean)", stamp["mark_echo_mean_us"], None, None],
             ],
         ),
     ]

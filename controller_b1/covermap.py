@@ -243,13 +243,18 @@ class CoverMap:
         steps = int(length / (0.5 * c))
         if steps <= 0:
             return
-        sx, sy = (x1 - x0) / length * 0.5 * c, (y1 - y0) / length * 0.5 * c
+        # Half-cell steps in grid units; the samples are walked inline (this runs every ping).
+        fx, fy = (x0 - self.x0_m) / c, (y0 - self.y0_m) / c
+        sx, sy = 0.5 * (x1 - x0) / length, 0.5 * (y1 - y0) / length
         end = self.cell_of(x1, y1)
-        free = self.free
+        free, cols, rows = self.free, self.cols, self.rows
+        floor = math.floor
         for k in range(steps):
-            index = self.cell_of(x0 + k * sx, y0 + k * sy)
-            if index >= 0 and index != end:
-                free[index] = 1
+            j, i = floor(fx + k * sx), floor(fy + k * sy)
+            if 0 <= i < rows and 0 <= j < cols:
+                index = i * cols + j
+                if index != end:
+                    free[index] = 1
 
     # -- queries ------------------------------------------------------------------------
 
