@@ -274,12 +274,13 @@ class CoverMap:
         """The cells with at least ``min_hits`` echoes."""
         return [index for index, hits in self.echo_hits.items() if hits >= min_hits]
 
-    def uncovered_mask(self, min_hits: int = 1) -> bytearray:
-        """0/1 mask: in-area cells neither covered nor holding ``min_hits`` echoes or more.
-        Built row by row, so it needs no more memory than itself."""
+    def uncovered_mask(self, min_hits: int = 1, covered: bytearray | None = None) -> bytearray:
+        """0/1 mask: in-area cells neither covered (in ``covered``, by default the map's own)
+        nor holding ``min_hits`` echoes or more. Built row by row, so it needs no more memory
+        than itself."""
         cols = self.cols
         mask = bytearray(cols * self.rows)
-        covered = self.covered
+        covered = self.covered if covered is None else covered
         for i, runs in enumerate(self.area_runs):
             base = i * cols
             for s, e in runs:
@@ -289,10 +290,13 @@ class CoverMap:
             mask[index] = 0
         return mask
 
-    def uncovered_regions(self, min_area_m2: float = 0.0, min_hits: int = 1) -> list[Region]:
+    def uncovered_regions(
+        self, min_area_m2: float = 0.0, min_hits: int = 1, covered: bytearray | None = None
+    ) -> list[Region]:
         """The 4-connected components of uncovered in-area cells that hold no echo confirmed
-        by ``min_hits`` hits, at least ``min_area_m2`` each, largest first."""
-        comps = Components(self.uncovered_mask(min_hits), self.rows, self.cols)
+        by ``min_hits`` hits, at least ``min_area_m2`` each, largest first. ``covered``: a
+        coverage layer to use instead of the map's own (a plan's predicted one, say)."""
+        comps = Components(self.uncovered_mask(min_hits, covered), self.rows, self.cols)
         cell_area = self.cell_m * self.cell_m
         out = []
         for runs in comps.groups().values():

@@ -13,10 +13,12 @@ and the geometry as arguments; owns no clock and no socket.
    over a region D deep). Each pass runs along the safe cells (r_rs from every echo) that the
    vehicle's safe component holds; where the centre line of a strip is not safe the pass slides
    across, as far as the swath still reaches the whole strip, to the line that keeps the most.
-3. **Unreachable**: a region with no pass gets a reason: ``narrow`` (reachable inside the fence
-   only closer than r_rs to an echo: through a passage narrower than 2 r_rs, or it lies within
-   r_rs of echoes), ``fence`` (reachable only from outside the fence) or ``enclosed`` (no way
-   past the echoes at all).
+3. **Unreachable**: what the plan leaves uncovered (found by sweeping its path into a copy of
+   the coverage), region by region of at least ``min_region_m2``, gets a reason: ``narrow``
+   (reachable inside the fence only closer than r_rs to an echo: through a passage narrower
+   than 2 r_rs, or it lies within r_rs of echoes and beyond the swath's reach), ``fence``
+   (reachable only from outside the fence) or ``enclosed`` (no way past the echoes at all: the
+   inside of an obstacle seen all round, if its ``free_m2`` is 0).
 4. **Order**: a region's passes are cut into chains where an obstacle stands between one
    pass's end and the next one's start; the chains are ordered nearest-next from the vehicle,
    then 2-opt (reversing a run of chains flies each of them backwards), also from the index
@@ -37,7 +39,7 @@ from typing import Final
 
 from controller_b1.coverage.frame import lane_frame, to_world
 from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
-from controller_b1.covermap import CoverMap, Region
+from controller_b1.covermap import CoverMap, Region, stamp_capsule
 from controller_b1.gridpath import (
     Router,
     clearance_mask,
@@ -140,9 +142,9 @@ class Unreachable:
 @dataclass(frozen=True)
 class RevisitPlan:
     """The revisits in flying order. ``waypoints``: transit, lane_start and lane_end waypoints
-    from the pose on; ``regions``: the regions covered, in flying order; ``unreachable``: the
-    regions that cannot be; ``transit_m`` and ``passes_m``: the lengths flown between passes and
-    along them, metres."""
+    from the pose on; ``regions``: the regions revisited, in flying order; ``unreachable``: the
+    regions (of at least ``min_region_m2``) the plan leaves uncovered, with their reasons;
+    ``transit_m`` and ``passes_m``: the lengths flown between passes and along them, metres."""
 
     waypoints: tuple[Waypoint, ...]
     regions: tuple[Region, ...]
@@ -178,7 +180,7 @@ class _Grids:
             if fenced:
                 mask = cmap.mask_of_runs(cmap.fence_runs)
             else:
-                mask = bytearray(cmap.ones_row * cmap.rows)
+                mask = bytearray(b"\x01") * (cmap.cols * cmap.rows)
             echo_cell_mask(cmap, self.config.echo_min_hits, mask)
             self._raw[fenced] = Components(mask, cmap.rows, cmap.cols)
         return self._raw[fenced]
@@ -218,14 +220,10 @@ def plan_revisits(
     later = [cmap.cell_of(float(p[0]), float(p[1])) for p in ahead]
     regions = [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]
     planned: list[tuple[Region, list[Pass]]] = []
-    unreachable = []
     for region in regions:
         passes = region_passes(cmap, grids, region, label, geometry) if label >= 0 else []
         if passes:
             planned.extend((region, chain) for chain in chains(cmap, grids.safe, passes))
-        else:
-            unreachable.append(Unreachable(region, _reason(cmap, grids, region, start)))
-    grids.drop_raw()  # the classification's masks are not needed while routing
     origin = entry[-1] if entry else start
     order = order_segments(origin, [(p[0].start, p[-1].end) for _, p in planned])
     waypoints = [Waypoint(x, y, TRANSIT) for x, y in entry]
@@ -247,13 +245,32 @@ def plan_revisits(
             waypoints.append(Waypoint(*flown.end, LANE_END))
             passes_m += math.dist(flown.start, flown.end)
             here = flown.end
+    left = _left_over(cmap, start, waypoints, geometry.swath_m, config, later)
+    unreachable = tuple(Unreachable(r, _reason(cmap, grids, r, start)) for r in left)
     return RevisitPlan(
-        tuple(waypoints),
-        tuple(flown_regions.values()),
-        tuple(unreachable),
-        transit_m,
-        passes_m,
+        tuple(waypoints), tuple(flown_regions.values()), unreachable, transit_m, passes_m
     )
+
+
+def _left_over(
+    cmap: CoverMap,
+    start: Point,
+    waypoints: list[Waypoint],
+    swath_m: float,
+    config: RevisitConfig,
+    later: list[int],
+) -> list[Region]:
+    """Stage 3: the regions of at least ``min_region_m2`` the plan leaves uncovered, found on a
+    copy of the coverage with the plan's path swept into it: the regions no pass reaches, and
+    the parts of planned ones that the passes cannot (behind a narrow passage, or within r_rs
+    of echoes and beyond the swath's reach)."""
+    predicted = bytearray(cmap.covered)
+    here = start
+    for wp in waypoints:
+        stamp_capsule(cmap, predicted, here[0], here[1], wp.x_m, wp.y_m, swath_m)
+        here = (wp.x_m, wp.y_m)
+    regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits, predicted)
+    return [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]
 
 
 def chains(cmap: CoverMap, safe: bytearray, passes: list[Pass]) -> list[list[Pass]]:
