@@ -14,8 +14,8 @@ is resolved to a cell. If the grid would exceed ``max_cells`` cells the cell gro
 stamping is a C-speed slice assignment). The area and fence masks are kept as per-row column
 runs, the echoes as a dict of the cells that have any. A 300 x 200 m area with the default 5 m
 margin is 620 x 420 cells: 0.52 MB. With the default ``max_cells`` (1,000,000) a 1 km x 1 km area
-gets 1.01 m cells and stays under 2 MB; planning needs about 7 more bytes per cell while it runs
-(see :mod:`controller_b1.revisit`).
+gets 1.01 m cells and stays under 2 MB; planning needs 5 to 8 more bytes per cell while it runs
+(see ``RevisitConfig.max_cells``).
 
 **Covered** means a cell's centre lay within the one-side swath w of the track (the same rule as
 ``sim.metrics``, which scores coverage on the truth): :meth:`CoverMap.mark_swept` stamps the

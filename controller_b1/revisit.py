@@ -70,8 +70,9 @@ class RevisitConfig:
     margin_m: float = field(5.0, min=0.0, max=100.0)
     """The map's margin around the area's bounding box: room for the fence and the swath."""
     max_cells: int = field(1_000_000, min=1000, max=20_000_000)
-    """The map's largest grid: 2 bytes per cell while flying, about 7 more while planning, so
-    a 1 km x 1 km area (1.01 m cells) stays under 9 MB."""
+    """The map's largest grid: 2 bytes per cell while flying; planning raised the peak RSS by
+    5 bytes per cell on the 300 x 200 m benchmark and 7.5 on 1200 x 800 m (5 of them for a
+    transit that needs A* over the whole grid), so 1M cells bound a plan to about 10 MB."""
     min_region_m2: float = field(10.0, min=0.0)
     """Smallest uncovered region worth a revisit: about a 3 x 3 m patch, under which the transit
     costs more path than the area is worth."""
