@@ -150,6 +150,7 @@ def measure_plan(runs: int, seed: int = SEED, scale: int = 1) -> dict:
         "cell_m": cmap.cell_m,
         "runs": runs,
         "median_s": stats.median(times),
+        "min_s": min(times),
         "max_s": max(times),
         "echo_points": echoes,
         "uncovered_regions": len(regions),
@@ -250,6 +251,7 @@ def report(result: dict) -> str:
             ["figure", "value"],
             [
                 ["plan median s", plan["median_s"]],
+                ["plan min s", plan["min_s"]],
                 ["plan max s", plan["max_s"]],
                 ["regions planned", plan["planned_regions"]],
                 ["regions unreachable", plan["unreachable"]],
