@@ -6,8 +6,8 @@
 - ``safe``: inside the fence and at least r_rs = r_r + d_s from every confirmed echo, measured
   from the echo's exact position to every point of the cell (:func:`echo_dilation`), so
   any point of a safe cell, and any segment over safe cells, keeps r_rs.
-- ``body``: the same with r_r alone: where the vehicle's disk fits without touching an echo. Used
-  only to back out of a pocket it is already in.
+- ``body``: the same with a smaller clearance (r_r + d_s / 2, or r_r alone: where the vehicle's
+  disk fits without touching an echo). Used only to back out of a pocket it is already in.
 
 **A*** moves between the 8 neighbours of a cell, a diagonal only if both cells beside it are
 set too (no corner cutting), so its connectivity is exactly the 4-connectivity that
@@ -16,7 +16,8 @@ Unknown cells (neither swept nor passed by a ping) are allowed, at ``unknown_cos
 length: every revisit target is unknown space, the sonar sweeps ahead and VFH+ guards every metre
 of the way, so forbidding them would forbid the revisits; the small premium prefers the way
 the vehicle has already flown when it is about as short. Scratch: 4 bytes (cost) + 1 (parent)
-per cell for the duration of one search.
+per cell of the grid searched (a window, the 3 x 3 blocks, or the whole grid), for the
+duration of one search.
 
 **Smoothing** pulls the cell path straight wherever the segment between two of its points
 crosses only set cells (an exact grid traversal, corners included), so a transit over open
