@@ -6,7 +6,8 @@ Pure and standard library only (it runs on B1). World metres.
 **The way out.** From the vehicle, a Dijkstra search over the cells where it keeps r_r + d_s / 2
 from every confirmed echo (or, if there is no such way, r_r: where its disk fits) to the nearest
 ``safe`` cell (r_rs from every echo) whose safe component holds a goal; then A* over the safe
-cells to the nearest such goal; both pulled straight (:mod:`.gridpath`). Goals are the caller's
+cells to the goal of that component nearest (in a straight line) where it got out; both pulled
+straight (:mod:`.gridpath`). Goals are the caller's
 (the remaining plan's next waypoints) or, if it gives none, the representative points of the
 map's uncovered regions.
 

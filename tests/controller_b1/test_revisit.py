@@ -342,3 +342,23 @@ def test_pings_tell_open_water_from_an_obstacles_inside() -> None:
     plan = plan_revisits(cmap, (0.0, 0.0), GEOMETRY)
     assert [u.reason for u in plan.unreachable] == [ENCLOSED]
     assert plan.unreachable[0].region.free_m2 == 0.0
+
+
+def test_without_goals_the_escape_leads_to_the_uncovered_region_nearest_the_way_out() -> None:
+    """GIVEN the vehicle deep in a 5 m U-trap open to the west, a hole just east of the trap's
+    closed end (27 m away as the crow flies) and one far west (46 m) WHEN asked for the way out
+    with no goals THEN it backs out through the mouth and leads to the west hole, the nearer
+    from the mouth, instead of round the trap to the east one."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    lanes(cmap, {44.0: (70.0, 90.0), 12.0: (0.0, 30.0)})
+    u_trap(cmap, 5.0)
+    holes = cmap.uncovered_regions(10.0, 2)
+    west = next(r for r in holes if r.point[0] < 40.0)
+    east = next(r for r in holes if r.point[0] > 60.0)
+    pose = (57.0, 30.0)
+    assert math.dist(pose, east.point) < math.dist(pose, west.point)
+    escape = find_escape(cmap, pose, GEOMETRY)
+    assert escape is not None and escape.trapped
+    assert escape.goal == west.point
+    assert escape.waypoints[0].x_m < 40.0
+    assert (escape.waypoints[-1].x_m, escape.waypoints[-1].y_m) == west.point
