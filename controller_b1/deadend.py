@@ -7,9 +7,8 @@ Pure and standard library only (it runs on B1). World metres.
 from every confirmed echo (or, if there is no such way, r_r: where its disk fits) to the nearest
 ``safe`` cell (r_rs from every echo) whose safe component holds a goal; then A* over the safe
 cells to the goal of that component nearest (in a straight line) where it got out; both pulled
-straight (:mod:`.gridpath`). Goals are the caller's
-(the remaining plan's next waypoints) or, if it gives none, the representative points of the
-map's uncovered regions.
+straight (:mod:`.gridpath`). Goals are the caller's (the remaining plan's next waypoints) or, if
+it gives none, the representative points of the map's uncovered regions.
 
 **Trapped** means the first part, the backing out below the safe clearance, is longer than r_rs
 plus a cell: a vehicle beside a wall in open water needs at most that to step away from it,
