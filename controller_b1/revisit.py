@@ -1,0 +1,453 @@
+"""Revisits of what the lanes missed, and the way out of dead ends (issue 13 item 5; after BA*,
+boustrophedon plus A* backtracking, and C*, which finds coverage holes and covers them).
+
+Pure and standard library only (it runs on B1). World frame: x east, y north, metres; headings
+clockwise from north in degrees. Takes the :class:`~controller_b1.covermap.CoverMap`, the pose
+and the geometry as arguments; owns no clock and no socket.
+
+:func:`plan_revisits`, in stages:
+
+1. **Regions**: the map's uncovered regions of at least ``min_region_m2``.
+2. **Passes**: each region gets short boustrophedon passes parallel to the main lanes, spaced
+   w_t like them and centred on the region by the main plan's edge rule (``ceil(D / w_t)`` lanes
+   over a region D deep). Each pass runs along the safe cells (r_rs from every echo) that the
+   vehicle's safe component holds; where the centre line of a strip is not safe the pass slides
+   across, as far as the swath still reaches the whole strip, to the line that keeps the most.
+3. **Unreachable**: what the plan leaves uncovered (found by sweeping its path into a copy of
+   the coverage), region by region of at least ``min_region_m2``, gets a reason: ``narrow``
+   (reachable inside the fence only closer than r_rs to an echo: through a passage narrower
+   than 2 r_rs, or it lies within r_rs of echoes and beyond the swath's reach), ``fence``
+   (reachable only from outside the fence) or ``enclosed`` (no way past the echoes at all: the
+   inside of an obstacle seen all round, if its ``free_m2`` is 0).
+4. **Order**: a region's passes are cut into chains where an obstacle stands between one
+   pass's end and the next one's start; the chains are ordered nearest-next from the vehicle,
+   then 2-opt (reversing a run of chains flies each of them backwards), also from the index
+   order; the shorter wins, so the transit is never longer than flying the chains in index
+   order (by straight-line distance).
+5. **Transits**: between passes, the straight line if it is clear, else A* over the safe
+   cells (on blocks of 3 x 3 cells first), pulled straight (:class:`.gridpath.Router`).
+
+:func:`controller_b1.deadend.find_escape` is the dead-end helper that goes with it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Final
+
+from controller_b1.coverage.frame import lane_frame, to_world
+from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
+from controller_b1.covermap import CoverMap, Region, stamp_capsule
+from controller_b1.gridpath import (
+    Router,
+    clearance_mask,
+    echo_cell_mask,
+    line_clear,
+    nearest_set_cell,
+    path_length_m,
+)
+from controller_b1.gridruns import Components
+from controller_b1.planar import Point
+from controller_b1.tour import order_segments
+from protocol.tomlconf import field
+
+ENCLOSED: Final = "enclosed"
+NARROW: Final = "narrow"
+FENCE: Final = "fence"
+
+
+@dataclass(frozen=True)
+class RevisitConfig:
+    """Revisits of uncovered regions. None of these come from the paper: each is our choice."""
+
+    enabled: bool = True
+    """Plan revisits once the lanes are done."""
+    cell_m: float = field(0.5, min=0.05, max=10.0)
+    """The coverage map's cell: a tenth of the 5 m swath, a fifth of the 2 m vehicle (grown
+    automatically if the area would need more than ``max_cells``)."""
+    margin_m: float = field(5.0, min=0.0, max=100.0)
+    """The map's margin around the area's bounding box: room for the fence and the swath."""
+    max_cells: int = field(1_000_000, min=1000, max=20_000_000)
+    """The map's largest grid: 2 bytes per cell while flying; planning raised the peak RSS by
+    5 bytes per cell on the 300 x 200 m benchmark and 7.5 on 1200 x 800 m (5 of them for a
+    transit that needs A* over the whole grid), so 1M cells bound a plan to about 10 MB."""
+    min_region_m2: float = field(10.0, min=0.0)
+    """Smallest uncovered region worth a revisit: about a 3 x 3 m patch, under which the transit
+    costs more path than the area is worth."""
+    echo_min_hits: int = field(2, min=1, max=1000)
+    """Echoes in a cell before planning treats it as an obstacle: a single spurious echo (0.5 %
+    of pings in the realistic profile) must not close a passage; real obstacles are hit many
+    times per sweep."""
+    unknown_cost: float = field(1.25, min=1.0, max=100.0)
+    """A* cost per metre over cells neither swept nor passed by a ping, relative to known ones."""
+    dead_end_window_m: float = field(60.0, min=1.0, max=2000.0)
+    """How far (Chebyshev, metres) the escape search looks for the way out of a pocket: twice
+    the 30 m deepest trap of the ``traps`` family."""
+
+
+DEFAULT_CONFIG: Final = RevisitConfig()
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """What a revisit plan needs of the vehicle and the main plan: ``radius_m`` r_r,
+    ``safety_m`` d_s (the clearance kept is r_rs = r_r + d_s), ``swath_m`` the one-side swath w,
+    ``lane_spacing_m`` w_t and ``lane_heading_deg`` the main lanes' heading."""
+
+    radius_m: float
+    safety_m: float
+    swath_m: float
+    lane_spacing_m: float
+    lane_heading_deg: float
+
+    @property
+    def clearance_m(self) -> float:
+        """r_rs = r_r + d_s."""
+        return self.radius_m + self.safety_m
+
+    def check(self) -> None:
+        """Raise ValueError naming the first bad field."""
+        for name in ("radius_m", "swath_m", "lane_spacing_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if not (math.isfinite(self.safety_m) and self.safety_m >= 0.0):
+            raise ValueError(f"safety_m: must be a finite number >= 0, got {self.safety_m!r}")
+        if not math.isfinite(self.lane_heading_deg):
+            raise ValueError(f"lane_heading_deg: must be finite, got {self.lane_heading_deg!r}")
+
+
+@dataclass(frozen=True)
+class Pass:
+    """One revisit pass, world metres, in the direction it is flown."""
+
+    start: Point
+    end: Point
+
+    def reversed(self) -> Pass:
+        """The same pass flown the other way."""
+        return Pass(self.end, self.start)
+
+
+@dataclass(frozen=True)
+class Unreachable:
+    """A region no revisit can reach, and why: :data:`NARROW`, :data:`FENCE` or
+    :data:`ENCLOSED`."""
+
+    region: Region
+    reason: str
+
+
+@dataclass(frozen=True)
+class RevisitPlan:
+    """The revisits in flying order. ``waypoints``: transit, lane_start and lane_end waypoints
+    from the pose on; ``regions``: the regions revisited, in flying order; ``unreachable``: the
+    regions (of at least ``min_region_m2``) the plan leaves uncovered, with their reasons;
+    ``transit_m`` and ``passes_m``: the lengths flown between passes and along them, metres."""
+
+    waypoints: tuple[Waypoint, ...]
+    regions: tuple[Region, ...]
+    unreachable: tuple[Unreachable, ...]
+    transit_m: float
+    passes_m: float
+
+
+class _Grids:
+    """The masks and labels one planning call shares."""
+
+    def __init__(self, cmap: CoverMap, config: RevisitConfig, clearance_m: float) -> None:
+        self.cmap, self.config = cmap, config
+        self.safe = clearance_mask(cmap, clearance_m, config.echo_min_hits)
+        self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
+        self._raw: dict[bool, Components] = {}
+
+    def safe_label(self, p: Point) -> int:
+        """The safe component of the point's cell, or -1."""
+        c = self.cmap.cell_m
+        col = math.floor((p[0] - self.cmap.x0_m) / c)
+        row = math.floor((p[1] - self.cmap.y0_m) / c)
+        return self.safe_parts.label_at(row, col)
+
+    def drop_raw(self) -> None:
+        """Free the masks :meth:`raw` built."""
+        self._raw.clear()
+
+    def raw(self, fenced: bool) -> Components:
+        """Components of the cells holding no confirmed echo: inside the fence, or anywhere."""
+        if fenced not in self._raw:
+            cmap = self.cmap
+            if fenced:
+                mask = cmap.mask_of_runs(cmap.fence_runs)
+            else:
+                mask = bytearray(b"\x01") * (cmap.cols * cmap.rows)
+            echo_cell_mask(cmap, self.config.echo_min_hits, mask)
+            self._raw[fenced] = Components(mask, cmap.rows, cmap.cols)
+        return self._raw[fenced]
+
+
+def cover_map(
+    area_points: Sequence[Sequence[float]],
+    config: RevisitConfig = DEFAULT_CONFIG,
+    fence_margin_m: float = 0.0,
+) -> CoverMap:
+    """The coverage map of a survey area as ``config`` sizes it (:meth:`CoverMap.for_area`);
+    ``fence_margin_m``: how far past the area's edge revisits may go (at most ``margin_m``)."""
+    return CoverMap.for_area(
+        area_points, config.cell_m, config.margin_m, fence_margin_m, config.max_cells
+    )
+
+
+def plan_revisits(
+    cmap: CoverMap,
+    pose: Sequence[float],
+    geometry: Geometry,
+    config: RevisitConfig = DEFAULT_CONFIG,
+    ahead: Sequence[Sequence[float]] = (),
+) -> RevisitPlan:
+    """Plan the revisits of ``cmap``'s uncovered regions from ``pose`` (x, y), world metres.
+    ``ahead``: points the remaining plan will still fly (its next waypoints, say): a region
+    holding one is left to the plan, so revisits can be planned before the lanes are done, for
+    the holes the lanes have already closed off. Raises ValueError naming a bad argument. See
+    the module docstring for the stages."""
+    geometry.check()
+    start = (float(pose[0]), float(pose[1]))
+    if not all(math.isfinite(v) for v in start):
+        raise ValueError(f"pose: must be finite, got {pose!r}")
+    grids = _Grids(cmap, config, geometry.clearance_m)
+    entry, label = _entry(cmap, grids, start, geometry.clearance_m)
+    regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits)
+    later = [cmap.cell_of(float(p[0]), float(p[1])) for p in ahead]
+    regions = [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]
+    planned: list[tuple[Region, list[Pass]]] = []
+    for region in regions:
+        passes = region_passes(cmap, grids, region, label, geometry) if label >= 0 else []
+        if passes:
+            planned.extend((region, chain) for chain in chains(cmap, grids.safe, passes))
+    origin = entry[-1] if entry else start
+    order = order_segments(origin, [(p[0].start, p[-1].end) for _, p in planned])
+    waypoints = [Waypoint(x, y, TRANSIT) for x, y in entry]
+    here = origin
+    transit_m = path_length_m(start, entry)
+    passes_m = 0.0
+    router = Router(cmap, grids.safe, config.unknown_cost)
+    flown_regions: dict[int, Region] = {}
+    for index, flipped in order:
+        region, passes = planned[index]
+        flown_regions.setdefault(id(region), region)
+        if flipped:
+            passes = [p.reversed() for p in reversed(passes)]
+        for flown in passes:
+            legs = router.route(here, flown.start)
+            transit_m += path_length_m(here, legs)
+            waypoints.extend(Waypoint(x, y, TRANSIT) for x, y in legs[:-1])
+            waypoints.append(Waypoint(*flown.start, LANE_START))
+            waypoints.append(Waypoint(*flown.end, LANE_END))
+            passes_m += math.dist(flown.start, flown.end)
+            here = flown.end
+    left = _left_over(cmap, start, waypoints, geometry.swath_m, config, later)
+    unreachable = tuple(Unreachable(r, _reason(cmap, grids, r, start)) for r in left)
+    return RevisitPlan(
+        tuple(waypoints), tuple(flown_regions.values()), unreachable, transit_m, passes_m
+    )
+
+
+def _left_over(
+    cmap: CoverMap,
+    start: Point,
+    waypoints: list[Waypoint],
+    swath_m: float,
+    config: RevisitConfig,
+    later: list[int],
+) -> list[Region]:
+    """Stage 3: the regions of at least ``min_region_m2`` the plan leaves uncovered, found on a
+    copy of the coverage with the plan's path swept into it: the regions no pass reaches, and
+    the parts of planned ones that the passes cannot (behind a narrow passage, or within r_rs
+    of echoes and beyond the swath's reach)."""
+    predicted = bytearray(cmap.covered)
+    here = start
+    for wp in waypoints:
+        stamp_capsule(cmap, predicted, here[0], here[1], wp.x_m, wp.y_m, swath_m)
+        here = (wp.x_m, wp.y_m)
+    regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits, predicted)
+    return [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]
+
+
+def chains(cmap: CoverMap, safe: bytearray, passes: list[Pass]) -> list[list[Pass]]:
+    """A region's passes cut where the next one's start is out of sight of the last one's end
+    (an obstacle between them): each piece is ordered as a whole with the other regions', so
+    the vehicle is not sent round an obstacle and back between two neighbouring passes."""
+    out = [[passes[0]]]
+    for flown in passes[1:]:
+        if line_clear(cmap, safe, out[-1][-1].end, flown.start):
+            out[-1].append(flown)
+        else:
+            out.append([flown])
+    return out
+
+
+def _entry(
+    cmap: CoverMap, grids: _Grids, start: Point, clearance_m: float
+) -> tuple[list[Point], int]:
+    """How the plan starts: from a safe cell, the vehicle's own if it is safe, else the nearest
+    one within r_rs plus a cell (a step away from the wall it is near). Returns the transit
+    points to it (none if the vehicle's cell is safe) and its safe component (-1: none near)."""
+    label = grids.safe_label(start)
+    if label >= 0:
+        return [], label
+    index = nearest_set_cell(cmap, grids.safe, start[0], start[1], clearance_m + cmap.cell_m)
+    if index < 0:
+        return [], -1
+    point = cmap.centre_of(index)
+    return [point], grids.safe_label(point)
+
+
+def _reason(cmap: CoverMap, grids: _Grids, region: Region, start: Point) -> str:
+    """Why no pass reaches ``region`` (see the module docstring)."""
+    row, c0, _ = region.runs[0]
+    c = cmap.cell_m
+    col = math.floor((start[0] - cmap.x0_m) / c)
+    srow = math.floor((start[1] - cmap.y0_m) / c)
+    for fenced, reason in ((True, NARROW), (False, FENCE)):
+        parts = grids.raw(fenced)
+        mine = parts.label_at(srow, col)
+        if mine >= 0 and parts.label_at(row, c0) == mine:
+            return reason
+    return ENCLOSED
+
+
+def region_passes(
+    cmap: CoverMap, grids: _Grids, region: Region, label: int, geometry: Geometry
+) -> list[Pass]:
+    """The boustrophedon passes over ``region`` along safe cells of component ``label``: strip
+    by strip across the lanes, alternating direction (see the module docstring)."""
+    along, across = lane_frame(geometry.lane_heading_deg % 180.0)
+    spacing = geometry.lane_spacing_m
+    c = cmap.cell_m
+    strips = _strips(cmap, region, along, across, spacing)
+    reach = geometry.swath_m - 0.5 * c
+    out: list[Pass] = []
+    forward = True
+    for t_lane, t_lo, t_hi, s_lo, s_hi in strips:
+        stretches = _best_stretches(
+            cmap, grids, label, along, across, (t_lane, t_hi - reach, t_lo + reach), (s_lo, s_hi)
+        )
+        if not forward:
+            stretches = [(b, a, t) for a, b, t in reversed(stretches)]
+        for s_a, s_b, t in stretches:
+            out.append(Pass(to_world((s_a, t), along, across), to_world((s_b, t), along, across)))
+        if stretches:
+            forward = not forward
+    return out
+
+
+def _strips(
+    cmap: CoverMap, region: Region, along: Point, across: Point, spacing: float
+) -> list[tuple[float, float, float, float, float]]:
+    """The region's strips across the lanes: (lane t, cells' t min and max, s min and max), the
+    lanes spaced ``spacing`` and centred on the region by the main plan's edge rule. s and t
+    are linear along a run, so a run whose two ends fall in one strip is taken by its ends."""
+    c, x0, y0 = cmap.cell_m, cmap.x0_m, cmap.y0_m
+    ends = []
+    for row, c0, c1 in region.runs:
+        y = y0 + (row + 0.5) * c
+        xa, xb = x0 + (c0 + 0.5) * c, x0 + (c1 - 0.5) * c
+        ends.append((row, c0, c1, y, xa, xb))
+    ts = [x * across[0] + y * across[1] for _, _, _, y, xa, xb in ends for x in (xa, xb)]
+    t_min, t_max = min(ts), max(ts)
+    depth = t_max - t_min + c
+    count = max(1, math.ceil(depth / spacing - 1e-9))
+    first = t_min - 0.5 * c + 0.5 * (depth - (count - 1) * spacing)
+    bounds = [[math.inf, -math.inf, math.inf, -math.inf] for _ in range(count)]
+
+    def strip(t: float) -> int:
+        return min(count - 1, max(0, round((t - first) / spacing)))
+
+    def add(s: float, t: float) -> None:
+        b = bounds[strip(t)]
+        b[0], b[1] = min(b[0], t), max(b[1], t)
+        b[2], b[3] = min(b[2], s), max(b[3], s)
+
+    for _, c0, c1, y, xa, xb in ends:
+        sa, ta = xa * along[0] + y * along[1], xa * across[0] + y * across[1]
+        sb, tb = xb * along[0] + y * along[1], xb * across[0] + y * across[1]
+        if strip(ta) == strip(tb):
+            add(sa, ta)
+            add(sb, tb)
+            continue
+        for col in range(c0, c1):
+            x = x0 + (col + 0.5) * c
+            add(x * along[0] + y * along[1], x * across[0] + y * across[1])
+    return [
+        (first + k * spacing, b[0], b[1], b[2], b[3]) for k, b in enumerate(bounds) if b[0] <= b[1]
+    ]
+
+
+def _best_stretches(
+    cmap: CoverMap,
+    grids: _Grids,
+    label: int,
+    along: Point,
+    across: Point,
+    ts: tuple[float, float, float],
+    ss: tuple[float, float],
+) -> list[tuple[float, float, float]]:
+    """The safe stretches (s from, s to, t) of the lane line that keeps the most of [s_lo, s_hi]:
+    the strip's own line first, then lines slid across within [t_min, t_max] a cell at a time."""
+    t_lane, t_min, t_max = ts
+    c = cmap.cell_m
+    best: list[tuple[float, float, float]] = []
+    best_len = -1.0
+    full = ss[1] - ss[0]
+    for k in range(0, 2 * math.ceil(max(t_lane - t_min, t_max - t_lane) / c) + 1):
+        offset = (k + 1) // 2 * c * (1 if k % 2 else -1)
+        t = t_lane + offset
+        if k and not (t_min <= t <= t_max):
+            continue
+        stretches = _safe_stretches(cmap, grids, label, along, across, t, ss)
+        length = sum(b - a for a, b, _ in stretches) + 1e-9 * len(stretches)
+        if length > best_len + 1e-9:
+            best, best_len = stretches, length
+        if best_len >= full:
+            break
+    return best
+
+
+def _safe_stretches(
+    cmap: CoverMap,
+    grids: _Grids,
+    label: int,
+    along: Point,
+    across: Point,
+    t: float,
+    ss: tuple[float, float],
+) -> list[tuple[float, float, float]]:
+    """Maximal runs of the line t = const, s in [s_lo, s_hi] (sampled every half cell), whose
+    cells are safe and in component ``label``, as (s from, s to, t). Along a row or a column
+    every point between two samples lies in one of their cells; on a slanted line the cells
+    between are checked too (the line may clip a third cell's corner)."""
+    s_lo, s_hi = ss
+    step = 0.5 * cmap.cell_m
+    count = max(1, math.ceil((s_hi - s_lo) / step - 1e-9)) + 1
+    slanted = along[0] != 0.0 and along[1] != 0.0
+    out: list[tuple[float, float, float]] = []
+    run_from: float | None = None
+    prev = s_lo
+    last_point: Point | None = None
+    for n in range(count):
+        s = min(s_lo + n * step, s_hi)
+        point = to_world((s, t), along, across)
+        ok = grids.safe_label(point) == label
+        if ok and slanted and run_from is not None and last_point is not None:
+            ok = line_clear(cmap, grids.safe, last_point, point)
+        last_point = point
+        if ok and run_from is None:
+            run_from = s
+        elif not ok and run_from is not None:
+            out.append((run_from, prev, t))
+            run_from = None
+        prev = s
+    if run_from is not None:
+        out.append((run_from, prev, t))
+    return out
