@@ -13,6 +13,7 @@ from pathlib import Path
 from controller_b1.failsafe import FailsafeConfig
 from controller_b1.mission import MissionConfig
 from controller_b1.pilot import MotionConfig
+from controller_b1.revisit import RevisitConfig
 from controller_b1.sweep import SweepConfig
 from protocol.security import MODES, plaintext_problem
 from protocol.tomlconf import ConfigError, build, field, read_toml
@@ -76,6 +77,7 @@ class B1Config:
     motion: MotionConfig = field(MotionConfig())
     sweep: SweepConfig = field(SweepConfig())
     mission: MissionConfig = field(MissionConfig())
+    revisit: RevisitConfig = field(RevisitConfig())
     failsafe: FailsafeConfig = field(FailsafeConfig())
     security: SecurityConfig = field(SecurityConfig())
 

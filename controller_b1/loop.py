@@ -29,10 +29,11 @@ from typing import Any
 from controller_b1 import coverage, progress
 from controller_b1.config import B1Config
 from controller_b1.decisions import REFUSED, Decisions
-from controller_b1.drivers import Backend, MissionSpec, VehicleState
+from controller_b1.drivers import Backend, VehicleState
 from controller_b1.geo import distance_m
 from controller_b1.link import Link
 from controller_b1.mission import Mission
+from controller_b1.phases import Revisits, plan_waypoints
 from controller_b1.pilot import Mode, Pilot
 from controller_b1.session import NO_SESSION, SessionSchedule, refuses, resweep_on_welcome
 from controller_b1.sounding import PingSchedule, echo_point, valid_range, wire_range
@@ -42,21 +43,6 @@ from protocol import Error, Heading, Message, Welcome
 from protocol.sdnotify import Notifier
 
 log = logging.getLogger("auh-b1")
-
-
-def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoint, ...]:
-    """The waypoints of the mission: boustrophedon lanes over the area, or a straight leg."""
-    start = (spec.start_x_m, spec.start_y_m)
-    if spec.target is not None:
-        return coverage.straight_leg(start, spec.target, config.mission.transit_spacing_m)
-    plan = coverage.plan_coverage(
-        spec.area_points,
-        swath_m=spec.swath_m,
-        overlap=spec.overlap,
-        start=start,
-        lane_heading_deg=spec.lane_heading_deg,
-    )
-    return plan.waypoints
 
 
 class ControlLoop:
@@ -105,6 +91,9 @@ class ControlLoop:
                 w.kind == coverage.TRANSIT and spec.target is not None for w in self.plan
             ),
         )
+        self.main_mission = self.mission
+        self.phases = [self.mission]
+        self.revisits = Revisits.for_mission(spec, config, backend.vehicle.radius_m)
         self.pilot = Pilot(config.motion, config.sweep)
         self.record_path = record_path
         self.mission_id = progress.fingerprint(spec.name, self.waypoints)
@@ -149,7 +138,8 @@ class ControlLoop:
         )
 
     def _save_record(self, state: VehicleState) -> None:
-        if self.record_path is None:
+        # Only the lanes are persisted: a resumed mission plans its revisits afresh.
+        if self.record_path is None or self.mission is not self.main_mission:
             return
         saved = progress.Saved(
             self.mission.progress, (state.x_m, state.y_m, state.heading_deg), state.t_s
@@ -234,14 +224,26 @@ class ControlLoop:
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
             self._log_status(state, force=True)
             self._skip_unreachable(state)
-        if self.mission.done and self.pilot.mode != Mode.DONE:
+        if self.mission.done and self.pilot.mode != Mode.DONE and not self._next_phase(state):
             self.pilot.finish()
+
+    def _next_phase(self, state: VehicleState) -> bool:
+        """The lanes or a revisit round are done: whether a revisit round follows."""
+        if self.revisits is None:
+            return False
+        phase = self.revisits.next_phase(self.mission, state.x_m, state.y_m, state.t_s)
+        if phase is None:
+            return False
+        self.mission = phase  # the lanes stay self.main_mission, what mission.json reports
+        self.phases.append(phase)
+        self._log_status(state, force=True)
+        return True
 
     def _log_status(self, state: VehicleState, force: bool = False) -> None:
         if self.status_line.due(state.t_s, force):
             log.info(
                 StatusLine.TEXT,
-                status_waypoint(self.mission),
+                status_waypoint(self.main_mission),
                 len(self.waypoints),
                 self.pilot.mode.value,
                 state.t_s,
@@ -269,6 +271,8 @@ class ControlLoop:
                 (ping.bearing_deg,),
                 (wire_range(ping, sonar.max_range_m),),
             )
+        if ping is not None and self.revisits:
+            self.revisits.ping(state.x_m, state.y_m, ping, sonar.max_range_m)
         self.pilot.observe(ping, state, target)
         hit = None if ping is None else echo_point(state.x_m, state.y_m, ping)
         if hit is not None and self.mission.note_echo(*hit):
@@ -329,8 +333,7 @@ class ControlLoop:
         return command.ping
 
     def _near_obstacle(self, state: VehicleState) -> bool:
-        """Whether the pilot's motion is guarded this step: it is moving and a confirmed echo
-        lies within ``motion.guard_radius_m`` (see :mod:`controller_b1.pilot`)."""
+        """Guarded motion (:mod:`controller_b1.pilot`): moving within ``guard_radius_m``."""
         radius = self.config.motion.guard_radius_m
         if radius <= 0.0 or self.pilot.mode not in (Mode.CRUISE, Mode.AVOID):
             return False
@@ -367,6 +370,8 @@ class ControlLoop:
         if self.pilot.mode == Mode.HOLD:
             self.mission.pause(period)
         state = self.backend.vehicle.state()
+        if self.revisits and self._started:
+            self.revisits.track(state.x_m, state.y_m)
         if wants_ping and self._started and self.pilot.mode not in (Mode.HOLD, Mode.DONE):
             self._ping(state, target)
         if self.pilot.decision_wanted:
@@ -458,10 +463,10 @@ class ControlLoop:
         return 0
 
     def summary(self, state: VehicleState, cpu_s: float) -> dict[str, Any]:
-        return mission_summary(
+        summary = mission_summary(
             scenario=self.scenario_name or self.spec.name,
             seed=self.seed,
-            mission=self.mission,
+            mission=self.main_mission,
             plan=self.plan,
             start_xy=self.start_xy,
             stats=self.stats,
@@ -471,6 +476,10 @@ class ControlLoop:
             t_s=state.t_s,
             cpu_s=cpu_s,
         )
+        if self.revisits is not None:
+            summary["revisits"] = self.revisits.summary(self.phases[1:])
+            summary["completed"] = summary["completed"] and self.mission.done
+        return summary
 
     def install_signal_handlers(self) -> None:
         def on_signal(signum: int, frame: FrameType | None) -> None:

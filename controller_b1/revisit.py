@@ -73,6 +73,9 @@ class RevisitConfig:
     """The map's largest grid: 2 bytes per cell while flying; planning raised the peak RSS by
     5 bytes per cell on the 300 x 200 m benchmark and 7.5 on 1200 x 800 m (5 of them for a
     transit that needs A* over the whole grid), so 1M cells bound a plan to about 10 MB."""
+    max_rounds: int = field(2, min=0, max=10)
+    """Revisit phases after the lanes: the second flies what the first could not finish (an
+    obstacle found on a pass); what is left after the last is reported. 0: no revisits."""
     min_region_m2: float = field(10.0, min=0.0)
     """Smallest uncovered region worth a revisit: about a 3 x 3 m patch, under which the transit
     costs more path than the area is worth."""

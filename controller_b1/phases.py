@@ -1,0 +1,148 @@
+"""The mission's phases after the lanes: revisits of what the lanes missed. Pure: time, poses
+and pings are arguments.
+
+B1 owns the mission, revisits included (BA*'s and C*'s idea: a boustrophedon plan, then its
+holes found and covered). :class:`Revisits` keeps B1's coverage map
+(:mod:`controller_b1.covermap`) on the navigation estimate, from the track and every ping, and
+when a phase's waypoints are done plans the next one with :func:`controller_b1.revisit.
+plan_revisits`: short boustrophedon passes over each uncovered region larger than
+``revisit.min_region_m2``, reached over known-free space. The avoidance loop still guards every
+metre: a revisit phase is an ordinary :class:`~controller_b1.mission.Mission` flown by the same
+pilot. What the plan cannot reach is reported in ``mission.json`` with its reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+from controller_b1 import coverage
+from controller_b1.config import B1Config
+from controller_b1.coverage.frame import default_lane_heading_deg
+from controller_b1.coverage.lanes import lane_spacing_m
+from controller_b1.covermap import CoverMap
+from controller_b1.drivers import MissionSpec, Ping
+from controller_b1.mission import Mission
+from controller_b1.revisit import Geometry, RevisitPlan, cover_map, plan_revisits
+
+log = logging.getLogger("auh-b1")
+
+
+def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoint, ...]:
+    """The waypoints of the mission: boustrophedon lanes over the area, or a straight leg."""
+    start = (spec.start_x_m, spec.start_y_m)
+    if spec.target is not None:
+        return coverage.straight_leg(start, spec.target, config.mission.transit_spacing_m)
+    plan = coverage.plan_coverage(
+        spec.area_points,
+        swath_m=spec.swath_m,
+        overlap=spec.overlap,
+        start=start,
+        lane_heading_deg=spec.lane_heading_deg,
+    )
+    return plan.waypoints
+
+
+class Revisits:
+    """The coverage map of one area mission and the revisit phases planned from it (at most
+    ``revisit.max_rounds``: each round flies what the last left, and what is left after the last
+    round is reported)."""
+
+    def __init__(self, spec: MissionSpec, config: B1Config, radius_m: float) -> None:
+        self.config = config
+        self.spec = spec
+        self.swath_m = spec.swath_m
+        heading = spec.lane_heading_deg
+        if heading is None:
+            heading = default_lane_heading_deg(spec.area_points)
+        self.geometry = Geometry(
+            radius_m=radius_m,
+            safety_m=config.vehicle.safety_distance_m,
+            swath_m=spec.swath_m,
+            lane_spacing_m=lane_spacing_m(spec.swath_m, spec.overlap),
+            lane_heading_deg=heading,
+        )
+        self.map: CoverMap = cover_map(
+            spec.area_points, config.revisit, fence_margin_m=config.mission.fence_margin_m
+        )
+        self.rounds = 0
+        self.plans: list[RevisitPlan] = []
+
+    @classmethod
+    def for_mission(cls, spec: MissionSpec, config: B1Config, radius_m: float) -> Revisits | None:
+        """Revisits for an area mission with revisits enabled; None for a point-to-point leg."""
+        if spec.target is not None or len(spec.area_points) < 3 or not config.revisit.enabled:
+            return None
+        return cls(spec, config, radius_m)
+
+    def track(self, x_m: float, y_m: float) -> None:
+        """Every control step: the swath covers the map along the track."""
+        self.map.mark_track(x_m, y_m, self.swath_m)
+
+    def ping(self, x_m: float, y_m: float, ping: Ping, max_range_m: float) -> None:
+        """Every ping: the cells the beam crossed are known free, its echo is an obstacle."""
+        theta = math.radians(ping.bearing_deg)
+        reach = max_range_m if ping.range_m is None else ping.range_m
+        end_x, end_y = x_m + reach * math.sin(theta), y_m + reach * math.cos(theta)
+        self.map.mark_free_ray(x_m, y_m, end_x, end_y)
+        if ping.range_m is not None:
+            self.map.mark_echo(end_x, end_y)
+
+    def next_phase(self, done: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
+        """When ``done``'s waypoints are all reached or attempted: the revisit phase to fly next
+        (its echo memory carried over), or None when nothing worth a revisit is left or the
+        rounds are used up."""
+        if self.rounds >= self.config.revisit.max_rounds:
+            return None
+        self.rounds += 1
+        plan = plan_revisits(self.map, (x_m, y_m), self.geometry, self.config.revisit)
+        self.plans.append(plan)
+        log.info(
+            "revisit round %d: %d regions, %d waypoints, %.0f m of passes, %.0f m of transit, "
+            "%d unreachable",
+            self.rounds,
+            len(plan.regions),
+            len(plan.waypoints),
+            plan.passes_m,
+            plan.transit_m,
+            len(plan.unreachable),
+        )
+        if not plan.waypoints:
+            return None
+        waypoints = tuple((w.x_m, w.y_m) for w in plan.waypoints)
+        phase = Mission(
+            waypoints,
+            (x_m, y_m),
+            self.config.motion.cruise_speed_mps,
+            self.config.mission,
+            t_s,
+            clearance_m=done.clearance_m,
+            pass_through=tuple(w.kind == coverage.TRANSIT for w in plan.waypoints),
+        )
+        phase.echoes = done.echoes
+        return phase
+
+    def summary(self, phases: list[Mission]) -> dict[str, Any]:
+        """``mission.json``'s ``revisits``: the rounds flown, their waypoints' outcomes, and
+        what the last plan could not reach, with reasons and areas."""
+        last = self.plans[-1] if self.plans else None
+        unreachable = [] if last is None else [
+            {
+                "reason": item.reason,
+                "area_m2": round(item.region.area_m2, 1),
+                "free_m2": round(item.region.free_m2, 1),
+                "point": [round(c, 2) for c in item.region.point],
+            }
+            for item in last.unreachable
+        ]
+        return {
+            "rounds": self.rounds,
+            "waypoints": sum(len(p.waypoints) for p in self.plans),
+            "reached": sum(len(m.progress.reached) for m in phases),
+            "attempted": sum(len(m.progress.attempted) for m in phases),
+            "passes_m": round(sum(p.passes_m for p in self.plans), 1),
+            "transit_m": round(sum(p.transit_m for p in self.plans), 1),
+            "map_covered_fraction": round(self.map.covered_fraction(), 4),
+            "unreachable": unreachable,
+        }

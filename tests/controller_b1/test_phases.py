@@ -1,0 +1,61 @@
+"""controller_b1.phases: revisit rounds planned from B1's coverage map, and when they stop."""
+
+from __future__ import annotations
+
+from controller_b1.config import B1Config
+from controller_b1.drivers import MissionSpec, Ping
+from controller_b1.mission import Mission, MissionConfig
+from controller_b1.phases import Revisits
+
+AREA = ((0.0, 0.0), (40.0, 0.0), (40.0, 40.0), (0.0, 40.0))
+SPEC = MissionSpec("square", AREA, 4.0, 0.0, 0.0, None, 5.0, 0.2, lane_heading_deg=0.0)
+
+
+def _fly(revisits: Revisits, xs: list[float]) -> None:
+    for x in xs:
+        for k in range(0, 81):
+            revisits.track(x, k * 0.5)
+        revisits.map.break_track()
+
+
+def _done_mission() -> Mission:
+    mission = Mission(((4.0, 40.0),), (4.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0)
+    mission.attempt_current(0.0, 4.0, 40.0)
+    return mission
+
+
+def test_the_half_left_unswept_is_revisited_and_nothing_once_all_is_swept() -> None:
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    _fly(revisits, [4.0, 12.0])  # the western lanes only: x 0-16 swept, 16-40 not
+    phase = revisits.next_phase(_done_mission(), 12.0, 40.0, 100.0)
+    assert phase is not None and phase.waypoints
+    assert all(x > 14.0 for x, _ in phase.waypoints)  # it goes where the swath has not been
+    _fly(revisits, [20.0, 28.0, 36.0])
+    assert revisits.next_phase(phase, 36.0, 40.0, 200.0) is None
+    summary = revisits.summary([phase])
+    assert summary["rounds"] == 2 and summary["map_covered_fraction"] > 0.99
+
+
+def test_echoes_make_a_region_behind_a_narrow_gap_unreachable() -> None:
+    """GIVEN a wall across the area at y = 20 with a 4 m gap (narrower than 2 r_rs = 6 m) and
+    the south half swept WHEN planning THEN the north half is reported, not flown into."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    for k in range(81):
+        x = k * 0.5
+        if not 18.0 <= x <= 22.0:
+            for _ in range(3):
+                revisits.ping(x, 15.0, Ping(0.0, 0.0, 5.0), 15.0)
+    for x in (4.0, 12.0, 20.0, 28.0, 36.0):
+        for k in range(0, 36):
+            revisits.track(x, k * 0.5)
+        revisits.map.break_track()
+    revisits.next_phase(_done_mission(), 20.0, 10.0, 100.0)
+    reasons = {item["reason"] for item in revisits.summary([])["unreachable"]}
+    assert "narrow" in reasons
+
+
+def test_a_point_to_point_leg_has_no_revisits() -> None:
+    leg = MissionSpec("leg", (), 0.0, 0.0, 0.0, (0.0, 50.0), 5.0, 0.2)
+    assert Revisits.for_mission(leg, B1Config(), radius_m=1.0) is None
