@@ -49,11 +49,64 @@ class SecurityConfig:
 
 
 @dataclass(frozen=True)
+class HardwareConfig:
+    """The ``[hardware]`` table: the real drivers (``backend = "hardware"``)."""
+
+    autopilot: str = "tcp:192.168.2.2:5760"
+    """ArduSub over MAVLink: tcp:HOST:PORT (BlueOS's router, SITL), udpin:HOST:PORT,
+    udpout:HOST:PORT or serial:DEVICE:BAUD."""
+    sonar: str = "udp:192.168.2.2:9090"
+    """The Ping echo sounder: udp:HOST:PORT (BlueOS serves it on UDP 9090) or
+    serial:DEVICE:BAUD (e.g. serial:/dev/ttyUSB0:115200)."""
+    sonar_mount_bearing_deg: float = field(0.0, min=-180.0, max=180.0)
+    """The beam's bearing from the vehicle's forward axis, clockwise; 0: looking ahead."""
+    sonar_mount_forward_m: float = field(0.0, min=-5.0, max=5.0)
+    """The transducer ahead of the vehicle's centre (negative: behind)."""
+    sonar_mount_starboard_m: float = field(0.0, min=-5.0, max=5.0)
+    """The transducer to the right of the centre. With the forward offset, its part along the
+    beam is added to each range, so the range is the echo's distance from the centre (the part
+    across the beam, under the offset itself, is neglected)."""
+    speed_of_sound_mps: float = field(1500.0, min=1300.0, max=1700.0)
+    """Set on the device at start. 1500 m/s: sea water; 1480 fresh water at about 20 C, 1435
+    cold fresh water (a wrong value scales every range by the ratio)."""
+    confidence_threshold_pct: int = field(50, min=0, max=100)
+    """Readings with a lower confidence are "no echo". Our choice: the Ping reports its strongest
+    return whatever it is; below half it is the noise floor far more often than a rock."""
+    ping_interval_ms: int = field(100, min=30, max=1000)
+    """Set on the device, and B1's ping period: 10 Hz, B1's control rate."""
+    sonar_timeout_s: float = field(0.1, min=0.01, max=1.0)
+    """How long one distance request waits for the answer (the device answers in a few ms)."""
+    sonar_fault_s: float = field(0.3, min=0.05, max=5.0)
+    """Without a reading this long, B1 holds the vehicle: with the 0.1 s control step the hold
+    is commanded within 0.4 s, inside the 0.5 s the failsafe gives B2."""
+    confidence_collapse_s: float = field(3.0, min=0.0, max=60.0)
+    """Every reading at confidence 0 this long is a fault (a fouled or dry transducer): B1
+    holds; 0: never."""
+    arm: bool = False
+    """Arm the vehicle at start. Off: B1 waits (commanding nothing) until the operator arms."""
+    resume_on_guided: bool = False
+    """After the operator takes the vehicle out of GUIDED, fly on when GUIDED comes back. Off:
+    B1 stays paused until it is restarted (the progress is persisted: it resumes the mission)."""
+    heartbeat_timeout_s: float = field(3.0, min=0.5, max=30.0)
+    """Without the autopilot's HEARTBEAT this long, B1 pauses and commands a hold."""
+    command_rate_hz: float = field(10.0, min=5.0, max=50.0)
+    """Setpoints re-sent at this rate while B1 commands (ArduSub's guided velocity times out
+    after 3 s without one)."""
+    connect_timeout_s: float = field(30.0, min=1.0, max=600.0)
+    """How long B1 waits at start for the autopilot's first HEARTBEAT and pose."""
+    max_speed_mps: float = field(0.8, min=0.05, max=5.0)
+    """Commands are clipped to it (Table 1: 0.8 m/s)."""
+    max_yaw_rate_dps: float = field(30.0, min=1.0, max=360.0)
+    """The vehicle's turn rate, which B1 tells B2 (the sim vehicle's default)."""
+
+
+@dataclass(frozen=True)
 class B1Config:
     connect: str = DEFAULT_ENDPOINT
     """B2's endpoint (its ROUTER)."""
     backend: str = "sim"
-    """Vehicle and sonar drivers: "sim", or "module:factory" for the vehicle's own drivers."""
+    """Vehicle and sonar drivers: "sim", "hardware" (a Ping and an ArduSub autopilot, the
+    ``[hardware]`` table) or "module:factory" for the vehicle's own drivers."""
     scenario: str = "paper-case2"
     """For the sim backend: a built-in scenario name or a scenario TOML file."""
     seed: int = field(-1, min=-1)
@@ -72,12 +125,16 @@ class B1Config:
     progress_period_s: float = field(30.0, min=0.1)
     """Log the status line (``progress waypoint=N/TOTAL ...``, which auh-sil draws its bar
     from) at least this often (simulated/backend time)."""
+    mission_file: str = ""
+    """The mission (controller_b1.missionfile) for a hardware backend: the sim backend takes its
+    scenario's instead."""
     vehicle: VehicleConfig = field(VehicleConfig())
     motion: MotionConfig = field(MotionConfig())
     sweep: SweepConfig = field(SweepConfig())
     mission: MissionConfig = field(MissionConfig())
     failsafe: FailsafeConfig = field(FailsafeConfig())
     security: SecurityConfig = field(SecurityConfig())
+    hardware: HardwareConfig = field(HardwareConfig())
 
     @property
     def lockstep(self) -> bool:
@@ -105,4 +162,11 @@ def load_config(path: str | Path | None) -> B1Config:
     return build(B1Config, read_toml(path), str(path))
 
 
-__all__ = ["B1Config", "ConfigError", "SecurityConfig", "VehicleConfig", "load_config"]
+__all__ = [
+    "B1Config",
+    "ConfigError",
+    "HardwareConfig",
+    "SecurityConfig",
+    "VehicleConfig",
+    "load_config",
+]

@@ -128,6 +128,7 @@ class Backend(Protocol):
 
 BACKENDS: dict[str, str] = {
     "sim": "sim.backend:make_backend",
+    "hardware": "controller_b1.hardware.backend:make_backend",
 }
 """Backend name -> ``module:factory``. A factory takes keyword options and returns a Backend."""
 

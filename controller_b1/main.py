@@ -57,6 +57,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "--profile",
         help="sim backend: the sim profile (ideal, realistic) under the scenario's own values",
     )
+    parser.add_argument("--mission", help="hardware backend: the mission file (TOML)")
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="hardware backend: print the sounder's firmware and distance and the autopilot's "
+        "mode, then exit without moving anything",
+    )
     parser.add_argument("--state-dir", help="persist mission progress here and resume from it")
     parser.add_argument(
         "--fresh",
@@ -83,6 +90,7 @@ class _Overrides(TypedDict, total=False):
     telemetry_dir: str
     seed: int
     state_dir: str
+    mission_file: str
     realtime: bool
     security: SecurityConfig
 
@@ -101,6 +109,8 @@ def apply_overrides(config: B1Config, args: argparse.Namespace) -> B1Config:
         changes["seed"] = args.seed
     if args.state_dir is not None:
         changes["state_dir"] = args.state_dir
+    if getattr(args, "mission", None) is not None:
+        changes["mission_file"] = args.mission
     if args.realtime:
         changes["realtime"] = True
     if getattr(args, "plaintext", False):
@@ -115,6 +125,20 @@ def setup_logging(level: str) -> None:
     root.handlers[:] = [handler]
     root.setLevel(level.upper())
     root.propagate = False
+
+
+def _check(config: B1Config) -> int:
+    """``--check``: the pre-dive checklist's device lines, nothing commanded."""
+    from controller_b1.hardware.backend import check
+
+    try:
+        lines = check(config.hardware, config.sweep.detection_range_m)
+    except BackendError as exc:
+        log.error("check: %s", exc)
+        return 2
+    for line in lines:
+        print(line, flush=True)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -147,6 +171,19 @@ def main(argv: list[str] | None = None) -> int:
         }
         if args.profile is not None:
             backend_options["profile"] = args.profile
+    if config.backend == "hardware":
+        if args.check:
+            return _check(config)
+        backend_options = {
+            "hardware": config.hardware,
+            "mission_file": config.mission_file,
+            "radius_m": config.vehicle.radius_m,
+            "max_range_m": config.sweep.detection_range_m,
+            "telemetry_dir": config.telemetry_dir or None,
+        }
+    elif args.check:
+        log.error("config: --check: only the hardware backend has devices to check")
+        return 2
     try:
         backend = load_backend(config.backend, **backend_options)
     except (BackendError, ConfigError, ValueError, OSError) as exc:

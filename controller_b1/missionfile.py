@@ -12,6 +12,7 @@ y north, metres, from the datum's origin; headings clockwise from north in degre
     area = [[0.0, 0.0], [300.0, 0.0], [300.0, 200.0], [0.0, 200.0]]
     start = [5.0, 5.0]       # optional: the area's first vertex when absent
     start_heading_deg = 0.0  # optional
+    target = [150.0, 190.0]  # optional: a point-to-point leg from the start instead of lanes
 
     [datum]                  # optional: where (0, 0) is on the Earth
     lat_deg = 59.9
@@ -48,6 +49,7 @@ _TOP_KEYS = frozenset(
         "area",
         "start",
         "start_heading_deg",
+        "target",
         "datum",
         "nogo",
     }
@@ -104,6 +106,7 @@ def parse_mission(table: dict[str, Any], source: str) -> MissionFile:
     area = _polygon(table.get("area"), source, "area")
     start = _point(table.get("start", list(area[0])), source, "start")
     start_heading_deg = _number(table, "start_heading_deg", source, default=0.0)
+    target = _point(table["target"], source, "target") if "target" in table else None
     nogo = _nogo_zones(table.get("nogo", []), area, source)
     spec = MissionSpec(
         name=name,
@@ -111,7 +114,7 @@ def parse_mission(table: dict[str, Any], source: str) -> MissionFile:
         start_x_m=start[0],
         start_y_m=start[1],
         start_heading_deg=start_heading_deg % 360.0,
-        target=None,
+        target=target,
         swath_m=swath_m,
         overlap=overlap,
         lane_heading_deg=lane_heading_deg,

@@ -103,6 +103,8 @@ class RunOptions:
     default is ``ideal``)."""
     sim_set: tuple[str, ...] = ()
     """``KEY=VALUE`` overrides of the scenario's ``[sonar]``, ``[vehicle]`` and ``[nav]``."""
+    hil: bool = False
+    """Hardware in the loop (:mod:`sim.hil`): B1's hardware backend against ``sim.plant``."""
 
 
 def scenario_argument(name_or_path: str) -> str:
@@ -165,6 +167,10 @@ def run_mission(
     from sim import load_scenario, report
 
     display = display or Display(sys.stderr)
+    if options.hil:
+        from sim.hil import run_hil
+
+        return run_hil(options, display, on_line)
     scenario = load_scenario(options.scenario)
     out_dir = options.out_dir
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -237,6 +243,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--b2-config", type=Path, help="B2's config file")
     run.add_argument("--no-plots", action="store_true", help="write report.json only")
     run.add_argument(
+        "--hil",
+        action="store_true",
+        help="hardware in the loop: B1's hardware backend against the simulated devices",
+    )
+    run.add_argument(
         "--profile",
         help="sim profile: ideal or realistic (default: the scenario's own, else ideal)",
     )
@@ -297,6 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         plots=not args.no_plots,
         profile=args.profile,
         sim_set=tuple(args.sim_set),
+        hil=args.hil,
     )
     from protocol.tomlconf import ConfigError
 

@@ -1,0 +1,153 @@
+"""``auh-sil run SCENARIO --hil``: hardware in the loop. Three processes instead of two: the plant
+(``python -m sim.plant``: the scenario's world, vehicle and sonar behind a simulated ArduSub on
+MAVLink and a simulated Ping1D on ping-protocol), ``auh-b2``, and ``auh-b1`` with
+``backend = "hardware"`` pointed at the plant's endpoints, flying the scenario's mission from a
+mission file. The report and pictures are the SIL run's, scored on the plant's truth.
+
+HIL runs in real time (the plant keeps the wall clock because B1's hardware backend does), so a
+mission takes its mission time on the wall clock.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from controller_b1.drivers import MissionSpec
+from protocol.transport import free_tcp_port
+from sim.processes import LoggedProcess, python_module
+from sim.supervisor import LineHook, Supervisor
+
+if TYPE_CHECKING:
+    from sim.display import Display
+    from sim.sil import RunOptions
+
+PLANT_READY = re.compile(r"READY mavlink=(\S+) ping=(\S+)")
+PLANT_START_S = 30.0
+
+
+def _point(point: tuple[float, float]) -> str:
+    return f"[{point[0]!r}, {point[1]!r}]"
+
+
+def mission_toml(spec: MissionSpec) -> str:
+    """The scenario's mission as a mission file (``controller_b1.missionfile``)."""
+    lines = [
+        f"name = {spec.name!r}".replace("'", '"'),
+        f"swath_m = {spec.swath_m!r}",
+        f"overlap = {spec.overlap!r}",
+        "area = [" + ", ".join(_point(p) for p in spec.area_points) + "]",
+        f"start = {_point((spec.start_x_m, spec.start_y_m))}",
+        f"start_heading_deg = {spec.start_heading_deg!r}",
+    ]
+    if spec.lane_heading_deg is not None:
+        lines.append(f"lane_heading_deg = {spec.lane_heading_deg!r}")
+    if spec.target is not None:
+        lines.append(f"target = {_point(spec.target)}")
+    for i, zone in enumerate(spec.nogo_zones):
+        lines += ["", "[[nogo]]", f'name = "nogo-{i}"']
+        lines.append("polygon = [" + ", ".join(_point(p) for p in zone) + "]")
+    return "\n".join(lines) + "\n"
+
+
+def b1_hil_toml(mission_path: Path, autopilot: str, sonar: str, max_yaw_rate_dps: float) -> str:
+    """B1's config for a HIL run: the hardware backend on the plant, arming itself."""
+    return (
+        'backend = "hardware"\n'
+        f'mission_file = "{mission_path}"\n'
+        "\n[hardware]\n"
+        f'autopilot = "{autopilot}"\n'
+        f'sonar = "{sonar}"\n'
+        "arm = true\n"
+        f"max_yaw_rate_dps = {max_yaw_rate_dps!r}\n"
+    )
+
+
+def plant_command(options: RunOptions) -> list[str]:
+    from sim.sil import scenario_argument
+
+    argv = python_module(
+        "sim.plant",
+        scenario_argument(options.scenario),
+        "--mavlink",
+        "tcp:127.0.0.1:0",
+        "--ping",
+        "udp:127.0.0.1:0",
+        "--out",
+        str(options.out_dir),
+    )
+    if options.seed is not None:
+        argv += ["--seed", str(options.seed)]
+    if options.profile is not None:
+        argv += ["--profile", options.profile]
+    return argv
+
+
+def b1_hil_command(options: RunOptions, config: Path, endpoint: str) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "controller_b1",
+        "--config",
+        str(config),
+        "--connect",
+        endpoint,
+        "--plaintext",
+        "--telemetry",
+        str(options.out_dir),
+        "--log-level",
+        options.log_level,
+    ]
+
+
+def run_hil(
+    options: RunOptions, display: Display, on_line: LineHook | None = None
+) -> dict[str, Any]:
+    """Fly one HIL mission and build its report and pictures (as ``sim.sil.run_mission``)."""
+    from sim import load_scenario, report
+    from sim.sil import ChildFailed, b2_command, describe_exit
+
+    if options.sim_set:
+        raise ValueError("--hil: --sim-set is not passed to the plant; use a scenario file")
+    scenario = load_scenario(options.scenario, options.profile)
+    out_dir = options.out_dir.resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    mission_path = out_dir / "mission.toml"
+    mission_path.write_text(mission_toml(scenario.mission_spec()))
+    plant = LoggedProcess(plant_command(options), out_dir / "plant.log")
+    try:
+        ready = plant.wait_for(PLANT_READY, PLANT_START_S)
+        autopilot, sonar = ready.group(1), ready.group(2)
+        display.message(f"plant: autopilot {autopilot}, sonar {sonar}")
+        config = out_dir / "b1-hil.toml"
+        config.write_text(
+            b1_hil_toml(mission_path, autopilot, sonar, scenario.vehicle.max_yaw_rate_dps)
+        )
+        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
+        supervisor = Supervisor(
+            b2_command(endpoint, options.b2_config),
+            b1_hil_command(options, config, endpoint),
+            out_dir,
+            display,
+            timeout_s=options.timeout_s,
+            start_timeout_s=options.start_timeout_s,
+            on_line=on_line,
+        )
+        outcome = supervisor.run()
+    finally:
+        plant.stop()
+    if outcome.b1_returncode != 0:
+        raise ChildFailed("b1", describe_exit(outcome.b1_returncode), outcome.b1_tail)
+    run = report.load_run(out_dir)
+    built, covered = report.score(
+        run, scenario, wall_s=outcome.wall_s, b2_restarts=outcome.b2_restarts
+    )
+    built["hil"] = True
+    report.write_report(out_dir, built)
+    if options.plots:
+        from sim import plots
+
+        plots.draw_all(out_dir, scenario, run, covered)
+    return built

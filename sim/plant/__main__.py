@@ -1,0 +1,3 @@
+from sim.plant.cli import main
+
+raise SystemExit(main())
