@@ -24,6 +24,7 @@ switches mode, as from a joystick), ``disarm()``.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -88,7 +89,10 @@ class ArduSubAutopilot:
         self.received: dict[str, int] = {}
         self.refused = 0
         self.setpoints = 0
-        self.last_setpoint_wall: float | None = None
+        self.setpoint_walls: list[float] = []
+        """When each SET_POSITION_TARGET_LOCAL_NED came (wall clock), in any mode."""
+        self.mode_walls: list[tuple[float, str]] = []
+        """When each HEARTBEAT went out (wall clock) with the mode it reported."""
         self.heartbeats_seen: set[tuple[int, int, int]] = set()
 
     # --- in -----------------------------------------------------------------------------------
@@ -146,6 +150,7 @@ class ArduSubAutopilot:
             self._ack(c, mavlink.MAV_RESULT_UNSUPPORTED)
 
     def _setpoint(self, m: Any) -> None:
+        self.setpoint_walls.append(time.monotonic())
         if self.mode != GUIDED:
             return
         mask = m.type_mask
@@ -213,6 +218,7 @@ class ArduSubAutopilot:
         if self.armed:
             base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
         status = mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
+        self.mode_walls.append((time.monotonic(), self.mode_name))
         self.mav.heartbeat_send(
             mavlink.MAV_TYPE_SUBMARINE,
             mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
@@ -242,7 +248,9 @@ class ArduSubAutopilot:
     # --- faults -------------------------------------------------------------------------------
 
     def operator_mode(self, name: str) -> None:
+        """The pilot switches mode; the HEARTBEAT saying so goes out at once (the plant's step)."""
         self._set_mode(MODES[name])
+        self.next_s[0] = 0.0
 
     def disarm(self) -> None:
         self.armed = False
