@@ -195,6 +195,8 @@ class ArduSubLink:
         self._wait(lambda: self.acks.get(mavlink.MAV_CMD_DO_SET_MODE) is not None, deadline)
         result = self.acks.get(mavlink.MAV_CMD_DO_SET_MODE)
         if result == mavlink.MAV_RESULT_ACCEPTED:
+            # The guard goes by the HEARTBEAT's mode: wait for the one that confirms it.
+            self._wait(lambda: self.mode == SUB_MODES.get(mode), deadline)
             log.info("autopilot: switched to %s", SUB_MODES.get(mode, mode))
         else:
             log.error("autopilot: %s refused (result %s): B1 waits", SUB_MODES.get(mode), result)
@@ -206,6 +208,7 @@ class ArduSubLink:
         )
         result = self.acks.get(mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
         if result == mavlink.MAV_RESULT_ACCEPTED:
+            self._wait(lambda: self.armed, deadline)
             log.info("autopilot: armed (arm = true)")
         else:
             log.error("autopilot: arming refused (result %s): waiting for the operator", result)
