@@ -149,7 +149,7 @@ def test_b1_can_reach_a_serial_echo_sounder_and_keeps_its_state() -> None:
     unit = unit_of("b1")
     assert unit.one("Service.SupplementaryGroups") == "dialout"
     assert unit.one("Service.DevicePolicy") == "closed"
-    assert unit.get("Service.DeviceAllow") == ["char-ttymxc rw", "char-ttyUSB rw"]
+    assert unit.get("Service.DeviceAllow") == ["char-ttymxc rw", "char-ttyUSB rw", "char-ttyACM rw"]
     assert unit.one("Service.StateDirectory") == "auh-b1"
     assert unit.one("Service.CPUAffinity") == "3"
     assert unit.one("Service.CPUSchedulingPolicy") == "fifo"
