@@ -72,7 +72,7 @@ ARMHF = Architecture(
     debian="armhf",
     triplet="arm-linux-gnueabihf",
     qemu="qemu-arm-static",
-    packages=("python3.11", "python3-msgpack", "python3-zmq", "python3-numpy"),
+    packages=("python3.11", "python3-msgpack", "python3-zmq", "python3-numpy", "python3-serial"),
     alternatives=(
         ("libblas.so.3", "blas/libblas.so.3"),
         ("liblapack.so.3", "lapack/liblapack.so.3"),

@@ -6,6 +6,7 @@ of the board's filesystem::
     opt/auh/bin/auh-install                 the board-side install recipe (a POSIX sh script)
     opt/auh/releases/ID/release.env         what the recipe installs, and how
     opt/auh/releases/ID/auh_ccpp-...whl     the wheel
+    opt/auh/releases/ID/*-py3-none-any.whl  B1's device libraries, for backend = "hardware"
 
 The same source tree gives the same bytes every time: the wheel is reproducible (see
 :mod:`deploy.wheel`) and every staged file gets the build time as its mtime.
@@ -16,6 +17,8 @@ from __future__ import annotations
 import hashlib
 import os
 import shlex
+import subprocess
+import sys
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -24,6 +27,37 @@ from pathlib import Path, PurePosixPath
 from deploy import BOARDS, DeployError
 from deploy.wheel import build_wheel, source_date_epoch, wheel_version
 from protocol.tomlconf import ConfigError, read_toml
+
+
+DRIVER_WHEELS = ("pymavlink==2.4.43", "bluerobotics-ping==0.2.5")
+"""B1's hardware backend's device libraries, as pure-Python wheels (B1 has no compiler and no
+PyPI): pymavlink 2.4.43 is the newest with a py3-none-any wheel (later ones ship only CPython
+builds); without fastcrc it computes its CRCs in Python, and lxml is only for generating
+dialects. brping needs pyserial, which Debian ships (python3-serial); its "future" requirement
+is never imported on Python 3, so both install with --no-deps."""
+
+
+def fetch_driver_wheels(dest: Path, requirements: Sequence[str] = DRIVER_WHEELS) -> list[Path]:
+    """Download the pure-Python wheels of ``requirements`` (no dependencies) into ``dest``.
+    Raises DeployError when pip cannot get them (no network, no such wheel)."""
+    dest.mkdir(parents=True, exist_ok=True)
+    result = subprocess.run(
+        [
+            sys.executable, "-m", "pip", "download", "--quiet", "--disable-pip-version-check",
+            "--no-deps", "--only-binary=:all:", "--platform", "any", "--implementation", "py",
+            "--python-version", "3.11", "--dest", str(dest), *requirements,
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )  # fmt: skip
+    if result.returncode != 0:
+        raise DeployError(f"cannot download {' '.join(requirements)}: {result.stderr[-400:]}")
+    names = {r.split("==")[0].replace("-", "_").lower() for r in requirements}
+    found = sorted(p for p in dest.glob("*.whl") if p.name.split("-")[0].lower() in names)
+    if len(found) != len(names):
+        raise DeployError(f"{dest}: expected wheels of {', '.join(sorted(names))}, found {found}")
+    return found
 
 
 @dataclass(frozen=True)
@@ -41,6 +75,8 @@ class BoardRecipe:
     venv_options: tuple[str, ...]
     pip_options: tuple[str, ...]
     pip_extras: str
+    driver_wheels: tuple[str, ...] = ()
+    """Requirements shipped as wheels in the release and installed with the project's."""
 
     @property
     def unit(self) -> str:
@@ -55,14 +91,18 @@ def board_recipe(board: str, config: dict[str, object]) -> BoardRecipe:
     """The install recipe of ``board`` for its parsed config ``config``."""
     if board == "b1":
         packages = ["python3-venv", "python3-msgpack", "python3-zmq"]
-        if config.get("backend", "sim") == "sim":
+        backend = config.get("backend", "sim")
+        if backend == "sim":
             packages.append("python3-numpy")
+        if backend == "hardware":
+            packages.append("python3-serial")
         return BoardRecipe(
             board="b1",
             apt_packages=tuple(packages),
             venv_options=("--system-site-packages",),
             pip_options=("--no-index", "--no-deps"),
             pip_extras="",
+            driver_wheels=DRIVER_WHEELS if backend == "hardware" else (),
         )
     if board == "b2":
         return BoardRecipe(
@@ -105,7 +145,9 @@ def find_source_tree(start: Path | None = None) -> Path:
     raise DeployError("no source tree (pyproject.toml and deploy/) here; pass --source DIR")
 
 
-def release_env(recipe: BoardRecipe, release: str, wheel_name: str) -> str:
+def release_env(
+    recipe: BoardRecipe, release: str, wheel_name: str, driver_wheels: Sequence[str] = ()
+) -> str:
     """release.env: the shell assignments the recipe sources (values quoted for sh)."""
     values = {
         "BOARD": recipe.board,
@@ -117,6 +159,7 @@ def release_env(recipe: BoardRecipe, release: str, wheel_name: str) -> str:
         "VENV_OPTIONS": " ".join(recipe.venv_options),
         "PIP_OPTIONS": " ".join(recipe.pip_options),
         "PIP_EXTRAS": recipe.pip_extras,
+        "DRIVER_WHEELS": " ".join(driver_wheels),
     }
     lines = ["# Written by auh-deploy stage; read by opt/auh/bin/auh-install."]
     lines += [f"{key}={shlex.quote(value)}" for key, value in values.items()]
@@ -168,11 +211,23 @@ def stage(
         }
         wheel_bytes = wheel.read_bytes()
         wheel_name = wheel.name
+        drivers = {
+            path.name: path.read_bytes()
+            for path in (
+                fetch_driver_wheels(Path(tmp) / "drivers", recipe.driver_wheels)
+                if recipe.driver_wheels
+                else []
+            )
+        }
     parts = [(name, data) for name, (data, _) in files.items()] + [(wheel_name, wheel_bytes)]
+    parts += list(drivers.items())
     release = release_id(wheel_version(Path(wheel_name)), parts)
     release_dir = f"opt/auh/releases/{release}"
     files[f"{release_dir}/{wheel_name}"] = (wheel_bytes, 0o644)
-    files[f"{release_dir}/release.env"] = (release_env(recipe, release, wheel_name).encode(), 0o644)
+    for name, data in drivers.items():
+        files[f"{release_dir}/{name}"] = (data, 0o644)
+    env = release_env(recipe, release, wheel_name, sorted(drivers))
+    files[f"{release_dir}/release.env"] = (env.encode(), 0o644)
     _write_tree(root, files, epoch)
     return release
 

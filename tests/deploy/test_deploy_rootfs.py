@@ -133,7 +133,8 @@ def test_runs_as_a_module_and_by_path_with_the_standard_library_alone(how: list[
 
 def test_the_default_architecture_is_armhf() -> None:
     """GIVEN the builder WHEN its default architecture is read THEN it is B1's: Debian armhf, the
-    ARM hard-float triplet, run by qemu-arm-static, with Debian's msgpack, zmq and numpy and no
+    ARM hard-float triplet, run by qemu-arm-static, with Debian's msgpack, zmq, numpy and pyserial
+    (for the hardware backend's drivers) and no
     wheels from PyPI; and the download cache is kept per architecture."""
     arch = rootfs.ARMHF
     assert (arch.debian, arch.triplet, arch.qemu) == (
@@ -141,7 +142,13 @@ def test_the_default_architecture_is_armhf() -> None:
         "arm-linux-gnueabihf",
         "qemu-arm-static",
     )
-    assert arch.packages == ("python3.11", "python3-msgpack", "python3-zmq", "python3-numpy")
+    assert arch.packages == (
+        "python3.11",
+        "python3-msgpack",
+        "python3-zmq",
+        "python3-numpy",
+        "python3-serial",
+    )
     assert dict(arch.alternatives) == {
         "libblas.so.3": "blas/libblas.so.3",
         "liblapack.so.3": "lapack/liblapack.so.3",

@@ -190,3 +190,25 @@ def test_stage_ships_a_given_config_and_wheel(staged: dict[str, Path], tmp_path:
     assert staged_wheel(root).read_bytes() == wheel.read_bytes()
     assert (root / "etc/auh/b2.toml").read_bytes() == config.read_bytes()
     assert 'bind = "tcp://10.20.0.2:5555"' in (root / "etc/auh/b2.toml").read_text()
+
+
+def test_a_hardware_b1_release_ships_its_device_libraries(tmp_path: Path) -> None:
+    """GIVEN B1's config with backend = "hardware"
+    WHEN staged
+    THEN apt adds Debian's pyserial, and the release holds pymavlink and brping as pure-Python
+    wheels that release.env names for the recipe to install with the project's wheel."""
+    from deploy import rootfs
+
+    if not rootfs.pypi_reachable():
+        pytest.skip("PyPI cannot be reached for the driver wheels")
+    config = local_config("b1", tmp_path / "b1.toml", backend="hardware")
+    root = tmp_path / "stage"
+    stage("b1", root, SOURCE, config=config)
+    env = release_env(root)
+    assert env["APT_PACKAGES"] == "python3-venv python3-msgpack python3-zmq python3-serial"
+    assert env["DRIVER_WHEELS"].split() == [
+        "bluerobotics_ping-0.2.5-py3-none-any.whl",
+        "pymavlink-2.4.43-py3-none-any.whl",
+    ]
+    for name in env["DRIVER_WHEELS"].split():
+        assert (root / f"opt/auh/releases/{env['RELEASE']}" / name).is_file()
