@@ -28,7 +28,6 @@ from deploy import BOARDS, DeployError
 from deploy.wheel import build_wheel, source_date_epoch, wheel_version
 from protocol.tomlconf import ConfigError, read_toml
 
-
 DRIVER_WHEELS = ("pymavlink==2.4.43", "bluerobotics-ping==0.2.5")
 """B1's hardware backend's device libraries, as pure-Python wheels (B1 has no compiler and no
 PyPI): pymavlink 2.4.43 is the newest with a py3-none-any wheel (later ones ship only CPython
