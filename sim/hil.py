@@ -4,8 +4,9 @@ MAVLink and a simulated Ping1D on ping-protocol), ``auh-b2``, and ``auh-b1`` wit
 ``backend = "hardware"`` pointed at the plant's endpoints, flying the scenario's mission from a
 mission file. The report and pictures are the SIL run's, scored on the plant's truth.
 
-HIL runs in real time (the plant keeps the wall clock because B1's hardware backend does), so a
-mission takes its mission time on the wall clock.
+``--speedup N`` runs the plant N times faster than real time; B1's hardware backend keeps the
+autopilot's clock and follows it. B1's wall-clock timeouts (a sounder request's 0.1 s) then
+last N times longer in simulated time, so the sounder's fault time is scaled by N to match.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from controller_b1.config import HardwareConfig
 from controller_b1.drivers import MissionSpec
 from protocol.transport import free_tcp_port
 from sim.processes import LoggedProcess, python_module
@@ -52,8 +54,11 @@ def mission_toml(spec: MissionSpec) -> str:
     return "\n".join(lines) + "\n"
 
 
-def b1_hil_toml(mission_path: Path, autopilot: str, sonar: str, max_yaw_rate_dps: float) -> str:
+def b1_hil_toml(
+    mission_path: Path, autopilot: str, sonar: str, max_yaw_rate_dps: float, speedup: float = 1.0
+) -> str:
     """B1's config for a HIL run: the hardware backend on the plant, arming itself."""
+    fault_s = min(5.0, HardwareConfig().sonar_fault_s * max(1.0, speedup))
     return (
         'backend = "hardware"\n'
         f'mission_file = "{mission_path}"\n'
@@ -62,6 +67,7 @@ def b1_hil_toml(mission_path: Path, autopilot: str, sonar: str, max_yaw_rate_dps
         f'sonar = "{sonar}"\n'
         "arm = true\n"
         f"max_yaw_rate_dps = {max_yaw_rate_dps!r}\n"
+        f"sonar_fault_s = {fault_s!r}\n"
     )
 
 
@@ -82,6 +88,8 @@ def plant_command(options: RunOptions) -> list[str]:
         argv += ["--seed", str(options.seed)]
     if options.profile is not None:
         argv += ["--profile", options.profile]
+    if options.speedup != 1.0:
+        argv += ["--speedup", repr(options.speedup)]
     return argv
 
 
@@ -123,7 +131,13 @@ def run_hil(
         display.message(f"plant: autopilot {autopilot}, sonar {sonar}")
         config = out_dir / "b1-hil.toml"
         config.write_text(
-            b1_hil_toml(mission_path, autopilot, sonar, scenario.vehicle.max_yaw_rate_dps)
+            b1_hil_toml(
+                mission_path,
+                autopilot,
+                sonar,
+                scenario.vehicle.max_yaw_rate_dps,
+                options.speedup,
+            )
         )
         endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
         supervisor = Supervisor(
@@ -144,7 +158,7 @@ def run_hil(
     built, covered = report.score(
         run, scenario, wall_s=outcome.wall_s, b2_restarts=outcome.b2_restarts
     )
-    built["hil"] = True
+    built["hil"] = {"speedup": options.speedup}
     report.write_report(out_dir, built)
     if options.plots:
         from sim import plots

@@ -105,6 +105,8 @@ class RunOptions:
     """``KEY=VALUE`` overrides of the scenario's ``[sonar]``, ``[vehicle]`` and ``[nav]``."""
     hil: bool = False
     """Hardware in the loop (:mod:`sim.hil`): B1's hardware backend against ``sim.plant``."""
+    speedup: float = 1.0
+    """HIL only: the plant's simulated seconds per wall second."""
 
 
 def scenario_argument(name_or_path: str) -> str:
@@ -248,6 +250,12 @@ def _parser() -> argparse.ArgumentParser:
         help="hardware in the loop: B1's hardware backend against the simulated devices",
     )
     run.add_argument(
+        "--speedup",
+        type=float,
+        default=1.0,
+        help="with --hil: the plant runs this many times faster than real time (B1 follows)",
+    )
+    run.add_argument(
         "--profile",
         help="sim profile: ideal or realistic (default: the scenario's own, else ideal)",
     )
@@ -309,6 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         profile=args.profile,
         sim_set=tuple(args.sim_set),
         hil=args.hil,
+        speedup=args.speedup,
     )
     from protocol.tomlconf import ConfigError
 

@@ -111,12 +111,14 @@ class ArduSubLink:
         settings: AutopilotSettings,
         clock: Callable[[], float],
         gate: Callable[[], Verdict] | None = None,
+        on_boot_time: Callable[[float], None] | None = None,
     ) -> None:
         self.endpoint = endpoint
         self.device, self.options = mavutil_device(endpoint)
         self.settings = settings
         self.clock = clock
         self.gate = gate
+        self.on_boot_time = on_boot_time
         self.counters = LinkCounters()
         self.lock = threading.Lock()
         self.target: tuple[int, int] | None = None
@@ -270,6 +272,8 @@ class ArduSubLink:
         if source != self.target:
             self.counters.foreign += 1
             return
+        if kind in ("LOCAL_POSITION_NED", "ATTITUDE") and self.on_boot_time is not None:
+            self.on_boot_time(message.time_boot_ms / 1000.0)
         now = self.clock()
         if kind == "HEARTBEAT":
             if message.type != mavlink.MAV_TYPE_SUBMARINE:

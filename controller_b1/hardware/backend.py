@@ -8,9 +8,11 @@
     autopilot = "tcp:192.168.2.2:5760"
     sonar = "udp:192.168.2.2:9090"
 
-The clock is the wall clock (monotonic seconds since start): :meth:`HardwareBackend.advance`
-waits out the control step, and meanwhile keeps the sounder's health record fresh when the pilot
-has not pinged. The mission comes from the mission file (``controller_b1.missionfile``), in
+The clock is the autopilot's (:mod:`.timebase`: its boot clock, run on by the wall clock
+between messages; seconds since the backend started): :meth:`HardwareBackend.advance` waits out
+the control step on it, and meanwhile keeps the sounder's health record fresh when the pilot has
+not pinged. On the vehicle that is real time; against ``sim.plant --speedup N`` it is the
+plant's. The mission comes from the mission file (``controller_b1.missionfile``), in
 local metres whose origin is the autopilot's EKF origin (``LOCAL_POSITION_NED``'s).
 """
 
@@ -33,10 +35,13 @@ from controller_b1.hardware.ardusub import (
 )
 from controller_b1.hardware.guard import Guard
 from controller_b1.hardware.ping1d import Ping1DSounder, SonarError, SonarSettings
+from controller_b1.hardware.timebase import Timebase
 from controller_b1.missionfile import load_mission_file
 
 log = logging.getLogger("auh-b1")
 
+WAIT_SLICE_S = 0.002
+"""advance() looks at the clock this often (the autopilot's messages move it in steps)."""
 PROBE_PERIOD_S = 0.1
 """Ask the sounder at least this often, pinging or not, so that its health stays current."""
 
@@ -81,13 +86,18 @@ class HardwareBackend:
         telemetry_dir: str | None = None,
     ) -> None:
         self.mission = mission
-        self._t0 = time.monotonic()
+        self.timebase = Timebase(time.monotonic())
         self._tick = 0.0
         self._record: TextIO | None = None
         if telemetry_dir:
             Path(telemetry_dir).mkdir(parents=True, exist_ok=True)
             self._record = open(Path(telemetry_dir) / "sonar.csv", "w", encoding="utf-8")  # noqa: SIM115
-        self.link = ArduSubLink(config.autopilot, autopilot_settings(config), self.now_s)
+        self.link = ArduSubLink(
+            config.autopilot,
+            autopilot_settings(config),
+            self.now_s,
+            on_boot_time=lambda boot_s: self.timebase.observe(boot_s, time.monotonic()),
+        )
         self.sonar = Ping1DSounder(
             config.sonar,
             sonar_settings(config, max_range_m),
@@ -120,7 +130,7 @@ class HardwareBackend:
         return self.vehicle.state().heading_deg
 
     def now_s(self) -> float:
-        return time.monotonic() - self._t0
+        return self.timebase.now(time.monotonic())
 
     def advance(self, dt_s: float) -> None:
         """Wait until the control step's end; probe the sounder meanwhile if nobody pinged."""
@@ -131,9 +141,8 @@ class HardwareBackend:
         last = self.sonar.health.last_answer_s
         if last is None or now - last > PROBE_PERIOD_S:
             self.sonar.probe()
-        remaining = self._tick - self.now_s()
-        if remaining > 0:
-            time.sleep(remaining)
+        while self.now_s() < self._tick:
+            time.sleep(WAIT_SLICE_S)
 
     def close(self) -> None:
         with contextlib.suppress(RuntimeError):

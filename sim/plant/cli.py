@@ -1,10 +1,10 @@
 """``python -m sim.plant SCENARIO|FILE.toml [--mavlink tcp:HOST:PORT] [--ping udp:HOST:PORT]
-[--pty PATH] [--profile NAME] [--seed N] [--out DIR]``
+[--pty PATH] [--profile NAME] [--seed N] [--speedup N] [--out DIR]``
 
 Starts the plant (:mod:`sim.plant.plant`) and prints ``READY mavlink=... ping=...`` once both
 endpoints listen (port 0 picks a free one, and READY names it). SIGTERM or SIGINT stops it and
-writes the truth records into ``--out``. There is no ``--speedup``: B1's hardware backend keeps
-the wall clock, so HIL runs in real time.
+writes the truth records into ``--out``. ``--speedup N`` runs the simulation N times faster than
+real time; B1's hardware backend follows (it keeps the autopilot's clock).
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--profile", help="sim profile (ideal, realistic)")
     parser.add_argument("--seed", type=int, help="the simulator's seed")
     parser.add_argument("--out", help="where the truth records go at the end")
+    parser.add_argument(
+        "--speedup", type=float, default=1.0, help="simulated seconds per wall second (default 1)"
+    )
     return parser.parse_args(argv)
 
 
@@ -40,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         backend = make_backend(
             args.scenario, seed=args.seed, out_dir=args.out, profile=args.profile
         )
-        plant = Plant(backend, args.mavlink, args.ping, args.pty)
+        plant = Plant(backend, args.mavlink, args.ping, args.pty, args.speedup)
     except (ValueError, OSError) as exc:
         print(f"sim.plant: {exc}", file=sys.stderr)
         return 2

@@ -3,8 +3,9 @@ autopilot on a TCP server (any number of clients, each with its own MAVLink pars
 simulated Ping1D on a UDP socket (answering whoever asked) and, optionally, a pty (the serial
 path: a symlink at ``pty_link`` points at the pty's device).
 
-Time runs at wall-clock pace: B1's hardware backend keeps its own time (the monotonic clock), so
-a faster plant would fly a different mission than B1 thinks it flies; HIL runs are real time.
+Time runs at ``speedup`` times the wall clock's pace (1: real time). B1's hardware backend keeps
+the autopilot's clock (``time_boot_ms``), so it follows. A plant that cannot keep up (a loaded
+host) runs slower instead of jumping: it never integrates more than ``MAX_CATCH_UP_S`` at once.
 ``close()`` writes the simulator's truth records (``truth.json``, ``truth_track.csv``,
 ``sim.json``) into ``out_dir``, which is what scores a HIL run.
 """
@@ -28,6 +29,8 @@ from sim.plant.ping import Ping1DDevice
 
 STEP_S = 0.005
 """The loop's poll: answers within a few ms, as a device on a serial line would."""
+MAX_CATCH_UP_S = 0.05
+"""Simulated time integrated at most per loop turn (an autopilot streams at 10 to 50 Hz)."""
 
 
 def parse_hostport(text: str, scheme: str) -> tuple[str, int]:
@@ -46,7 +49,11 @@ class Plant:
         mavlink_endpoint: str = "tcp:127.0.0.1:5760",
         ping_endpoint: str = "udp:127.0.0.1:9090",
         pty_link: str | None = None,
+        speedup: float = 1.0,
     ) -> None:
+        if not speedup > 0.0:
+            raise ValueError(f"speedup: must be > 0, got {speedup}")
+        self.speedup = speedup
         self.backend = backend
         self.autopilot = ArduSubAutopilot(
             backend.true_vehicle, backend.true_vehicle.state, backend.now_s
@@ -131,8 +138,12 @@ class Plant:
             else:
                 self._serve_client(source)
         self.autopilot.fly()
-        target = time.monotonic() - self._t0
-        behind = target - self.backend.now_s()
+        now = time.monotonic()
+        behind = (now - self._t0) * self.speedup - self.backend.now_s()
+        if behind > MAX_CATCH_UP_S:
+            # Fell behind: take the clock on by the most allowed and run slower from here.
+            self._t0 += (behind - MAX_CATCH_UP_S) / self.speedup
+            behind = MAX_CATCH_UP_S
         if behind > 0:
             self.backend.advance(behind)
         out = self.autopilot.outgoing()

@@ -20,7 +20,7 @@ def test_a_hil_leg_passes_the_rock_on_the_left_with_no_collision(tmp_path: Path)
     built = run_mission(
         RunOptions(scenario=str(SHORT), out_dir=tmp_path, hil=True, plots=False, timeout_s=400)
     )
-    assert built["hil"] is True
+    assert built["hil"] == {"speedup": 1.0}
     assert built["completed"] is True
     assert built["collisions"] == 0
     assert [p["side"] for p in built["obstacle_passes"]] == ["left"]
