@@ -269,12 +269,13 @@ class Ping1DSounder:
     def fault(self, t_s: float) -> str | None:
         """What is wrong with the sounder at ``t_s`` (logged once per fault), or None."""
         fault = self.health.fault(t_s)
-        if fault != self._fault_logged:
+        kind = None if fault is None else fault.partition(" for ")[0]  # without the duration
+        if kind != self._fault_logged:
             if fault is not None:
                 log.error("%s: holding the vehicle (endpoint %s)", fault, self.endpoint)
             elif self._fault_logged is not None:
                 log.warning("sonar %s: readings back: the mission goes on", self.endpoint)
-            self._fault_logged = fault
+            self._fault_logged = kind
         return fault
 
     def _request(self, t_s: float) -> tuple[int, int] | None:

@@ -69,6 +69,7 @@ class Plant:
         self.pty: tuple[int, int] | None = None
         if self.pty_link is not None:
             self.plug_pty()
+        self._pty_wanted: bool | None = None
         self.stopped = threading.Event()
         self._t0 = time.monotonic()
 
@@ -89,6 +90,11 @@ class Plant:
         return line
 
     # --- the serial path ----------------------------------------------------------------------
+
+    def request_pty(self, plugged: bool) -> None:
+        """Plug or pull the serial cable from another thread: done by the plant's own loop at
+        its next turn (the loop owns the pty's descriptors)."""
+        self._pty_wanted = plugged
 
     def plug_pty(self) -> None:
         """A fresh pty behind ``pty_link`` (the cable plugged in)."""
@@ -124,6 +130,9 @@ class Plant:
             self.step(STEP_S)
 
     def step(self, wait_s: float) -> None:
+        wanted, self._pty_wanted = self._pty_wanted, None
+        if wanted is not None and wanted != (self.pty is not None):
+            self.plug_pty() if wanted else self.unplug_pty()
         readable = [self.tcp, self.udp, *self.clients]
         if self.pty is not None:
             readable.append(self.pty[0])
@@ -191,7 +200,8 @@ class Plant:
                     self.udp.sendto(reply, address)
 
     def _serve_pty(self) -> None:
-        assert self.pty is not None
+        if self.pty is None:
+            return
         try:
             data = os.read(self.pty[0], 4096)
         except (BlockingIOError, OSError):

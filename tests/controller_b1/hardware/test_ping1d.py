@@ -8,12 +8,15 @@ import logging
 import re
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
-from conftest import wait_until
+from conftest import SCENARIO, Served, wait_until
 
 from controller_b1.hardware.ping1d import Ping1DSounder, SonarError, SonarSettings
+from sim.backend import SimBackend
 from sim.plant.plant import Plant
+from sim.scenario import loads_scenario
 
 OPENED: list[Ping1DSounder] = []
 
@@ -151,3 +154,44 @@ def test_a_device_that_never_answers_is_a_clear_error() -> None:
 def test_a_bad_endpoint_names_the_forms() -> None:
     with pytest.raises(ValueError, match="expected serial:/dev/ttyUSB0:115200 or udp:HOST:PORT"):
         Ping1DSounder("tcp:1.2.3.4:9090", SonarSettings(), time.monotonic, lambda: 0.0)
+
+
+@pytest.fixture
+def serial_plant(tmp_path: Path) -> Iterator[Plant]:
+    """The plant with its Ping1D also on a pty, symlinked at tmp_path/ttyPING."""
+    served = Served(
+        Plant(
+            SimBackend(loads_scenario(SCENARIO, "wall-ahead")),
+            "tcp:127.0.0.1:0",
+            "udp:127.0.0.1:0",
+            pty_link=str(tmp_path / "ttyPING"),
+        )
+    )
+    yield served.plant
+    served.stop()
+
+
+def test_a_serial_cable_pulled_mid_mission_is_a_fault_then_a_reconnect(
+    serial_plant: Plant, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """GIVEN the driver on the serial path (pyserial on the plant's pty) WHEN the cable is
+    pulled THEN an I/O error is logged, the driver reports a fault within 500 ms and logs it
+    once; WHEN the cable is back THEN it reconnects by itself (backoff) and readings resume."""
+    caplog.set_level(logging.INFO, logger="auh-b1")
+    endpoint = f"serial:{tmp_path / 'ttyPING'}:115200"
+    driver = Ping1DSounder(endpoint, SonarSettings(), time.monotonic, lambda: 0.0)
+    OPENED.append(driver)
+    driver.open()
+    first = driver.ping()
+    assert first is not None and first.range_m == pytest.approx(8.0, abs=0.01)
+    serial_plant.request_pty(False)
+    pulled = time.monotonic()
+    assert wait_until(lambda: driver.ping() is None and driver.fault(time.monotonic()), 1.0)
+    assert time.monotonic() - pulled < 0.5
+    said = [r.getMessage() for r in caplog.records]
+    assert any(m.startswith(f"sonar {endpoint}: I/O error") for m in said), said
+    assert sum("holding the vehicle" in m for m in said) == 1
+    serial_plant.request_pty(True)
+    assert wait_until(lambda: driver.ping() is not None, 8.0)
+    assert driver.reconnects == 1
+    assert driver.fault(time.monotonic()) is None
