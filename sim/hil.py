@@ -13,14 +13,15 @@ from __future__ import annotations
 
 import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from controller_b1.config import HardwareConfig
 from controller_b1.drivers import MissionSpec
 from protocol.transport import free_tcp_port
-from sim.processes import LoggedProcess, python_module
-from sim.supervisor import LineHook, Supervisor
+from sim.processes import LoggedProcess, describe_exit, python_module
+from sim.supervisor import ChildFailed, LineHook, Supervisor
 
 if TYPE_CHECKING:
     from sim.display import Display
@@ -71,12 +72,12 @@ def b1_hil_toml(
     )
 
 
-def plant_command(options: RunOptions) -> list[str]:
-    from sim.sil import scenario_argument
-
+def plant_command(options: RunOptions, scenario: str) -> list[str]:
+    """``python -m sim.plant SCENARIO ...``; ``scenario`` as B1 would get it (a built-in name,
+    or a file's absolute path)."""
     argv = python_module(
         "sim.plant",
-        scenario_argument(options.scenario),
+        scenario,
         "--mavlink",
         "tcp:127.0.0.1:0",
         "--ping",
@@ -111,11 +112,15 @@ def b1_hil_command(options: RunOptions, config: Path, endpoint: str) -> list[str
 
 
 def run_hil(
-    options: RunOptions, display: Display, on_line: LineHook | None = None
+    options: RunOptions,
+    display: Display,
+    b2_command: Callable[[str, Path | None], list[str]],
+    scenario_arg: str,
+    on_line: LineHook | None = None,
 ) -> dict[str, Any]:
-    """Fly one HIL mission and build its report and pictures (as ``sim.sil.run_mission``)."""
+    """Fly one HIL mission and build its report and pictures (as ``sim.sil.run_mission``, which
+    hands in how it starts B2 and names the scenario, so this module never imports it)."""
     from sim import load_scenario, report
-    from sim.sil import ChildFailed, b2_command, describe_exit
 
     if options.sim_set:
         raise ValueError("--hil: --sim-set is not passed to the plant; use a scenario file")
@@ -124,7 +129,7 @@ def run_hil(
     out_dir.mkdir(parents=True, exist_ok=True)
     mission_path = out_dir / "mission.toml"
     mission_path.write_text(mission_toml(scenario.mission_spec()))
-    plant = LoggedProcess(plant_command(options), out_dir / "plant.log")
+    plant = LoggedProcess(plant_command(options, scenario_arg), out_dir / "plant.log")
     try:
         ready = plant.wait_for(PLANT_READY, PLANT_START_S)
         autopilot, sonar = ready.group(1), ready.group(2)

@@ -172,7 +172,7 @@ def run_mission(
     if options.hil:
         from sim.hil import run_hil
 
-        return run_hil(options, display, on_line)
+        return run_hil(options, display, b2_command, scenario_argument(options.scenario), on_line)
     scenario = load_scenario(options.scenario)
     out_dir = options.out_dir
     out_dir.mkdir(parents=True, exist_ok=True)
