@@ -267,7 +267,9 @@ class ArduSubLink:
             ):
                 self.target = source
             else:
-                self.counters.foreign += 1
+                # Before the autopilot's first HEARTBEAT nothing says whose a message is.
+                if kind == "HEARTBEAT":
+                    self.counters.foreign += 1
                 return
         if source != self.target:
             self.counters.foreign += 1
