@@ -157,6 +157,9 @@ class Ping1DSounder:
         except SonarError:
             self._close_device(device)
             raise
+        except Exception as exc:  # the port refused, the adapter went away meanwhile
+            self._close_device(device)
+            raise SonarError(f"sonar {self.endpoint}: I/O error while setting up ({exc})") from None
 
     def _connect(self) -> Any:
         device = self._factory()
