@@ -27,7 +27,8 @@ def test_start_switches_to_guided_and_arms_when_configured(
 ) -> None:
     backend = start_backend(hardware)
     assert (plant.autopilot.mode_name, plant.autopilot.armed) == ("GUIDED", True)
-    assert (0 < backend.vehicle.state().y_m - 4.0 < 1e-6) or backend.vehicle.state().y_m == 4.0
+    start = backend.vehicle.state()
+    assert (start.x_m, start.y_m, start.heading_deg) == (20.0, 4.0, 0.0)  # NED (4, 20) as ours
     fly(backend, 1.5)
     assert backend.vehicle.verdict.action == FLY
     assert plant.autopilot.setpoint is not None
