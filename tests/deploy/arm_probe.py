@@ -1,7 +1,9 @@
 """Run by Debian's armhf python3.11 under qemu-arm: report, as one JSON line, what B1 finds there.
 
 Imports every module of ``protocol`` and ``controller_b1`` and says which heavy packages that
-pulled in (none may be), then round-trips one message of each type through the codec.
+pulled in (none may be), then round-trips one message of each type through the codec. The
+hardware backend's driver modules need their device libraries (pymavlink, brping, pyserial),
+which only a hardware release ships: without them they are listed as skipped, not imported.
 """
 
 from __future__ import annotations
@@ -22,9 +24,21 @@ def import_b1_modules() -> list[str]:
         for info in pkgutil.walk_packages(package.__path__, package_name + "."):
             if info.name.endswith("__main__"):
                 continue
-            importlib.import_module(info.name)
+            try:
+                importlib.import_module(info.name)
+            except ModuleNotFoundError as exc:
+                device = (exc.name or "").split(".")[0] in DEVICE_LIBRARIES
+                if not (info.name.startswith("controller_b1.hardware.") and device):
+                    raise
+                SKIPPED.append(info.name)
+                continue
             names.append(info.name)
     return names
+
+
+DEVICE_LIBRARIES = ("brping", "pymavlink", "serial")
+SKIPPED: list[str] = []
+"""Driver modules left out for want of their device library."""
 
 
 def round_trips() -> dict[str, bool]:
@@ -58,7 +72,7 @@ def main() -> None:
     import msgpack
     import zmq
 
-    after_b1 = {"heavy": heavy, "modules": len(imported)}
+    after_b1 = {"heavy": heavy, "modules": len(imported), "skipped": SKIPPED}
     import numpy
 
     report = {

@@ -76,7 +76,8 @@ def test_b1_imports_on_armv7_with_debians_libraries(armhf_root: Path, b1_site: P
     """GIVEN Debian bookworm's armhf userland and the staged B1 wheel
     WHEN the probe runs under qemu-arm
     THEN the machine is armv7l with msgpack 1.0.3, pyzmq 24.0.1 and numpy 1.24.2; importing every
-    module of protocol and controller_b1 pulls in no numpy, numba or sim; and every message type
+    module of protocol and controller_b1 pulls in no numpy, numba or sim (the hardware drivers,
+    without their device libraries here, are skipped by name); and every message type
     round-trips through the codec."""
     result = subprocess.run(
         arm_python(armhf_root, str(Path(__file__).with_name("arm_probe.py"))),
@@ -94,6 +95,12 @@ def test_b1_imports_on_armv7_with_debians_libraries(armhf_root: Path, b1_site: P
     assert (report["msgpack"], report["pyzmq"], report["numpy"]) == ("1.0.3", "24.0.1", "1.24.2")
     assert report["b1"]["heavy"] == []
     assert report["b1"]["modules"] > 10
+    # The driver modules need the device libraries a hardware release ships (its own test).
+    assert report["b1"]["skipped"] == [
+        "controller_b1.hardware.ardusub",
+        "controller_b1.hardware.backend",
+        "controller_b1.hardware.ping1d",
+    ]
     assert report["round_trips"] and all(report["round_trips"].values()), report["round_trips"]
 
 
