@@ -3,6 +3,10 @@
     auh-b1 --config b1.toml --backend sim --scenario paper-case2 [--connect tcp://HOST:PORT]
            [--telemetry DIR] [--seed N] [--realtime] [--plaintext] [--log-level LEVEL]
            [--profile NAME] [--sim-set KEY=VALUE ...]
+    auh-b1 --config b1.toml --backend hardware --mission mission.toml [--check]
+
+``--check`` (hardware backend): print the sounder's firmware and a measured distance and the
+autopilot's mode, then exit, without commanding anything (the pre-dive checklist).
 
 The link is CURVE unless the config (``security.mode``) or ``--plaintext`` says plaintext, which
 only a loopback ``connect`` may use. Key files that cannot be used exit 2 before connecting.
