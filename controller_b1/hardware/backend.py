@@ -121,8 +121,8 @@ class HardwareBackend:
         reported = self.sonar.open()
         self.link.start()
         # The autopilot's start took its time: the sounder's silence is counted from now.
-        self.sonar.health.started_s = self.now_s()
         self.sonar.probe()
+        self.sonar.watch(self.now_s())
         self._tick = self.now_s()
         return {"sonar": reported, "autopilot": {"mode": self.link.mode, "armed": self.link.armed}}
 

@@ -143,6 +143,7 @@ class Ping1DSounder:
         self._failures = 0
         self._retry_at_s = -math.inf
         self._attempts = 0
+        self._watching = False
         self._fault_logged: str | None = None
         if record is not None:
             record.write("t_s,bearing_deg,distance_mm,confidence_pct,range_m\n")
@@ -242,7 +243,8 @@ class Ping1DSounder:
             reported["ping_interval_ms"],
         )
         self._device = device
-        self.health.started_s = self._clock()
+        if not self._watching:
+            self.health.started_s = self._clock()
         return reported
 
     # --- readings -----------------------------------------------------------------------------
@@ -269,8 +271,17 @@ class Ping1DSounder:
         pilot is not pinging."""
         self._request(self._clock())
 
+    def watch(self, t_s: float) -> None:
+        """Start judging the sounder's health from ``t_s`` (once the backend is up: the
+        autopilot's start takes longer than a fault would)."""
+        self.health.started_s = t_s
+        self._watching = True
+
     def fault(self, t_s: float) -> str | None:
-        """What is wrong with the sounder at ``t_s`` (logged once per fault), or None."""
+        """What is wrong with the sounder at ``t_s`` (logged once per fault), or None; None
+        before :meth:`watch`."""
+        if not self._watching:
+            return None
         fault = self.health.fault(t_s)
         kind = None if fault is None else fault.partition(" for ")[0]  # without the duration
         if kind != self._fault_logged:

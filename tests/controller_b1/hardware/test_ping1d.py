@@ -33,6 +33,7 @@ def sounder(plant: Plant, **settings: object) -> Ping1DSounder:
     driver = Ping1DSounder(f"udp:127.0.0.1:{plant.ping_port}", s, time.monotonic, lambda: 30.0)
     OPENED.append(driver)
     driver.open()
+    driver.watch(time.monotonic())
     return driver
 
 
@@ -182,6 +183,7 @@ def test_a_serial_cable_pulled_mid_mission_is_a_fault_then_a_reconnect(
     driver = Ping1DSounder(endpoint, SonarSettings(), time.monotonic, lambda: 0.0)
     OPENED.append(driver)
     driver.open()
+    driver.watch(time.monotonic())
     first = driver.ping()
     assert first is not None and first.range_m == pytest.approx(8.0, abs=0.01)
     serial_plant.request_pty(False)
