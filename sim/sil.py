@@ -112,6 +112,10 @@ class RunOptions:
     """A file of ``[[obstacles]]`` added to the world, unknown to B1 (:mod:`sim.missionrun`)."""
     mcap: bool = False
     """Also write the run as ``run.mcap`` for Foxglove (:mod:`gis.mcaplog`, host only)."""
+    hil: bool = False
+    """Hardware in the loop (:mod:`sim.hil`): B1's hardware backend against ``sim.plant``."""
+    speedup: float = 1.0
+    """HIL only: the plant's simulated seconds per wall second."""
 
 
 def scenario_argument(name_or_path: str) -> str:
@@ -178,6 +182,10 @@ def run_mission(
     scenario, flown = missionrun.prepare_run(options.scenario, options.obstacles, options.out_dir)
     if flown is not None:
         options = dataclasses.replace(options, scenario=flown)
+    if options.hil:
+        from sim.hil import run_hil
+
+        return run_hil(options, display, b2_command, scenario_argument(options.scenario), on_line)
     out_dir = options.out_dir
     endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     display.message(f"scenario {options.scenario}, b2 on {endpoint}, telemetry in {out_dir}")
@@ -255,6 +263,17 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--obstacles", type=Path, help="[[obstacles]] to add, unknown to B1")
     run.add_argument("--mcap", action="store_true", help="also write DIR/run.mcap (Foxglove)")
     run.add_argument(
+        "--hil",
+        action="store_true",
+        help="hardware in the loop: B1's hardware backend against the simulated devices",
+    )
+    run.add_argument(
+        "--speedup",
+        type=float,
+        default=1.0,
+        help="with --hil: the plant runs this many times faster than real time (B1 follows)",
+    )
+    run.add_argument(
         "--profile",
         help="sim profile: ideal or realistic (default: the scenario's own, else ideal)",
     )
@@ -320,6 +339,8 @@ def main(argv: list[str] | None = None) -> int:
         sim_set=tuple(args.sim_set),
         obstacles=args.obstacles,
         mcap=args.mcap,
+        hil=args.hil,
+        speedup=args.speedup,
     )
     from protocol.tomlconf import ConfigError
 
