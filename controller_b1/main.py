@@ -5,8 +5,10 @@
            [--profile NAME] [--sim-set KEY=VALUE ...]
     auh-b1 --config b1.toml --backend hardware --mission mission.toml [--check]
 
-``--check`` (hardware backend): print the sounder's firmware and a measured distance and the
-autopilot's mode, then exit, without commanding anything (the pre-dive checklist).
+``--check``: validate the config, key files, mission file and backend and exit 0 or 2, binding,
+connecting and moving nothing. With the hardware backend it then also asks the devices, read
+only, for the pre-dive checklist: the sounder's firmware and a measured distance and the
+autopilot's mode, commanding nothing.
 
 The link is CURVE unless the config (``security.mode``) or ``--plaintext`` says plaintext, which
 only a loopback ``connect`` may use. Key files that cannot be used exit 2 before connecting.
@@ -59,8 +61,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="validate the config (keys, mission file, backend) and exit 0 or 2; "
-        "connects and moves nothing",
+        help="validate the config (keys, mission file, backend) and exit 0 or 2, moving nothing; "
+        "the hardware backend then also prints the sounder's firmware and distance and the "
+        "autopilot's mode",
     )
     parser.add_argument("--config", help="B1 config file (TOML); defaults apply without one")
     parser.add_argument("--backend", help='drivers: "sim" or module:factory')
@@ -81,12 +84,6 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="sim backend: the sim profile (ideal, realistic) under the scenario's own values",
     )
     parser.add_argument("--mission", help="hardware backend: the mission file (TOML)")
-    parser.add_argument(
-        "--check",
-        action="store_true",
-        help="hardware backend: print the sounder's firmware and distance and the autopilot's "
-        "mode, then exit without moving anything",
-    )
     parser.add_argument("--state-dir", help="persist mission progress here and resume from it")
     parser.add_argument(
         "--fresh",
@@ -173,7 +170,10 @@ def main(argv: list[str] | None = None) -> int:
         log.error("config: %s", exc)
         return 2
     if args.check:
-        return run_check(config, args.profile, args.config)
+        status = run_check(config, args.profile, args.config)
+        if status != 0 or config.backend != "hardware":
+            return status
+        return _check(config)
     curve: ClientCurve | None = None
     if config.security.mode == "curve":
         try:
@@ -197,8 +197,6 @@ def main(argv: list[str] | None = None) -> int:
         if args.profile is not None:
             backend_options["profile"] = args.profile
     if config.backend == "hardware":
-        if args.check:
-            return _check(config)
         backend_options = {
             "hardware": config.hardware,
             "mission_file": config.mission_file,
@@ -206,9 +204,6 @@ def main(argv: list[str] | None = None) -> int:
             "max_range_m": config.sweep.detection_range_m,
             "telemetry_dir": config.telemetry_dir or None,
         }
-    elif args.check:
-        log.error("config: --check: only the hardware backend has devices to check")
-        return 2
     try:
         backend = load_backend(config.backend, **backend_options)
     except (BackendError, ConfigError, ValueError, OSError) as exc:

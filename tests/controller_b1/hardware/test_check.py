@@ -36,7 +36,9 @@ def test_check_prints_firmware_distance_and_mode_without_taking_control(
         '[security]\nmode = "plaintext"\n'
     )
     assert main(["--config", str(config), "--check"]) == 0
-    lines = [line for line in capsys.readouterr().out.splitlines() if not line.startswith("Open")]
+    out = [line for line in capsys.readouterr().out.splitlines() if not line.startswith("Open")]
+    assert out[0].endswith("b1.toml: OK")  # the config's own checks pass first
+    lines = [line for line in out if line.startswith(("sonar ", "autopilot "))]
     assert lines == [
         f"sonar {sonar}: firmware 3.29.0 protocol 1.0.0, distance 8000 mm at confidence 100 %",
         f"autopilot {autopilot}: mode MANUAL, disarmed, at x=20.00 y=4.00 m heading 0.0 deg",
