@@ -1,0 +1,91 @@
+"""A fixed subset of the random-world campaigns, flown by ``auh-sil campaign`` with the real
+processes: worlds nobody tuned for, on the ideal and the realistic profile.
+
+The full campaigns (hundreds of worlds per family) are benchmarks, reported in the README; this
+subset keeps CI honest about the same outcomes on a few worlds of each family, within the suite's
+time budget. Each mission must have no contact, keep its clearance, stay inside the fence and
+cover its reachable free area.
+"""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+FAMILIES = ("clutter", "corners", "walls", "traps", "gaps", "edges", "waypoints", "shapes")
+SEEDS = {"ideal": (1, 2), "realistic": (3,)}
+"""Which worlds of each family (the world's seed): two on the ideal profile, one on the
+realistic, so that the subset's 24 missions fit the 15-minute suite on two cores."""
+FENCE_MARGIN_M = 2.0
+THRESHOLDS = {
+    # profile: (minimum clearance m, fence excursion beyond the area m, minimum coverage)
+    "ideal": (0.5, FENCE_MARGIN_M, 0.99),
+    "realistic": (0.3, FENCE_MARGIN_M + 1.0, 0.95),
+}
+
+
+def _worlds(tmp_path: Path, profile: str) -> list[Path]:
+    paths = []
+    for family in FAMILIES:
+        for seed in SEEDS[profile]:
+            path = tmp_path / f"{family}-{seed}.toml"
+            subprocess.run(
+                [sys.executable, "-m", "sim", "worlds", family, "--seed", str(seed), "--out",
+                 str(path)],
+                check=True,
+                capture_output=True,
+                timeout=120,
+            )
+            paths.append(path)
+    return paths
+
+
+def _campaign(tmp_path: Path, profile: str) -> list[dict[str, str]]:
+    worlds = _worlds(tmp_path, profile)
+    out = tmp_path / "campaign"
+    done = subprocess.run(
+        [sys.executable, "-m", "sim", "campaign", "--scenarios", ",".join(map(str, worlds)),
+         "--profile", profile, "--out", str(out), "--jobs", "2", "--no-plots"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    rows = list(csv.DictReader((out / "campaign.csv").open()))
+    assert len(rows) == len(worlds), done.stderr[-2000:]
+    return rows
+
+
+def _coverage(row: dict[str, str]) -> float:
+    """Coverage of the reachable free area where the campaign reports it, else of the free
+    area (which only makes the check stricter)."""
+    value = row.get("coverage_reachable") or row["coverage"]
+    return float(value)
+
+
+@pytest.mark.parametrize("profile", ["ideal", "realistic"])
+def test_unseen_worlds_are_covered_without_contact_inside_the_fence(
+    tmp_path: Path, profile: str
+) -> None:
+    clearance_m, fence_m, coverage = THRESHOLDS[profile]
+    rows = _campaign(tmp_path, profile)
+    problems = []
+    for row in rows:
+        name = row["mission"]
+        if row["exit_status"] != "ok":
+            problems.append(f"{name}: {row['exit_status']} {row['failure']}")
+            continue
+        if int(row["collisions"]) != 0:
+            problems.append(f"{name}: {row['collisions']} contact(s)")
+        if row["min_clearance_m"] and float(row["min_clearance_m"]) < clearance_m:
+            problems.append(f"{name}: clearance {float(row['min_clearance_m']):.2f} m")
+        if float(row["fence_excursion_m"] or 0.0) > fence_m:
+            problems.append(f"{name}: {float(row['fence_excursion_m']):.2f} m beyond the area")
+        if _coverage(row) < coverage:
+            problems.append(f"{name}: coverage {_coverage(row):.4f}")
+    assert problems == []
