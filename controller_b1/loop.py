@@ -33,7 +33,7 @@ from controller_b1.drivers import Backend, VehicleState
 from controller_b1.geo import distance_m
 from controller_b1.link import Link
 from controller_b1.mission import Mission
-from controller_b1.phases import Revisits, plan_waypoints
+from controller_b1.phases import Phases, Revisits, plan_waypoints
 from controller_b1.pilot import Mode, Pilot
 from controller_b1.session import NO_SESSION, SessionSchedule, refuses, resweep_on_welcome
 from controller_b1.sounding import PingSchedule, echo_point, valid_range, wire_range
@@ -92,8 +92,8 @@ class ControlLoop:
             ),
         )
         self.main_mission = self.mission
-        self.phases = [self.mission]
         self.revisits = Revisits.for_mission(spec, config, backend.vehicle.radius_m)
+        self.phases = Phases(self.mission, self.revisits)
         self.pilot = Pilot(config.motion, config.sweep)
         self.record_path = record_path
         self.mission_id = progress.fingerprint(spec.name, self.waypoints)
@@ -224,20 +224,12 @@ class ControlLoop:
             log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
             self._log_status(state, force=True)
             self._skip_unreachable(state)
-        if self.mission.done and self.pilot.mode != Mode.DONE and not self._next_phase(state):
-            self.pilot.finish()
-
-    def _next_phase(self, state: VehicleState) -> bool:
-        """The lanes or a revisit round are done: whether a revisit round follows."""
-        if self.revisits is None:
-            return False
-        phase = self.revisits.next_phase(self.mission, state.x_m, state.y_m, state.t_s)
-        if phase is None:
-            return False
-        self.mission = phase  # the lanes stay self.main_mission, what mission.json reports
-        self.phases.append(phase)
-        self._log_status(state, force=True)
-        return True
+        if self.mission.done and self.pilot.mode != Mode.DONE:
+            if self.phases.on_done(state.x_m, state.y_m, state.t_s):
+                self.mission = self.phases.active
+                self._log_status(state, force=True)
+            else:
+                self.pilot.finish()
 
     def _log_status(self, state: VehicleState, force: bool = False) -> None:
         if self.status_line.due(state.t_s, force):
@@ -341,6 +333,11 @@ class ControlLoop:
 
     def _log_mode(self, state: VehicleState) -> None:
         if self.pilot.mode != self._mode_logged:
+            mode = self.pilot.mode
+            self.phases.note_mode(
+                mode == Mode.BLOCKED, mode == Mode.CRUISE, state.x_m, state.y_m, state.t_s
+            )
+            self.mission = self.phases.active
             was = "start" if self._mode_logged is None else self._mode_logged.value
             log.debug("mode %s -> %s t_s=%.2f", was, self.pilot.mode.value, state.t_s)
             self._mode_logged = self.pilot.mode
@@ -476,8 +473,9 @@ class ControlLoop:
             t_s=state.t_s,
             cpu_s=cpu_s,
         )
-        if self.revisits is not None:
-            summary["revisits"] = self.revisits.summary(self.phases[1:])
+        revisits = self.phases.summary()
+        if revisits is not None:
+            summary["revisits"] = revisits
             summary["completed"] = summary["completed"] and self.mission.done
         return summary
 

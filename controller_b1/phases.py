@@ -22,6 +22,7 @@ from controller_b1.config import B1Config
 from controller_b1.coverage.frame import default_lane_heading_deg
 from controller_b1.coverage.lanes import lane_spacing_m
 from controller_b1.covermap import CoverMap
+from controller_b1.deadend import find_escape
 from controller_b1.drivers import MissionSpec, Ping
 from controller_b1.mission import Mission
 from controller_b1.revisit import Geometry, RevisitPlan, cover_map, plan_revisits
@@ -68,6 +69,7 @@ class Revisits:
         )
         self.rounds = 0
         self.plans: list[RevisitPlan] = []
+        self.escapes = 0
 
     @classmethod
     def for_mission(cls, spec: MissionSpec, config: B1Config, radius_m: float) -> Revisits | None:
@@ -123,21 +125,56 @@ class Revisits:
         phase.echoes = done.echoes
         return phase
 
+    def escape(self, stuck: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
+        """A dead end (the pilot found no way twice running): the way out of a pocket whose
+        exits are all narrower than 2 r_rs, towards ``stuck``'s next waypoints, as a short
+        transit phase (None when the vehicle is not trapped or there is no way out)."""
+        if stuck.done:
+            return None
+        goals = stuck.waypoints[stuck.progress.index : stuck.progress.index + 3]
+        found = find_escape(self.map, (x_m, y_m), self.geometry, goals, self.config.revisit)
+        if found is None or not found.trapped or not found.waypoints:
+            return None
+        self.escapes += 1
+        log.info(
+            "dead end: escaping over %d waypoints, %.0f m (%.0f m backing out)",
+            len(found.waypoints),
+            found.length_m,
+            found.backing_m,
+        )
+        waypoints = tuple((w.x_m, w.y_m) for w in found.waypoints)
+        phase = Mission(
+            waypoints,
+            (x_m, y_m),
+            self.config.motion.cruise_speed_mps,
+            self.config.mission,
+            t_s,
+            clearance_m=stuck.clearance_m,
+            pass_through=(True,) * (len(waypoints) - 1) + (False,),
+        )
+        phase.echoes = stuck.echoes
+        return phase
+
     def summary(self, phases: list[Mission]) -> dict[str, Any]:
         """``mission.json``'s ``revisits``: the rounds flown, their waypoints' outcomes, and
         what the last plan could not reach, with reasons and areas."""
         last = self.plans[-1] if self.plans else None
-        unreachable = [] if last is None else [
-            {
-                "reason": item.reason,
-                "area_m2": round(item.region.area_m2, 1),
-                "free_m2": round(item.region.free_m2, 1),
-                "point": [round(c, 2) for c in item.region.point],
-            }
-            for item in last.unreachable
-        ]
+        unreachable = (
+            []
+            if last is None
+            else [
+                {
+                    "reason": item.reason,
+                    "area_m2": round(item.region.area_m2, 1),
+                    "free_m2": round(item.region.free_m2, 1),
+                    "point": [round(c, 2) for c in item.region.point],
+                }
+                for item in last.unreachable
+            ]
+        )
         return {
             "rounds": self.rounds,
+            "escapes": self.escapes,
             "waypoints": sum(len(p.waypoints) for p in self.plans),
             "reached": sum(len(m.progress.reached) for m in phases),
             "attempted": sum(len(m.progress.attempted) for m in phases),
@@ -146,3 +183,57 @@ class Revisits:
             "map_covered_fraction": round(self.map.covered_fraction(), 4),
             "unreachable": unreachable,
         }
+
+
+class Phases:
+    """Which mission is flown now: the lanes (``main``), then revisit rounds, with an escape
+    from a dead end flown before the mission it interrupted resumes. The loop asks
+    :attr:`active` every step and calls :meth:`on_done` and :meth:`note_mode`."""
+
+    def __init__(self, main: Mission, revisits: Revisits | None) -> None:
+        self.main = main
+        self.active = main
+        self.revisits = revisits
+        self.rounds: list[Mission] = []
+        self._suspended: tuple[Mission, float] | None = None
+        self._blocked_runs = 0
+
+    def on_done(self, x_m: float, y_m: float, t_s: float) -> bool:
+        """The active mission is done: resume the one an escape interrupted, or start the next
+        revisit round. Returns whether there is more to fly."""
+        if self._suspended is not None:
+            resumed, since_s = self._suspended
+            self._suspended = None
+            resumed.pause(t_s - since_s)  # the escape's time is not the leg's own
+            self.active = resumed
+            if not resumed.done:
+                return True
+        if self.revisits is None:
+            return False
+        phase = self.revisits.next_phase(self.active, x_m, y_m, t_s)
+        if phase is None:
+            return False
+        self.active = phase
+        self.rounds.append(phase)
+        return True
+
+    def note_mode(
+        self, blocked_now: bool, cruising: bool, x_m: float, y_m: float, t_s: float
+    ) -> None:
+        """Called when the pilot's mode changes. A second "blocked" before the vehicle cruises
+        again is a dead end: if it is trapped, the way out is flown first."""
+        if cruising:
+            self._blocked_runs = 0
+        if not blocked_now:
+            return
+        self._blocked_runs += 1
+        if self._blocked_runs < 2 or self.revisits is None or self._suspended is not None:
+            return
+        escape = self.revisits.escape(self.active, x_m, y_m, t_s)
+        if escape is not None:
+            self._suspended = (self.active, t_s)
+            self.active = escape
+            self._blocked_runs = 0
+
+    def summary(self) -> dict[str, Any] | None:
+        return None if self.revisits is None else self.revisits.summary(self.rounds)
