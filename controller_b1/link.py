@@ -9,14 +9,13 @@ from __future__ import annotations
 import array
 import logging
 import os
-import secrets
+import struct
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, TypeGuard
 
 import zmq
-import zmq.utils.monitor
 
 from protocol import (
     SEQ_MODULO,
@@ -85,6 +84,20 @@ _FAILED = (
     | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL
     | zmq.EVENT_HANDSHAKE_FAILED_AUTH
 )
+
+
+_MONITOR_EVENT = struct.Struct("=HI")
+"""The first frame of a libzmq socket-monitor message: uint16 event, uint32 value."""
+
+
+def monitor_event(frames: list[bytes]) -> int:
+    """The event number of one socket-monitor message (0 for a malformed one).
+
+    Parsed here rather than with ``zmq.utils.monitor``, which imports ``zmq.asyncio`` and with
+    it asyncio and ssl: about 8 MB of B1's resident memory for six bytes of struct."""
+    if len(frames) != 2 or len(frames[0]) != _MONITOR_EVENT.size:
+        return 0
+    return int(_MONITOR_EVENT.unpack(frames[0])[0])
 
 
 _ROUNDS_UP_FROM = 359.9999
@@ -175,7 +188,7 @@ class B2Link:
         self._context = context or zmq.Context()
         # A routing id of our own (not libzmq's per-connection one) keeps our B2 session when
         # the TCP connection drops and comes back, e.g. after ZMTP heartbeats timed out.
-        self._identity = f"{hello.client}-{os.getpid()}-{secrets.token_hex(4)}".encode()
+        self._identity = f"{hello.client}-{os.getpid()}-{os.urandom(4).hex()}".encode()
         self._options = options
         self._monitor: zmq.Socket | None = None
         self.handshake = HandshakeCounters()
@@ -315,7 +328,7 @@ class B2Link:
                 frames = self._monitor.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:
                 break
-            event = zmq.utils.monitor.parse_monitor_message(frames)["event"]
+            event = monitor_event(frames)
             if event == zmq.EVENT_CONNECTED:
                 self.handshake.connected += 1
             elif event == zmq.EVENT_HANDSHAKE_SUCCEEDED:

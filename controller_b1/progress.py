@@ -10,7 +10,6 @@ over only when the user asks for it (``auh-b1 --fresh``).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 from dataclasses import dataclass
@@ -18,6 +17,18 @@ from pathlib import Path
 from typing import Any
 
 from controller_b1.mission import Progress
+
+
+def _sha256(data: bytes) -> Any:
+    """SHA-256 from CPython's own implementation where it has one (3.10 and 3.11, the boards'
+    Pythons): ``hashlib`` loads OpenSSL's libcrypto, about 3.5 MB of B1's resident memory for one
+    digest per mission. The digest is the same either way."""
+    try:
+        from _sha256 import sha256  # type: ignore[import-not-found]
+    except ImportError:
+        from hashlib import sha256
+    return sha256(data)
+
 
 FORMAT = "auh-b1-progress"
 VERSION = 1
@@ -40,7 +51,7 @@ class Saved:
 def fingerprint(name: str, waypoints: tuple[tuple[float, float], ...]) -> str:
     """Identifies a mission by its name and its waypoints (to the millimetre)."""
     text = name + ";" + ";".join(f"{x:.3f},{y:.3f}" for x, y in waypoints)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return _sha256(text.encode()).hexdigest()[:16]
 
 
 def encode(saved: Saved, mission_id: str) -> bytes:
