@@ -57,7 +57,12 @@ class Avoider:
     """
 
     def __init__(
-        self, params: VfhParams, *, max_yaw_rate_dps: float, sonar_max_range_m: float
+        self,
+        params: VfhParams,
+        *,
+        max_yaw_rate_dps: float,
+        sonar_max_range_m: float,
+        beam_width_deg: float = 0.0,
     ) -> None:
         if params.profile != "paper":
             raise ValueError("Avoider runs the paper profile; use avoider_b2.steer for MATLAB's")
@@ -72,6 +77,7 @@ class Avoider:
             echo_increment=params.echo_increment,
             free_decrement=params.free_decrement,
             certainty_max=params.certainty_max,
+            beam_width_deg=beam_width_deg,
         )
         self.work = Workspace(params.window_cells, params.sectors)
         self.previous_deg = math.nan
@@ -118,6 +124,7 @@ class Avoider:
             params,
             max_yaw_rate_dps=hello.max_yaw_rate_dps,
             sonar_max_range_m=hello.sonar_max_range_m,
+            beam_width_deg=hello.beam_width_deg,
         )
 
     def welcome_params(self) -> dict[str, float]:
@@ -126,12 +133,16 @@ class Avoider:
         del out["turning_radius_m"]
         out["max_yaw_rate_dps"] = self.max_yaw_rate_dps
         out["sonar_max_range_m"] = self.sonar_max_range_m
+        out["beam_width_deg"] = self.grid.beam_width_deg
         return out
 
     def fuse(self, ranges: Ranges) -> int:
         """Fuse one RANGES into the grid; returns how many echoes landed in it."""
+        fan = None
+        if ranges.bearing_start_deg is not None:
+            fan = (ranges.bearing_start_deg, ranges.bearing_step_deg or 0.0)
         return self.grid.fuse(
-            ranges.x_m, ranges.y_m, ranges.bearings_deg, ranges.ranges_m, ranges.max_range_m
+            ranges.x_m, ranges.y_m, ranges.bearings_deg, ranges.ranges_m, ranges.max_range_m, fan
         )
 
     def decide(self, decide: Decide, *, seq: int = 0, stamp_ns: int = 0) -> Heading:

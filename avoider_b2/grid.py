@@ -9,7 +9,10 @@ side (and enter on the other) are cleared. A 2 km survey costs the same ``cells^
 
 Updates (Borenstein and Koren's HIMM rule, as VFH+ uses it), per RANGES message:
 
-* the cell of an echo goes up by ``echo_increment``, to ``certainty_max``;
+* the cell of an echo goes up by ``echo_increment``, to ``certainty_max``; with a beam of
+  non-zero width (``beam_width_deg``, from B1's HELLO), every cell on the beam's arc at the
+  echo's range does, once (Moravec and Elfes' sonar model: the echo came from somewhere on that
+  arc);
 * every cell a beam crosses before its echo goes down by ``free_decrement``, to 0;
 * a no-echo beam (range ``max_range_m + 1``) goes down along its whole ``max_range_m``;
 * an unknown range (65535) is skipped.
@@ -126,6 +129,64 @@ def _walk(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _raise(grid: np.ndarray, si: int, sj: int, increment: int, cap: int) -> None:
+    value = int(grid[si, sj]) + increment
+    grid[si, sj] = value if value < cap else cap
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _raise_arc(
+    grid: np.ndarray,
+    oxm: int,
+    oym: int,
+    ux: float,
+    uy: float,
+    bearing_deg: float,
+    range_cells: float,
+    half_width_deg: float,
+    centre_i: int,
+    centre_j: int,
+    increment: int,
+    cap: int,
+    marks: np.ndarray,
+    stamp: int,
+) -> bool:
+    """Raise every grid cell on the beam's arc at ``range_cells`` from the vehicle, from
+    ``bearing_deg - half_width_deg`` to ``bearing_deg + half_width_deg``, once each: the
+    sonar model of Moravec and Elfes, where an echo says only that something lies somewhere on
+    that arc. The arc is sampled at most half a cell apart; ``marks[si, sj] == stamp`` says a
+    cell was raised already for this ping (so a cell the arc re-enters is raised once).
+    (``centre_i``, ``centre_j``) is the cell the beam's own walk ended in (-1: outside the
+    grid), raised like the others. Returns whether any cell of the arc lay inside the grid."""
+    n = grid.shape[0]
+    landed = False
+    if centre_i >= 0:
+        si = (oxm + centre_i) % n
+        sj = (oym + centre_j) % n
+        marks[si, sj] = stamp
+        _raise(grid, si, sj, increment, cap)
+        landed = True
+    half = half_width_deg * DEG2RAD
+    samples = math.ceil(2.0 * half * range_cells / 0.5) + 1
+    theta0 = bearing_deg * DEG2RAD - half
+    dtheta = 2.0 * half / (samples - 1) if samples > 1 else 0.0
+    for k in range(samples):
+        theta = theta0 + k * dtheta
+        i = math.floor(ux + range_cells * math.sin(theta))
+        j = math.floor(uy + range_cells * math.cos(theta))
+        if not (0 <= i < n and 0 <= j < n):
+            continue
+        si = (oxm + i) % n
+        sj = (oym + j) % n
+        if marks[si, sj] == stamp:
+            continue
+        marks[si, sj] = stamp
+        _raise(grid, si, sj, increment, cap)
+        landed = True
+    return landed
+
+
+@numba.njit(cache=True, error_model="numpy")
 def fuse_pings(
     grid: np.ndarray,
     ox: int,
@@ -141,13 +202,26 @@ def fuse_pings(
     cap: int,
     trig: np.ndarray,
     ends: np.ndarray,
+    fan: bool,
+    fan_start_deg: float,
+    fan_step_deg: float,
+    half_width_deg: float,
+    marks: np.ndarray,
+    stamp: int,
 ) -> int:
     """Fuse one message's pings into the certainty grid (stage 1's input; see the module docs).
 
     ``grid`` is the rolling storage whose lower-left world cell is (``ox``, ``oy``); the vehicle
-    is at (``ux``, ``uy``) cells from that corner. ``bearings_deg`` (world, clockwise from north)
-    and ``ranges_m`` (float32, metres; > ``max_range_m`` = no echo; 65535 = unknown) are one
-    ping each. Returns the number of echoes that landed inside the grid.
+    is at (``ux``, ``uy``) cells from that corner. ``ranges_m`` (float32, metres;
+    > ``max_range_m`` = no echo; 65535 = unknown) holds one ping each; their bearings (world,
+    clockwise from north) are ``bearings_deg`` or, with ``fan``, ``fan_start_deg + p *
+    fan_step_deg`` (RANGES' two forms, fused in one call either way). Returns the number of
+    echoes that landed inside the grid.
+
+    ``half_width_deg`` is half the sounder's beam width: 0 raises the one cell where the beam's
+    ray ends (the paper's model); more raises every cell on the beam's arc at the echo's range
+    (:func:`_raise_arc`; ``marks`` is its int64[n, n] workspace and ``stamp`` the first unused
+    stamp, one per ping). The cells the ray crosses before its echo go down either way.
 
     ``trig`` (float64[>= pings, 3]: bearing, sin, cos) remembers each ping slot's direction: a
     sweep pattern repeats from message to message, so the sine and cosine are reused when the
@@ -155,7 +229,7 @@ def fuse_pings(
     is workspace.
     """
     n = grid.shape[0]
-    pings = bearings_deg.shape[0]
+    pings = ranges_m.shape[0]
     max_cells = max_range_m / cell_m
     oxm = ox % n
     oym = oy % n
@@ -165,10 +239,10 @@ def fuse_pings(
     sj0 = (oym + j0) % n
     for p in range(pings):
         r = ranges_m[p]
-        ends[p, 0] = -1
+        ends[p, 0] = -2  # not an echo
         if r == UNKNOWN_RANGE_M:
             continue
-        bearing = float(bearings_deg[p])
+        bearing = fan_start_deg + p * fan_step_deg if fan else float(bearings_deg[p])
         if trig[p, 0] != bearing:
             theta = bearing * DEG2RAD
             trig[p, 0] = bearing
@@ -180,11 +254,32 @@ def fuse_pings(
             _walk(grid, i0, j0, si0, sj0, ux, uy, sx, sy, max_cells, True, decrement)
             continue
         i, j = _walk(grid, i0, j0, si0, sj0, ux, uy, sx, sy, r / cell_m, False, decrement)
-        ends[p, 0] = i
+        ends[p, 0] = i  # -1: an echo whose ray's end lies outside the grid
         ends[p, 1] = j
     landed = 0
     for p in range(pings):
         i = ends[p, 0]
+        if half_width_deg > 0.0:
+            if i == -2:
+                continue
+            if _raise_arc(
+                grid,
+                oxm,
+                oym,
+                ux,
+                uy,
+                trig[p, 0],
+                ranges_m[p] / cell_m,
+                half_width_deg,
+                i,
+                ends[p, 1],
+                increment,
+                cap,
+                marks,
+                stamp + p,
+            ):
+                landed += 1
+            continue
         if i < 0:
             continue
         si = oxm + i
@@ -193,8 +288,7 @@ def fuse_pings(
         sj = oym + ends[p, 1]
         if sj >= n:
             sj -= n
-        value = int(grid[si, sj]) + increment
-        grid[si, sj] = value if value < cap else cap
+        _raise(grid, si, sj, increment, cap)
         landed += 1
     return landed
 
@@ -226,7 +320,10 @@ class CertaintyGrid:
         echo_increment: int = 3,
         free_decrement: int = 1,
         certainty_max: int = 15,
+        beam_width_deg: float = 0.0,
     ) -> None:
+        if not 0.0 <= beam_width_deg <= 90.0:
+            raise ValueError(f"beam_width_deg: must be in [0, 90], got {beam_width_deg}")
         if not cell_m > 0.0:
             raise ValueError(f"cell_m: must be > 0, got {cell_m}")
         if cells < 1:
@@ -241,8 +338,14 @@ class CertaintyGrid:
         self.certainty = np.zeros((self.cells, self.cells), np.uint8)
         self.ox: int | None = None
         self.oy: int | None = None
+        self.beam_width_deg = float(beam_width_deg)
         self._trig = np.full((0, 3), np.nan)
         self._ends = np.zeros((0, 2), np.int64)
+        # The arc's once-per-ping marks (see _raise_arc); a stamp is never reused, so the
+        # marks are never cleared.
+        self._marks = np.zeros((self.cells, self.cells), np.int64)
+        self._stamp = 1
+        self._no_bearings = np.zeros(0, np.float32)
 
     def world_cell(self, x_m: float, y_m: float) -> tuple[int, int]:
         """The world cell (I, J) holding the point (``x_m``, ``y_m``)."""
@@ -264,17 +367,29 @@ class CertaintyGrid:
         bearings_deg: object,
         ranges_m: object,
         max_range_m: float,
+        fan: tuple[float, float] | None = None,
     ) -> int:
-        """Fuse pings taken at (``x_m``, ``y_m``); returns how many echoes landed in the grid."""
+        """Fuse pings taken at (``x_m``, ``y_m``); returns how many echoes landed in the grid.
+
+        The bearings are ``bearings_deg`` (one per range) or, when ``fan`` is (start, step),
+        ``start + i * step`` for ping i, and ``bearings_deg`` is ignored."""
         self.recentre(x_m, y_m)
-        bearings = as_float32(bearings_deg)
         ranges = as_float32(ranges_m)
-        if bearings.shape != ranges.shape:
-            raise ValueError(f"{ranges.shape[0]} ranges for {bearings.shape[0]} bearings")
+        if fan is None:
+            bearings = as_float32(bearings_deg)
+            if bearings.shape != ranges.shape:
+                raise ValueError(f"{ranges.shape[0]} ranges for {bearings.shape[0]} bearings")
+            start, step = 0.0, 0.0
+        else:
+            bearings = self._no_bearings
+            start, step = float(fan[0]), float(fan[1])
         assert self.ox is not None and self.oy is not None
-        if self._trig.shape[0] < bearings.shape[0]:
-            self._trig = np.full((bearings.shape[0], 3), np.nan)
-            self._ends = np.zeros((bearings.shape[0], 2), np.int64)
+        pings = ranges.shape[0]
+        if self._trig.shape[0] < pings:
+            self._trig = np.full((pings, 3), np.nan)
+            self._ends = np.zeros((pings, 2), np.int64)
+        stamp = self._stamp
+        self._stamp += pings
         return int(
             fuse_pings(
                 self.certainty,
@@ -291,6 +406,12 @@ class CertaintyGrid:
                 self.certainty_max,
                 self._trig,
                 self._ends,
+                fan is not None,
+                start,
+                step,
+                0.5 * self.beam_width_deg,
+                self._marks,
+                stamp,
             )
         )
 

@@ -1,5 +1,5 @@
-"""The B2 avoider service: a ROUTER loop that speaks protocol v1 (the command line is
-:mod:`avoider_b2.main`).
+"""The B2 avoider service: a ROUTER loop that speaks protocol v2, and v1 to a v1 client (the
+command line is :mod:`avoider_b2.main`).
 
 * The link is CURVE by default (:mod:`protocol.security`): B2's ZAP handler lets through only
   the B1 public keys in ``security.authorized_dir`` and logs each refused key; a refused client
@@ -47,6 +47,7 @@ from protocol import (
     Ranges,
     Welcome,
     decode,
+    decode_versioned,
     encode,
 )
 from protocol.sdnotify import Notifier
@@ -100,7 +101,7 @@ class B2Service:
             text = f"frame: expected one frame per message, got {len(frames)}"
             return encode(Error(self._next_seq(), stamp_ns, None, "bad_frame", text))
         try:
-            message = decode(frames[0])
+            version, message = decode_versioned(frames[0])
         except ProtocolError as exc:
             self.refusals.warning(
                 now_s, "client=%s %s: %s", _hex_id(routing_id), exc.code, exc.message
@@ -109,7 +110,8 @@ class B2Service:
             return encode(Error(self._next_seq(), stamp_ns, exc.seq, exc.code, text))
         try:
             reply = self._serve(routing_id, message, now_s, stamp_ns)
-            return None if reply is None else encode(reply)
+            # A reply speaks the request's version: v1 and v2 replies are the same but for v.
+            return None if reply is None else encode(reply, version=version)
         except Exception as exc:
             where = traceback.extract_tb(exc.__traceback__)[-1]
             LOG.error(
@@ -124,7 +126,9 @@ class B2Service:
                 where.name,
             )
             text = f"{type(message).__name__.upper()}: {type(exc).__name__}: {exc}"[:1000]
-            return encode(Error(self._next_seq(), stamp_ns, message.seq, "internal", text))
+            return encode(
+                Error(self._next_seq(), stamp_ns, message.seq, "internal", text), version=version
+            )
 
     def _serve(
         self, routing_id: bytes, message: Message, now_s: float, stamp_ns: int

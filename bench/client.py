@@ -8,7 +8,8 @@ JSON object on stdout: the latencies in ns and the counts. The parent turns it i
   after a 4-byte length, and waits for the DECIDE frame to come back.
 * ``zmq``: a DEALER with the link's options does the same against a ROUTER.
 * ``decision``: B1's own link client against a real B2: HELLO once, then each cycle encodes a
-  fresh RANGES and DECIDE, sends both and waits for the HEADING that answers that DECIDE.
+  fresh RANGES (the sweep through ``B2Link.sweep``, bearings as a start and a step) and DECIDE,
+  sends both and waits for the HEADING that answers that DECIDE.
 * ``decision_curve``: the same over CURVE, with B1's keys from ``--keys DIR`` (the layout of
   ``auh-deploy keys``: ``DIR/b1/b1.key_secret`` and ``DIR/b1/b2.key``).
 """
@@ -30,6 +31,8 @@ from bench.echo import PREFIX, recv_exact
 from bench.pacing import closed_loop, open_loop
 from bench.payload import (
     MAX_RANGE_M,
+    SWEEP_START_DEG,
+    SWEEP_STEP_DEG,
     cycle_frames,
     decide,
     hello_params,
@@ -116,7 +119,6 @@ class DecisionClient:
         )
         self._timeout_ns = round(timeout_s * 1e9)
         sweep = wall_sweep(0, 0)
-        self._bearings = list(sweep.bearings_deg)
         self._ranges = list(sweep.ranges_m)
         self._decide = decide(0, 0)
         self.payload_bytes = cycle_frames().size_bytes
@@ -139,7 +141,15 @@ class DecisionClient:
     def cycle(self) -> bool:
         d = self._decide
         start_ns = time.perf_counter_ns()
-        self._link.ranges(d.x_m, d.y_m, d.heading_deg, MAX_RANGE_M, self._bearings, self._ranges)
+        self._link.sweep(
+            d.x_m,
+            d.y_m,
+            d.heading_deg,
+            MAX_RANGE_M,
+            SWEEP_START_DEG,
+            SWEEP_STEP_DEG,
+            self._ranges,
+        )
         seq, _ = self._link.decide(
             d.x_m, d.y_m, d.heading_deg, (d.target_x_m, d.target_y_m), d.speed_mps
         )

@@ -74,9 +74,24 @@ def hello(seq: int, stamp_ns: int, client: str = "auh-bench") -> Hello:
     )
 
 
-def wall_sweep(seq: int, stamp_ns: int) -> Ranges:
-    """RANGES: 360 pings at bearings 0..359 deg from the origin, wall 6 m ahead."""
-    bearings = [float(b) for b in range(360)]
+SWEEP_START_DEG = 0.0
+SWEEP_STEP_DEG = 1.0
+"""The sweep's bearings: 0..359 deg in 1 deg steps (Table 1's angle step), which RANGES carries
+as this start and step (protocol v2)."""
+
+
+def sweep_bearings_deg() -> list[float]:
+    """The 360 bearings of the sweep, 0..359 deg."""
+    return [SWEEP_START_DEG + i * SWEEP_STEP_DEG for i in range(360)]
+
+
+def wall_sweep(seq: int, stamp_ns: int, *, as_array: bool = False) -> Ranges:
+    """RANGES: 360 pings at bearings 0..359 deg from the origin, wall 6 m ahead, the bearings as
+    a start and a step (``as_array``: as a float32 array, protocol v1's only form)."""
+    bearings = sweep_bearings_deg()
+    ranges = float32_array(wall_ranges_m(bearings, WALL_AHEAD_M, MAX_RANGE_M))
+    if as_array:
+        return Ranges(seq, stamp_ns, 0.0, 0.0, 0.0, MAX_RANGE_M, float32_array(bearings), ranges)
     return Ranges(
         seq=seq,
         stamp_ns=stamp_ns,
@@ -84,8 +99,10 @@ def wall_sweep(seq: int, stamp_ns: int) -> Ranges:
         y_m=0.0,
         heading_deg=0.0,
         max_range_m=MAX_RANGE_M,
-        bearings_deg=float32_array(bearings),
-        ranges_m=float32_array(wall_ranges_m(bearings, WALL_AHEAD_M, MAX_RANGE_M)),
+        bearings_deg=float32_array(),
+        ranges_m=ranges,
+        bearing_start_deg=SWEEP_START_DEG,
+        bearing_step_deg=SWEEP_STEP_DEG,
     )
 
 

@@ -94,7 +94,9 @@ class Vehicle(Protocol):
 
 @runtime_checkable
 class EchoSounder(Protocol):
-    """A single-beam echo sounder fixed to the body, looking along the heading."""
+    """A single-beam echo sounder fixed to the body, looking along the heading. A driver may
+    also say its full beam width as ``beam_width_deg`` (B1 passes it to B2 in HELLO); one that
+    does not is taken as one exact ray."""
 
     max_range_m: float
     ping_period_s: float

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import array
 import logging
+import math
 import os
 import struct
 import time
@@ -47,6 +48,9 @@ class HelloParams:
     sectors: int
     max_yaw_rate_dps: float
     client: str = "auh-b1"
+    beam_width_deg: float = 0.0
+    """The sounder's full beam width (0: one exact ray, the paper's); B2 spreads each echo over
+    the beam's arc."""
 
 
 @dataclass
@@ -112,8 +116,21 @@ def wire_bearing(bearing_deg: float) -> float:
     return 0.0 if float32_value(value) >= 360.0 else value
 
 
+def wire_step(step_deg: float) -> float:
+    """A fan's step inside (-360, 360): the same bearings, whatever multiple of 360 it had."""
+    return math.fmod(step_deg, 360.0)
+
+
 def _is_float32(values: object) -> TypeGuard[array.array]:
     return isinstance(values, array.array) and values.typecode == "f"
+
+
+def _float32s(values: Sequence[float]) -> array.array:
+    return values if _is_float32(values) else float32_array(values)
+
+
+_NO_BEARINGS = float32_array()
+"""The empty bearing array of a fan (shared: RANGES never changes it)."""
 
 
 def wire_bearings(bearings_deg: Sequence[float]) -> array.array:
@@ -211,8 +228,11 @@ class B2Link:
         return self._seq
 
     def _send(self, message: Message) -> bool:
+        # B1 built every field itself from checked values (wrapped headings and bearings,
+        # ranges that passed sounding.valid_range), so encode does not validate them again;
+        # B2 validates every frame it decodes.
         try:
-            self._sock.send(encode(message), zmq.NOBLOCK)
+            self._sock.send(encode(message, validate=False), zmq.NOBLOCK)
         except zmq.Again:  # the queue is full: drop and count, never wait
             self.counters.unsent += 1
             return False
@@ -236,6 +256,7 @@ class B2Link:
                 p.sonar_max_range_m,
                 p.sectors,
                 p.max_yaw_rate_dps,
+                p.beam_width_deg,
             )
         )
         return seq
@@ -249,7 +270,10 @@ class B2Link:
         bearings_deg: Sequence[float],
         ranges_m: Sequence[float],
     ) -> bool:
-        """Stream pings taken at one pose. No reply is expected."""
+        """Stream pings taken at one pose. No reply is expected. One ping (what the control
+        loop sends) travels as a fan of one: its bearing as a number, nothing per ping."""
+        if len(bearings_deg) == 1:
+            return self.sweep(x_m, y_m, heading_deg, max_range_m, bearings_deg[0], 0.0, ranges_m)
         return self._send(
             Ranges(
                 self._next_seq(),
@@ -259,7 +283,36 @@ class B2Link:
                 wire_bearing(heading_deg),
                 max_range_m,
                 wire_bearings(bearings_deg),
-                ranges_m if _is_float32(ranges_m) else float32_array(ranges_m),
+                _float32s(ranges_m),
+            )
+        )
+
+    def sweep(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_deg: float,
+        max_range_m: float,
+        start_deg: float,
+        step_deg: float,
+        ranges_m: Sequence[float],
+    ) -> bool:
+        """Stream pings taken at one pose ``step_deg`` apart from ``start_deg`` (ping i at
+        ``start_deg + i * step_deg``): RANGES with the bearings as a start and a step."""
+        return self._send(
+            Ranges(
+                self._next_seq(),
+                self._clock_ns(),
+                x_m,
+                y_m,
+                wire_bearing(heading_deg),
+                max_range_m,
+                _NO_BEARINGS,
+                _float32s(ranges_m),
+                # Rounded to float32 as a bearing array would be: B2 then fuses exactly the
+                # beam it fused when every bearing travelled in an array.
+                float32_value(wire_bearing(start_deg)) % 360.0,
+                wire_step(step_deg),
             )
         )
 

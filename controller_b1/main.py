@@ -159,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         sonar_max_range_m=backend.sonar.max_range_m,
         sectors=config.vehicle.sectors,
         max_yaw_rate_dps=vehicle.max_yaw_rate_dps,
+        # A sounder that does not say its beam width is taken as one exact ray.
+        beam_width_deg=getattr(backend.sonar, "beam_width_deg", 0.0),
     )
     # In lockstep SIL, B1 outruns B2 between two decisions: a deep send queue lets every ping
     # reach B2 in order however fast B2 happens to be (so a run does not depend on the host's

@@ -1,16 +1,18 @@
-"""The B1-B2 wire contract, protocol v1: typed messages, validated msgpack frames, ZeroMQ sockets.
+"""The B1-B2 wire contract, protocol v2 (v1 is still read): typed messages, validated msgpack
+frames, ZeroMQ sockets.
 
 Pure standard library plus ``msgpack`` and ``pyzmq``: both boards import it, and B1 (ARMv7,
 Debian armhf) has nothing else. See :mod:`protocol.messages` for the conventions.
 """
 
-from protocol.codec import ProtocolError, decode, encode, float32_value
+from protocol.codec import ProtocolError, decode, decode_versioned, encode, float32_value
 from protocol.messages import (
     ERROR_CODES,
     MAX_FRAME_BYTES,
     MODES,
     PROTOCOL_VERSION,
     SEQ_MODULO,
+    SUPPORTED_VERSIONS,
     TYPE_NAMES,
     UNKNOWN_RANGE_M,
     Decide,
@@ -21,8 +23,10 @@ from protocol.messages import (
     Message,
     Ranges,
     Welcome,
+    bearing_at,
     float32_array,
     no_echo_m,
+    ranges_bearings,
 )
 
 __all__ = [
@@ -31,6 +35,7 @@ __all__ = [
     "MODES",
     "PROTOCOL_VERSION",
     "SEQ_MODULO",
+    "SUPPORTED_VERSIONS",
     "TYPE_NAMES",
     "UNKNOWN_RANGE_M",
     "Decide",
@@ -42,9 +47,12 @@ __all__ = [
     "ProtocolError",
     "Ranges",
     "Welcome",
+    "bearing_at",
     "decode",
+    "decode_versioned",
     "encode",
     "float32_array",
     "float32_value",
     "no_echo_m",
+    "ranges_bearings",
 ]

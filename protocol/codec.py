@@ -1,9 +1,14 @@
-"""Encode and decode protocol v1 frames: one msgpack map per ZeroMQ frame.
+"""Encode and decode protocol frames (v2, and v1 which it extends): one msgpack map per ZeroMQ
+frame.
 
 ``decode`` validates every field and raises :class:`ProtocolError` (and nothing else) naming the
-field at fault. ``encode`` runs the same validation on what it is about to send, so a frame that
-``encode`` produces always decodes. Range and bearing arrays travel as little-endian float32
-``bin`` fields, never as msgpack lists.
+field at fault; it always does, whoever sent the frame. ``encode`` runs the same validation on
+what it is about to send, so a frame that ``encode`` produces always decodes, unless the caller
+says ``validate=False``: B1's link does, for the messages it builds itself from values it has
+already checked (its pose, wrapped headings and bearings, ranges that passed
+:func:`controller_b1.sounding.valid_range`), because validating a 360-ping sweep a second time
+on the sending side was a third of B1's cost of a decision. Range and bearing arrays travel as
+little-endian float32 ``bin`` fields, never as msgpack lists.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from protocol.messages import (
     MAX_FRAME_BYTES,
     MODES,
     PROTOCOL_VERSION,
+    SUPPORTED_VERSIONS,
     TYPE_NAMES,
     UNKNOWN_RANGE_M,
     Decide,
@@ -137,6 +143,24 @@ def _yaw_rate(value: object) -> float:
     return number
 
 
+def _step(value: object) -> float:
+    number = _finite(value)
+    if not -360.0 < number < 360.0:
+        raise _FieldError(f"expected degrees in (-360, 360), got {number}")
+    return number
+
+
+MAX_BEAM_WIDTH_DEG = 90.0
+"""The widest beam B2 spreads an echo over: single-beam sounders are 3-30 deg wide."""
+
+
+def _beam_width(value: object) -> float:
+    number = _finite(value)
+    if not 0.0 <= number <= MAX_BEAM_WIDTH_DEG:
+        raise _FieldError(f"expected degrees in [0, {MAX_BEAM_WIDTH_DEG:g}], got {number}")
+    return number
+
+
 def _angle(value: object) -> float:
     number = _finite(value)
     if not 0.0 <= number < 360.0:
@@ -221,6 +245,7 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "sonar_max_range_m": _positive,
         "sectors": _count,
         "max_yaw_rate_dps": _yaw_rate,
+        "beam_width_deg": _beam_width,
     },
     Welcome: {"answers": _uint32, "params": _params},
     Ranges: {
@@ -230,6 +255,8 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "max_range_m": _positive,
         "bearings_deg": _float32s,
         "ranges_m": _float32s,
+        "bearing_start_deg": _angle,
+        "bearing_step_deg": _step,
     },
     Decide: {
         "x_m": _coordinate,
@@ -253,11 +280,30 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
     Error: {"answers": _optional(_uint32), "code": _code, "message": _text},
 }
 
+_V2_ONLY: dict[type, frozenset[str]] = {
+    Hello: frozenset({"beam_width_deg"}),
+    Ranges: frozenset({"bearing_start_deg", "bearing_step_deg"}),
+}
+"""The fields version 2 added; a v1 frame that carries one is refused as an unknown field."""
+
 _BY_NAME: dict[str, type] = {name: cls for cls, name in TYPE_NAMES.items()}
 _OPTIONAL: dict[type, frozenset[str]] = {
     cls: frozenset(f.name for f in fields(cls) if f.default is not MISSING) for cls in _SCHEMAS
 }
 _COMMON = ("v", "t", "seq", "stamp_ns")
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {
+    cls: tuple(f.name for f in fields(cls)) for cls in _SCHEMAS
+}
+_CHECKS: dict[type, tuple[tuple[str, _Check], ...]] = {
+    cls: (("seq", _uint32), ("stamp_ns", _uint64), *schema.items())
+    for cls, schema in _SCHEMAS.items()
+}
+_KNOWN: dict[tuple[int, type], frozenset[str]] = {
+    (version, cls): frozenset(_COMMON)
+    | (frozenset(schema) - (_V2_ONLY.get(cls, frozenset()) if version == 1 else frozenset()))
+    for version in SUPPORTED_VERSIONS
+    for cls, schema in _SCHEMAS.items()
+}
 
 
 # --- cross-field checks ---------------------------------------------------------------------------
@@ -315,14 +361,35 @@ def float32_value(value: float) -> float:
 def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
     if cls is Ranges:
         bearings, ranges = values["bearings_deg"], values["ranges_m"]
-        if len(bearings) != len(ranges):
+        fan = "bearing_start_deg" in values or "bearing_step_deg" in values
+        if fan and not ("bearing_start_deg" in values and "bearing_step_deg" in values):
+            missing = "bearing_step_deg" if "bearing_start_deg" in values else "bearing_start_deg"
+            raise ProtocolError(
+                f"{name}.{missing}: missing (bearing_start_deg and bearing_step_deg go together)",
+                seq=values["seq"],
+                field=f"{name}.{missing}",
+            )
+        if fan and bearings is not None:
+            raise ProtocolError(
+                f"{name}.bearings_deg: give either bearings_deg or bearing_start_deg with "
+                "bearing_step_deg, not both",
+                seq=values["seq"],
+                field=f"{name}.bearings_deg",
+            )
+        if fan:
+            values["bearings_deg"] = array.array("f")
+        elif bearings is None:
+            raise ProtocolError(
+                f"{name}.bearings_deg: missing", seq=values["seq"], field=f"{name}.bearings_deg"
+            )
+        elif len(bearings) != len(ranges):
             raise ProtocolError(
                 f"{name}.ranges_m: {len(ranges)} ranges for {len(bearings)} bearings",
                 seq=values["seq"],
                 field=f"{name}.ranges_m",
             )
         for field_name, check in (
-            ("bearings_deg", lambda: _check_bearings(bearings)),
+            ("bearings_deg", lambda: _check_bearings(values["bearings_deg"])),
             ("ranges_m", lambda: _check_ranges(ranges, values["max_range_m"])),
         ):
             try:
@@ -355,10 +422,7 @@ def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
 # --- public API -----------------------------------------------------------------------------------
 
 
-def _validate(raw: dict[Any, Any]) -> Message:
-    """Turn a decoded msgpack map into a message, or raise ProtocolError naming the field."""
-    seq = raw.get("seq")
-    seq = seq if isinstance(seq, int) and not isinstance(seq, bool) and 0 <= seq < 2**32 else None
+def _version(raw: dict[Any, Any], seq: int | None) -> int:
     if "v" not in raw:
         raise ProtocolError("v: missing", seq=seq, field="v")
     version = raw["v"]
@@ -368,29 +432,41 @@ def _validate(raw: dict[Any, Any]) -> Message:
             seq=seq,
             field="v",
         )
-    if version != PROTOCOL_VERSION:
+    if version not in SUPPORTED_VERSIONS:
         raise ProtocolError(
-            f"v: protocol version {version}, this side speaks {PROTOCOL_VERSION}",
+            f"v: protocol version {version}, this side speaks "
+            f"{' and '.join(str(v) for v in SUPPORTED_VERSIONS)}",
             code="bad_version",
             seq=seq,
             field="v",
         )
+    return version
+
+
+def _validate(raw: dict[Any, Any]) -> tuple[int, Message]:
+    """Turn a decoded msgpack map into (its version, the message), or raise ProtocolError
+    naming the field."""
+    seq = raw.get("seq")
+    seq = seq if isinstance(seq, int) and not isinstance(seq, bool) and 0 <= seq < 2**32 else None
+    version = _version(raw, seq)
     if "t" not in raw:
         raise ProtocolError("t: missing", seq=seq, field="t")
     name = raw["t"]
     cls = _BY_NAME.get(name) if isinstance(name, str) else None
     if cls is None:
         raise ProtocolError(f"t: unknown message type {_describe(name)}", seq=seq, field="t")
-    schema = _SCHEMAS[cls]
-    unknown = sorted(str(k) for k in raw if k not in schema and k not in _COMMON)
-    if unknown:
+    known = _KNOWN[(version, cls)]
+    if not raw.keys() <= known:
+        unknown = sorted(str(k) for k in raw if k not in known)
         raise ProtocolError(f"{name}: unknown field {unknown[0]!r}", seq=seq, field=name)
     values: dict[str, Any] = {}
-    checks: list[tuple[str, _Check]] = [("seq", _uint32), ("stamp_ns", _uint64)]
-    checks.extend(schema.items())
-    for key, check in checks:
+    optional = _OPTIONAL[cls]
+    for key, check in _CHECKS[cls]:
         if key not in raw:
-            if key in _OPTIONAL[cls]:
+            if key in optional:
+                continue
+            if cls is Ranges and key == "bearings_deg":
+                values[key] = None  # or a fan: _cross_check decides
                 continue
             raise ProtocolError(f"{name}.{key}: missing", seq=seq, field=f"{name}.{key}")
         try:
@@ -398,7 +474,7 @@ def _validate(raw: dict[Any, Any]) -> Message:
         except _FieldError as exc:
             raise ProtocolError(f"{name}.{key}: {exc}", seq=seq, field=f"{name}.{key}") from None
     _cross_check(name, cls, values)
-    return cls(**values)
+    return version, cls(**values)
 
 
 def _wire_value(value: Any) -> Any:
@@ -410,19 +486,29 @@ def _wire_value(value: Any) -> Any:
     return value
 
 
-def encode(message: Message) -> bytes:
-    """Encode a message as one msgpack map. Raises ProtocolError if any field is invalid."""
-    name = TYPE_NAMES.get(type(message))
+def encode(message: Message, *, validate: bool = True, version: int = PROTOCOL_VERSION) -> bytes:
+    """Encode a message as one msgpack map of protocol ``version`` (a reply goes out in the
+    version of the request it answers). Raises ProtocolError if any field is invalid; with
+    ``validate=False`` the fields are trusted (see the module docstring), and only the frame
+    size is still checked. The frame is the same either way."""
+    cls = type(message)
+    name = TYPE_NAMES.get(cls)
     if name is None:
-        raise ProtocolError(f"t: cannot encode {type(message).__name__}, not a protocol message")
-    raw: dict[str, Any] = {"v": PROTOCOL_VERSION, "t": name}
-    optional = _OPTIONAL[type(message)]
-    for f in fields(message):
-        value = getattr(message, f.name)
-        if value is None and f.name in optional:
+        raise ProtocolError(f"t: cannot encode {cls.__name__}, not a protocol message")
+    raw: dict[str, Any] = {"v": version, "t": name}
+    optional = _OPTIONAL[cls]
+    fan = cls is Ranges and message.bearing_start_deg is not None  # type: ignore[union-attr]
+    for key in _FIELD_NAMES[cls]:
+        value = getattr(message, key)
+        if value is None and key in optional:
             continue
-        raw[f.name] = _wire_value(value)
-    _validate(raw)
+        if fan and key == "bearings_deg" and not value:
+            continue  # the fan form carries no array
+        raw[key] = _wire_value(value)
+    if validate:
+        if version not in SUPPORTED_VERSIONS:
+            raise ProtocolError(f"v: cannot encode protocol version {version}")
+        _validate(raw)
     frame = msgpack.packb(raw, use_bin_type=True)
     if len(frame) > MAX_FRAME_BYTES:
         raise ProtocolError(
@@ -432,8 +518,9 @@ def encode(message: Message) -> bytes:
     return frame
 
 
-def decode(frame: bytes | bytearray | memoryview) -> Message:
-    """Decode and validate one frame. Raises ProtocolError, and nothing else, on any bad frame."""
+def decode_versioned(frame: bytes | bytearray | memoryview) -> tuple[int, Message]:
+    """Decode and validate one frame: (its protocol version, the message). Raises
+    ProtocolError, and nothing else, on any bad frame."""
     if not isinstance(frame, (bytes, bytearray, memoryview)):
         raise ProtocolError(f"frame: expected bytes, got {type(frame).__name__}")
     size = len(frame)
@@ -462,3 +549,8 @@ def decode(frame: bytes | bytearray | memoryview) -> Message:
         raise
     except Exception as exc:  # a bug here must still surface as a ProtocolError to the caller
         raise ProtocolError(f"frame: cannot validate ({type(exc).__name__}: {exc})") from None
+
+
+def decode(frame: bytes | bytearray | memoryview) -> Message:
+    """Decode and validate one frame. Raises ProtocolError, and nothing else, on any bad frame."""
+    return decode_versioned(frame)[1]

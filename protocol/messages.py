@@ -1,4 +1,4 @@
-"""Wire messages of protocol v1 between B1 (controller) and B2 (avoider).
+"""Wire messages of protocol v2 between B1 (controller) and B2 (avoider).
 
 Conventions, the same on the wire, in the cores and in files:
 
@@ -13,6 +13,15 @@ Conventions, the same on the wire, in the cores and in files:
 
 Every message is a frozen dataclass; :mod:`protocol.codec` turns them into one msgpack map per
 ZeroMQ frame and back, validating every field.
+
+Version 2 adds two optional fields to version 1 and changes nothing else, so a v1 frame is
+still read (and answered in v1):
+
+* RANGES may give evenly spaced bearings as ``bearing_start_deg`` and ``bearing_step_deg``
+  instead of the ``bearings_deg`` array (one ping, or a fan of pings 1 deg apart, is then two
+  numbers instead of 4 bytes a ping, and nothing per ping to check);
+* HELLO may carry ``beam_width_deg``, the sounder's full beam width (0, or absent: one exact
+  ray), with which B2 spreads an echo over the beam's arc.
 """
 
 from __future__ import annotations
@@ -21,7 +30,10 @@ import array
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+"""The version this side sends (and, for a reply, the version of the request it answers)."""
+SUPPORTED_VERSIONS = (1, 2)
+"""The versions this side reads."""
 MAX_FRAME_BYTES = 64 * 1024
 SEQ_MODULO = 2**32
 
@@ -58,6 +70,9 @@ class Hello:
     sonar_max_range_m: float
     sectors: int
     max_yaw_rate_dps: float
+    beam_width_deg: float = 0.0
+    """The sounder's full beam width (v2): an echo lies somewhere on the beam's arc at its range.
+    0 is one exact ray, the paper's model."""
 
 
 @dataclass(frozen=True)
@@ -74,8 +89,10 @@ class Welcome:
 class Ranges:
     """B1 -> B2: pings taken at one vehicle pose, to fuse into the certainty grid. No reply.
 
-    ``bearings_deg[i]`` is the world bearing of ping i, ``ranges_m[i]`` its range (see the module
-    docstring for "no echo" and "unknown"). Both are float32 arrays of the same length.
+    ``ranges_m[i]`` is the range of ping i (see the module docstring for "no echo" and
+    "unknown"), a float32 array. Its world bearing is ``bearings_deg[i]``, a float32 array of the
+    same length; or, when ``bearing_start_deg`` is set (v2, with ``bearings_deg`` empty),
+    ``bearing_start_deg + i * bearing_step_deg`` wrapped into [0, 360) (:func:`bearing_at`).
     """
 
     seq: int
@@ -86,6 +103,29 @@ class Ranges:
     max_range_m: float
     bearings_deg: array.array
     ranges_m: array.array
+    bearing_start_deg: float | None = None
+    bearing_step_deg: float | None = None
+
+    @property
+    def fan(self) -> bool:
+        """Whether the bearings are given as a start and a step (v2) rather than an array."""
+        return self.bearing_start_deg is not None
+
+
+def bearing_at(start_deg: float, step_deg: float, index: int) -> float:
+    """Bearing ``index`` of a fan that starts at ``start_deg`` and steps ``step_deg``, in
+    [0, 360): how RANGES' ``bearing_start_deg`` and ``bearing_step_deg`` are read."""
+    value = (start_deg + index * step_deg) % 360.0
+    return 0.0 if value >= 360.0 else value
+
+
+def ranges_bearings(ranges: Ranges) -> array.array:
+    """The bearings of every ping of ``ranges`` as a float32 array, whichever form it has."""
+    if ranges.bearing_start_deg is None:
+        return ranges.bearings_deg
+    step = ranges.bearing_step_deg or 0.0
+    start = ranges.bearing_start_deg
+    return float32_array(bearing_at(start, step, i) for i in range(len(ranges.ranges_m)))
 
 
 @dataclass(frozen=True)

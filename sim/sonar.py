@@ -281,6 +281,7 @@ class SimSonar:
         self.config = config
         self.max_range_m = config.max_range_m
         self.ping_period_s = config.ping_period_s
+        self.beam_width_deg = config.beam_width_deg  # B1 tells B2 in its HELLO
         self.pings = 0
         self.dropouts = 0
         self._vehicle = vehicle

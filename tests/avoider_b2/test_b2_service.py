@@ -98,10 +98,10 @@ def test_an_impossible_hello_is_refused() -> None:
             "DECIDE.x_m: missing",
         ),
         (
-            [msgpack.packb({"v": 2, "t": "HELLO", "seq": 6, "stamp_ns": 0})],
+            [msgpack.packb({"v": 3, "t": "HELLO", "seq": 6, "stamp_ns": 0})],
             "bad_version",
             6,
-            "v: protocol version 2, this side speaks 1",
+            "v: protocol version 3, this side speaks 1 and 2",
         ),
         ([b"one", b"two"], "bad_frame", None, "frame: expected one frame per message, got 2"),
     ],

@@ -31,11 +31,11 @@ def test_cycle_frames_decode_to_a_full_sweep_and_a_decide_through_the_wall() -> 
     decide = protocol.decode(frames.decide)
     assert isinstance(ranges, protocol.Ranges)
     assert isinstance(decide, protocol.Decide)
-    assert list(ranges.bearings_deg) == [float(b) for b in range(360)]
+    assert ranges.fan and list(protocol.ranges_bearings(ranges)) == [float(b) for b in range(360)]
     echoes = [r for r in ranges.ranges_m if r <= ranges.max_range_m]
     assert len(echoes) == 133
     assert min(echoes) == 6.0
     assert (ranges.seq, decide.seq) == (7, 8)
     assert (decide.target_x_m, decide.target_y_m, decide.speed_mps) == (0.0, 20.0, 0.8)
     assert frames.size_bytes == len(frames.ranges) + len(frames.decide)
-    assert len(frames.ranges) > 360 * 8
+    assert len(frames.ranges) > 360 * 4

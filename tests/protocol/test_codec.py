@@ -73,7 +73,7 @@ def test_ranges_travel_as_little_endian_float32_bytes() -> None:
     raw = msgpack.unpackb(encode(_ranges()))
     assert raw["ranges_m"] == struct.pack("<4f", 0.0, 14.5, 16.0, 65535.0)
     assert raw["bearings_deg"] == struct.pack("<4f", 0.0, 1.0, 2.0, 3.0)
-    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (1, "RANGES", 7, 123_456_789)
+    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (2, "RANGES", 7, 123_456_789)
 
 
 def _frame(**raw: object) -> bytes:
@@ -103,7 +103,7 @@ _DROP = object()
         (b"\x93\x01\x02", "frame: not msgpack (ValueError)"),
         (msgpack.packb([1, 2]), "frame: expected a msgpack map, got list"),
         (b"\x00" * (64 * 1024 + 1), "frame: 65537 bytes, over the 65536-byte limit"),
-        (_frame(v=2), "v: protocol version 2, this side speaks 1"),
+        (_frame(v=3), "v: protocol version 3, this side speaks 1 and 2"),
         (_frame(v=_DROP), "v: missing"),
         (_frame(v="1"), "v: expected an integer protocol version, got '1'"),
         (_frame(t="STEER"), "t: unknown message type 'STEER'"),
@@ -135,7 +135,7 @@ def test_malformed_frames_name_the_field(frame: bytes, message: str) -> None:
 
 def test_bad_version_has_its_own_code_and_keeps_the_seq() -> None:
     with pytest.raises(ProtocolError) as caught:
-        decode(_frame(v=2, seq=41))
+        decode(_frame(v=3, seq=41))
     assert (caught.value.code, caught.value.seq, caught.value.field) == ("bad_version", 41, "v")
 
 
@@ -346,3 +346,119 @@ def test_property_random_bytes_give_only_protocol_error(data: bytes) -> None:
         decode(data)
     except ProtocolError as exc:
         assert str(exc)
+
+
+# --- protocol v2: bearings as a fan, the beam width, v1 still read -----------------------------
+
+
+def _fan(**overrides: object) -> Ranges:
+    values: dict[str, object] = {
+        "bearings_deg": float32_array(),
+        "ranges_m": float32_array([4.0, no_echo_m(15.0), 0.5]),
+        "bearing_start_deg": 358.0,
+        "bearing_step_deg": 1.0,
+    }
+    values.update(overrides)
+    return _ranges(**values)
+
+
+def test_a_fan_travels_as_two_numbers_and_reads_back_as_its_bearings() -> None:
+    """GIVEN three pings 1 deg apart from 358 deg WHEN encoded THEN the frame carries the start
+    and the step, no bearing array, and the bearings read back wrapped into [0, 360)."""
+    raw = msgpack.unpackb(encode(_fan()))
+    assert "bearings_deg" not in raw
+    assert (raw["bearing_start_deg"], raw["bearing_step_deg"]) == (358.0, 1.0)
+    back = decode(encode(_fan()))
+    assert back == _fan() and back.fan  # type: ignore[union-attr]
+    assert list(protocol.ranges_bearings(back)) == [358.0, 359.0, 0.0]  # type: ignore[arg-type]
+
+
+def test_the_fan_is_cheaper_than_its_array() -> None:
+    """A 360-ping sweep as a fan is 1440 bytes smaller than with its float32 bearings."""
+    sweep = [float(b) for b in range(360)]
+    ranges = float32_array([5.0] * 360)
+    array_form = encode(_ranges(bearings_deg=float32_array(sweep), ranges_m=ranges))
+    fan_form = encode(_fan(ranges_m=ranges, bearing_start_deg=0.0))
+    assert len(array_form) - len(fan_form) > 1400
+
+
+@pytest.mark.parametrize(
+    ("raw", "message"),
+    [
+        (
+            {"bearing_start_deg": 1.0, "bearing_step_deg": 1.0},
+            "RANGES.bearings_deg: give either bearings_deg or bearing_start_deg with "
+            "bearing_step_deg, not both",
+        ),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 1.0},
+            "RANGES.bearing_step_deg: missing (bearing_start_deg and bearing_step_deg go together)",
+        ),
+        ({"bearings_deg": _DROP}, "RANGES.bearings_deg: missing"),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 360.0, "bearing_step_deg": 1.0},
+            "RANGES.bearing_start_deg: expected degrees in [0, 360), got 360.0",
+        ),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": -360.0},
+            "RANGES.bearing_step_deg: expected degrees in (-360, 360), got -360.0",
+        ),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": math.nan},
+            "RANGES.bearing_step_deg: expected a finite number, got nan",
+        ),
+        (
+            {"v": 1, "bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": 1.0},
+            "RANGES: unknown field 'bearing_start_deg'",
+        ),
+    ],
+)
+def test_bad_fans_name_the_field(raw: dict[str, object], message: str) -> None:
+    base = msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
+    base["v"] = 2
+    base.update(raw)
+    frame = msgpack.packb({k: v for k, v in base.items() if v is not _DROP}, use_bin_type=True)
+    with pytest.raises(ProtocolError) as caught:
+        decode(frame)
+    assert str(caught.value) == message and caught.value.seq == 9
+
+
+def test_hello_carries_the_beam_width_and_v1_means_one_ray() -> None:
+    """GIVEN a v2 HELLO with a 10 deg beam, and a v1 HELLO without the field THEN the first
+    reads back 10 deg, the second 0 (one exact ray, the paper's sounder); a v1 HELLO may not
+    carry it, and no beam is wider than 90 deg."""
+    hello = Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=10.0)
+    assert decode(encode(hello)) == hello
+    raw = msgpack.unpackb(encode(hello))
+    del raw["beam_width_deg"]
+    raw["v"] = 1
+    version, old = protocol.decode_versioned(msgpack.packb(raw))
+    assert version == 1 and old == Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0)
+    assert old.beam_width_deg == 0.0  # type: ignore[union-attr]
+    raw["beam_width_deg"] = 10.0
+    with pytest.raises(ProtocolError, match=r"^HELLO: unknown field 'beam_width_deg'$"):
+        decode(msgpack.packb(raw))
+    raw["v"], raw["beam_width_deg"] = 2, 91.0
+    with pytest.raises(ProtocolError) as caught:
+        decode(msgpack.packb(raw))
+    assert str(caught.value) == "HELLO.beam_width_deg: expected degrees in [0, 90], got 91.0"
+
+
+def test_v1_frames_still_decode_and_a_reply_can_be_v1() -> None:
+    """A v1 RANGES (bearing array) reads as before; a reply encoded for a v1 peer says v 1."""
+    version, message = protocol.decode_versioned(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
+    assert version == 1 and isinstance(message, Ranges) and not message.fan
+    reply = encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5), version=1)
+    assert msgpack.unpackb(reply)["v"] == 1
+
+
+@pytest.mark.parametrize("message", [*EXAMPLES, _fan()], ids=lambda m: type(m).__name__)
+def test_unvalidated_encode_gives_the_same_bytes(message: protocol.Message) -> None:
+    """B1's link skips the encode-side validation of what it built: same frame, byte for byte."""
+    assert encode(message, validate=False) == encode(message)
+
+
+def test_unvalidated_encode_still_keeps_the_frame_limit() -> None:
+    big = _ranges(bearings_deg=float32_array([1.0] * 9000), ranges_m=float32_array([1.0] * 9000))
+    with pytest.raises(ProtocolError, match=r"^frame: \d+ bytes, over the 65536-byte limit$"):
+        encode(big, validate=False)
