@@ -5,7 +5,8 @@ Pure standard library plus ``msgpack`` and ``pyzmq``: both boards import it, and
 Debian armhf) has nothing else. See :mod:`protocol.messages` for the conventions.
 """
 
-from protocol.codec import ProtocolError, decode, decode_versioned, encode, float32_value
+from protocol.codec import ProtocolError, decode, decode_versioned, encode
+from protocol.fields import float32_value
 from protocol.messages import (
     ERROR_CODES,
     MAX_FRAME_BYTES,
