@@ -40,6 +40,7 @@ from avoider_b2.session import RefusalLog, Session, SessionTable
 from protocol import (
     Decide,
     Error,
+    Heading,
     Heartbeat,
     Hello,
     Message,
@@ -110,8 +111,12 @@ class B2Service:
             return encode(Error(self._next_seq(), stamp_ns, exc.seq, exc.code, text))
         try:
             reply = self._serve(routing_id, message, now_s, stamp_ns)
+            if reply is None:
+                return None
             # A reply speaks the request's version: v1 and v2 replies are the same but for v.
-            return None if reply is None else encode(reply, version=version)
+            # A HEADING is built from the kernels' output alone (a sector's direction, a mode,
+            # a time), so it is not validated again here; B1 validates every frame it decodes.
+            return encode(reply, version=version, validate=not isinstance(reply, Heading))
         except Exception as exc:
             where = traceback.extract_tb(exc.__traceback__)[-1]
             LOG.error(

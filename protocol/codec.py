@@ -22,6 +22,7 @@ import msgpack
 
 from protocol.fields import (  # the codec's own checks, split out for size
     _MAX_PARAMS,
+    MAX_COORDINATE_M,
     _angle,
     _beam_width,
     _bytes,
@@ -238,9 +239,162 @@ def _version(raw: dict[Any, Any], seq: int | None) -> int:
     return version
 
 
+_U32 = 2**32
+_U64 = 2**64
+_INF = float("inf")
+_DECIDE_KEYS = frozenset(_COMMON) | frozenset(_SCHEMAS[Decide]) - {"histograms"}
+_DECIDE_KEYS_H = _DECIDE_KEYS | {"histograms"}
+_RANGES_ARRAY_KEYS = _KNOWN[(1, Ranges)]
+_RANGES_FAN_KEYS = _KNOWN[(2, Ranges)] - {"bearings_deg"}
+
+
+def _float32_array(data: bytes) -> array.array:
+    out = array.array("f")
+    out.frombytes(data)
+    if _BIG_ENDIAN:
+        out.byteswap()
+    return out
+
+
+def _fast_decide(raw: dict[Any, Any], version: int) -> Message | None:
+    keys = raw.keys()
+    if keys != _DECIDE_KEYS and keys != _DECIDE_KEYS_H:
+        return None
+    seq, stamp = raw["seq"], raw["stamp_ns"]
+    x, y, heading = raw["x_m"], raw["y_m"], raw["heading_deg"]
+    tx, ty, speed = raw["target_x_m"], raw["target_y_m"], raw["speed_mps"]
+    histograms = raw.get("histograms", False)
+    if not (
+        type(seq) is int
+        and 0 <= seq < _U32
+        and type(stamp) is int
+        and 0 <= stamp < _U64
+        and type(x) is float
+        and -MAX_COORDINATE_M <= x <= MAX_COORDINATE_M
+        and type(y) is float
+        and -MAX_COORDINATE_M <= y <= MAX_COORDINATE_M
+        and type(tx) is float
+        and -MAX_COORDINATE_M <= tx <= MAX_COORDINATE_M
+        and type(ty) is float
+        and -MAX_COORDINATE_M <= ty <= MAX_COORDINATE_M
+        and type(heading) is float
+        and 0.0 <= heading < 360.0
+        and type(speed) is float
+        and 0.0 <= speed < _INF
+        and type(histograms) is bool
+    ):
+        return None
+    return Decide(seq, stamp, x, y, heading, tx, ty, speed, histograms)
+
+
+def _fast_ranges(raw: dict[Any, Any], version: int) -> Message | None:
+    keys = raw.keys()
+    fan = keys == _RANGES_FAN_KEYS and version >= 2
+    if not fan and keys != _RANGES_ARRAY_KEYS:
+        return None
+    seq, stamp = raw["seq"], raw["stamp_ns"]
+    x, y, heading, max_range = raw["x_m"], raw["y_m"], raw["heading_deg"], raw["max_range_m"]
+    data = raw["ranges_m"]
+    if not (
+        type(seq) is int
+        and 0 <= seq < _U32
+        and type(stamp) is int
+        and 0 <= stamp < _U64
+        and type(x) is float
+        and -MAX_COORDINATE_M <= x <= MAX_COORDINATE_M
+        and type(y) is float
+        and -MAX_COORDINATE_M <= y <= MAX_COORDINATE_M
+        and type(heading) is float
+        and 0.0 <= heading < 360.0
+        and type(max_range) is float
+        and 0.0 < max_range < _INF
+        and type(data) is bytes
+        and len(data) % 4 == 0
+    ):
+        return None
+    ranges = _float32_array(data)
+    if fan:
+        start, step = raw["bearing_start_deg"], raw["bearing_step_deg"]
+        if not (
+            type(start) is float
+            and 0.0 <= start < 360.0
+            and type(step) is float
+            and -360.0 < step < 360.0
+        ):
+            return None
+        bearings = _NO_BEARINGS
+    else:
+        encoded = raw["bearings_deg"]
+        if type(encoded) is not bytes or len(encoded) != len(data):
+            return None
+        bearings = _float32_array(encoded)
+        start = step = None
+    try:
+        if not fan:
+            _check_bearings(bearings)
+        _check_ranges(ranges, max_range)
+    except _FieldError:
+        return None
+    if fan:
+        bearings = array.array("f")  # a message of its own, never a shared array
+    return Ranges(seq, stamp, x, y, heading, max_range, bearings, ranges, start, step)
+
+
+_HEADING_KEYS = frozenset(_COMMON) | {"answers", "heading_deg", "mode", "compute_us"}
+
+
+def _fast_heading(raw: dict[Any, Any], version: int) -> Message | None:
+    if raw.keys() != _HEADING_KEYS:
+        return None  # with histograms: the generic path
+    seq, stamp, answers = raw["seq"], raw["stamp_ns"], raw["answers"]
+    heading, mode, compute = raw["heading_deg"], raw["mode"], raw["compute_us"]
+    if not (
+        type(seq) is int
+        and 0 <= seq < _U32
+        and type(stamp) is int
+        and 0 <= stamp < _U64
+        and type(answers) is int
+        and 0 <= answers < _U32
+        and type(compute) is float
+        and 0.0 <= compute < _INF
+        and (
+            (mode == "blocked" and heading is None)
+            or (
+                (mode == "free" or mode == "avoiding")
+                and type(heading) is float
+                and 0.0 <= heading < 360.0
+            )
+        )
+    ):
+        return None
+    return Heading(seq, stamp, answers, heading, mode, compute)
+
+
+_NO_BEARINGS = array.array("f")
+
+_FAST = {"DECIDE": _fast_decide, "RANGES": _fast_ranges, "HEADING": _fast_heading}
+"""Straight-line checks of the messages read at the control rate (DECIDE and RANGES by B2,
+HEADING by B1). Each returns the
+message only for a frame that the generic checks would accept and turn into the same message,
+and None for anything else (which the generic checks then name): a frame that is not exactly
+of the common shape (an int where a float is usual, an unknown or missing field) takes the
+generic path, never a different answer."""
+
+
 def _validate(raw: dict[Any, Any]) -> tuple[int, Message]:
     """Turn a decoded msgpack map into (its version, the message), or raise ProtocolError
     naming the field."""
+    version, name = raw.get("v"), raw.get("t")
+    fast = _FAST.get(name) if type(name) is str else None
+    if fast is not None and type(version) is int and version in SUPPORTED_VERSIONS:
+        message = fast(raw, version)
+        if message is not None:
+            return version, message
+    return _validate_fully(raw)
+
+
+def _validate_fully(raw: dict[Any, Any]) -> tuple[int, Message]:
+    """:func:`_validate` by the generic, field-by-field checks."""
     seq = raw.get("seq")
     seq = seq if isinstance(seq, int) and not isinstance(seq, bool) and 0 <= seq < 2**32 else None
     version = _version(raw, seq)

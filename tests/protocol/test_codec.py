@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 import struct
 
 import msgpack
@@ -20,6 +21,7 @@ from protocol import (
     ProtocolError,
     Ranges,
     Welcome,
+    codec,
     decode,
     encode,
     float32_array,
@@ -462,3 +464,59 @@ def test_unvalidated_encode_still_keeps_the_frame_limit() -> None:
     big = _ranges(bearings_deg=float32_array([1.0] * 9000), ranges_m=float32_array([1.0] * 9000))
     with pytest.raises(ProtocolError, match=r"^frame: \d+ bytes, over the 65536-byte limit$"):
         encode(big, validate=False)
+
+
+def _generic(raw: dict) -> tuple[int, protocol.Message] | str:
+    try:
+        return codec._validate_fully(raw)
+    except ProtocolError as exc:
+        return str(exc)
+
+
+def _fast(raw: dict) -> tuple[int, protocol.Message] | str:
+    try:
+        return codec._validate(raw)
+    except ProtocolError as exc:
+        return str(exc)
+
+
+def test_the_fast_path_answers_exactly_as_the_full_checks_on_mutated_frames() -> None:
+    """GIVEN 20,000 seeded structural mutations of every seed message of the fuzzer (plus the
+    valid ones, in both RANGES forms and both versions) WHEN validated with the straight-line
+    checks of DECIDE, RANGES and HEADING first THEN every result, message or error text, is the one the
+    field-by-field checks give: the fast path never accepts what they refuse, nor changes a
+    value. (Seed 14 prints on failure through the raw map.)"""
+    from bench.fuzz.mutator import mutate_map, seed_maps
+
+    rng = random.Random(14)
+    seeds = [
+        *seed_maps(),
+        msgpack.unpackb(encode(_fan())),
+        msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0])),
+    ]
+    fast_taken = 0
+    for index in range(20_000):
+        seed = rng.choice(seeds)
+        raw = dict(seed) if index % 10 == 0 else mutate_map(seed, rng)
+        want, got = _generic(raw), _fast(raw)
+        assert got == want, raw
+        if not isinstance(want, str) and raw.get("t") in ("DECIDE", "RANGES", "HEADING"):
+            fast_taken += 1
+    assert fast_taken > 1000  # the fast path was exercised, not only the refusals
+
+
+def test_the_fast_path_takes_the_common_frames() -> None:
+    """The straight-line checks take what B1 sends at the control rate: DECIDE, a one-ping fan
+    and a sweep as a fan (v2), and a bearing array (v1 and v2)."""
+    frames = [
+        encode(Decide(3, 12, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8)),
+        encode(_fan()),
+        encode(_fan(ranges_m=float32_array([3.0]), bearing_step_deg=0.0)),
+        encode(_ranges()),
+        _ranges_frame([0.0, 1.0], [3.0, 4.0]),
+        encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5)),
+        encode(Heading(6, 15, 4, None, "blocked", 3.0)),
+    ]
+    for frame in frames:
+        raw = msgpack.unpackb(frame)
+        assert codec._FAST[raw["t"]](raw, raw["v"]) == decode(frame)
