@@ -483,9 +483,9 @@ def _fast(raw: dict) -> tuple[int, protocol.Message] | str:
 def test_the_fast_path_answers_exactly_as_the_full_checks_on_mutated_frames() -> None:
     """GIVEN 20,000 seeded structural mutations of every seed message of the fuzzer (plus the
     valid ones, in both RANGES forms and both versions) WHEN validated with the straight-line
-    checks of DECIDE, RANGES and HEADING first THEN every result, message or error text, is the one the
-    field-by-field checks give: the fast path never accepts what they refuse, nor changes a
-    value. (Seed 14 prints on failure through the raw map.)"""
+    checks of DECIDE, RANGES and HEADING first THEN every result, message or error text, is
+    the one the field-by-field checks give: the fast path never accepts what they refuse, nor
+    changes a value. (The failing raw map is printed; the seed is 14.)"""
     from bench.fuzz.mutator import mutate_map, seed_maps
 
     rng = random.Random(14)
