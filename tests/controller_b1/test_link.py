@@ -56,6 +56,37 @@ def test_a_sweep_reaches_b2_as_one_ranges_frame_and_a_decide_names_its_seq() -> 
         context.term()
 
 
+def test_the_beam_width_rides_in_hello_and_pings_travel_as_fans() -> None:
+    """GIVEN a B1 link whose sounder is 10 deg wide WHEN it says HELLO, streams one ping at a
+    bearing just under 360 deg and a 5-ping sweep 2 deg apart from 358 deg THEN B2 reads the
+    width in HELLO, the ping as a fan of one at its float32 bearing wrapped into [0, 360)
+    (exactly the bearing a v1 array would have carried), and the sweep as a start and a step
+    whose bearings wrap past north."""
+    context = zmq.Context()
+    server = transport.router(context, "tcp://127.0.0.1:0")
+    params = HelloParams(1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=10.0)
+    link = B2Link(transport.bound_endpoint(server), params, context=context)
+    try:
+        link.hello()
+        assert link.ranges(1.0, 2.0, 0.0, 15.0, (-0.5,), (4.0,))
+        assert link.sweep(1.0, 2.0, 0.0, 15.0, 358.0, 2.0, [5.0] * 5)
+        got = []
+        for _ in range(3):
+            assert server.poll(5000)
+            got.append(protocol.decode(server.recv_multipart()[1]))
+        hello, one, fan = got
+        assert isinstance(hello, protocol.Hello) and hello.beam_width_deg == 10.0
+        assert isinstance(one, protocol.Ranges) and one.fan
+        assert (one.bearing_start_deg, one.bearing_step_deg) == (359.5, 0.0)
+        assert list(protocol.ranges_bearings(one)) == list(wire_bearings([-0.5]))
+        assert isinstance(fan, protocol.Ranges) and fan.fan
+        assert list(protocol.ranges_bearings(fan)) == [358.0, 0.0, 2.0, 4.0, 6.0]
+    finally:
+        link.close()
+        server.close()
+        context.term()
+
+
 def test_a_curve_handshake_that_never_completes_is_explained_and_retried_on_a_new_socket(
     caplog: pytest.LogCaptureFixture,
 ) -> None:
