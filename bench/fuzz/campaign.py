@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import zmq
 
-from bench.fuzz.mutator import Shot, seed_maps, shots
+from bench.fuzz.mutator import Shot, fuzz_seeds, shots
 from bench.fuzz.oracle import (
     REPLY_TIMEOUT_S,
     Expect,
@@ -137,7 +137,7 @@ def run_campaign(
     ``burst_s`` > 0: send for that long, read every reply, pause as long, and so on; the
     windows (``time.monotonic_ns``, from the first send to the last reply) go into the result."""
     rng = random.Random(seed)
-    seeds = seed_maps()
+    seeds = fuzz_seeds()
     context = zmq.Context()
     fuzzer = Fuzzer(context, endpoint)
     start = time.perf_counter()

@@ -18,6 +18,7 @@ from protocol import (
     Error,
     Heading,
     Heartbeat,
+    Hello,
     Message,
     Ranges,
     Welcome,
@@ -27,11 +28,15 @@ from protocol import (
 
 
 def seed_messages() -> list[Message]:
-    """One valid message of every type B2 may see, as the mutator's starting points."""
+    """One valid message of every type B2 may see, as the mutator's starting points: RANGES in
+    both forms (a fan and a bearing array), HELLO with and without a beam width."""
     sweep = payload.wall_sweep(7, 1)
     return [
         payload.hello(1, 1, "fuzz"),
+        payload.wall_sweep(7, 1, as_array=True),
         sweep,
+        Hello(2, 1, "fuzz-wide", 1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=10.0),
+        Ranges(8, 1, 1.0, -2.0, 90.0, 15.0, float32_array(), float32_array([4.0]), 359.5, 0.0),
         Ranges(
             8, 1, 1.0, -2.0, 90.0, 15.0, float32_array([0.0, 1.0, 2.0]), float32_array([3.0] * 3)
         ),
@@ -50,8 +55,19 @@ def seed_messages() -> list[Message]:
 
 
 def seed_maps() -> list[dict[str, Any]]:
-    """The seed messages as the msgpack maps that go on the wire."""
+    """The seed messages as the msgpack maps that go on the wire (protocol v2)."""
     return [msgpack.unpackb(encode(m), raw=False) for m in seed_messages()]
+
+
+V2_FIELDS = frozenset({"beam_width_deg", "bearing_start_deg", "bearing_step_deg"})
+"""The fields protocol v2 added: a seed with one has no v1 twin."""
+
+
+def fuzz_seeds() -> list[dict[str, Any]]:
+    """What the campaign mutates: the seed maps, and each again as protocol v1 where v1 has
+    its fields (B2 still reads v1, and answers it in v1)."""
+    maps = seed_maps()
+    return maps + [{**raw, "v": 1} for raw in maps if not V2_FIELDS & raw.keys()]
 
 
 _HUGE_INTS = (2**32, 2**32 - 1, 2**63 - 1, 2**64 - 1, -1, -(2**31), -(2**63), 0)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from protocol import (
+    PROTOCOL_VERSION,
     TYPE_NAMES,
     Decide,
     Error,
@@ -16,6 +17,7 @@ from protocol import (
     Ranges,
     Welcome,
     decode,
+    decode_versioned,
 )
 
 REPLY_TIMEOUT_S = 5.0
@@ -39,6 +41,9 @@ class Expect:
     text: str | None = None
     internal_ok: bool = False
     optional: bool = False
+    version: int = PROTOCOL_VERSION
+    """The protocol version of the reply: a valid request's own (B2 answers v1 in v1), else
+    the version B2 sends."""
 
 
 NO_REPLY = Expect(())
@@ -54,33 +59,37 @@ def expect(parts: tuple[bytes, ...], has_session: bool) -> Expect:
         text = f"frame: expected one frame per message, got {len(parts)}"
         return Expect(("ERROR",), None, "bad_frame", text)
     try:
-        message = decode(parts[0])
+        v, message = decode_versioned(parts[0])
     except ProtocolError as exc:
         return Expect(("ERROR",), exc.seq, exc.code, exc.message[:1000])
     if isinstance(message, Hello):
-        return Expect(("WELCOME", "ERROR"), message.seq)
+        return Expect(("WELCOME", "ERROR"), message.seq, version=v)
     if isinstance(message, Decide):
         if has_session:
-            return Expect(("HEADING",), message.seq, internal_ok=True)
-        return Expect(("ERROR",), message.seq, "no_session")
+            return Expect(("HEADING",), message.seq, internal_ok=True, version=v)
+        return Expect(("ERROR",), message.seq, "no_session", version=v)
     if isinstance(message, Heartbeat):
-        return Expect(("HEARTBEAT",))
+        return Expect(("HEARTBEAT",), version=v)
     if isinstance(message, Ranges):
         if has_session:
-            return Expect(("ERROR",), message.seq, "internal", internal_ok=True, optional=True)
-        return Expect(("ERROR",), message.seq, "no_session")
+            return Expect(
+                ("ERROR",), message.seq, "internal", internal_ok=True, optional=True, version=v
+            )
+        return Expect(("ERROR",), message.seq, "no_session", version=v)
     if isinstance(message, Error):
         return NO_REPLY
-    return Expect(("ERROR",), message.seq, "unexpected")
+    return Expect(("ERROR",), message.seq, "unexpected", version=v)
 
 
 def check_reply(wanted: Expect, frame: bytes) -> str | None:
     """None when ``frame`` is the reply ``wanted`` describes, else what is wrong with it."""
     try:
-        reply = decode(frame)
+        version, reply = decode_versioned(frame)
     except ProtocolError as exc:
         return f"B2 sent a bad frame: {exc}"
     name = TYPE_NAMES[type(reply)]
+    if version != wanted.version:
+        return f"{name} in protocol v{version}, expected v{wanted.version}"
     if isinstance(reply, Error) and reply.code == "internal" and wanted.internal_ok:
         return None if reply.answers == wanted.answers else f"internal answers {reply.answers}"
     if name not in wanted.types:

@@ -14,7 +14,7 @@ from avoider_b2 import Avoider
 from avoider_b2.config import B2Config
 from avoider_b2.grid import CertaintyGrid
 from avoider_b2.service import B2Service
-from protocol import Decide, Hello, Ranges, Welcome, decode, encode, float32_array
+from protocol import Decide, Hello, Ranges, Welcome, decode_versioned, encode, float32_array
 
 CELL_M = 0.5
 X_M, Y_M = 0.25, 0.25  # the centre of world cell (0, 0)
@@ -121,7 +121,8 @@ def test_the_arc_blocks_a_sector_beside_the_ray_that_a_thin_beam_leaves_free() -
 @pytest.mark.parametrize(("width", "expected"), [(10.0, 10.0), (None, 0.0)])
 def test_the_hello_brings_the_width_to_the_session(width: float | None, expected: float) -> None:
     """GIVEN B2's frame handler WHEN a v2 HELLO says 10 deg, or a v1 HELLO says nothing THEN the
-    WELCOME reports the width the session's grid uses: 10, and 0 (one ray)."""
+    WELCOME, in the HELLO's own version, reports the width the session's grid uses: 10, and 0
+    (one ray)."""
     service = B2Service(B2Config())
     hello = Hello(3, 0, "test-b1", 1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=width or 0.0)
     frame = encode(hello)
@@ -132,7 +133,8 @@ def test_the_hello_brings_the_width_to_the_session(width: float | None, expected
         frame = msgpack.packb(raw)
     reply = service.handle(b"b1", [frame], 0.0, 0)
     assert reply is not None
-    welcome = decode(reply)
+    version, welcome = decode_versioned(reply)
+    assert version == (1 if width is None else 2)
     assert isinstance(welcome, Welcome) and welcome.params["beam_width_deg"] == expected
     session = service.sessions.get(b"b1", 0.0)
     assert session is not None and session.avoider.grid.beam_width_deg == expected

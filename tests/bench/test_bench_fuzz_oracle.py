@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import msgpack
+
 from bench import payload
 from bench.fuzz import oracle
 from protocol import Error, Heading, Heartbeat, Welcome, encode
@@ -70,3 +72,17 @@ def test_error_frames_give_their_code_and_text_and_welcome_opens_a_session() -> 
     assert oracle.opens_session(welcome)
     assert not oracle.opens_session(error)
     assert not oracle.opens_session(b"\xc1")
+
+
+def test_a_v1_request_must_be_answered_in_v1_and_an_unreadable_one_in_v2() -> None:
+    """GIVEN a valid v1 DECIDE and a frame of version 3 WHEN the oracle is asked THEN the HEADING
+    must say v 1 (a v2 one is named), and the ERROR bad_version v 2, the version B2 sends."""
+    v1_decide = msgpack.packb({**msgpack.unpackb(encode(payload.decide(5, 0))), "v": 1})
+    wanted = oracle.expect((v1_decide,), True)
+    assert wanted.version == 1
+    heading = Heading(1, 0, 5, 10.0, "avoiding", 1.0)
+    assert oracle.check_reply(wanted, encode(heading, version=1)) is None
+    assert oracle.check_reply(wanted, encode(heading)) == "HEADING in protocol v2, expected v1"
+    v3 = msgpack.packb({**msgpack.unpackb(encode(payload.decide(6, 0))), "v": 3})
+    refusal = oracle.expect((v3,), True)
+    assert (refusal.code, refusal.version) == ("bad_version", 2)

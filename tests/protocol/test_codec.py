@@ -486,11 +486,11 @@ def test_the_fast_path_answers_exactly_as_the_full_checks_on_mutated_frames() ->
     checks of DECIDE, RANGES and HEADING first THEN every result, message or error text, is
     the one the field-by-field checks give: the fast path never accepts what they refuse, nor
     changes a value. (The failing raw map is printed; the seed is 14.)"""
-    from bench.fuzz.mutator import mutate_map, seed_maps
+    from bench.fuzz.mutator import fuzz_seeds, mutate_map
 
     rng = random.Random(14)
     seeds = [
-        *seed_maps(),
+        *fuzz_seeds(),
         msgpack.unpackb(encode(_fan())),
         msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0])),
     ]
