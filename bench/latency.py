@@ -29,8 +29,12 @@ KINDS: tuple[tuple[str, str], ...] = (
 )
 """JSON section name and client kind, in the order they run."""
 
+DECISION_P50_RATIO = 1.5
+"""Goal: decision p50 at most this many times the zmq_echo p50 of the same run."""
+DECISION_P99_RATIO = 2.0
+"""Goal: decision p99 at most this many times the zmq_echo p99 of the same run."""
 DECISION_P50_BUDGET_US = 40.0
-"""Goal: decision p50 no more than the zmq_echo p50 plus this."""
+"""Long-term goal: decision p50 no more than the zmq_echo p50 plus this."""
 DECISION_P999_BUDGET_US = 1000.0
 """Goal: decision p99.9 under 1 ms at 100 Hz."""
 
@@ -191,19 +195,34 @@ def curve_overhead(result: dict) -> dict[str, float]:
 
 
 def goals(result: dict) -> list[tuple[str, float, float, bool]]:
-    """The latency goals as (name, measured us, limit us, met): decision p50 within
-    zmq_echo p50 + 40 us, and decision p99.9 under 1 ms."""
+    """The latency goals as (name, measured us, limit us, met), all against the same run's
+    zmq_echo: decision p50 within 1.5x its p50 and p99 within 2x its p99; then the long-term
+    ones, p50 within its p50 + 40 us and p99.9 under 1 ms."""
     decision, zmq_echo = result["decision"], result["zmq_echo"]
+    p50_ratio_limit = zmq_echo["p50_us"] * DECISION_P50_RATIO
+    p99_ratio_limit = zmq_echo["p99_us"] * DECISION_P99_RATIO
     p50_limit = zmq_echo["p50_us"] + DECISION_P50_BUDGET_US
     return [
         (
-            "decision p50 <= zmq_echo p50 + 40 us",
+            f"decision p50 <= {DECISION_P50_RATIO:g}x zmq_echo p50",
+            decision["p50_us"],
+            p50_ratio_limit,
+            decision["p50_us"] <= p50_ratio_limit,
+        ),
+        (
+            f"decision p99 <= {DECISION_P99_RATIO:g}x zmq_echo p99",
+            decision["p99_us"],
+            p99_ratio_limit,
+            decision["p99_us"] <= p99_ratio_limit,
+        ),
+        (
+            "long term: decision p50 <= zmq_echo p50 + 40 us",
             decision["p50_us"],
             p50_limit,
             decision["p50_us"] <= p50_limit,
         ),
         (
-            "decision p99.9 < 1000 us",
+            "long term: decision p99.9 < 1000 us",
             decision["p999_us"],
             DECISION_P999_BUDGET_US,
             decision["p999_us"] < DECISION_P999_BUDGET_US,

@@ -47,8 +47,8 @@ REALTIME_GOAL = 300.0
 """Goal: a paper-case2 mission at least 300x faster than real time, start-up not counted."""
 WARM_READY_GOAL_S = 1.5
 """Goal: a warm-cache B2 ready in under 1.5 s."""
-B1_ALONE_RSS_GOAL_MB = 30.0
-"""Goal: B1 alone, connected and looping, under 30 MB peak RSS."""
+B1_ALONE_RSS_GOAL_MB = 25.0
+"""Goal: B1 alone, connected and looping, under 25 MB peak RSS."""
 
 SAMPLE_PERIOD_S = 0.02
 """How often the mission's processes are sampled: 20 ms, so the loop's end is timed to a few
@@ -193,6 +193,9 @@ def b1_alone(workdir: Path, seconds: float, timeout_s: float) -> dict[str, objec
     result = json.loads(out)
     result["peak_rss_mb"] = usage.peak_rss_mb
     result["cpu_s"] = usage.cpu_s
+    # Every thread of the process, the link's I/O thread included, from start to exit.
+    cycles = int(result.get("cycles") or 0)
+    result["cpu_per_cycle_us"] = usage.cpu_s / cycles * 1e6 if cycles else math.nan
     return result
 
 
@@ -326,6 +329,10 @@ def report(result: dict) -> str:
         ["B2 peak RSS MB", result["b2_peak_rss_mb"]],
         ["B1 CPU s / B2 CPU s", f"{m['b1_cpu_s']:.2f} / {m['b2_cpu_s']:.2f}"],
         ["B1 CPU per control step us", result["b1_cpu_per_step_us"]],
+        [
+            "B1 alone CPU per cycle us (RANGES(360) + DECIDE, start-up included)",
+            result["b1_alone"].get("cpu_per_cycle_us", math.nan),
+        ],
     ]
     goal_rows = [[name, measured, limit, met] for name, measured, limit, met in goals(result)]
     ctx = result["context"]

@@ -90,3 +90,17 @@ def test_latency_command_writes_every_section_ratio_and_context(tmp_path: Path) 
     assert (
         result["context"]["pinning"]["server_cpus"] == result["context"]["pinning"]["client_cpus"]
     )
+
+
+def test_the_goals_are_ratios_to_the_same_runs_zmq_echo() -> None:
+    """GIVEN zmq_echo at p50 200 us and p99 1000 us WHEN the decision takes 300 / 2000 us, then
+    301 / 2001 us THEN the ratio goals (1.5x p50, 2x p99) are met exactly at their limits and
+    missed just beyond; the long-term p50 + 40 us goal is missed either way."""
+    echo = {"p50_us": 200.0, "p99_us": 1000.0}
+
+    def met(p50: float, p99: float) -> list[bool]:
+        decision = {"p50_us": p50, "p99_us": p99, "p999_us": 900.0}
+        return [ok for *_, ok in latency.goals({"decision": decision, "zmq_echo": echo})]
+
+    assert met(300.0, 2000.0) == [True, True, False, True]
+    assert met(301.0, 2001.0) == [False, False, False, True]

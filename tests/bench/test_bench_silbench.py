@@ -71,13 +71,13 @@ def test_log_marks_stamp_ready_and_done_once_and_wait_for_whole_lines(tmp_path: 
 
 
 def test_goals_compare_against_the_stated_limits() -> None:
-    """GIVEN a result at 350x real time, a 1.6 s warm start and 25 MB for B1 alone
+    """GIVEN a result at 350x real time, a 1.6 s warm start and 24 MB for B1 alone
     WHEN the goals are checked THEN the first and last are met and the warm start is not."""
     result = {
         "scenario": "paper-case2",
         "realtime_factor": 350.0,
         "startup_warm_s": 1.6,
-        "b1_alone_peak_rss_mb": 25.0,
+        "b1_alone_peak_rss_mb": 24.0,
     }
     assert [met for *_, met in silbench.goals(result)] == [True, False, True]
 
@@ -100,6 +100,7 @@ def test_sil_command_reports_every_key_for_the_smallest_scenario(tmp_path: Path)
     assert result["mission"]["completed"] is True
     assert result["b1_alone"]["heavy_modules_loaded"] == []
     assert result["b1_alone"]["answered"] >= 1
+    assert result["b1_alone"]["cpu_per_cycle_us"] > 0.0
     assert math.isclose(
         result["sim_backend_extra_rss_mb"],
         result["b1_peak_rss_mb"] - result["b1_alone_peak_rss_mb"],
