@@ -37,6 +37,7 @@ from protocol.messages import UNKNOWN_RANGE_M
 # another of our modules because numba's cache only notices changes to this file (65535 for
 # "unknown" is protocol v1's fixed MAVLink value).
 _INF = math.inf
+_MARGIN = 1e-6
 DEG2RAD = math.pi / 180.0
 
 
@@ -98,6 +99,40 @@ def _walk(
     inv_y = 1.0 / sy if sy != 0.0 else 0.0
     tx = (bx - ux) * inv_x if sx != 0.0 else _INF
     ty = (by - uy) * inv_y if sy != 0.0 else _INF
+    # A beam whose end point lies inside the grid never leaves it (the grid is convex), so
+    # its cells need no bounds check: the common case of a 15 m sonar in a 64 m grid. The
+    # margin keeps an end point on the grid's edge, where rounding could step the walk out,
+    # on the checked path below.
+    end_x = ux + sx * length
+    end_y = uy + sy * length
+    if _MARGIN <= end_x <= n - _MARGIN and _MARGIN <= end_y <= n - _MARGIN:
+        while True:
+            last = tx > length and ty > length
+            if decrement > 0 and (through_end or not last):
+                value = int(grid[si, sj]) - decrement
+                grid[si, sj] = value if value > 0 else 0
+            if last:
+                return i, j
+            if tx <= ty:
+                cross_y = ty <= tx
+                i += step_i
+                bx += step_i
+                tx = (bx - ux) * inv_x
+                si += step_i
+                if si == n:
+                    si = 0
+                elif si < 0:
+                    si = n - 1
+                if not cross_y:
+                    continue
+            j += step_j
+            by += step_j
+            ty = (by - uy) * inv_y
+            sj += step_j
+            if sj == n:
+                sj = 0
+            elif sj < 0:
+                sj = n - 1
     while 0 <= i < n and 0 <= j < n:
         last = tx > length and ty > length
         if decrement > 0 and (through_end or not last):
