@@ -352,6 +352,10 @@ def _loop(
         if not poller.poll(timeout_ms):
             continue
         for _ in range(DRAIN_MAX):
+            # Only while a message is queued: ending each drain on recv's Again exception
+            # cost more than a DECIDE's decode.
+            if not sock.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+                break
             try:
                 frames = sock.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:

@@ -356,9 +356,12 @@ class B2Link:
             self.poll_handshake()
         if self._sock not in ready:
             return out
-        while True:
+        sock = self._sock
+        # Read while the socket says a frame is queued rather than until recv raises Again:
+        # the exception cost B1 more than decoding the HEADING did.
+        while sock.getsockopt(zmq.EVENTS) & zmq.POLLIN:
             try:
-                frame = self._sock.recv(zmq.NOBLOCK)
+                frame = sock.recv(zmq.NOBLOCK)
             except zmq.Again:
                 return out
             self.counters.received += 1
@@ -372,6 +375,7 @@ class B2Link:
                 self.welcome = message
                 self.unanswered_hellos = 0
             out.append(message)
+        return out
 
     def poll_handshake(self) -> HandshakeCounters:
         """Count the socket monitor's events so far (never blocks): connections and dropped
