@@ -32,6 +32,7 @@ import time
 import traceback
 from collections.abc import Callable
 from types import FrameType
+from typing import cast
 
 import zmq
 
@@ -354,7 +355,7 @@ def _loop(
         for _ in range(DRAIN_MAX):
             # Only while a message is queued: ending each drain on recv's Again exception
             # cost more than a DECIDE's decode.
-            if not sock.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+            if not cast(int, sock.getsockopt(zmq.EVENTS)) & zmq.POLLIN:
                 break
             try:
                 frames = sock.recv_multipart(zmq.NOBLOCK)
