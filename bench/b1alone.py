@@ -3,7 +3,8 @@
 ``python -m bench.b1alone ENDPOINT [--seconds S] [--period P]`` imports every module the
 B1 process loads in flight (through :mod:`controller_b1.main`), opens the session with B1's link
 client and sends the benchmark's RANGES + DECIDE once per control period, taking each HEADING.
-It prints one JSON line: the cycles, the answers, and which heavy modules ended up loaded. The
+It prints one JSON line: the cycles, the answers, the CPU time of the loop (every thread of the
+process), and which heavy modules ended up loaded. The
 parent reads the peak RSS from ``os.wait4``: this is the footprint B1 has on its board.
 
 Nothing here may import numpy or the simulator (they are not on B1's board); the JSON says so.
@@ -40,6 +41,7 @@ def loop(endpoint: str, seconds: float, period_s: float) -> dict[str, object]:
         hello_params("auh-bench-b1-alone"),
     )
     cycles = answered = 0
+    loop_cpu_s = 0.0
     try:
         link.hello()
         give_up = time.monotonic() + 30.0
@@ -48,6 +50,7 @@ def loop(endpoint: str, seconds: float, period_s: float) -> dict[str, object]:
                 raise ConnectionError(f"B2 at {endpoint} sent no WELCOME")
             link.receive(0.1)
         start = time.monotonic()
+        cpu_start_s = time.process_time()
         while time.monotonic() - start < seconds:
             tick = time.monotonic()
             link.ranges(0.0, 0.0, 0.0, MAX_RANGE_M, bearings, ranges)
@@ -59,11 +62,14 @@ def loop(endpoint: str, seconds: float, period_s: float) -> dict[str, object]:
                     answered += 1
                     break
             time.sleep(max(0.0, deadline - time.monotonic()))
+        loop_cpu_s = time.process_time() - cpu_start_s
     finally:
         link.close()
     return {
         "cycles": cycles,
         "answered": answered,
+        # Every thread of the process (the link's I/O thread too), the loop only.
+        "loop_cpu_s": loop_cpu_s,
         "heavy_modules_loaded": sorted(m for m in HEAVY_MODULES if m in sys.modules),
     }
 

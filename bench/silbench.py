@@ -193,9 +193,9 @@ def b1_alone(workdir: Path, seconds: float, timeout_s: float) -> dict[str, objec
     result = json.loads(out)
     result["peak_rss_mb"] = usage.peak_rss_mb
     result["cpu_s"] = usage.cpu_s
-    # Every thread of the process, the link's I/O thread included, from start to exit.
+    # The loop's own CPU, every thread of the process (the link's I/O thread too).
     cycles = int(result.get("cycles") or 0)
-    result["cpu_per_cycle_us"] = usage.cpu_s / cycles * 1e6 if cycles else math.nan
+    result["cpu_per_cycle_us"] = result["loop_cpu_s"] / cycles * 1e6 if cycles else math.nan
     return result
 
 
@@ -330,7 +330,7 @@ def report(result: dict) -> str:
         ["B1 CPU s / B2 CPU s", f"{m['b1_cpu_s']:.2f} / {m['b2_cpu_s']:.2f}"],
         ["B1 CPU per control step us", result["b1_cpu_per_step_us"]],
         [
-            "B1 alone CPU per cycle us (RANGES(360) + DECIDE, start-up included)",
+            "B1 alone CPU per cycle us (RANGES(360) + DECIDE, at 10 Hz)",
             result["b1_alone"].get("cpu_per_cycle_us", math.nan),
         ],
     ]
