@@ -35,7 +35,7 @@ from protocol.messages import UNKNOWN_RANGE_M
 
 # Constants the kernels below compile in. They are defined here rather than imported from
 # another of our modules because numba's cache only notices changes to this file (65535 for
-# "unknown" is protocol v1's fixed MAVLink value).
+# "unknown" is the protocol's fixed MAVLink value, the same in v1 and v2).
 _INF = math.inf
 _MARGIN = 1e-6
 DEG2RAD = math.pi / 180.0

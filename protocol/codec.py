@@ -66,7 +66,7 @@ _BIG_ENDIAN = sys.byteorder == "big"
 
 
 class ProtocolError(ValueError):
-    """A frame that is not valid protocol v1.
+    """A frame that is not valid protocol (v2, or the v1 it extends).
 
     ``code`` is the ERROR code to answer with, ``seq`` the offending frame's seq when it could be
     read (so the reply can name it), ``field`` the dotted field name at fault.

@@ -50,7 +50,7 @@ NO_REPLY = Expect(())
 
 
 def expect(parts: tuple[bytes, ...], has_session: bool) -> Expect:
-    """B2's reply to ``parts`` from a client that has (or has not) a session, by protocol v1:
+    """B2's reply to ``parts`` from a client that has (or has not) a session, by the protocol:
     a bad frame -> ERROR with the decoder's code and message answering its seq when readable;
     HELLO -> WELCOME or ERROR refused; DECIDE -> HEADING and RANGES -> nothing (both ERROR
     no_session without a session); HEARTBEAT -> HEARTBEAT; ERROR -> nothing; B2's own types ->
