@@ -203,6 +203,7 @@ def run(
 ) -> dict[str, object]:
     """Warm up, run the open then the closed loop, and return the raw results."""
     client = make_client(kind, endpoint, timeout_s, keys)
+    cpu_start_s = time.process_time()
     try:
         for _ in range(warmup):
             client.cycle()
@@ -220,6 +221,8 @@ def run(
             client.cycle, window_ns=round(closed_seconds * 1e9), clock_ns=time.perf_counter_ns
         )
         # Only the open loop's cycles describe the latencies; the closed loop's are dropped.
+        # Every thread of the process (the ZeroMQ I/O thread too), warm-up and both loops.
+        cpu_s = time.process_time() - cpu_start_s
         send_ns = list(getattr(client, "send_ns", [])[: opened.cycles])
         compute_us = list(getattr(client, "compute_us", [])[: len(opened.latencies_ns)])
     finally:
@@ -236,6 +239,8 @@ def run(
         "closed_elapsed_ns": closed.elapsed_ns,
         "modes": getattr(client, "modes", None),
         "client_cpus": sorted(os.sched_getaffinity(0)),
+        "all_cycles": warmup + opened.cycles + closed.cycles,
+        "client_cpu_s": cpu_s,
         "send_ns": send_ns,
         "compute_us": compute_us,
     }

@@ -18,6 +18,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import psutil
+
 from bench import context, procs, stats
 from bench.table import render
 from protocol.transport import free_tcp_port
@@ -97,6 +99,7 @@ def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: P
     server = procs.spawn(argv, log_path=log, cpus=plan.server)
     try:
         ready_s, line = procs.wait_ready(server, log, timeout_s=options.ready_timeout_s)
+        ready_cpu_s = cpu_s_of(server.pid)
         if endpoint is None:
             endpoint = line.split("READY", 1)[1].split()[0]
         client_log = workdir / f"{kind}-client.log"
@@ -138,7 +141,25 @@ def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: P
     result["server_ready_s"] = ready_s
     result["server_peak_rss_mb"] = usage.peak_rss_mb
     result["server_cpu_s"] = usage.cpu_s
+    # What the server spent while the client ran, start-up (and B2's warm-up) left out.
+    result["server_run_cpu_s"] = usage.cpu_s - ready_cpu_s
     return result
+
+
+def cpu_s_of(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far, every thread."""
+    times = psutil.Process(pid).cpu_times()
+    return float(times.user + times.system)
+
+
+def cpu_per_cycle_us(raw: dict) -> tuple[float, float]:
+    """(client, server) CPU microseconds per cycle over the client's whole run (warm-up, open
+    and closed loop), every thread of each process: the software's own cost of a cycle, which
+    a loaded machine's scheduling delays do not inflate the way they inflate latencies."""
+    cycles = raw.get("all_cycles") or 0
+    if not cycles:
+        return math.nan, math.nan
+    return raw["client_cpu_s"] / cycles * 1e6, raw["server_run_cpu_s"] / cycles * 1e6
 
 
 def section(raw: dict, options: LatencyOptions) -> dict:
@@ -159,6 +180,8 @@ def section(raw: dict, options: LatencyOptions) -> dict:
             "payload_bytes": raw["payload_bytes"],
             "server_peak_rss_mb": raw["server_peak_rss_mb"],
             "client_cpus": raw["client_cpus"],
+            "client_cpu_per_cycle_us": cpu_per_cycle_us(raw)[0],
+            "server_cpu_per_cycle_us": cpu_per_cycle_us(raw)[1],
         }
     )
     if raw.get("modes"):
@@ -246,9 +269,23 @@ def report(result: dict) -> str:
                 s["p999_us"],
                 s["max_us"],
                 s["closed_loop_cycles_per_s"],
+                s.get("client_cpu_per_cycle_us", math.nan),
+                s.get("server_cpu_per_cycle_us", math.nan),
             ]
         )
-    head = ["", "n", "lost", "p50 us", "p90 us", "p99 us", "p99.9 us", "max us", "closed c/s"]
+    head = [
+        "",
+        "n",
+        "lost",
+        "p50 us",
+        "p90 us",
+        "p99 us",
+        "p99.9 us",
+        "max us",
+        "closed c/s",
+        "client CPU us/c",
+        "server CPU us/c",
+    ]
     ctx = result["context"]
     pin = ctx["pinning"]
     decision = result["decision"]

@@ -59,6 +59,7 @@ def test_floor_pair_answers_every_cycle_on_the_pinned_cpu(kind: str, tmp_path: P
     assert section["timeouts"] == 0
     assert section["client_cpus"] == sorted(plan.client or ())
     assert section["payload_bytes"] == 1747  # v2: the sweep's bearings as a start and a step
+    assert section["client_cpu_per_cycle_us"] > 0.0 and section["server_cpu_per_cycle_us"] >= 0.0
 
 
 @pytest.mark.slow
