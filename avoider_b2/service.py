@@ -1,4 +1,4 @@
-"""The B2 avoider service: a ROUTER loop that speaks protocol v2, and v1 to a v1 client (the
+"""The B2 avoider service: a ROUTER loop that speaks protocol v3, and v2 to a v2 client (the
 command line is :mod:`avoider_b2.main`).
 
 * The link is CURVE by default (:mod:`protocol.security`): B2's ZAP handler lets through only
@@ -114,7 +114,7 @@ class B2Service:
             reply = self._serve(routing_id, message, now_s, stamp_ns)
             if reply is None:
                 return None
-            # A reply speaks the request's version: v1 and v2 replies are the same but for v.
+            # A reply speaks the request's version: v2 and v3 replies are the same but for v.
             # A HEADING is built from the kernels' output alone (a sector's direction, a mode,
             # a time), so it is not validated again here; B1 validates every frame it decodes.
             return encode(reply, version=version, validate=not isinstance(reply, Heading))

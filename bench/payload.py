@@ -77,7 +77,7 @@ def hello(seq: int, stamp_ns: int, client: str = "auh-bench") -> Hello:
 SWEEP_START_DEG = 0.0
 SWEEP_STEP_DEG = 1.0
 """The sweep's bearings: 0..359 deg in 1 deg steps (Table 1's angle step), which RANGES carries
-as this start and step (protocol v2)."""
+as this start and step (protocol v3)."""
 
 
 def sweep_bearings_deg() -> list[float]:
@@ -87,7 +87,7 @@ def sweep_bearings_deg() -> list[float]:
 
 def wall_sweep(seq: int, stamp_ns: int, *, as_array: bool = False) -> Ranges:
     """RANGES: 360 pings at bearings 0..359 deg from the origin, wall 6 m ahead, the bearings as
-    a start and a step (``as_array``: as a float32 array, protocol v1's only form)."""
+    a start and a step (``as_array``: as a float32 array, protocol v2's only form)."""
     bearings = sweep_bearings_deg()
     ranges = float32_array(wall_ranges_m(bearings, WALL_AHEAD_M, MAX_RANGE_M))
     if as_array:

@@ -22,14 +22,16 @@ from pathlib import Path
 from typing import TypedDict
 
 from controller_b1 import progress
+from controller_b1.check import run_check
 from controller_b1.config import B1Config, ConfigError, SecurityConfig, load_config
-from controller_b1.drivers import BackendError, load_backend
+from controller_b1.drivers import BackendError, MissionSpec, load_backend
 from controller_b1.link import B2Link, HelloParams
 from controller_b1.loop import ControlLoop
 from controller_b1.telemetry import Telemetry
 from protocol.sdnotify import Notifier
 from protocol.security import ClientCurve, KeyFileError, client_curve
 from protocol.transport import LinkOptions
+from protocol.version import add_version_argument
 
 log = logging.getLogger("auh-b1")
 
@@ -37,8 +39,25 @@ LOCKSTEP_SNDHWM = 100_000
 """Send queue depth in lockstep SIL: more pings than a mission makes between two decisions."""
 
 
+def fence_polygons(spec: MissionSpec) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """The geofence told to B2: the survey area, then the no-go zones; none for a point-to-point
+    leg without an area."""
+    if len(spec.area_points) < 3:
+        return ()
+    return (tuple(spec.area_points), *spec.nogo_zones)
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="auh-b1", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="auh-b1", description=__doc__.split("\n\n")[0].replace("``", "")
+    )
+    add_version_argument(parser)
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the config (keys, mission file, backend) and exit 0 or 2; "
+        "connects and moves nothing",
+    )
     parser.add_argument("--config", help="B1 config file (TOML); defaults apply without one")
     parser.add_argument("--backend", help='drivers: "sim" or module:factory')
     parser.add_argument("--scenario", help="sim backend: built-in scenario name or TOML file")
@@ -125,6 +144,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, ValueError) as exc:
         log.error("config: %s", exc)
         return 2
+    if args.check:
+        return run_check(config, args.profile, args.config)
     curve: ClientCurve | None = None
     if config.security.mode == "curve":
         try:
@@ -159,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
         sonar_max_range_m=backend.sonar.max_range_m,
         sectors=config.vehicle.sectors,
         max_yaw_rate_dps=vehicle.max_yaw_rate_dps,
+        fence_margin_m=config.mission.fence_margin_m,
+        fence_m=fence_polygons(backend.mission),
         # A sounder that does not say its beam width is taken as one exact ray.
         beam_width_deg=getattr(backend.sonar, "beam_width_deg", 0.0),
     )

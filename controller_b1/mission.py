@@ -10,8 +10,10 @@ points of a point-to-point leg) also once the vehicle is beyond the line through
 leg, as ArduPilot's waypoint navigation does, so that a detour round an obstacle never has to come
 back for a point on the straight line. It is *attempted* (marked and skipped, the
 triangles of the paper's Figure 12) when either
-* an obstacle point the sounder found lies within the VFH+ clearance r_rs = r_r + d_s of it:
-  it lies inside or against an obstacle, where VFH+ will never let the vehicle go; or
+* a *confirmed* obstacle point the sounder found (:mod:`controller_b1.echoes`: echoes repeated
+  from the same place, so one spurious echo never counts) lies within the VFH+ clearance
+  r_rs = r_r + d_s of it: it lies inside or against an obstacle, where VFH+ will never let the
+  vehicle go; or
 * its leg has taken longer than a budget that scales with the leg's length.
 The mission is done when every waypoint is reached or attempted.
 """
@@ -19,9 +21,9 @@ The mission is done when every waypoint is reached or attempted.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
+from controller_b1.echoes import EchoMap
 from controller_b1.geo import distance_m
 from protocol.tomlconf import field
 
@@ -40,9 +42,26 @@ class MissionConfig:
     """...plus this much (sweeps and detours cost time), before its waypoint is attempted."""
     transit_spacing_m: float = field(10.0, min=1.0)
     """Point-to-point legs get an intermediate waypoint every this many metres (paper 3.2)."""
-    echo_memory: int = field(4000, min=0, max=1_000_000)
-    """Obstacle points remembered for the unreachable-waypoint rule (bounded: a few minutes of
-    pings; memory must not grow with the survey)."""
+    echo_memory: int = field(200_000, min=0, max=10_000_000)
+    """Echo cells (0.5 m) remembered for the unreachable-waypoint rule and guarded motion
+    (bounded, so memory does not grow without limit with the survey: 200,000 cells are about
+    10 MB at most and far more obstacle face than a survey meets)."""
+    lane_integral_gain: float = field(1.0, min=0.0, max=10.0)
+    """sigma of integral line-of-sight guidance (ILOS, Fossen): the look-ahead target moves
+    across the leg by sigma times the integrated cross-track error, so a steady cross current
+    is cancelled instead of leaving the vehicle beside its lane (pure pursuit alone settles at
+    lookahead x tan(drift angle): 0.5 m in a 0.1 m/s current at 0.8 m/s). 0: pure pursuit."""
+    lane_integral_limit_m: float = field(2.0, min=0.0, max=50.0)
+    """The integral's offset is held within this (anti-windup: a detour's large cross-track
+    error, which ILOS is not integrating, must not leave a bias behind)."""
+    fence_margin_m: float = field(2.0, min=0.0, max=1000.0)
+    """The geofence: the survey area grown by this much is a hard limit for the vehicle's centre
+    (0: the area itself). B2 treats it as an obstacle (protocol v2 HELLO ``fence_m``), so no
+    detour leaves it. 2 m: a detour round an obstacle on the boundary may bulge past the edge by
+    less than the vehicle's diameter, no further."""
+    echo_confirm_hits: int = field(2, min=1, max=100)
+    """Echoes within one 3 x 3 block of 0.5 m cells that confirm an obstacle there. 2: a real
+    obstacle answers ping after ping, a spurious echo comes once."""
 
 
 @dataclass(frozen=True)
@@ -80,11 +99,14 @@ class Mission:
         self.pass_through = pass_through or (False,) * len(waypoints)
         if len(self.pass_through) != len(waypoints):
             raise ValueError("pass_through: one flag per waypoint")
-        self._echoes: deque[tuple[float, float]] = deque(maxlen=config.echo_memory)
+        self.echoes = EchoMap(0.5, config.echo_confirm_hits, config.echo_memory)
         self.waypoints = waypoints
         self.config = config
         self.cruise_speed_mps = cruise_speed_mps
         self.progress = Progress(0, (), (), t_s, start)
+        self.lane_offset_m = 0.0
+        """sigma * the ILOS integral: the target's offset to the left of the leg, metres."""
+        self._tracked_s: float | None = None
 
     @property
     def done(self) -> bool:
@@ -149,6 +171,9 @@ class Mission:
         # After an attempted waypoint the next leg starts from where the vehicle is, so the
         # vehicle does not first fly back towards the waypoint it could not reach.
         leg_from = self.waypoints[index] if reached or position is None else position
+        # A new leg has its own direction (boustrophedon lanes alternate), so the integral
+        # starts again from zero rather than with the last leg's sense of "left".
+        self.lane_offset_m = 0.0
         self.progress = Progress(
             index + 1,
             old.reached + ((index,) if reached else ()),
@@ -162,6 +187,35 @@ class Mission:
         if not 0 <= progress.index <= len(self.waypoints):
             raise ValueError(f"progress.index: {progress.index} outside 0..{len(self.waypoints)}")
         self.progress = progress
+
+    def cross_track_m(self, x_m: float, y_m: float) -> float:
+        """The signed distance from the current leg's line, positive to its left (metres)."""
+        current = self.current
+        if current is None:
+            return 0.0
+        ax, ay = self.progress.leg_from
+        dx, dy = current[0] - ax, current[1] - ay
+        length = math.hypot(dx, dy)
+        if length < 1e-9:
+            return 0.0
+        return (dx * (y_m - ay) - dy * (x_m - ax)) / length
+
+    def track(self, t_s: float, x_m: float, y_m: float, on_lane: bool) -> None:
+        """Integrate the cross-track error for ILOS (Fossen's integral law, with the look-ahead
+        distance as Delta). ``on_lane``: the vehicle is cruising along the leg; while it avoids
+        or sweeps the integral holds, since the error then is the detour, not the current."""
+        last, self._tracked_s = self._tracked_s, t_s
+        gain = self.config.lane_integral_gain
+        if gain <= 0.0 or last is None or not on_lane:
+            return
+        error = self.cross_track_m(x_m, y_m)
+        if abs(error) > self.config.lane_integral_limit_m:
+            return
+        delta = self.config.lookahead_m
+        dt = max(0.0, t_s - last)
+        rate = delta * error / (delta * delta + (error + self.lane_offset_m) ** 2)
+        limit = self.config.lane_integral_limit_m
+        self.lane_offset_m = max(-limit, min(limit, self.lane_offset_m + gain * rate * dt))
 
     def guidance_target(self, x_m: float, y_m: float) -> tuple[float, float]:
         """The pure-pursuit point: ``lookahead_m`` beyond the vehicle's projection on the leg,
@@ -177,22 +231,44 @@ class Mission:
             return current
         along = ((x_m - ax) * dx + (y_m - ay) * dy) / length
         ahead = min(length, max(0.0, along) + self.config.lookahead_m)
-        if length - along <= self.config.lookahead_m:
+        ahead = self._first_clear(ax, ay, dx / length, dy / length, ahead, length)
+        if ahead >= length:
             return current
-        return (ax + dx * ahead / length, ay + dy * ahead / length)
+        # ILOS: aim to the right of the leg by the integral's offset when it has pushed the
+        # vehicle left (and vice versa), which cancels the steady set of the current.
+        nx, ny = -dy / length, dx / length
+        offset = -self.lane_offset_m
+        return (ax + dx * ahead / length + nx * offset, ay + dy * ahead / length + ny * offset)
+
+    def _first_clear(
+        self, ax: float, ay: float, ux: float, uy: float, ahead: float, length: float
+    ) -> float:
+        """Rejoin: the first distance along the leg from ``ahead`` whose point lies clear of
+        every confirmed obstacle by ``clearance_m``. Where an obstacle sits on the lane, the
+        target jumps past it to where the lane can be flown again, instead of staying on the
+        obstacle's face, where VFH+ can never take the vehicle and would wander round it for
+        a way in (or cut across the lanes to one)."""
+        step = 0.5
+        clearance = self.clearance_m
+        while ahead < length and self.echoes.confirmed_within(
+            ax + ux * ahead, ay + uy * ahead, clearance
+        ):
+            ahead += step
+        return min(ahead, length)
 
     def note_echo(self, x_m: float, y_m: float) -> bool:
-        """Remember an obstacle point the sounder found (world metres). True when it makes the
-        current waypoint unreachable: it lies within ``clearance_m`` of the waypoint, where
-        VFH+'s enlarged obstacles never let the vehicle go."""
-        self._echoes.append((x_m, y_m))
+        """Remember an obstacle point the sounder found (world metres). True when it confirms
+        an obstacle within ``clearance_m`` of the current waypoint, where VFH+'s enlarged
+        obstacles never let the vehicle go."""
+        if not self.echoes.add(x_m, y_m):
+            return False
         current = self.current
-        return current is not None and distance_m(x_m, y_m, *current) < self.clearance_m
+        near = current is not None and distance_m(x_m, y_m, *current) < self.clearance_m + 1.0
+        return near and self.current_unreachable()
 
     def current_unreachable(self) -> bool:
-        """True when a remembered obstacle point lies within ``clearance_m`` of the current
-        waypoint (checked once per new waypoint: it scans the whole memory)."""
+        """True when a confirmed obstacle lies within ``clearance_m`` of the current waypoint."""
         current = self.current
         if current is None:
             return False
-        return any(distance_m(x, y, *current) < self.clearance_m for x, y in self._echoes)
+        return self.echoes.confirmed_within(*current, self.clearance_m)

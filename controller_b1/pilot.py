@@ -14,6 +14,20 @@ Modes (:class:`Mode`; their values appear in ``trajectory.csv``):
              ping along it shows nothing inside the danger range, the target is directly
              reachable: back to cruise.
 ``blocked``  B2 found no free sector: hover, sweep the whole circle, and ask again. Never guess.
+
+Two rules hold across the moving modes:
+
+* **Confirm before acting.** The first echo inside the detection range while cruising or avoiding
+  changes nothing by itself: the next ping goes along the same bearing, and only an echo from the
+  same place (within ``confirm_radius_m``) starts a survey or a sweep. One spurious echo costs one
+  ping (0.1 s, 8 cm at cruise speed), never a hover; a real obstacle inside the danger range is
+  acted on one ping later.
+* **Guarded motion.** Near a confirmed obstacle (the loop sets :attr:`Pilot.guarded` from B1's
+  echo map) the vehicle asks B2 for a decision on every control step while it moves, as Ulrich and
+  Borenstein run VFH+ every cycle, instead of flying blind between two sweeps: cruising, an
+  ``avoiding`` answer turns it onto VFH+'s heading; avoiding, each answer updates the heading.
+  Without this the vehicle cuts past the corner it has just detoured round, on the straight line
+  back to its lane, with the beam looking ahead and the corner beside it.
 ``hold``     the failsafe (set by the loop): no fresh answer; hover and ask again.
 ``done``     every waypoint reached or attempted; hover.
 """
@@ -67,6 +81,18 @@ class MotionConfig:
     from 6.4 m away, before the danger range. The path lengthens by under 1 %."""
     cruise_weave_step_deg: float = field(3.0, min=0.1, max=45.0)
     """Weave step per ping (3 deg per 0.1 s stays inside a 30 deg/s yaw-rate limit)."""
+    confirm_radius_m: float = field(1.0, min=0.0, max=10.0)
+    """An echo is acted on once a second ping puts an echo within this distance of the first
+    (0: act on every echo at once, the paper's rule). 1 m: a 3 deg weave step moves the beam by
+    0.8 m at the 15 m detection range."""
+    guard_radius_m: float = field(7.0, min=0.0, max=100.0)
+    """Guarded motion (a decision every ``guard_period_s`` while moving) when a confirmed obstacle
+    lies within this distance: r_rs (3 m) plus the 2 m avoid step plus 2 m to spare, so a
+    corner the vehicle passes stays inside every decision's reach. 0: off."""
+    guard_period_s: float = field(0.3, min=0.0, max=10.0)
+    """How often guarded motion decides: 0.3 s is 24 cm at cruise speed and 12 cm at avoid
+    speed, small against the 2 m safety distance, at a third of B1's cost of deciding on every
+    0.1 s step."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +126,15 @@ class Pilot:
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
+        self.guarded = False
+        """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
+        self._confirm: tuple[float, float] | None = None
+        self._confirm_deg = 0.0
+        self._guarded_at_s = -math.inf
+        self._aim_key: tuple[Mode, int, float] | None = None
+        self._aim_started_s = 0.0
+        self._lead = 0
+        self._approached = False
 
     # --- mode changes -----------------------------------------------------------------------
 
@@ -108,6 +143,7 @@ class Pilot:
         self._set_cruise()
 
     def _set_cruise(self) -> None:
+        self._confirm = None
         self.mode = Mode.CRUISE
         self.desired_deg = None
         self.decision_wanted = False
@@ -160,6 +196,17 @@ class Pilot:
             self.desired_deg = None
             self._start_sweep(Mode.BLOCKED, full_circle(state.heading_deg, self.sweep))
             return
+        if self.mode == Mode.CRUISE:
+            # A guarded decision while cruising: a free target bearing changes nothing.
+            if b2_mode == "free":
+                return
+            self.episode += 1
+            self.episode_decisions = 1
+        elif self.mode == Mode.AVOID:
+            # A guarded decision mid-step: steer by it, and finish the step from where it began.
+            self.desired_deg = heading_deg
+            self._answer_free = b2_mode == "free"
+            return
         self.mode = Mode.AVOID
         self.desired_deg = heading_deg
         self._answer_free = b2_mode == "free"
@@ -179,21 +226,59 @@ class Pilot:
             speed = 0.0
             if self.mode == Mode.SURVEY:
                 speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
-            return Command(speed, aim, self._aimed(state, aim))
+                return Command(speed, aim, self._sweep_aimed(state, aim))
+            aimed = self._sweep_aimed(state, aim)
+            return Command(0.0, self._lead_bearing(), aimed)
         if self.mode == Mode.AVOID:
             assert self.desired_deg is not None
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
             if travelled >= self.motion.avoid_step_m:
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
+            self._guard(self.desired_deg, state.t_s)
             speed = self._speed(state, self.desired_deg, self.motion.avoid_speed_mps, math.inf)
             aimed = self._aimed(state, self.desired_deg)
             return Command(speed, self.desired_deg, aimed)
         course = bearing_deg(state.x_m, state.y_m, *target)
         self.desired_deg = course
-        aim = wrap_deg(course + self._weave_offset())
+        self._guard(course, state.t_s)
+        if self._confirm is not None:
+            aim = self._confirm_deg
+        else:
+            aim = wrap_deg(course + self._weave_offset())
         speed = self._speed(state, aim, self.motion.cruise_speed_mps, near_m)
         return Command(speed, aim, True)
+
+    def _guard(self, travel_deg: float, t_s: float) -> None:
+        """Guarded motion: ask for a decision when one is due (the loop sends it unless one is
+        in flight), telling B2 the direction the vehicle is travelling in."""
+        if self.guarded and t_s - self._guarded_at_s >= self.motion.guard_period_s - 1e-9:
+            self._guarded_at_s = t_s
+            self.travel_deg = travel_deg
+            self.decision_wanted = True
+
+    def _confirmed(self, ping: Ping, state: VehicleState, kind: str) -> bool:
+        """Whether an echo of ``kind`` may be acted on (see "confirm before acting"). The first
+        echo is held as a candidate and the next ping aims along its bearing; an echo within
+        ``confirm_radius_m`` of the candidate confirms it, anything else replaces or drops it."""
+        radius = self.motion.confirm_radius_m
+        if radius <= 0.0:
+            return True
+        if kind not in ("danger", "detected") or ping.range_m is None:
+            self._confirm = None
+            return False
+        theta = math.radians(ping.bearing_deg)
+        point = (
+            state.x_m + ping.range_m * math.sin(theta),
+            state.y_m + ping.range_m * math.cos(theta),
+        )
+        candidate = self._confirm
+        if candidate is not None and distance_m(*candidate, *point) <= radius:
+            self._confirm = None
+            return True
+        self._confirm = point
+        self._confirm_deg = ping.bearing_deg
+        return False
 
     def _weave_offset(self) -> float:
         """A triangle wave over [-weave, +weave] in weave steps, advanced once per ping."""
@@ -216,7 +301,15 @@ class Pilot:
         kind = classify(ping.range_m, self.sweep)
         course = bearing_deg(state.x_m, state.y_m, *target)
         if self.mode in (Mode.SWEEP, Mode.BLOCKED):
+            self._adapt_lead(state)
             self._next_bearing(state, target)
+            return
+        if self.mode in (Mode.CRUISE, Mode.AVOID) and not self._confirmed(ping, state, kind):
+            if self._confirm is None and self.mode == Mode.CRUISE:
+                self._weave_index += 1
+            free = self.mode == Mode.AVOID and self._answer_free and kind != "danger"
+            if free and self._aimed(state, self.desired_deg or 0.0):
+                self._set_cruise()
             return
         if kind == "danger":
             heading = self._travel_now(state)
@@ -233,6 +326,7 @@ class Pilot:
         self._weave_index += 1
         if kind == "detected":  # cruising
             self.mode = Mode.SURVEY
+            self.decision_wanted = False
             # The fan must see the obstacle itself: one stray echo costs one fan, no more.
             self._fan_saw_echo = False
             self._fan_center = course
@@ -257,6 +351,65 @@ class Pilot:
                 self._set_cruise()
             return
         self.decision_wanted = True
+
+    def _turn_sign(self, index: int) -> float:
+        """+1 when the sweep turns clockwise from bearing ``index`` to the next, -1 when
+        anticlockwise, 0 at a fan's end (the next bearing is not one angle step on)."""
+        if index + 1 >= len(self._bearings):
+            return 0.0
+        step = signed_diff_deg(self._bearings[index + 1], self._bearings[index])
+        if abs(abs(step) - self.sweep.angle_step_deg) > 1e-6:
+            return 0.0
+        return 1.0 if step > 0 else -1.0
+
+    def _lead_bearing(self) -> float:
+        """The heading commanded during a hovering sweep: ``_lead`` bearings ahead of the one to
+        ping, within the same fan, once the heading is turning towards it from the side the fan
+        comes from. An autopilot that lags (a second-order heading hold) then turns on steadily
+        through the fan instead of creeping up on each 1 deg step, which took 0.5 to 0.7 s a
+        bearing and a minute a sweep while the current set the hovering vehicle aside; an exact
+        one (the paper's) keeps a lead of 0 and aims at each bearing."""
+        index = self._index
+        if not self._approached:
+            return self._bearings[index]
+        for _ in range(self._lead):
+            if self._turn_sign(index) == 0.0:
+                break
+            index += 1
+        return self._bearings[index]
+
+    def _adapt_lead(self, state: VehicleState) -> None:
+        """After a sweep ping: lengthen the lead when the bearing took longer than
+        ``lead_after_s`` to reach, shorten it when the heading has already passed the next
+        bearing (the turn outruns the pings)."""
+        waited = state.t_s - self._aim_started_s
+        sign = self._turn_sign(self._index)
+        ahead = sign * signed_diff_deg(state.heading_deg, self._bearings[self._index])
+        if sign != 0.0 and ahead > self.sweep.angle_step_deg:
+            self._lead = max(0, self._lead - 1)
+        elif waited > self.sweep.lead_after_s:
+            self._lead = min(self.sweep.max_lead_steps, self._lead + 1)
+
+    def _sweep_aimed(self, state: VehicleState, aim_deg: float) -> bool:
+        """Whether to ping this sweep bearing now: aimed within the tolerance; or reached by
+        turning through it in the fan's direction; or, once ``aim_settle_s`` has passed on it,
+        within two angle steps (never stall on jitter)."""
+        key = (self.mode, self._index, aim_deg)
+        if key != self._aim_key:
+            self._aim_key, self._aim_started_s = key, state.t_s
+            self._approached = False
+        sign = self._turn_sign(self._index)
+        passed = sign * signed_diff_deg(state.heading_deg, aim_deg)
+        if sign != 0.0 and passed < 0.0:
+            self._approached = True
+        if self._aimed(state, aim_deg):
+            return True
+        if self.mode != Mode.SURVEY and self._approached and passed > 0.0:
+            return True
+        if state.t_s - self._aim_started_s < self.sweep.aim_settle_s:
+            return False
+        slack = max(self.sweep.aim_tolerance_deg, 2.0 * self.sweep.angle_step_deg)
+        return abs(signed_diff_deg(aim_deg, state.heading_deg)) <= slack
 
     def _aimed(self, state: VehicleState, aim_deg: float) -> bool:
         return abs(signed_diff_deg(aim_deg, state.heading_deg)) <= self.sweep.aim_tolerance_deg

@@ -1,4 +1,4 @@
-"""The B1-B2 wire contract, protocol v2 (v1 is still read): typed messages, validated msgpack
+"""The B1-B2 wire contract, protocol v3 (v2 is still read): typed messages, validated msgpack
 frames, ZeroMQ sockets.
 
 Pure standard library plus ``msgpack`` and ``pyzmq``: both boards import it, and B1 (ARMv7,

@@ -1,4 +1,4 @@
-"""Encode and decode protocol frames (v2, and v1 which it extends): one msgpack map per ZeroMQ
+"""Encode and decode protocol frames (v3, and v2 which it extends): one msgpack map per ZeroMQ
 frame.
 
 ``decode`` validates every field and raises :class:`ProtocolError` (and nothing else) naming the
@@ -40,6 +40,7 @@ from protocol.fields import (  # the codec's own checks, split out for size
     _non_negative,
     _optional,
     _params,
+    _polygons,
     _positive,
     _step,
     _text,
@@ -66,7 +67,7 @@ _BIG_ENDIAN = sys.byteorder == "big"
 
 
 class ProtocolError(ValueError):
-    """A frame that is not valid protocol (v2, or the v1 it extends).
+    """A frame that is not valid protocol (v3, or the v2 it extends).
 
     ``code`` is the ERROR code to answer with, ``seq`` the offending frame's seq when it could be
     read (so the reply can name it), ``field`` the dotted field name at fault.
@@ -90,6 +91,8 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "sonar_max_range_m": _positive,
         "sectors": _count,
         "max_yaw_rate_dps": _yaw_rate,
+        "fence_margin_m": _optional(_non_negative),
+        "fence_m": _optional(_polygons),
         "beam_width_deg": _beam_width,
     },
     Welcome: {"answers": _uint32, "params": _params},
@@ -125,11 +128,11 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
     Error: {"answers": _optional(_uint32), "code": _code, "message": _text},
 }
 
-_V2_ONLY: dict[type, frozenset[str]] = {
+_V3_ONLY: dict[type, frozenset[str]] = {
     Hello: frozenset({"beam_width_deg"}),
     Ranges: frozenset({"bearing_start_deg", "bearing_step_deg"}),
 }
-"""The fields version 2 added; a v1 frame that carries one is refused as an unknown field."""
+"""The fields version 3 added; a v2 frame that carries one is refused as an unknown field."""
 
 _BY_NAME: dict[str, type] = {name: cls for cls, name in TYPE_NAMES.items()}
 _OPTIONAL: dict[type, frozenset[str]] = {
@@ -145,7 +148,7 @@ _CHECKS: dict[type, tuple[tuple[str, _Check], ...]] = {
 }
 _KNOWN: dict[tuple[int, type], frozenset[str]] = {
     (version, cls): frozenset(_COMMON)
-    | (frozenset(schema) - (_V2_ONLY.get(cls, frozenset()) if version == 1 else frozenset()))
+    | (frozenset(schema) - (_V3_ONLY.get(cls, frozenset()) if version == 2 else frozenset()))
     for version in SUPPORTED_VERSIONS
     for cls, schema in _SCHEMAS.items()
 }
@@ -194,6 +197,12 @@ def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
                 raise ProtocolError(
                     f"{name}.{field_name}{exc}", seq=values["seq"], field=f"{name}.{field_name}"
                 ) from None
+    elif cls is Hello and (values.get("fence_m") is None) != (values.get("fence_margin_m") is None):
+        raise ProtocolError(
+            f"{name}.fence_m: fence_m and fence_margin_m come together",
+            seq=values["seq"],
+            field=f"{name}.fence_m",
+        )
     elif cls is Heading:
         blocked = values["mode"] == "blocked"
         if blocked != (values["heading_deg"] is None):
@@ -244,8 +253,8 @@ _U64 = 2**64
 _INF = float("inf")
 _DECIDE_KEYS = frozenset(_COMMON) | frozenset(_SCHEMAS[Decide]) - {"histograms"}
 _DECIDE_KEYS_H = _DECIDE_KEYS | {"histograms"}
-_RANGES_ARRAY_KEYS = _KNOWN[(1, Ranges)]
-_RANGES_FAN_KEYS = _KNOWN[(2, Ranges)] - {"bearings_deg"}
+_RANGES_ARRAY_KEYS = _KNOWN[(2, Ranges)]
+_RANGES_FAN_KEYS = _KNOWN[(3, Ranges)] - {"bearings_deg"}
 
 
 def _float32_array(data: bytes) -> array.array:
@@ -289,7 +298,7 @@ def _fast_decide(raw: dict[Any, Any], version: int) -> Message | None:
 
 def _fast_ranges(raw: dict[Any, Any], version: int) -> Message | None:
     keys = raw.keys()
-    fan = keys == _RANGES_FAN_KEYS and version >= 2
+    fan = keys == _RANGES_FAN_KEYS and version >= 3
     if not fan and keys != _RANGES_ARRAY_KEYS:
         return None
     seq, stamp = raw["seq"], raw["stamp_ns"]
@@ -427,6 +436,8 @@ def _validate_fully(raw: dict[Any, Any]) -> tuple[int, Message]:
 
 
 def _wire_value(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_wire_value(item) for item in value]
     if isinstance(value, array.array):
         if _BIG_ENDIAN:
             value = array.array(value.typecode, value)

@@ -150,6 +150,30 @@ def _float32s(value: object) -> array.array:
     return out
 
 
+MAX_FENCE_POLYGONS = 65
+"""The survey area and up to 64 no-go zones."""
+
+
+def _polygons(value: object) -> tuple[array.array, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise _FieldError(f"expected a list of float32 x, y polygons, got {_describe(value)}")
+    if not 1 <= len(value) <= MAX_FENCE_POLYGONS:
+        raise _FieldError(f"expected 1 to {MAX_FENCE_POLYGONS} polygons, got {len(value)}")
+    out = []
+    for k, item in enumerate(value):
+        try:
+            points = _float32s(item)
+        except _FieldError as exc:
+            raise _FieldError(f"[{k}]: {exc}") from None
+        if len(points) % 2 or len(points) < 6:
+            raise _FieldError(f"[{k}]: expected at least 3 x, y pairs, got {len(points)} values")
+        for v in points:
+            if not math.isfinite(v) or abs(v) > MAX_COORDINATE_M:
+                raise _FieldError(f"[{k}]: expected finite metres within +-1e+07, got {v}")
+        out.append(points)
+    return tuple(out)
+
+
 def _bytes(value: object) -> bytes:
     if not isinstance(value, (bytes, bytearray)):
         raise _FieldError(f"expected bytes, got {_describe(value)}")

@@ -1,4 +1,4 @@
-"""Wire messages of protocol v2 between B1 (controller) and B2 (avoider).
+"""Wire messages of protocol v3 between B1 (controller) and B2 (avoider).
 
 Conventions, the same on the wire, in the cores and in files:
 
@@ -14,8 +14,8 @@ Conventions, the same on the wire, in the cores and in files:
 Every message is a frozen dataclass; :mod:`protocol.codec` turns them into one msgpack map per
 ZeroMQ frame and back, validating every field.
 
-Version 2 adds two optional fields to version 1 and changes nothing else, so a v1 frame is
-still read (and answered in v1):
+Version 3 adds two optional fields to version 2 (which added the geofence to version 1) and
+changes nothing else, so a v2 frame is still read (and answered in v2):
 
 * RANGES may give evenly spaced bearings as ``bearing_start_deg`` and ``bearing_step_deg``
   instead of the ``bearings_deg`` array (one ping, or a fan of pings 1 deg apart, is then two
@@ -30,9 +30,9 @@ import array
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 """The version this side sends (and, for a reply, the version of the request it answers)."""
-SUPPORTED_VERSIONS = (1, 2)
+SUPPORTED_VERSIONS = (2, 3)
 """The versions this side reads."""
 MAX_FRAME_BYTES = 64 * 1024
 SEQ_MODULO = 2**32
@@ -60,6 +60,11 @@ class Hello:
     """B1 -> B2: open (or reopen) a session. B2 answers WELCOME, or ERROR saying why it refuses.
 
     B2 starts a fresh certainty grid and VFH+ state for the sender on every HELLO.
+
+    The geofence (protocol v2, optional): ``fence_m`` holds polygons as float32 x, y pairs in
+    world metres, the survey area first and then the no-go zones; ``fence_margin_m`` grows the
+    area into the fence the vehicle's centre must stay inside. Sent with every HELLO, so a
+    restarted B2 has it again with the new session. Both or neither.
     """
 
     seq: int
@@ -70,8 +75,10 @@ class Hello:
     sonar_max_range_m: float
     sectors: int
     max_yaw_rate_dps: float
+    fence_margin_m: float | None = None
+    fence_m: tuple[array.array, ...] | None = None
     beam_width_deg: float = 0.0
-    """The sounder's full beam width (v2): an echo lies somewhere on the beam's arc at its range.
+    """The sounder's full beam width (v3): an echo lies somewhere on the beam's arc at its range.
     0 is one exact ray, the paper's model."""
 
 
@@ -91,7 +98,7 @@ class Ranges:
 
     ``ranges_m[i]`` is the range of ping i (see the module docstring for "no echo" and
     "unknown"), a float32 array. Its world bearing is ``bearings_deg[i]``, a float32 array of the
-    same length; or, when ``bearing_start_deg`` is set (v2, with ``bearings_deg`` empty),
+    same length; or, when ``bearing_start_deg`` is set (v3, with ``bearings_deg`` empty),
     ``bearing_start_deg + i * bearing_step_deg`` wrapped into [0, 360) (:func:`bearing_at`).
     """
 
@@ -108,7 +115,7 @@ class Ranges:
 
     @property
     def fan(self) -> bool:
-        """Whether the bearings are given as a start and a step (v2) rather than an array."""
+        """Whether the bearings are given as a start and a step (v3) rather than an array."""
         return self.bearing_start_deg is not None
 
 

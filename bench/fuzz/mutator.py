@@ -55,19 +55,19 @@ def seed_messages() -> list[Message]:
 
 
 def seed_maps() -> list[dict[str, Any]]:
-    """The seed messages as the msgpack maps that go on the wire (protocol v2)."""
+    """The seed messages as the msgpack maps that go on the wire (protocol v3)."""
     return [msgpack.unpackb(encode(m), raw=False) for m in seed_messages()]
 
 
-V2_FIELDS = frozenset({"beam_width_deg", "bearing_start_deg", "bearing_step_deg"})
-"""The fields protocol v2 added: a seed with one has no v1 twin."""
+V3_FIELDS = frozenset({"beam_width_deg", "bearing_start_deg", "bearing_step_deg"})
+"""The fields protocol v3 added: a seed with one has no v2 twin."""
 
 
 def fuzz_seeds() -> list[dict[str, Any]]:
-    """What the campaign mutates: the seed maps, and each again as protocol v1 where v1 has
-    its fields (B2 still reads v1, and answers it in v1)."""
+    """What the campaign mutates: the seed maps, and each again as protocol v2 where v2 has
+    its fields (B2 still reads v2, and answers it in v2)."""
     maps = seed_maps()
-    return maps + [{**raw, "v": 1} for raw in maps if not V2_FIELDS & raw.keys()]
+    return maps + [{**raw, "v": 2} for raw in maps if not V3_FIELDS & raw.keys()]
 
 
 _HUGE_INTS = (2**32, 2**32 - 1, 2**63 - 1, 2**64 - 1, -1, -(2**31), -(2**63), 0)

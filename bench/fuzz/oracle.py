@@ -42,7 +42,7 @@ class Expect:
     internal_ok: bool = False
     optional: bool = False
     version: int = PROTOCOL_VERSION
-    """The protocol version of the reply: a valid request's own (B2 answers v1 in v1), else
+    """The protocol version of the reply: a valid request's own (B2 answers v2 in v2), else
     the version B2 sends."""
 
 

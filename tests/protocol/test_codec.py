@@ -27,6 +27,7 @@ from protocol import (
     float32_array,
     no_echo_m,
 )
+from protocol.messages import PROTOCOL_VERSION
 
 
 def _ranges(**overrides: object) -> Ranges:
@@ -75,12 +76,17 @@ def test_ranges_travel_as_little_endian_float32_bytes() -> None:
     raw = msgpack.unpackb(encode(_ranges()))
     assert raw["ranges_m"] == struct.pack("<4f", 0.0, 14.5, 16.0, 65535.0)
     assert raw["bearings_deg"] == struct.pack("<4f", 0.0, 1.0, 2.0, 3.0)
-    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (2, "RANGES", 7, 123_456_789)
+    assert (raw["v"], raw["t"], raw["seq"], raw["stamp_ns"]) == (
+        PROTOCOL_VERSION,
+        "RANGES",
+        7,
+        123_456_789,
+    )
 
 
 def _frame(**raw: object) -> bytes:
     base: dict[str, object] = {
-        "v": 1,
+        "v": PROTOCOL_VERSION,
         "t": "DECIDE",
         "seq": 3,
         "stamp_ns": 1,
@@ -105,7 +111,7 @@ _DROP = object()
         (b"\x93\x01\x02", "frame: not msgpack (ValueError)"),
         (msgpack.packb([1, 2]), "frame: expected a msgpack map, got list"),
         (b"\x00" * (64 * 1024 + 1), "frame: 65537 bytes, over the 65536-byte limit"),
-        (_frame(v=3), "v: protocol version 3, this side speaks 1 and 2"),
+        (_frame(v=1), "v: protocol version 1, this side speaks 2 and 3"),
         (_frame(v=_DROP), "v: missing"),
         (_frame(v="1"), "v: expected an integer protocol version, got '1'"),
         (_frame(t="STEER"), "t: unknown message type 'STEER'"),
@@ -137,14 +143,14 @@ def test_malformed_frames_name_the_field(frame: bytes, message: str) -> None:
 
 def test_bad_version_has_its_own_code_and_keeps_the_seq() -> None:
     with pytest.raises(ProtocolError) as caught:
-        decode(_frame(v=3, seq=41))
+        decode(_frame(v=1, seq=41))
     assert (caught.value.code, caught.value.seq, caught.value.field) == ("bad_version", 41, "v")
 
 
 def _ranges_frame(bearings: list[float], ranges: list[float], max_range_m: float = 15.0) -> bytes:
     return msgpack.packb(
         {
-            "v": 1,
+            "v": PROTOCOL_VERSION,
             "t": "RANGES",
             "seq": 9,
             "stamp_ns": 1,
@@ -205,7 +211,7 @@ def test_bad_ranges_and_bearings(bearings: list[float], ranges: list[float], mes
 def test_a_vanishing_yaw_rate_is_refused_in_hello() -> None:
     frame = msgpack.packb(
         {
-            "v": 1,
+            "v": PROTOCOL_VERSION,
             "t": "HELLO",
             "seq": 1,
             "stamp_ns": 0,
@@ -350,7 +356,21 @@ def test_property_random_bytes_give_only_protocol_error(data: bytes) -> None:
         assert str(exc)
 
 
-# --- protocol v2: bearings as a fan, the beam width, v1 still read -----------------------------
+def test_the_geofence_travels_in_hello_and_a_broken_one_is_named() -> None:
+    fence = (float32_array([0, 0, 50, 0, 50, 50]), float32_array([10, 10, 20, 10, 20, 20]))
+    hello = Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, 2.0, fence)
+    back = decode(encode(hello))
+    assert isinstance(back, Hello) and back.fence_margin_m == 2.0
+    assert back.fence_m is not None and [list(p) for p in back.fence_m] == [list(p) for p in fence]
+    with pytest.raises(ProtocolError) as caught:
+        encode(Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, None, fence))
+    assert str(caught.value) == "HELLO.fence_m: fence_m and fence_margin_m come together"
+    with pytest.raises(ProtocolError) as caught:
+        encode(Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, 2.0, (float32_array([0, 0, 1, 1]),)))
+    assert str(caught.value) == "HELLO.fence_m: [0]: expected at least 3 x, y pairs, got 4 values"
+
+
+# --- protocol v3: bearings as a fan, the beam width, v2 still read -----------------------------
 
 
 def _fan(**overrides: object) -> Ranges:
@@ -410,14 +430,14 @@ def test_the_fan_is_cheaper_than_its_array() -> None:
             "RANGES.bearing_step_deg: expected a finite number, got nan",
         ),
         (
-            {"v": 1, "bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": 1.0},
+            {"v": 2, "bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": 1.0},
             "RANGES: unknown field 'bearing_start_deg'",
         ),
     ],
 )
 def test_bad_fans_name_the_field(raw: dict[str, object], message: str) -> None:
     base = msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
-    base["v"] = 2
+    base["v"] = 3
     base.update(raw)
     frame = msgpack.packb({k: v for k, v in base.items() if v is not _DROP}, use_bin_type=True)
     with pytest.raises(ProtocolError) as caught:
@@ -425,33 +445,34 @@ def test_bad_fans_name_the_field(raw: dict[str, object], message: str) -> None:
     assert str(caught.value) == message and caught.value.seq == 9
 
 
-def test_hello_carries_the_beam_width_and_v1_means_one_ray() -> None:
-    """GIVEN a v2 HELLO with a 10 deg beam, and a v1 HELLO without the field THEN the first
-    reads back 10 deg, the second 0 (one exact ray, the paper's sounder); a v1 HELLO may not
+def test_hello_carries_the_beam_width_and_v2_means_one_ray() -> None:
+    """GIVEN a v3 HELLO with a 10 deg beam, and a v2 HELLO without the field THEN the first
+    reads back 10 deg, the second 0 (one exact ray, the paper's sounder); a v2 HELLO may not
     carry it, and no beam is wider than 90 deg."""
     hello = Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=10.0)
     assert decode(encode(hello)) == hello
     raw = msgpack.unpackb(encode(hello))
     del raw["beam_width_deg"]
-    raw["v"] = 1
+    raw["v"] = 2
     version, old = protocol.decode_versioned(msgpack.packb(raw))
-    assert version == 1 and old == Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0)
+    assert version == 2 and old == Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0)
     assert old.beam_width_deg == 0.0  # type: ignore[union-attr]
     raw["beam_width_deg"] = 10.0
     with pytest.raises(ProtocolError, match=r"^HELLO: unknown field 'beam_width_deg'$"):
         decode(msgpack.packb(raw))
-    raw["v"], raw["beam_width_deg"] = 2, 91.0
+    raw["v"], raw["beam_width_deg"] = 3, 91.0
     with pytest.raises(ProtocolError) as caught:
         decode(msgpack.packb(raw))
     assert str(caught.value) == "HELLO.beam_width_deg: expected degrees in [0, 90], got 91.0"
 
 
-def test_v1_frames_still_decode_and_a_reply_can_be_v1() -> None:
-    """A v1 RANGES (bearing array) reads as before; a reply encoded for a v1 peer says v 1."""
-    version, message = protocol.decode_versioned(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
-    assert version == 1 and isinstance(message, Ranges) and not message.fan
-    reply = encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5), version=1)
-    assert msgpack.unpackb(reply)["v"] == 1
+def test_v2_frames_still_decode_and_a_reply_can_be_v2() -> None:
+    """A v2 RANGES (bearing array) reads as before; a reply encoded for a v2 peer says v 2."""
+    raw = msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
+    version, message = protocol.decode_versioned(msgpack.packb({**raw, "v": 2}))
+    assert version == 2 and isinstance(message, Ranges) and not message.fan
+    reply = encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5), version=2)
+    assert msgpack.unpackb(reply)["v"] == 2
 
 
 @pytest.mark.parametrize("message", [*EXAMPLES, _fan()], ids=lambda m: type(m).__name__)
@@ -507,13 +528,14 @@ def test_the_fast_path_answers_exactly_as_the_full_checks_on_mutated_frames() ->
 
 def test_the_fast_path_takes_the_common_frames() -> None:
     """The straight-line checks take what B1 sends at the control rate: DECIDE, a one-ping fan
-    and a sweep as a fan (v2), and a bearing array (v1 and v2)."""
+    and a sweep as a fan (v3), and a bearing array (v2 and v3)."""
     frames = [
         encode(Decide(3, 12, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8)),
         encode(_fan()),
         encode(_fan(ranges_m=float32_array([3.0]), bearing_step_deg=0.0)),
         encode(_ranges()),
         _ranges_frame([0.0, 1.0], [3.0, 4.0]),
+        msgpack.packb({**msgpack.unpackb(_ranges_frame([0.0], [3.0])), "v": 2}),
         encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5)),
         encode(Heading(6, 15, 4, None, "blocked", 3.0)),
     ]
