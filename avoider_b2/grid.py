@@ -31,12 +31,12 @@ has just put into a cell.
 
 from __future__ import annotations
 
-import array
 import math
 
 import numba
 import numpy as np
 
+from avoider_b2.rolling import as_float32, clear_moved
 from protocol.messages import UNKNOWN_RANGE_M
 
 # Constants the kernels below compile in. They are defined here rather than imported from
@@ -45,25 +45,6 @@ from protocol.messages import UNKNOWN_RANGE_M
 _INF = math.inf
 _MARGIN = 1e-6
 DEG2RAD = math.pi / 180.0
-
-
-@numba.njit(cache=True, error_model="numpy")
-def clear_moved(grid: np.ndarray, ox_old: int, oy_old: int, ox_new: int, oy_new: int) -> None:
-    """Clear the storage of the world cells that leave the grid when its lower-left world cell
-    moves from (``ox_old``, ``oy_old``) to (``ox_new``, ``oy_new``); the cells entering on the
-    other side share that storage, so they start at 0."""
-    n = grid.shape[0]
-    sx = ox_new - ox_old
-    sy = oy_new - oy_old
-    if abs(sx) >= n or abs(sy) >= n:
-        grid[:, :] = 0
-        return
-    first_x = ox_old if sx > 0 else ox_new
-    for k in range(abs(sx)):
-        grid[(first_x + k) % n, :] = 0
-    first_y = oy_old if sy > 0 else oy_new
-    for k in range(abs(sy)):
-        grid[:, (first_y + k) % n] = 0
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -332,19 +313,6 @@ def fuse_pings(
         _raise(grid, si, sj, increment, cap)
         landed += 1
     return landed
-
-
-def as_float32(values: object) -> np.ndarray:
-    """A writable, contiguous float32 view (or copy) of a wire array, as the kernels expect."""
-    if isinstance(values, array.array) and values.typecode == "f":
-        out = np.frombuffer(values, np.float32) if len(values) else np.zeros(0, np.float32)
-    else:
-        out = np.ascontiguousarray(values, dtype=np.float32)
-    if out.ndim != 1:
-        raise ValueError(f"expected a 1-D array, got shape {out.shape}")
-    if not out.flags.writeable:
-        out = out.copy()
-    return out
 
 
 class CertaintyGrid:

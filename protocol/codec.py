@@ -23,6 +23,7 @@ import msgpack
 from protocol.fields import (  # the codec's own checks, split out for size
     _MAX_PARAMS,
     MAX_COORDINATE_M,
+    ProtocolError,
     _angle,
     _beam_width,
     _bytes,
@@ -32,6 +33,7 @@ from protocol.fields import (  # the codec's own checks, split out for size
     _code,
     _coordinate,
     _count,
+    _cross_check,
     _describe,
     _FieldError,
     _flag,
@@ -64,23 +66,6 @@ from protocol.messages import (
 )
 
 _BIG_ENDIAN = sys.byteorder == "big"
-
-
-class ProtocolError(ValueError):
-    """A frame that is not valid protocol (v3, or the v2 it extends).
-
-    ``code`` is the ERROR code to answer with, ``seq`` the offending frame's seq when it could be
-    read (so the reply can name it), ``field`` the dotted field name at fault.
-    """
-
-    def __init__(
-        self, message: str, *, code: str = "bad_frame", seq: int | None = None, field: str = ""
-    ) -> None:
-        super().__init__(message)
-        self.message = message
-        self.code = code
-        self.seq = seq
-        self.field = field
 
 
 _SCHEMAS: dict[type, dict[str, _Check]] = {
@@ -155,73 +140,6 @@ _KNOWN: dict[tuple[int, type], frozenset[str]] = {
 
 
 # --- cross-field checks ---------------------------------------------------------------------------
-
-
-def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
-    if cls is Ranges:
-        bearings, ranges = values["bearings_deg"], values["ranges_m"]
-        fan = "bearing_start_deg" in values or "bearing_step_deg" in values
-        if fan and not ("bearing_start_deg" in values and "bearing_step_deg" in values):
-            missing = "bearing_step_deg" if "bearing_start_deg" in values else "bearing_start_deg"
-            raise ProtocolError(
-                f"{name}.{missing}: missing (bearing_start_deg and bearing_step_deg go together)",
-                seq=values["seq"],
-                field=f"{name}.{missing}",
-            )
-        if fan and bearings is not None:
-            raise ProtocolError(
-                f"{name}.bearings_deg: give either bearings_deg or bearing_start_deg with "
-                "bearing_step_deg, not both",
-                seq=values["seq"],
-                field=f"{name}.bearings_deg",
-            )
-        if fan:
-            values["bearings_deg"] = array.array("f")
-        elif bearings is None:
-            raise ProtocolError(
-                f"{name}.bearings_deg: missing", seq=values["seq"], field=f"{name}.bearings_deg"
-            )
-        elif len(bearings) != len(ranges):
-            raise ProtocolError(
-                f"{name}.ranges_m: {len(ranges)} ranges for {len(bearings)} bearings",
-                seq=values["seq"],
-                field=f"{name}.ranges_m",
-            )
-        for field_name, check in (
-            ("bearings_deg", lambda: _check_bearings(values["bearings_deg"])),
-            ("ranges_m", lambda: _check_ranges(ranges, values["max_range_m"])),
-        ):
-            try:
-                check()
-            except _FieldError as exc:
-                raise ProtocolError(
-                    f"{name}.{field_name}{exc}", seq=values["seq"], field=f"{name}.{field_name}"
-                ) from None
-    elif cls is Hello and (values.get("fence_m") is None) != (values.get("fence_margin_m") is None):
-        raise ProtocolError(
-            f"{name}.fence_m: fence_m and fence_margin_m come together",
-            seq=values["seq"],
-            field=f"{name}.fence_m",
-        )
-    elif cls is Heading:
-        blocked = values["mode"] == "blocked"
-        if blocked != (values["heading_deg"] is None):
-            raise ProtocolError(
-                f"{name}.heading_deg: must be nil exactly when mode is blocked",
-                seq=values["seq"],
-                field=f"{name}.heading_deg",
-            )
-        lengths = {
-            key: len(values[key])
-            for key in ("primary", "binary", "masked")
-            if values.get(key) is not None
-        }
-        if len(set(lengths.values())) > 1:
-            raise ProtocolError(
-                f"{name}.masked: histogram lengths differ ({lengths})",
-                seq=values["seq"],
-                field=f"{name}.masked",
-            )
 
 
 # --- public API -----------------------------------------------------------------------------------

@@ -1,7 +1,8 @@
-"""The field checks of :mod:`protocol.codec`, one function per kind of field: each returns the
-decoded value or raises :class:`_FieldError` saying what is wrong, and the codec adds the
-field's name. The checks of whole range and bearing arrays run at C speed where they can: they
-run on every RANGES B2 receives.
+"""The checks of :mod:`protocol.codec`: one function per kind of field, each returning the
+decoded value or raising :class:`_FieldError` saying what is wrong (the codec adds the field's
+name), then the checks across the fields of one message, which raise :class:`ProtocolError`.
+The checks of whole range and bearing arrays run at C speed where they can: they run on every
+RANGES B2 receives.
 """
 
 from __future__ import annotations
@@ -13,11 +14,36 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from protocol.messages import ERROR_CODES, MODES, UNKNOWN_RANGE_M, no_echo_m
+from protocol.messages import (
+    ERROR_CODES,
+    MODES,
+    UNKNOWN_RANGE_M,
+    Heading,
+    Hello,
+    Ranges,
+    no_echo_m,
+)
 
 _BIG_ENDIAN = sys.byteorder == "big"
 _MAX_STR = 1024
 _MAX_PARAMS = 64
+
+
+class ProtocolError(ValueError):
+    """A frame that is not valid protocol (v3, or the v2 it extends).
+
+    ``code`` is the ERROR code to answer with, ``seq`` the offending frame's seq when it could be
+    read (so the reply can name it), ``field`` the dotted field name at fault.
+    """
+
+    def __init__(
+        self, message: str, *, code: str = "bad_frame", seq: int | None = None, field: str = ""
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        self.code = code
+        self.seq = seq
+        self.field = field
 
 
 class _FieldError(Exception):
@@ -265,3 +291,70 @@ def _check_ranges(ranges: array.array, max_range_m: float) -> None:
 def float32_value(value: float) -> float:
     """``value`` rounded to float32, as it reads back from a wire array."""
     return array.array("f", [value])[0]
+
+
+def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
+    if cls is Ranges:
+        bearings, ranges = values["bearings_deg"], values["ranges_m"]
+        fan = "bearing_start_deg" in values or "bearing_step_deg" in values
+        if fan and not ("bearing_start_deg" in values and "bearing_step_deg" in values):
+            missing = "bearing_step_deg" if "bearing_start_deg" in values else "bearing_start_deg"
+            raise ProtocolError(
+                f"{name}.{missing}: missing (bearing_start_deg and bearing_step_deg go together)",
+                seq=values["seq"],
+                field=f"{name}.{missing}",
+            )
+        if fan and bearings is not None:
+            raise ProtocolError(
+                f"{name}.bearings_deg: give either bearings_deg or bearing_start_deg with "
+                "bearing_step_deg, not both",
+                seq=values["seq"],
+                field=f"{name}.bearings_deg",
+            )
+        if fan:
+            values["bearings_deg"] = array.array("f")
+        elif bearings is None:
+            raise ProtocolError(
+                f"{name}.bearings_deg: missing", seq=values["seq"], field=f"{name}.bearings_deg"
+            )
+        elif len(bearings) != len(ranges):
+            raise ProtocolError(
+                f"{name}.ranges_m: {len(ranges)} ranges for {len(bearings)} bearings",
+                seq=values["seq"],
+                field=f"{name}.ranges_m",
+            )
+        for field_name, check in (
+            ("bearings_deg", lambda: _check_bearings(values["bearings_deg"])),
+            ("ranges_m", lambda: _check_ranges(ranges, values["max_range_m"])),
+        ):
+            try:
+                check()
+            except _FieldError as exc:
+                raise ProtocolError(
+                    f"{name}.{field_name}{exc}", seq=values["seq"], field=f"{name}.{field_name}"
+                ) from None
+    elif cls is Hello and (values.get("fence_m") is None) != (values.get("fence_margin_m") is None):
+        raise ProtocolError(
+            f"{name}.fence_m: fence_m and fence_margin_m come together",
+            seq=values["seq"],
+            field=f"{name}.fence_m",
+        )
+    elif cls is Heading:
+        blocked = values["mode"] == "blocked"
+        if blocked != (values["heading_deg"] is None):
+            raise ProtocolError(
+                f"{name}.heading_deg: must be nil exactly when mode is blocked",
+                seq=values["seq"],
+                field=f"{name}.heading_deg",
+            )
+        lengths = {
+            key: len(values[key])
+            for key in ("primary", "binary", "masked")
+            if values.get(key) is not None
+        }
+        if len(set(lengths.values())) > 1:
+            raise ProtocolError(
+                f"{name}.masked: histogram lengths differ ({lengths})",
+                seq=values["seq"],
+                field=f"{name}.masked",
+            )
