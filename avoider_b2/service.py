@@ -1,5 +1,5 @@
-"""The B2 avoider service: a ROUTER loop that speaks protocol v1 (the command line is
-:mod:`avoider_b2.main`).
+"""The B2 avoider service: a ROUTER loop that speaks protocol v3, and v2 to a v2 client (the
+command line is :mod:`avoider_b2.main`).
 
 * The link is CURVE by default (:mod:`protocol.security`): B2's ZAP handler lets through only
   the B1 public keys in ``security.authorized_dir`` and logs each refused key; a refused client
@@ -32,6 +32,7 @@ import time
 import traceback
 from collections.abc import Callable
 from types import FrameType
+from typing import cast
 
 import zmq
 
@@ -40,6 +41,7 @@ from avoider_b2.session import RefusalLog, Session, SessionTable
 from protocol import (
     Decide,
     Error,
+    Heading,
     Heartbeat,
     Hello,
     Message,
@@ -47,6 +49,7 @@ from protocol import (
     Ranges,
     Welcome,
     decode,
+    decode_versioned,
     encode,
 )
 from protocol.sdnotify import Notifier
@@ -100,7 +103,7 @@ class B2Service:
             text = f"frame: expected one frame per message, got {len(frames)}"
             return encode(Error(self._next_seq(), stamp_ns, None, "bad_frame", text))
         try:
-            message = decode(frames[0])
+            version, message = decode_versioned(frames[0])
         except ProtocolError as exc:
             self.refusals.warning(
                 now_s, "client=%s %s: %s", _hex_id(routing_id), exc.code, exc.message
@@ -109,7 +112,12 @@ class B2Service:
             return encode(Error(self._next_seq(), stamp_ns, exc.seq, exc.code, text))
         try:
             reply = self._serve(routing_id, message, now_s, stamp_ns)
-            return None if reply is None else encode(reply)
+            if reply is None:
+                return None
+            # A reply speaks the request's version: v2 and v3 replies are the same but for v.
+            # A HEADING is built from the kernels' output alone (a sector's direction, a mode,
+            # a time), so it is not validated again here; B1 validates every frame it decodes.
+            return encode(reply, version=version, validate=not isinstance(reply, Heading))
         except Exception as exc:
             where = traceback.extract_tb(exc.__traceback__)[-1]
             LOG.error(
@@ -124,7 +132,9 @@ class B2Service:
                 where.name,
             )
             text = f"{type(message).__name__.upper()}: {type(exc).__name__}: {exc}"[:1000]
-            return encode(Error(self._next_seq(), stamp_ns, message.seq, "internal", text))
+            return encode(
+                Error(self._next_seq(), stamp_ns, message.seq, "internal", text), version=version
+            )
 
     def _serve(
         self, routing_id: bytes, message: Message, now_s: float, stamp_ns: int
@@ -343,6 +353,10 @@ def _loop(
         if not poller.poll(timeout_ms):
             continue
         for _ in range(DRAIN_MAX):
+            # Only while a message is queued: ending each drain on recv's Again exception
+            # cost more than a DECIDE's decode.
+            if not cast(int, sock.getsockopt(zmq.EVENTS)) & zmq.POLLIN:
+                break
             try:
                 frames = sock.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:

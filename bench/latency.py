@@ -18,6 +18,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import psutil
+
 from bench import context, procs, stats
 from bench.table import render
 from protocol.transport import free_tcp_port
@@ -29,8 +31,12 @@ KINDS: tuple[tuple[str, str], ...] = (
 )
 """JSON section name and client kind, in the order they run."""
 
+DECISION_P50_RATIO = 1.5
+"""Goal: decision p50 at most this many times the zmq_echo p50 of the same run."""
+DECISION_P99_RATIO = 2.0
+"""Goal: decision p99 at most this many times the zmq_echo p99 of the same run."""
 DECISION_P50_BUDGET_US = 40.0
-"""Goal: decision p50 no more than the zmq_echo p50 plus this."""
+"""Long-term goal: decision p50 no more than the zmq_echo p50 plus this."""
 DECISION_P999_BUDGET_US = 1000.0
 """Goal: decision p99.9 under 1 ms at 100 Hz."""
 
@@ -93,6 +99,7 @@ def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: P
     server = procs.spawn(argv, log_path=log, cpus=plan.server)
     try:
         ready_s, line = procs.wait_ready(server, log, timeout_s=options.ready_timeout_s)
+        ready_cpu_s = cpu_s_of(server.pid)
         if endpoint is None:
             endpoint = line.split("READY", 1)[1].split()[0]
         client_log = workdir / f"{kind}-client.log"
@@ -134,7 +141,25 @@ def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: P
     result["server_ready_s"] = ready_s
     result["server_peak_rss_mb"] = usage.peak_rss_mb
     result["server_cpu_s"] = usage.cpu_s
+    # What the server spent while the client ran, start-up (and B2's warm-up) left out.
+    result["server_run_cpu_s"] = usage.cpu_s - ready_cpu_s
     return result
+
+
+def cpu_s_of(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far, every thread."""
+    times = psutil.Process(pid).cpu_times()
+    return float(times.user + times.system)
+
+
+def cpu_per_cycle_us(raw: dict) -> tuple[float, float]:
+    """(client, server) CPU microseconds per cycle over the client's whole run (warm-up, open
+    and closed loop), every thread of each process: the software's own cost of a cycle, which
+    a loaded machine's scheduling delays do not inflate the way they inflate latencies."""
+    cycles = raw.get("all_cycles") or 0
+    if not cycles:
+        return math.nan, math.nan
+    return raw["client_cpu_s"] / cycles * 1e6, raw["server_run_cpu_s"] / cycles * 1e6
 
 
 def section(raw: dict, options: LatencyOptions) -> dict:
@@ -155,6 +180,8 @@ def section(raw: dict, options: LatencyOptions) -> dict:
             "payload_bytes": raw["payload_bytes"],
             "server_peak_rss_mb": raw["server_peak_rss_mb"],
             "client_cpus": raw["client_cpus"],
+            "client_cpu_per_cycle_us": cpu_per_cycle_us(raw)[0],
+            "server_cpu_per_cycle_us": cpu_per_cycle_us(raw)[1],
         }
     )
     if raw.get("modes"):
@@ -191,19 +218,34 @@ def curve_overhead(result: dict) -> dict[str, float]:
 
 
 def goals(result: dict) -> list[tuple[str, float, float, bool]]:
-    """The latency goals as (name, measured us, limit us, met): decision p50 within
-    zmq_echo p50 + 40 us, and decision p99.9 under 1 ms."""
+    """The latency goals as (name, measured us, limit us, met), all against the same run's
+    zmq_echo: decision p50 within 1.5x its p50 and p99 within 2x its p99; then the long-term
+    ones, p50 within its p50 + 40 us and p99.9 under 1 ms."""
     decision, zmq_echo = result["decision"], result["zmq_echo"]
+    p50_ratio_limit = zmq_echo["p50_us"] * DECISION_P50_RATIO
+    p99_ratio_limit = zmq_echo["p99_us"] * DECISION_P99_RATIO
     p50_limit = zmq_echo["p50_us"] + DECISION_P50_BUDGET_US
     return [
         (
-            "decision p50 <= zmq_echo p50 + 40 us",
+            f"decision p50 <= {DECISION_P50_RATIO:g}x zmq_echo p50",
+            decision["p50_us"],
+            p50_ratio_limit,
+            decision["p50_us"] <= p50_ratio_limit,
+        ),
+        (
+            f"decision p99 <= {DECISION_P99_RATIO:g}x zmq_echo p99",
+            decision["p99_us"],
+            p99_ratio_limit,
+            decision["p99_us"] <= p99_ratio_limit,
+        ),
+        (
+            "long term: decision p50 <= zmq_echo p50 + 40 us",
             decision["p50_us"],
             p50_limit,
             decision["p50_us"] <= p50_limit,
         ),
         (
-            "decision p99.9 < 1000 us",
+            "long term: decision p99.9 < 1000 us",
             decision["p999_us"],
             DECISION_P999_BUDGET_US,
             decision["p999_us"] < DECISION_P999_BUDGET_US,
@@ -227,9 +269,23 @@ def report(result: dict) -> str:
                 s["p999_us"],
                 s["max_us"],
                 s["closed_loop_cycles_per_s"],
+                s.get("client_cpu_per_cycle_us", math.nan),
+                s.get("server_cpu_per_cycle_us", math.nan),
             ]
         )
-    head = ["", "n", "lost", "p50 us", "p90 us", "p99 us", "p99.9 us", "max us", "closed c/s"]
+    head = [
+        "",
+        "n",
+        "lost",
+        "p50 us",
+        "p90 us",
+        "p99 us",
+        "p99.9 us",
+        "max us",
+        "closed c/s",
+        "client CPU us/c",
+        "server CPU us/c",
+    ]
     ctx = result["context"]
     pin = ctx["pinning"]
     decision = result["decision"]

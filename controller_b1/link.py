@@ -8,15 +8,15 @@ from __future__ import annotations
 
 import array
 import logging
+import math
 import os
-import secrets
+import struct
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, TypeGuard
+from typing import Protocol, TypeGuard, cast
 
 import zmq
-import zmq.utils.monitor
 
 from protocol import (
     SEQ_MODULO,
@@ -51,6 +51,9 @@ class HelloParams:
     fence_margin_m: float | None = None
     fence_m: tuple[tuple[tuple[float, float], ...], ...] = ()
     """The geofence: the survey area, then the no-go zones (world metres); () for none."""
+    beam_width_deg: float = 0.0
+    """The sounder's full beam width (0: one exact ray, the paper's); B2 spreads each echo over
+    the beam's arc."""
 
 
 @dataclass
@@ -90,6 +93,20 @@ _FAILED = (
 )
 
 
+_MONITOR_EVENT = struct.Struct("=HI")
+"""The first frame of a libzmq socket-monitor message: uint16 event, uint32 value."""
+
+
+def monitor_event(frames: list[bytes]) -> int:
+    """The event number of one socket-monitor message (0 for a malformed one).
+
+    Parsed here rather than with ``zmq.utils.monitor``, which imports ``zmq.asyncio`` and with
+    it asyncio and ssl: about 8 MB of B1's resident memory for six bytes of struct."""
+    if len(frames) != 2 or len(frames[0]) != _MONITOR_EVENT.size:
+        return 0
+    return int(_MONITOR_EVENT.unpack(frames[0])[0])
+
+
 _ROUNDS_UP_FROM = 359.9999
 """Below this a float64 bearing stays below 360 as float32 (float32 steps are 3e-5 there)."""
 
@@ -102,8 +119,21 @@ def wire_bearing(bearing_deg: float) -> float:
     return 0.0 if float32_value(value) >= 360.0 else value
 
 
+def wire_step(step_deg: float) -> float:
+    """A fan's step inside (-360, 360): the same bearings, whatever multiple of 360 it had."""
+    return math.fmod(step_deg, 360.0)
+
+
 def _is_float32(values: object) -> TypeGuard[array.array]:
     return isinstance(values, array.array) and values.typecode == "f"
+
+
+def _float32s(values: Sequence[float]) -> array.array:
+    return values if _is_float32(values) else float32_array(values)
+
+
+_NO_BEARINGS = float32_array()
+"""The empty bearing array of a fan (shared: RANGES never changes it)."""
 
 
 def wire_bearings(bearings_deg: Sequence[float]) -> array.array:
@@ -178,7 +208,7 @@ class B2Link:
         self._context = context or zmq.Context()
         # A routing id of our own (not libzmq's per-connection one) keeps our B2 session when
         # the TCP connection drops and comes back, e.g. after ZMTP heartbeats timed out.
-        self._identity = f"{hello.client}-{os.getpid()}-{secrets.token_hex(4)}".encode()
+        self._identity = f"{hello.client}-{os.getpid()}-{os.urandom(4).hex()}".encode()
         self._options = options
         self._monitor: zmq.Socket | None = None
         self.handshake = HandshakeCounters()
@@ -201,8 +231,11 @@ class B2Link:
         return self._seq
 
     def _send(self, message: Message) -> bool:
+        # B1 built every field itself from checked values (wrapped headings and bearings,
+        # ranges that passed sounding.valid_range), so encode does not validate them again;
+        # B2 validates every frame it decodes.
         try:
-            self._sock.send(encode(message), zmq.NOBLOCK)
+            self._sock.send(encode(message, validate=False), zmq.NOBLOCK)
         except zmq.Again:  # the queue is full: drop and count, never wait
             self.counters.unsent += 1
             return False
@@ -229,6 +262,7 @@ class B2Link:
                 p.fence_margin_m if p.fence_m else None,
                 tuple(float32_array(c for xy in polygon for c in xy) for polygon in p.fence_m)
                 or None,
+                p.beam_width_deg,
             )
         )
         return seq
@@ -242,7 +276,10 @@ class B2Link:
         bearings_deg: Sequence[float],
         ranges_m: Sequence[float],
     ) -> bool:
-        """Stream pings taken at one pose. No reply is expected."""
+        """Stream pings taken at one pose. No reply is expected. One ping (what the control
+        loop sends) travels as a fan of one: its bearing as a number, nothing per ping."""
+        if len(bearings_deg) == 1:
+            return self.sweep(x_m, y_m, heading_deg, max_range_m, bearings_deg[0], 0.0, ranges_m)
         return self._send(
             Ranges(
                 self._next_seq(),
@@ -252,7 +289,36 @@ class B2Link:
                 wire_bearing(heading_deg),
                 max_range_m,
                 wire_bearings(bearings_deg),
-                ranges_m if _is_float32(ranges_m) else float32_array(ranges_m),
+                _float32s(ranges_m),
+            )
+        )
+
+    def sweep(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_deg: float,
+        max_range_m: float,
+        start_deg: float,
+        step_deg: float,
+        ranges_m: Sequence[float],
+    ) -> bool:
+        """Stream pings taken at one pose ``step_deg`` apart from ``start_deg`` (ping i at
+        ``start_deg + i * step_deg``): RANGES with the bearings as a start and a step."""
+        return self._send(
+            Ranges(
+                self._next_seq(),
+                self._clock_ns(),
+                x_m,
+                y_m,
+                wire_bearing(heading_deg),
+                max_range_m,
+                _NO_BEARINGS,
+                _float32s(ranges_m),
+                # Rounded to float32 as a bearing array would be: B2 then fuses exactly the
+                # beam it fused when every bearing travelled in an array.
+                float32_value(wire_bearing(start_deg)) % 360.0,
+                wire_step(step_deg),
             )
         )
 
@@ -296,9 +362,12 @@ class B2Link:
             self.poll_handshake()
         if self._sock not in ready:
             return out
-        while True:
+        sock = self._sock
+        # Read while the socket says a frame is queued rather than until recv raises Again:
+        # the exception cost B1 more than decoding the HEADING did.
+        while cast(int, sock.getsockopt(zmq.EVENTS)) & zmq.POLLIN:
             try:
-                frame = self._sock.recv(zmq.NOBLOCK)
+                frame = sock.recv(zmq.NOBLOCK)
             except zmq.Again:
                 return out
             self.counters.received += 1
@@ -312,6 +381,7 @@ class B2Link:
                 self.welcome = message
                 self.unanswered_hellos = 0
             out.append(message)
+        return out
 
     def poll_handshake(self) -> HandshakeCounters:
         """Count the socket monitor's events so far (never blocks): connections and dropped
@@ -321,7 +391,7 @@ class B2Link:
                 frames = self._monitor.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:
                 break
-            event = zmq.utils.monitor.parse_monitor_message(frames)["event"]
+            event = monitor_event(frames)
             if event == zmq.EVENT_CONNECTED:
                 self.handshake.connected += 1
             elif event == zmq.EVENT_HANDSHAKE_SUCCEEDED:

@@ -1,30 +1,60 @@
-"""Encode and decode protocol v1 frames: one msgpack map per ZeroMQ frame.
+"""Encode and decode protocol frames (v3, and v2 which it extends): one msgpack map per ZeroMQ
+frame.
 
 ``decode`` validates every field and raises :class:`ProtocolError` (and nothing else) naming the
-field at fault. ``encode`` runs the same validation on what it is about to send, so a frame that
-``encode`` produces always decodes. Range and bearing arrays travel as little-endian float32
-``bin`` fields, never as msgpack lists.
+field at fault; it always does, whoever sent the frame. ``encode`` runs the same validation on
+what it is about to send, so a frame that ``encode`` produces always decodes, unless the caller
+says ``validate=False``: B1's link does, for the messages it builds itself from values it has
+already checked (its pose, wrapped headings and bearings, ranges that passed
+:func:`controller_b1.sounding.valid_range`), because validating a 360-ping sweep a second time
+on the sending side was a third of B1's cost of a decision. Range and bearing arrays travel as
+little-endian float32 ``bin`` fields, never as msgpack lists.
 """
 
 from __future__ import annotations
 
 import array
-import bisect
-import math
 import sys
-from collections.abc import Callable
 from dataclasses import MISSING, fields
 from typing import Any
 
 import msgpack
 
+from protocol.fields import (  # the codec's own checks, split out for size
+    _MAX_PARAMS,
+    MAX_COORDINATE_M,
+    ProtocolError,
+    _angle,
+    _beam_width,
+    _bytes,
+    _Check,
+    _check_bearings,
+    _check_ranges,
+    _code,
+    _coordinate,
+    _count,
+    _cross_check,
+    _describe,
+    _FieldError,
+    _flag,
+    _float32s,
+    _mode,
+    _non_negative,
+    _optional,
+    _params,
+    _polygons,
+    _positive,
+    _step,
+    _text,
+    _uint32,
+    _uint64,
+    _yaw_rate,
+)
 from protocol.messages import (
-    ERROR_CODES,
     MAX_FRAME_BYTES,
-    MODES,
     PROTOCOL_VERSION,
+    SUPPORTED_VERSIONS,
     TYPE_NAMES,
-    UNKNOWN_RANGE_M,
     Decide,
     Error,
     Heading,
@@ -33,209 +63,10 @@ from protocol.messages import (
     Message,
     Ranges,
     Welcome,
-    no_echo_m,
 )
 
 _BIG_ENDIAN = sys.byteorder == "big"
-_MAX_STR = 1024
-_MAX_PARAMS = 64
 
-
-class ProtocolError(ValueError):
-    """A frame that is not valid protocol v1.
-
-    ``code`` is the ERROR code to answer with, ``seq`` the offending frame's seq when it could be
-    read (so the reply can name it), ``field`` the dotted field name at fault.
-    """
-
-    def __init__(
-        self, message: str, *, code: str = "bad_frame", seq: int | None = None, field: str = ""
-    ) -> None:
-        super().__init__(message)
-        self.message = message
-        self.code = code
-        self.seq = seq
-        self.field = field
-
-
-class _FieldError(Exception):
-    """Raised by a field check with the problem; the caller adds the field's name."""
-
-
-# --- field checks: each returns the decoded value or raises _FieldError -------------------------
-
-
-def _describe(value: object) -> str:
-    if isinstance(value, (bytes, bytearray)):
-        return f"{len(value)} bytes"
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _uint32(value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _FieldError(f"expected an unsigned 32-bit integer, got {_describe(value)}")
-    if not 0 <= value < 2**32:
-        raise _FieldError(f"expected an unsigned 32-bit integer, got {value}")
-    return value
-
-
-def _uint64(value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _FieldError(f"expected an unsigned 64-bit integer, got {_describe(value)}")
-    if not 0 <= value < 2**64:
-        raise _FieldError(f"expected an unsigned 64-bit integer, got {value}")
-    return value
-
-
-def _count(value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _FieldError(f"expected a positive integer, got {_describe(value)}")
-    if not 1 <= value <= 3600:
-        raise _FieldError(f"expected a positive integer up to 3600, got {value}")
-    return value
-
-
-def _finite(value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _FieldError(f"expected a finite number, got {_describe(value)}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise _FieldError(f"expected a finite number, got {number}")
-    return number
-
-
-def _non_negative(value: object) -> float:
-    number = _finite(value)
-    if number < 0.0:
-        raise _FieldError(f"expected a number >= 0, got {number}")
-    return number
-
-
-def _positive(value: object) -> float:
-    number = _finite(value)
-    if number <= 0.0:
-        raise _FieldError(f"expected a number > 0, got {number}")
-    return number
-
-
-MAX_COORDINATE_M = 1e7
-"""World coordinates beyond +-10,000 km are no survey: refused, so no grid index can overflow."""
-
-
-def _coordinate(value: object) -> float:
-    number = _finite(value)
-    if abs(number) > MAX_COORDINATE_M:
-        raise _FieldError(f"expected metres within +-{MAX_COORDINATE_M:g}, got {number}")
-    return number
-
-
-def _yaw_rate(value: object) -> float:
-    number = _finite(value)
-    if not 0.01 <= number <= 3600.0:
-        raise _FieldError(f"expected degrees per second in [0.01, 3600], got {number}")
-    return number
-
-
-def _angle(value: object) -> float:
-    number = _finite(value)
-    if not 0.0 <= number < 360.0:
-        raise _FieldError(f"expected degrees in [0, 360), got {number}")
-    return number
-
-
-def _text(value: object) -> str:
-    if not isinstance(value, str):
-        raise _FieldError(f"expected a string, got {_describe(value)}")
-    if len(value) > _MAX_STR:
-        raise _FieldError(f"expected at most {_MAX_STR} characters, got {len(value)}")
-    return value
-
-
-def _flag(value: object) -> bool:
-    if not isinstance(value, bool):
-        raise _FieldError(f"expected true or false, got {_describe(value)}")
-    return value
-
-
-def _float32s(value: object) -> array.array:
-    if not isinstance(value, (bytes, bytearray)):
-        raise _FieldError(f"expected little-endian float32 bytes, got {_describe(value)}")
-    if len(value) % 4:
-        raise _FieldError(f"expected a multiple of 4 bytes (float32), got {len(value)}")
-    out = array.array("f")
-    out.frombytes(value)
-    if _BIG_ENDIAN:
-        out.byteswap()
-    return out
-
-
-MAX_FENCE_POLYGONS = 65
-"""The survey area and up to 64 no-go zones."""
-
-
-def _polygons(value: object) -> tuple[array.array, ...]:
-    if not isinstance(value, (list, tuple)):
-        raise _FieldError(f"expected a list of float32 x, y polygons, got {_describe(value)}")
-    if not 1 <= len(value) <= MAX_FENCE_POLYGONS:
-        raise _FieldError(f"expected 1 to {MAX_FENCE_POLYGONS} polygons, got {len(value)}")
-    out = []
-    for k, item in enumerate(value):
-        try:
-            points = _float32s(item)
-        except _FieldError as exc:
-            raise _FieldError(f"[{k}]: {exc}") from None
-        if len(points) % 2 or len(points) < 6:
-            raise _FieldError(f"[{k}]: expected at least 3 x, y pairs, got {len(points)} values")
-        for v in points:
-            if not math.isfinite(v) or abs(v) > MAX_COORDINATE_M:
-                raise _FieldError(f"[{k}]: expected finite metres within +-1e+07, got {v}")
-        out.append(points)
-    return tuple(out)
-
-
-def _bytes(value: object) -> bytes:
-    if not isinstance(value, (bytes, bytearray)):
-        raise _FieldError(f"expected bytes, got {_describe(value)}")
-    return bytes(value)
-
-
-def _mode(value: object) -> str:
-    if value not in MODES:
-        raise _FieldError(f"expected one of {', '.join(MODES)}, got {_describe(value)}")
-    return str(value)
-
-
-def _code(value: object) -> str:
-    if value not in ERROR_CODES:
-        raise _FieldError(f"expected one of {', '.join(ERROR_CODES)}, got {_describe(value)}")
-    return str(value)
-
-
-def _params(value: object) -> dict[str, float]:
-    if not isinstance(value, dict):
-        raise _FieldError(f"expected a map of names to numbers, got {_describe(value)}")
-    if len(value) > _MAX_PARAMS:
-        raise _FieldError(f"expected at most {_MAX_PARAMS} entries, got {len(value)}")
-    out: dict[str, float] = {}
-    for key, item in value.items():
-        if not isinstance(key, str):
-            raise _FieldError(f"expected string keys, got {_describe(key)}")
-        try:
-            out[key] = _finite(item)
-        except _FieldError as exc:
-            raise _FieldError(f"{key}: {exc}") from None
-    return out
-
-
-def _optional(check: Callable[[object], Any]) -> Callable[[object], Any]:
-    def optional(value: object) -> Any:
-        return None if value is None else check(value)
-
-    return optional
-
-
-_Check = Callable[[object], Any]
 
 _SCHEMAS: dict[type, dict[str, _Check]] = {
     Hello: {
@@ -247,6 +78,7 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "max_yaw_rate_dps": _yaw_rate,
         "fence_margin_m": _optional(_non_negative),
         "fence_m": _optional(_polygons),
+        "beam_width_deg": _beam_width,
     },
     Welcome: {"answers": _uint32, "params": _params},
     Ranges: {
@@ -256,6 +88,8 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "max_range_m": _positive,
         "bearings_deg": _float32s,
         "ranges_m": _float32s,
+        "bearing_start_deg": _angle,
+        "bearing_step_deg": _step,
     },
     Decide: {
         "x_m": _coordinate,
@@ -279,120 +113,39 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
     Error: {"answers": _optional(_uint32), "code": _code, "message": _text},
 }
 
+_V3_ONLY: dict[type, frozenset[str]] = {
+    Hello: frozenset({"beam_width_deg"}),
+    Ranges: frozenset({"bearing_start_deg", "bearing_step_deg"}),
+}
+"""The fields version 3 added; a v2 frame that carries one is refused as an unknown field."""
+
 _BY_NAME: dict[str, type] = {name: cls for cls, name in TYPE_NAMES.items()}
 _OPTIONAL: dict[type, frozenset[str]] = {
     cls: frozenset(f.name for f in fields(cls) if f.default is not MISSING) for cls in _SCHEMAS
 }
 _COMMON = ("v", "t", "seq", "stamp_ns")
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {
+    cls: tuple(f.name for f in fields(cls)) for cls in _SCHEMAS
+}
+_CHECKS: dict[type, tuple[tuple[str, _Check], ...]] = {
+    cls: (("seq", _uint32), ("stamp_ns", _uint64), *schema.items())
+    for cls, schema in _SCHEMAS.items()
+}
+_KNOWN: dict[tuple[int, type], frozenset[str]] = {
+    (version, cls): frozenset(_COMMON)
+    | (frozenset(schema) - (_V3_ONLY.get(cls, frozenset()) if version == 2 else frozenset()))
+    for version in SUPPORTED_VERSIONS
+    for cls, schema in _SCHEMAS.items()
+}
 
 
 # --- cross-field checks ---------------------------------------------------------------------------
 
 
-def _first_bad(values: array.array, ok: Callable[[float], bool]) -> tuple[int, float]:
-    for index, item in enumerate(values):
-        if not ok(item):
-            return index, item
-    raise AssertionError("unreachable: a bad value was detected but not found")
-
-
-def _check_bearings(bearings: array.array) -> None:
-    # sum() flags NaN/inf and one sort gives min and max, all at C speed (min()/max() on an
-    # array.array are slower than sorting it): this runs on every RANGES B2 receives.
-    if not bearings:
-        return
-    ordered = sorted(bearings) if math.isfinite(sum(bearings)) else None
-    if ordered is None or ordered[0] < 0.0 or ordered[-1] >= 360.0:
-        index, bad = _first_bad(bearings, lambda b: math.isfinite(b) and 0.0 <= b < 360.0)
-        raise _FieldError(f"[{index}]: expected degrees in [0, 360), got {bad}")
-
-
-def _check_ranges(ranges: array.array, max_range_m: float) -> None:
-    if not ranges:
-        return
-    no_echo = float32_value(no_echo_m(max_range_m))
-    if math.isfinite(sum(ranges)):
-        # One sort, then only binary searches: everything beyond the maximum must be exactly
-        # the no-echo or the unknown value.
-        ordered = sorted(ranges)
-        beyond = len(ordered) - bisect.bisect_right(ordered, max_range_m)
-        specials = sum(
-            bisect.bisect_right(ordered, value) - bisect.bisect_left(ordered, value)
-            for value in {no_echo, UNKNOWN_RANGE_M}
-        )
-        if ordered[0] >= 0.0 and beyond == specials:
-            return
-
-    def ok(r: float) -> bool:
-        return (math.isfinite(r) and 0.0 <= r <= max_range_m) or r in (no_echo, UNKNOWN_RANGE_M)
-
-    index, bad = _first_bad(ranges, ok)
-    raise _FieldError(
-        f"[{index}]: expected metres in [0, {max_range_m:g}], {no_echo:g} (no echo) or "
-        f"{UNKNOWN_RANGE_M:g} (unknown), got {bad}"
-    )
-
-
-def float32_value(value: float) -> float:
-    """``value`` rounded to float32, as it reads back from a wire array."""
-    return array.array("f", [value])[0]
-
-
-def _cross_check(name: str, cls: type, values: dict[str, Any]) -> None:
-    if cls is Ranges:
-        bearings, ranges = values["bearings_deg"], values["ranges_m"]
-        if len(bearings) != len(ranges):
-            raise ProtocolError(
-                f"{name}.ranges_m: {len(ranges)} ranges for {len(bearings)} bearings",
-                seq=values["seq"],
-                field=f"{name}.ranges_m",
-            )
-        for field_name, check in (
-            ("bearings_deg", lambda: _check_bearings(bearings)),
-            ("ranges_m", lambda: _check_ranges(ranges, values["max_range_m"])),
-        ):
-            try:
-                check()
-            except _FieldError as exc:
-                raise ProtocolError(
-                    f"{name}.{field_name}{exc}", seq=values["seq"], field=f"{name}.{field_name}"
-                ) from None
-    elif cls is Hello and (values.get("fence_m") is None) != (
-        values.get("fence_margin_m") is None
-    ):
-        raise ProtocolError(
-            f"{name}.fence_m: fence_m and fence_margin_m come together",
-            seq=values["seq"],
-            field=f"{name}.fence_m",
-        )
-    elif cls is Heading:
-        blocked = values["mode"] == "blocked"
-        if blocked != (values["heading_deg"] is None):
-            raise ProtocolError(
-                f"{name}.heading_deg: must be nil exactly when mode is blocked",
-                seq=values["seq"],
-                field=f"{name}.heading_deg",
-            )
-        lengths = {
-            key: len(values[key])
-            for key in ("primary", "binary", "masked")
-            if values.get(key) is not None
-        }
-        if len(set(lengths.values())) > 1:
-            raise ProtocolError(
-                f"{name}.masked: histogram lengths differ ({lengths})",
-                seq=values["seq"],
-                field=f"{name}.masked",
-            )
-
-
 # --- public API -----------------------------------------------------------------------------------
 
 
-def _validate(raw: dict[Any, Any]) -> Message:
-    """Turn a decoded msgpack map into a message, or raise ProtocolError naming the field."""
-    seq = raw.get("seq")
-    seq = seq if isinstance(seq, int) and not isinstance(seq, bool) and 0 <= seq < 2**32 else None
+def _version(raw: dict[Any, Any], seq: int | None) -> int:
     if "v" not in raw:
         raise ProtocolError("v: missing", seq=seq, field="v")
     version = raw["v"]
@@ -402,29 +155,194 @@ def _validate(raw: dict[Any, Any]) -> Message:
             seq=seq,
             field="v",
         )
-    if version != PROTOCOL_VERSION:
+    if version not in SUPPORTED_VERSIONS:
         raise ProtocolError(
-            f"v: protocol version {version}, this side speaks {PROTOCOL_VERSION}",
+            f"v: protocol version {version}, this side speaks "
+            f"{' and '.join(str(v) for v in SUPPORTED_VERSIONS)}",
             code="bad_version",
             seq=seq,
             field="v",
         )
+    return version
+
+
+_U32 = 2**32
+_U64 = 2**64
+_INF = float("inf")
+_DECIDE_KEYS = frozenset(_COMMON) | frozenset(_SCHEMAS[Decide]) - {"histograms"}
+_DECIDE_KEYS_H = _DECIDE_KEYS | {"histograms"}
+_RANGES_ARRAY_KEYS = _KNOWN[(2, Ranges)]
+_RANGES_FAN_KEYS = _KNOWN[(3, Ranges)] - {"bearings_deg"}
+
+
+def _float32_array(data: bytes) -> array.array:
+    out = array.array("f")
+    out.frombytes(data)
+    if _BIG_ENDIAN:
+        out.byteswap()
+    return out
+
+
+def _fast_decide(raw: dict[Any, Any], version: int) -> Message | None:
+    keys = raw.keys()
+    if keys != _DECIDE_KEYS and keys != _DECIDE_KEYS_H:
+        return None
+    seq, stamp = raw["seq"], raw["stamp_ns"]
+    x, y, heading = raw["x_m"], raw["y_m"], raw["heading_deg"]
+    tx, ty, speed = raw["target_x_m"], raw["target_y_m"], raw["speed_mps"]
+    histograms = raw.get("histograms", False)
+    if not (
+        type(seq) is int
+        and 0 <= seq < _U32
+        and type(stamp) is int
+        and 0 <= stamp < _U64
+        and type(x) is float
+        and -MAX_COORDINATE_M <= x <= MAX_COORDINATE_M
+        and type(y) is float
+        and -MAX_COORDINATE_M <= y <= MAX_COORDINATE_M
+        and type(tx) is float
+        and -MAX_COORDINATE_M <= tx <= MAX_COORDINATE_M
+        and type(ty) is float
+        and -MAX_COORDINATE_M <= ty <= MAX_COORDINATE_M
+        and type(heading) is float
+        and 0.0 <= heading < 360.0
+        and type(speed) is float
+        and 0.0 <= speed < _INF
+        and type(histograms) is bool
+    ):
+        return None
+    return Decide(seq, stamp, x, y, heading, tx, ty, speed, histograms)
+
+
+def _fast_ranges(raw: dict[Any, Any], version: int) -> Message | None:
+    keys = raw.keys()
+    fan = keys == _RANGES_FAN_KEYS and version >= 3
+    if not fan and keys != _RANGES_ARRAY_KEYS:
+        return None
+    seq, stamp = raw["seq"], raw["stamp_ns"]
+    x, y, heading, max_range = raw["x_m"], raw["y_m"], raw["heading_deg"], raw["max_range_m"]
+    data = raw["ranges_m"]
+    if not (
+        type(seq) is int
+        and 0 <= seq < _U32
+        and type(stamp) is int
+        and 0 <= stamp < _U64
+        and type(x) is float
+        and -MAX_COORDINATE_M <= x <= MAX_COORDINATE_M
+        and type(y) is float
+        and -MAX_COORDINATE_M <= y <= MAX_COORDINATE_M
+        and type(heading) is float
+        and 0.0 <= heading < 360.0
+        and type(max_range) is float
+        and 0.0 < max_range < _INF
+        and type(data) is bytes
+        and len(data) % 4 == 0
+    ):
+        return None
+    ranges = _float32_array(data)
+    if fan:
+        start, step = raw["bearing_start_deg"], raw["bearing_step_deg"]
+        if not (
+            type(start) is float
+            and 0.0 <= start < 360.0
+            and type(step) is float
+            and -360.0 < step < 360.0
+        ):
+            return None
+        bearings = _NO_BEARINGS
+    else:
+        encoded = raw["bearings_deg"]
+        if type(encoded) is not bytes or len(encoded) != len(data):
+            return None
+        bearings = _float32_array(encoded)
+        start = step = None
+    try:
+        if not fan:
+            _check_bearings(bearings)
+        _check_ranges(ranges, max_range)
+    except _FieldError:
+        return None
+    if fan:
+        bearings = array.array("f")  # a message of its own, never a shared array
+    return Ranges(seq, stamp, x, y, heading, max_range, bearings, ranges, start, step)
+
+
+_HEADING_KEYS = frozenset(_COMMON) | {"answers", "heading_deg", "mode", "compute_us"}
+
+
+def _fast_heading(raw: dict[Any, Any], version: int) -> Message | None:
+    if raw.keys() != _HEADING_KEYS:
+        return None  # with histograms: the generic path
+    seq, stamp, answers = raw["seq"], raw["stamp_ns"], raw["answers"]
+    heading, mode, compute = raw["heading_deg"], raw["mode"], raw["compute_us"]
+    if not (
+        type(seq) is int
+        and 0 <= seq < _U32
+        and type(stamp) is int
+        and 0 <= stamp < _U64
+        and type(answers) is int
+        and 0 <= answers < _U32
+        and type(compute) is float
+        and 0.0 <= compute < _INF
+        and (
+            (mode == "blocked" and heading is None)
+            or (
+                (mode == "free" or mode == "avoiding")
+                and type(heading) is float
+                and 0.0 <= heading < 360.0
+            )
+        )
+    ):
+        return None
+    return Heading(seq, stamp, answers, heading, mode, compute)
+
+
+_NO_BEARINGS = array.array("f")
+
+_FAST = {"DECIDE": _fast_decide, "RANGES": _fast_ranges, "HEADING": _fast_heading}
+"""Straight-line checks of the messages read at the control rate (DECIDE and RANGES by B2,
+HEADING by B1). Each returns the
+message only for a frame that the generic checks would accept and turn into the same message,
+and None for anything else (which the generic checks then name): a frame that is not exactly
+of the common shape (an int where a float is usual, an unknown or missing field) takes the
+generic path, never a different answer."""
+
+
+def _validate(raw: dict[Any, Any]) -> tuple[int, Message]:
+    """Turn a decoded msgpack map into (its version, the message), or raise ProtocolError
+    naming the field."""
+    version, name = raw.get("v"), raw.get("t")
+    fast = _FAST.get(name) if type(name) is str else None
+    if fast is not None and type(version) is int and version in SUPPORTED_VERSIONS:
+        message = fast(raw, version)
+        if message is not None:
+            return version, message
+    return _validate_fully(raw)
+
+
+def _validate_fully(raw: dict[Any, Any]) -> tuple[int, Message]:
+    """:func:`_validate` by the generic, field-by-field checks."""
+    seq = raw.get("seq")
+    seq = seq if isinstance(seq, int) and not isinstance(seq, bool) and 0 <= seq < 2**32 else None
+    version = _version(raw, seq)
     if "t" not in raw:
         raise ProtocolError("t: missing", seq=seq, field="t")
     name = raw["t"]
     cls = _BY_NAME.get(name) if isinstance(name, str) else None
     if cls is None:
         raise ProtocolError(f"t: unknown message type {_describe(name)}", seq=seq, field="t")
-    schema = _SCHEMAS[cls]
-    unknown = sorted(str(k) for k in raw if k not in schema and k not in _COMMON)
-    if unknown:
+    known = _KNOWN[(version, cls)]
+    if not raw.keys() <= known:
+        unknown = sorted(str(k) for k in raw if k not in known)
         raise ProtocolError(f"{name}: unknown field {unknown[0]!r}", seq=seq, field=name)
     values: dict[str, Any] = {}
-    checks: list[tuple[str, _Check]] = [("seq", _uint32), ("stamp_ns", _uint64)]
-    checks.extend(schema.items())
-    for key, check in checks:
+    optional = _OPTIONAL[cls]
+    for key, check in _CHECKS[cls]:
         if key not in raw:
-            if key in _OPTIONAL[cls]:
+            if key in optional:
+                continue
+            if cls is Ranges and key == "bearings_deg":
+                values[key] = None  # or a fan: _cross_check decides
                 continue
             raise ProtocolError(f"{name}.{key}: missing", seq=seq, field=f"{name}.{key}")
         try:
@@ -432,7 +350,7 @@ def _validate(raw: dict[Any, Any]) -> Message:
         except _FieldError as exc:
             raise ProtocolError(f"{name}.{key}: {exc}", seq=seq, field=f"{name}.{key}") from None
     _cross_check(name, cls, values)
-    return cls(**values)
+    return version, cls(**values)
 
 
 def _wire_value(value: Any) -> Any:
@@ -446,19 +364,29 @@ def _wire_value(value: Any) -> Any:
     return value
 
 
-def encode(message: Message) -> bytes:
-    """Encode a message as one msgpack map. Raises ProtocolError if any field is invalid."""
-    name = TYPE_NAMES.get(type(message))
+def encode(message: Message, *, validate: bool = True, version: int = PROTOCOL_VERSION) -> bytes:
+    """Encode a message as one msgpack map of protocol ``version`` (a reply goes out in the
+    version of the request it answers). Raises ProtocolError if any field is invalid; with
+    ``validate=False`` the fields are trusted (see the module docstring), and only the frame
+    size is still checked. The frame is the same either way."""
+    cls = type(message)
+    name = TYPE_NAMES.get(cls)
     if name is None:
-        raise ProtocolError(f"t: cannot encode {type(message).__name__}, not a protocol message")
-    raw: dict[str, Any] = {"v": PROTOCOL_VERSION, "t": name}
-    optional = _OPTIONAL[type(message)]
-    for f in fields(message):
-        value = getattr(message, f.name)
-        if value is None and f.name in optional:
+        raise ProtocolError(f"t: cannot encode {cls.__name__}, not a protocol message")
+    raw: dict[str, Any] = {"v": version, "t": name}
+    optional = _OPTIONAL[cls]
+    fan = cls is Ranges and message.bearing_start_deg is not None  # type: ignore[union-attr]
+    for key in _FIELD_NAMES[cls]:
+        value = getattr(message, key)
+        if value is None and key in optional:
             continue
-        raw[f.name] = _wire_value(value)
-    _validate(raw)
+        if fan and key == "bearings_deg" and not value:
+            continue  # the fan form carries no array
+        raw[key] = _wire_value(value)
+    if validate:
+        if version not in SUPPORTED_VERSIONS:
+            raise ProtocolError(f"v: cannot encode protocol version {version}")
+        _validate(raw)
     frame = msgpack.packb(raw, use_bin_type=True)
     if len(frame) > MAX_FRAME_BYTES:
         raise ProtocolError(
@@ -468,8 +396,9 @@ def encode(message: Message) -> bytes:
     return frame
 
 
-def decode(frame: bytes | bytearray | memoryview) -> Message:
-    """Decode and validate one frame. Raises ProtocolError, and nothing else, on any bad frame."""
+def decode_versioned(frame: bytes | bytearray | memoryview) -> tuple[int, Message]:
+    """Decode and validate one frame: (its protocol version, the message). Raises
+    ProtocolError, and nothing else, on any bad frame."""
     if not isinstance(frame, (bytes, bytearray, memoryview)):
         raise ProtocolError(f"frame: expected bytes, got {type(frame).__name__}")
     size = len(frame)
@@ -498,3 +427,8 @@ def decode(frame: bytes | bytearray | memoryview) -> Message:
         raise
     except Exception as exc:  # a bug here must still surface as a ProtocolError to the caller
         raise ProtocolError(f"frame: cannot validate ({type(exc).__name__}: {exc})") from None
+
+
+def decode(frame: bytes | bytearray | memoryview) -> Message:
+    """Decode and validate one frame. Raises ProtocolError, and nothing else, on any bad frame."""
+    return decode_versioned(frame)[1]

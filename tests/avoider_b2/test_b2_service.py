@@ -102,7 +102,7 @@ def test_an_impossible_hello_is_refused() -> None:
             [msgpack.packb({"v": 1, "t": "HELLO", "seq": 6, "stamp_ns": 0})],
             "bad_version",
             6,
-            "v: protocol version 1, this side speaks 2",
+            "v: protocol version 1, this side speaks 2 and 3",
         ),
         ([b"one", b"two"], "bad_frame", None, "frame: expected one frame per message, got 2"),
     ],

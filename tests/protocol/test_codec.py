@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 import struct
 
 import msgpack
@@ -20,6 +21,7 @@ from protocol import (
     ProtocolError,
     Ranges,
     Welcome,
+    codec,
     decode,
     encode,
     float32_array,
@@ -109,7 +111,7 @@ _DROP = object()
         (b"\x93\x01\x02", "frame: not msgpack (ValueError)"),
         (msgpack.packb([1, 2]), "frame: expected a msgpack map, got list"),
         (b"\x00" * (64 * 1024 + 1), "frame: 65537 bytes, over the 65536-byte limit"),
-        (_frame(v=1), "v: protocol version 1, this side speaks 2"),
+        (_frame(v=1), "v: protocol version 1, this side speaks 2 and 3"),
         (_frame(v=_DROP), "v: missing"),
         (_frame(v="1"), "v: expected an integer protocol version, got '1'"),
         (_frame(t="STEER"), "t: unknown message type 'STEER'"),
@@ -366,3 +368,177 @@ def test_the_geofence_travels_in_hello_and_a_broken_one_is_named() -> None:
     with pytest.raises(ProtocolError) as caught:
         encode(Hello(1, 2, "b1", 1.0, 2.0, 15.0, 360, 30.0, 2.0, (float32_array([0, 0, 1, 1]),)))
     assert str(caught.value) == "HELLO.fence_m: [0]: expected at least 3 x, y pairs, got 4 values"
+
+
+# --- protocol v3: bearings as a fan, the beam width, v2 still read -----------------------------
+
+
+def _fan(**overrides: object) -> Ranges:
+    values: dict[str, object] = {
+        "bearings_deg": float32_array(),
+        "ranges_m": float32_array([4.0, no_echo_m(15.0), 0.5]),
+        "bearing_start_deg": 358.0,
+        "bearing_step_deg": 1.0,
+    }
+    values.update(overrides)
+    return _ranges(**values)
+
+
+def test_a_fan_travels_as_two_numbers_and_reads_back_as_its_bearings() -> None:
+    """GIVEN three pings 1 deg apart from 358 deg WHEN encoded THEN the frame carries the start
+    and the step, no bearing array, and the bearings read back wrapped into [0, 360)."""
+    raw = msgpack.unpackb(encode(_fan()))
+    assert "bearings_deg" not in raw
+    assert (raw["bearing_start_deg"], raw["bearing_step_deg"]) == (358.0, 1.0)
+    back = decode(encode(_fan()))
+    assert back == _fan() and back.fan  # type: ignore[union-attr]
+    assert list(protocol.ranges_bearings(back)) == [358.0, 359.0, 0.0]  # type: ignore[arg-type]
+
+
+def test_the_fan_is_cheaper_than_its_array() -> None:
+    """A 360-ping sweep as a fan is 1440 bytes smaller than with its float32 bearings."""
+    sweep = [float(b) for b in range(360)]
+    ranges = float32_array([5.0] * 360)
+    array_form = encode(_ranges(bearings_deg=float32_array(sweep), ranges_m=ranges))
+    fan_form = encode(_fan(ranges_m=ranges, bearing_start_deg=0.0))
+    assert len(array_form) - len(fan_form) > 1400
+
+
+@pytest.mark.parametrize(
+    ("raw", "message"),
+    [
+        (
+            {"bearing_start_deg": 1.0, "bearing_step_deg": 1.0},
+            "RANGES.bearings_deg: give either bearings_deg or bearing_start_deg with "
+            "bearing_step_deg, not both",
+        ),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 1.0},
+            "RANGES.bearing_step_deg: missing (bearing_start_deg and bearing_step_deg go together)",
+        ),
+        ({"bearings_deg": _DROP}, "RANGES.bearings_deg: missing"),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 360.0, "bearing_step_deg": 1.0},
+            "RANGES.bearing_start_deg: expected degrees in [0, 360), got 360.0",
+        ),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": -360.0},
+            "RANGES.bearing_step_deg: expected degrees in (-360, 360), got -360.0",
+        ),
+        (
+            {"bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": math.nan},
+            "RANGES.bearing_step_deg: expected a finite number, got nan",
+        ),
+        (
+            {"v": 2, "bearings_deg": _DROP, "bearing_start_deg": 0.0, "bearing_step_deg": 1.0},
+            "RANGES: unknown field 'bearing_start_deg'",
+        ),
+    ],
+)
+def test_bad_fans_name_the_field(raw: dict[str, object], message: str) -> None:
+    base = msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
+    base["v"] = 3
+    base.update(raw)
+    frame = msgpack.packb({k: v for k, v in base.items() if v is not _DROP}, use_bin_type=True)
+    with pytest.raises(ProtocolError) as caught:
+        decode(frame)
+    assert str(caught.value) == message and caught.value.seq == 9
+
+
+def test_hello_carries_the_beam_width_and_v2_means_one_ray() -> None:
+    """GIVEN a v3 HELLO with a 10 deg beam, and a v2 HELLO without the field THEN the first
+    reads back 10 deg, the second 0 (one exact ray, the paper's sounder); a v2 HELLO may not
+    carry it, and no beam is wider than 90 deg."""
+    hello = Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=10.0)
+    assert decode(encode(hello)) == hello
+    raw = msgpack.unpackb(encode(hello))
+    del raw["beam_width_deg"]
+    raw["v"] = 2
+    version, old = protocol.decode_versioned(msgpack.packb(raw))
+    assert version == 2 and old == Hello(1, 10, "auh-b1", 1.0, 2.0, 15.0, 360, 30.0)
+    assert old.beam_width_deg == 0.0  # type: ignore[union-attr]
+    raw["beam_width_deg"] = 10.0
+    with pytest.raises(ProtocolError, match=r"^HELLO: unknown field 'beam_width_deg'$"):
+        decode(msgpack.packb(raw))
+    raw["v"], raw["beam_width_deg"] = 3, 91.0
+    with pytest.raises(ProtocolError) as caught:
+        decode(msgpack.packb(raw))
+    assert str(caught.value) == "HELLO.beam_width_deg: expected degrees in [0, 90], got 91.0"
+
+
+def test_v2_frames_still_decode_and_a_reply_can_be_v2() -> None:
+    """A v2 RANGES (bearing array) reads as before; a reply encoded for a v2 peer says v 2."""
+    raw = msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0]))
+    version, message = protocol.decode_versioned(msgpack.packb({**raw, "v": 2}))
+    assert version == 2 and isinstance(message, Ranges) and not message.fan
+    reply = encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5), version=2)
+    assert msgpack.unpackb(reply)["v"] == 2
+
+
+@pytest.mark.parametrize("message", [*EXAMPLES, _fan()], ids=lambda m: type(m).__name__)
+def test_unvalidated_encode_gives_the_same_bytes(message: protocol.Message) -> None:
+    """B1's link skips the encode-side validation of what it built: same frame, byte for byte."""
+    assert encode(message, validate=False) == encode(message)
+
+
+def test_unvalidated_encode_still_keeps_the_frame_limit() -> None:
+    big = _ranges(bearings_deg=float32_array([1.0] * 9000), ranges_m=float32_array([1.0] * 9000))
+    with pytest.raises(ProtocolError, match=r"^frame: \d+ bytes, over the 65536-byte limit$"):
+        encode(big, validate=False)
+
+
+def _generic(raw: dict) -> tuple[int, protocol.Message] | str:
+    try:
+        return codec._validate_fully(raw)
+    except ProtocolError as exc:
+        return str(exc)
+
+
+def _fast(raw: dict) -> tuple[int, protocol.Message] | str:
+    try:
+        return codec._validate(raw)
+    except ProtocolError as exc:
+        return str(exc)
+
+
+def test_the_fast_path_answers_exactly_as_the_full_checks_on_mutated_frames() -> None:
+    """GIVEN 20,000 seeded structural mutations of every seed message of the fuzzer (plus the
+    valid ones, in both RANGES forms and both versions) WHEN validated with the straight-line
+    checks of DECIDE, RANGES and HEADING first THEN every result, message or error text, is
+    the one the field-by-field checks give: the fast path never accepts what they refuse, nor
+    changes a value. (The failing raw map is printed; the seed is 14.)"""
+    from bench.fuzz.mutator import fuzz_seeds, mutate_map
+
+    rng = random.Random(14)
+    seeds = [
+        *fuzz_seeds(),
+        msgpack.unpackb(encode(_fan())),
+        msgpack.unpackb(_ranges_frame([0.0, 1.0], [3.0, 4.0])),
+    ]
+    fast_taken = 0
+    for index in range(20_000):
+        seed = rng.choice(seeds)
+        raw = dict(seed) if index % 10 == 0 else mutate_map(seed, rng)
+        want, got = _generic(raw), _fast(raw)
+        assert got == want, raw
+        if not isinstance(want, str) and raw.get("t") in ("DECIDE", "RANGES", "HEADING"):
+            fast_taken += 1
+    assert fast_taken > 1000  # the fast path was exercised, not only the refusals
+
+
+def test_the_fast_path_takes_the_common_frames() -> None:
+    """The straight-line checks take what B1 sends at the control rate: DECIDE, a one-ping fan
+    and a sweep as a fan (v3), and a bearing array (v2 and v3)."""
+    frames = [
+        encode(Decide(3, 12, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8)),
+        encode(_fan()),
+        encode(_fan(ranges_m=float32_array([3.0]), bearing_step_deg=0.0)),
+        encode(_ranges()),
+        _ranges_frame([0.0, 1.0], [3.0, 4.0]),
+        msgpack.packb({**msgpack.unpackb(_ranges_frame([0.0], [3.0])), "v": 2}),
+        encode(Heading(5, 14, 4, 267.5, "avoiding", 12.5)),
+        encode(Heading(6, 15, 4, None, "blocked", 3.0)),
+    ]
+    for frame in frames:
+        raw = msgpack.unpackb(frame)
+        assert codec._FAST[raw["t"]](raw, raw["v"]) == decode(frame)
