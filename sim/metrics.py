@@ -15,53 +15,51 @@ their centres (``resolution_m``, 0.25 m by default: 16 cells per square metre, s
   shades in two colours; a cell can be on both sides of different legs;
 - ``fraction = |F n swept| / |F|``.
 
+The masks are rasterised row by row (:mod:`sim.raster`): each cell gets the answer of the direct
+test at its centre, and a 400 x 300 m mission of 200 000 legs is scored in about a second.
 Plus the path length and the clearance along a trajectory. numpy only.
 """
 
 from __future__ import annotations
 
-import itertools
-import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 
+from sim.raster import (
+    Raster,
+    component,
+    nearest_cell,
+    polygon_mask,
+    raster_for,
+    side_masks,
+    swept_mask,
+    window_bands,
+)
 from sim.world import CircleObstacle, World
+
+__all__ = [
+    "DEFAULT_RESOLUTION_M",
+    "Coverage",
+    "Raster",
+    "boundary_distance",
+    "clear_space",
+    "contact_episodes",
+    "coverage",
+    "free_space",
+    "inside_polygon",
+    "obstacle_distance",
+    "path_length_m",
+    "raster_for",
+    "swept_masks",
+    "trajectory_clearance_m",
+]
 
 DEFAULT_RESOLUTION_M = 0.25
 """Raster cell size for coverage (see the module docstring)."""
-
-
-@dataclass(frozen=True)
-class Raster:
-    """A grid of ``shape = (rows, cols)`` square cells of ``resolution_m``; cell (i, j) has its
-    centre at ``(x0_m + (j + 0.5) res, y0_m + (i + 0.5) res)`` (row 0 is the southern edge)."""
-
-    x0_m: float
-    y0_m: float
-    resolution_m: float
-    shape: tuple[int, int]
-
-    def centres(self) -> tuple[np.ndarray, np.ndarray]:
-        """Cell-centre coordinates ``(x, y)``, each of ``shape``."""
-        rows, cols = self.shape
-        xs = self.x0_m + (np.arange(cols) + 0.5) * self.resolution_m
-        ys = self.y0_m + (np.arange(rows) + 0.5) * self.resolution_m
-        return np.meshgrid(xs, ys)
-
-    def extent(self) -> tuple[float, float, float, float]:
-        """``(left, right, bottom, top)`` in metres, as matplotlib's ``imshow(extent=...)``."""
-        rows, cols = self.shape
-        res = self.resolution_m
-        return self.x0_m, self.x0_m + cols * res, self.y0_m, self.y0_m + rows * res
-
-    def cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
-        """The (row, col) holding a point, clipped to the grid."""
-        rows, cols = self.shape
-        j = math.floor((x_m - self.x0_m) / self.resolution_m)
-        i = math.floor((y_m - self.y0_m) / self.resolution_m)
-        return min(max(i, 0), rows - 1), min(max(j, 0), cols - 1)
 
 
 @dataclass(frozen=True)
@@ -73,26 +71,32 @@ class Coverage:
     """F: free, eroded and reachable cells."""
     swept: np.ndarray
     """Cells within w of the path."""
-    larboard: np.ndarray
-    """Swept cells on the left of the direction of travel (of some leg)."""
-    starboard: np.ndarray
-    """Swept cells on the right of the direction of travel (of some leg)."""
     fraction: float
     """|F n swept| / |F|."""
     free_m2: float
     covered_m2: float
     """|F n swept| in square metres."""
+    path: np.ndarray
+    """The scored polyline, (n, 2) metres, without consecutive repeats."""
+    swath_m: float
+    """w, the one-side swath."""
+    reach: Any = None
+    """What the report adds: the reachable area and what is not (:class:`sim.reach.Reach`)."""
 
+    @cached_property
+    def _sides(self) -> tuple[np.ndarray, np.ndarray]:
+        return side_masks(self.path, self.swath_m, self.raster)
 
-def raster_for(area: Sequence[tuple[float, float]], resolution_m: float) -> Raster:
-    """The raster over the area's bounding box, its origin on the box's south-west corner."""
-    if not resolution_m > 0.0:
-        raise ValueError(f"resolution_m: must be > 0, got {resolution_m}")
-    xs = [p[0] for p in area]
-    ys = [p[1] for p in area]
-    cols = max(1, math.ceil((max(xs) - min(xs)) / resolution_m - 1e-9))
-    rows = max(1, math.ceil((max(ys) - min(ys)) / resolution_m - 1e-9))
-    return Raster(min(xs), min(ys), resolution_m, (rows, cols))
+    @property
+    def larboard(self) -> np.ndarray:
+        """Swept cells on the left of the direction of travel (of some leg); computed when first
+        asked for, since only the map shades the sides."""
+        return self._sides[0]
+
+    @property
+    def starboard(self) -> np.ndarray:
+        """Swept cells on the right of the direction of travel (of some leg)."""
+        return self._sides[1]
 
 
 def inside_polygon(
@@ -154,22 +158,64 @@ def obstacle_distance(world: World, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return best
 
 
-def flood_fill(mask: np.ndarray, seed: tuple[int, int]) -> np.ndarray:
-    """The cells of ``mask`` 4-connected to ``seed`` (empty if the seed is not in the mask)."""
-    reached = np.zeros_like(mask, dtype=bool)
-    if not mask[seed]:
-        return reached
-    reached[seed] = True
-    while True:
-        grown = reached.copy()
-        grown[1:, :] |= reached[:-1, :]
-        grown[:-1, :] |= reached[1:, :]
-        grown[:, 1:] |= reached[:, :-1]
-        grown[:, :-1] |= reached[:, 1:]
-        grown &= mask
-        if np.array_equal(grown, reached):
-            return reached
-        reached = grown
+def _clear_near(
+    free: np.ndarray,
+    raster: Raster,
+    bounds: tuple[float, float, float, float],
+    reach_m: float,
+    distance: Callable[[np.ndarray, np.ndarray], np.ndarray],
+) -> None:
+    """Clear the cells of ``free`` whose ``distance`` (to a shape inside ``bounds`` = (x_lo,
+    y_lo, x_hi, y_hi)) is below ``reach_m``: only cells within ``reach_m`` of the bounds can
+    be, so only that window is computed."""
+    x_lo, y_lo, x_hi, y_hi = bounds
+    rows, cols = raster.window(x_lo - reach_m, x_hi + reach_m, y_lo - reach_m, y_hi + reach_m)
+    if rows.start >= rows.stop or cols.start >= cols.stop:
+        return
+    for band, columns, x, y in window_bands(raster, rows, cols):
+        free[band, columns] &= distance(x, y) >= reach_m
+
+
+def _bounds(points: Sequence[tuple[float, float]]) -> tuple[float, float, float, float]:
+    xs = [p[0] for p in points]
+    ys = [p[1] for p in points]
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def clear_space(
+    world: World, radius_m: float, raster: Raster, erode_area_edge: bool = True
+) -> np.ndarray:
+    """Cells inside the area and at least ``radius_m`` from every obstacle (and from the area's
+    edge if ``erode_area_edge``), connected or not. Each obstacle and each edge is tested only in
+    the window of cells it can reach, with the same distances as :func:`obstacle_distance` and
+    :func:`boundary_distance`."""
+    free = polygon_mask(raster, [world.area])
+    for obstacle in world.obstacles:
+        if isinstance(obstacle, CircleObstacle):
+            (cx, cy), r = obstacle.center, obstacle.radius_m
+            bounds = (cx - r, cy - r, cx + r, cy + r)
+
+            def distance(x: np.ndarray, y: np.ndarray, o: Any = obstacle) -> np.ndarray:
+                return np.hypot(x - o.center[0], y - o.center[1]) - o.radius_m
+        else:
+            bounds = _bounds(obstacle.points)
+
+            def distance(x: np.ndarray, y: np.ndarray, o: Any = obstacle) -> np.ndarray:
+                d = boundary_distance(x, y, o.points)
+                return np.where(inside_polygon(x, y, o.points), -d, d)
+
+        _clear_near(free, raster, bounds, radius_m, distance)
+    if erode_area_edge:
+        n = len(world.area)
+        for i in range(n):
+            (ax, ay), (bx, by) = world.area[i], world.area[(i + 1) % n]
+
+            def edge(x: np.ndarray, y: np.ndarray, e: Any = (ax, ay, bx, by)) -> np.ndarray:
+                return _segment_distance(x, y, *e)
+
+            bounds = (min(ax, bx), min(ay, by), max(ax, bx), max(ay, by))
+            _clear_near(free, raster, bounds, radius_m, edge)
+    return free
 
 
 def free_space(
@@ -182,17 +228,13 @@ def free_space(
     """F: cells inside the area, at least ``radius_m`` from every obstacle (and from the area's
     edge if ``erode_area_edge``), and 4-connected to the start's cell (or, if the start's own
     cell is not in F, to the F cell nearest the start)."""
-    x, y = raster.centres()
-    free = inside_polygon(x, y, world.area) & (obstacle_distance(world, x, y) >= radius_m)
-    if erode_area_edge:
-        free &= boundary_distance(x, y, world.area) >= radius_m
+    free = clear_space(world, radius_m, raster, erode_area_edge)
     if not free.any():
         return free
     seed = raster.cell_of(*start_xy)
     if not free[seed]:
-        d2 = np.where(free, (x - start_xy[0]) ** 2 + (y - start_xy[1]) ** 2, np.inf)
-        seed = np.unravel_index(int(np.argmin(d2)), d2.shape)
-    return flood_fill(free, (int(seed[0]), int(seed[1])))
+        seed = nearest_cell(free, raster, *start_xy)
+    return component(free, seed)
 
 
 def _as_path(path_xy: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
@@ -209,37 +251,10 @@ def swept_masks(
     path_xy: Sequence[Sequence[float]] | np.ndarray, swath_m: float, raster: Raster
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(swept, larboard, starboard)``: cells within ``swath_m`` of the polyline, and those of
-    them left / right of some leg's direction of travel (a cell on a leg's line is both)."""
-    rows, cols = raster.shape
-    swept = np.zeros(raster.shape, dtype=bool)
-    larboard = np.zeros(raster.shape, dtype=bool)
-    starboard = np.zeros(raster.shape, dtype=bool)
+    them left / right of some leg's direction of travel (a cell on a leg's line is both),
+    rasterised row by row (:func:`sim.raster.swept_mask`, :func:`sim.raster.side_masks`)."""
     path = _as_path(path_xy)
-    if len(path) == 0:
-        return swept, larboard, starboard
-    res, x0, y0 = raster.resolution_m, raster.x0_m, raster.y0_m
-    legs = [(path[0], path[0])] if len(path) == 1 else list(itertools.pairwise(path))
-    for a, b in legs:
-        j_lo = max(0, math.floor((min(a[0], b[0]) - swath_m - x0) / res))
-        j_hi = min(cols, math.ceil((max(a[0], b[0]) + swath_m - x0) / res) + 1)
-        i_lo = max(0, math.floor((min(a[1], b[1]) - swath_m - y0) / res))
-        i_hi = min(rows, math.ceil((max(a[1], b[1]) + swath_m - y0) / res) + 1)
-        if j_lo >= j_hi or i_lo >= i_hi:
-            continue
-        xs = x0 + (np.arange(j_lo, j_hi) + 0.5) * res
-        ys = y0 + (np.arange(i_lo, i_hi) + 0.5) * res
-        x, y = np.meshgrid(xs, ys)
-        near = _segment_distance(x, y, a[0], a[1], b[0], b[1]) <= swath_m
-        window = (slice(i_lo, i_hi), slice(j_lo, j_hi))
-        swept[window] |= near
-        dx, dy = b[0] - a[0], b[1] - a[1]
-        if dx == 0.0 and dy == 0.0:
-            continue
-        # x east, y north: a positive cross product lies anticlockwise, to the left of travel.
-        cross = dx * (y - a[1]) - dy * (x - a[0])
-        larboard[window] |= near & (cross >= 0.0)
-        starboard[window] |= near & (cross <= 0.0)
-    return swept, larboard, starboard
+    return (swept_mask(path, swath_m, raster), *side_masks(path, swath_m, raster))
 
 
 def coverage(
@@ -259,21 +274,22 @@ def coverage(
     """
     raster = raster_for(world.area, resolution_m)
     free = free_space(world, start_xy, radius_m, raster, erode_area_edge)
-    free_cells = int(free.sum())
+    free_cells = int(np.count_nonzero(free))
     if free_cells == 0:
         raise ValueError("coverage: no free space to cover (F is empty)")
-    swept, larboard, starboard = swept_masks(path_xy, swath_m, raster)
-    covered_cells = int((free & swept).sum())
+    path = _as_path(path_xy)
+    swept = swept_mask(path, swath_m, raster)
+    covered_cells = int(np.count_nonzero(free & swept))
     cell_m2 = resolution_m * resolution_m
     return Coverage(
         raster=raster,
         free=free,
         swept=swept,
-        larboard=larboard,
-        starboard=starboard,
         fraction=covered_cells / free_cells,
         free_m2=free_cells * cell_m2,
         covered_m2=covered_cells * cell_m2,
+        path=path,
+        swath_m=float(swath_m),
     )
 
 

@@ -10,6 +10,7 @@ looking at pixels; :func:`draw_all` saves them. Headings on the polar plots foll
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,7 +23,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch
 from matplotlib.patches import Polygon as PolygonPatch
 
-from sim.metrics import Coverage
+from sim.metrics import Coverage, _segment_distance
+from sim.raster import Raster, side_masks
 from sim.report import RunRecord, Trajectory, heading_for_plot
 from sim.scenario import Scenario
 from sim.world import CircleObstacle, World
@@ -35,7 +37,13 @@ OBSTACLE_COLOUR = "0.35"
 LOG_RADIUS_ABOVE = 20.0
 """The primary histogram's radius turns logarithmic when its peak exceeds this many tau_low."""
 DPI = 110
-
+MAX_IMAGE_CELLS = 1200
+"""The swath image's most cells across: beyond it (a map 300 m across at 0.25 m) the sides are
+drawn on a coarser raster, never finer than the map's pixels (about 700 across)."""
+MAX_DRAWN_POINTS = 20_000
+"""A track longer than this is decimated for drawing (never for scoring)."""
+HEADING_BINS = 2000
+"""The heading plot keeps each bin's extremes when a mission has more steps than pixels."""
 
 
 def draw_world(ax: Axes, world: World) -> None:
@@ -50,6 +58,7 @@ def draw_world(ax: Axes, world: World) -> None:
         patch.set(facecolor=OBSTACLE_COLOUR, edgecolor="black", zorder=2)
         ax.add_patch(patch)
 
+
 def _figure(width_in: float, height_in: float) -> Figure:
     figure = Figure(figsize=(width_in, height_in), dpi=DPI)
     FigureCanvasAgg(figure)
@@ -59,16 +68,90 @@ def _figure(width_in: float, height_in: float) -> Figure:
 def swath_image(coverage: Coverage) -> np.ndarray:
     """RGBA image (rows from the south) of the swept cells: starboard in peachpuff, larboard in
     green, cells swept on both sides (by different legs) in their mix; unswept transparent."""
-    rows, cols = coverage.raster.shape
-    image = np.zeros((rows, cols, 4), dtype=np.float64)
-    larboard = coverage.larboard
-    starboard = coverage.starboard
+    return side_image(coverage.larboard, coverage.starboard)
+
+
+def side_image(larboard: np.ndarray, starboard: np.ndarray) -> np.ndarray:
+    """The RGBA image of :func:`swath_image` from the two side masks."""
+    image = np.zeros((*larboard.shape, 4), dtype=np.float64)
     both = larboard & starboard
     image[starboard, :3] = STARBOARD_RGB
     image[larboard, :3] = LARBOARD_RGB
     image[both, :3] = [(a + b) / 2.0 for a, b in zip(LARBOARD_RGB, STARBOARD_RGB, strict=True)]
     image[larboard | starboard, 3] = 1.0
     return image
+
+
+def swath_picture(coverage: Coverage) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+    """The map's swath image and its extent: :func:`swath_image` itself, or on a raster more
+    than :data:`MAX_IMAGE_CELLS` across, the sides drawn on a coarser raster from the decimated
+    path, since the picture cannot show finer (and a full-size RGBA image of 1 km^2 at 0.25 m
+    would take 500 MB)."""
+    raster = coverage.raster
+    rows, cols = raster.shape
+    if max(rows, cols) <= MAX_IMAGE_CELLS:
+        return swath_image(coverage), raster.extent()
+    factor = math.ceil(max(rows, cols) / MAX_IMAGE_CELLS)
+    res = raster.resolution_m * factor
+    shape = (math.ceil(rows / factor), math.ceil(cols / factor))
+    coarse = Raster(raster.x0_m, raster.y0_m, res, shape)
+    path = coverage.path[decimate(coverage.path, res / 4.0)]
+    return side_image(*side_masks(path, coverage.swath_m, coarse)), coarse.extent()
+
+
+def decimate(points: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Indices of the points of a polyline to draw: Ramer-Douglas-Peucker, so the drawn line
+    strays at most ``tolerance_m`` from the real one; both ends always kept."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    n = len(points)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, n - 1]] = n > 0
+    stack = [(0, n - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        (ax, ay), (bx, by) = points[i], points[j]
+        inner = points[i + 1 : j]
+        d = _segment_distance(inner[:, 0], inner[:, 1], ax, ay, bx, by)
+        k = int(np.argmax(d))
+        if d[k] > tolerance_m:
+            keep[i + 1 + k] = True
+            stack += [(i, i + 1 + k), (i + 1 + k, j)]
+    return np.flatnonzero(keep)
+
+
+def track_for_drawing(points: np.ndarray, span_m: float) -> np.ndarray:
+    """The track as drawn: itself up to :data:`MAX_DRAWN_POINTS` points, else decimated to
+    stray at most a thousandth of the map's span (under a pixel of a map 700 pixels across)."""
+    if len(points) <= MAX_DRAWN_POINTS:
+        return points
+    return points[decimate(points, span_m / 1000.0)]
+
+
+def envelope(values: np.ndarray, bins: int = HEADING_BINS) -> np.ndarray:
+    """Indices of a long series to draw: each bin's first, last, smallest and largest sample
+    (NaN gaps stay gaps), so every excursion still shows; the whole series when it is short."""
+    n = len(values)
+    if n <= 4 * bins:
+        return np.arange(n)
+    edges = np.linspace(0, n, bins + 1).astype(np.int64)
+    finite = np.isfinite(values)
+    low = np.where(finite, values, np.inf)
+    high = np.where(finite, values, -np.inf)
+    picks = [edges[:-1], edges[1:] - 1]
+    starts = edges[:-1]
+    picks.append(starts + _reduce_arg(low, edges, np.argmin))
+    picks.append(starts + _reduce_arg(high, edges, np.argmax))
+    # Where a bin's finiteness changes, keep the samples either side so gaps keep their ends.
+    changes = np.flatnonzero(finite[1:] != finite[:-1])
+    picks += [changes, changes + 1]
+    return np.unique(np.concatenate(picks))
+
+
+def _reduce_arg(values: np.ndarray, edges: np.ndarray, arg: Any) -> np.ndarray:
+    """``arg`` (np.argmin or np.argmax) of each bin [edges[k], edges[k + 1]), from its start."""
+    return np.asarray([arg(values[a:b]) for a, b in itertools.pairwise(edges)], dtype=np.int64)
 
 
 def map_size_in(area: Sequence[tuple[float, float]]) -> tuple[float, float]:
@@ -92,13 +175,8 @@ def map_figure(
     figure = _figure(*map_size_in(scenario.world.area))
     ax = figure.add_subplot()
     if coverage is not None:
-        ax.imshow(
-            swath_image(coverage),
-            origin="lower",
-            extent=coverage.raster.extent(),
-            interpolation="nearest",
-            zorder=0,
-        )
+        image, extent = swath_picture(coverage)
+        ax.imshow(image, origin="lower", extent=extent, interpolation="nearest", zorder=0)
     draw_world(ax, scenario.world)
     area = np.asarray(scenario.world.area)
     planned = np.asarray([mission["start"], *mission["waypoints"]], dtype=np.float64)
@@ -114,7 +192,9 @@ def map_figure(
     )
     start = np.asarray(mission["start"], dtype=np.float64)
     real = np.vstack([start, trajectory.xy_m])
-    ax.plot(*real.T, "-", color="tab:red", lw=1.3, zorder=4, label="real path")
+    span_m = float(np.ptp(area, axis=0).max())
+    drawn = track_for_drawing(real, span_m)
+    ax.plot(*drawn.T, "-", color="tab:red", lw=1.3, zorder=4, label="real path")
     attempted = np.asarray(mission["attempted_waypoints"], dtype=np.float64).reshape(-1, 2)
     ax.plot(
         *attempted.T,
@@ -170,8 +250,16 @@ def heading_figure(trajectory: Trajectory, title: str) -> Figure:
     steps = np.arange(1, len(trajectory) + 1)
     actual = heading_for_plot(trajectory.heading_deg)
     desired = heading_for_plot(trajectory.desired_heading_deg)
-    ax.plot(*break_at_wraps(steps, actual), color="0.7", lw=0.8, label="heading")
-    ax.plot(*break_at_wraps(steps, desired), color="tab:blue", lw=1.3, label="desired heading")
+    # A long mission has more steps than the plot has pixels: draw each bin's extremes.
+    kept = envelope(actual)
+    ax.plot(*break_at_wraps(steps[kept], actual[kept]), color="0.7", lw=0.8, label="heading")
+    kept = envelope(desired)
+    ax.plot(
+        *break_at_wraps(steps[kept], desired[kept]),
+        color="tab:blue",
+        lw=1.3,
+        label="desired heading",
+    )
     ax.set_xlim(0, max(1, len(trajectory)))
     ax.set_ylim(-185.0, 185.0)  # keeps a southbound lane (180 deg) off the frame
     ax.set_yticks(np.arange(-180.0, 181.0, 45.0))

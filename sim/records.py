@@ -16,6 +16,7 @@ import csv
 import dataclasses
 import json
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,7 +113,13 @@ def _rows(path: Path, header: Sequence[str]) -> list[tuple[int, list[str]]]:
 
 def read_trajectory(path: Path) -> Trajectory:
     """Read and check ``trajectory.csv`` (header ``t_s,x_m,y_m,heading_deg,mode,
-    desired_heading_deg``). Raises ReportError naming the line of a bad value."""
+    desired_heading_deg``). Raises ReportError naming the line of a bad value.
+
+    A long mission has a few hundred thousand rows, so a well-formed file is split and converted
+    by numpy in one go; only a file that fails that check is read row by row, to name the line."""
+    fast = _fast_trajectory(path)
+    if fast is not None:
+        return fast
     columns: list[list[float]] = [[], [], [], [], []]
     modes: list[str] = []
     for line, row in _rows(path, TRAJECTORY_HEADER):
@@ -123,6 +130,37 @@ def read_trajectory(path: Path) -> Trajectory:
         columns[4].append(_float(row[5], where, "desired_heading_deg", optional=True))
     t_s, x_m, y_m, heading_deg, desired = (np.asarray(c, dtype=np.float64) for c in columns)
     return Trajectory(t_s, x_m, y_m, heading_deg, tuple(modes), desired)
+
+
+def _fast_trajectory(path: Path) -> Trajectory | None:
+    """The trajectory of a file with the right header, no quoting, six fields on every row and
+    every value a finite number (the desired heading finite or empty); else None, and the caller
+    reads it row by row to name what is wrong. The columns go through numpy's C reader, so no
+    Python object is made per value (a 400 x 300 m mission has 200 000 rows)."""
+    width = len(TRAJECTORY_HEADER)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            if handle.readline().rstrip("\r\n") != ",".join(TRAJECTORY_HEADER):
+                return None
+            rows = 0
+            for line in handle:
+                if line.count(",") != width - 1 or '"' in line:
+                    return None
+                rows += 1
+        if rows == 0:
+            return None
+        read = {"delimiter": ",", "skiprows": 1, "ndmin": 2, "comments": None}
+        numbers = np.loadtxt(path, usecols=range(4), dtype=np.float64, **read)
+        texts = np.loadtxt(path, usecols=(4, 5), dtype=str, **read)
+        blank = texts[:, 1] == ""
+        desired = np.where(blank, "nan", texts[:, 1]).astype(np.float64)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not np.isfinite(numbers).all() or not (np.isfinite(desired) | blank).all():
+        return None
+    t_s, x_m, y_m, heading_deg = (np.ascontiguousarray(c) for c in numbers.T)
+    modes = tuple(sys.intern(m) for m in texts[:, 0].tolist())
+    return Trajectory(t_s, x_m, y_m, heading_deg, modes, desired)
 
 
 def read_decisions(path: Path) -> Decisions:
