@@ -39,7 +39,7 @@ from sim.raster import (
     swept_mask,
     window_bands,
 )
-from sim.world import CircleObstacle, World
+from sim.world import CircleObstacle, Obstacle, World
 
 __all__ = [
     "DEFAULT_RESOLUTION_M",
@@ -54,6 +54,7 @@ __all__ = [
     "obstacle_distance",
     "path_length_m",
     "raster_for",
+    "signed_distance",
     "swept_masks",
     "trajectory_clearance_m",
 ]
@@ -148,14 +149,18 @@ def obstacle_distance(world: World, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Signed distance from each point to the nearest obstacle (negative inside), inf if none."""
     best = np.full(np.shape(x), np.inf)
     for obstacle in world.obstacles:
-        if isinstance(obstacle, CircleObstacle):
-            cx, cy = obstacle.center
-            d = np.hypot(x - cx, y - cy) - obstacle.radius_m
-        else:
-            d = boundary_distance(x, y, obstacle.points)
-            d = np.where(inside_polygon(x, y, obstacle.points), -d, d)
-        np.minimum(best, d, out=best)
+        np.minimum(best, signed_distance(obstacle, x, y), out=best)
     return best
+
+
+def signed_distance(obstacle: Obstacle, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Signed distance from each point to one obstacle (negative inside), metres: the numpy
+    twin of :meth:`sim.world.World.obstacle_distances_m`."""
+    if isinstance(obstacle, CircleObstacle):
+        cx, cy = obstacle.center
+        return np.hypot(x - cx, y - cy) - obstacle.radius_m
+    d = boundary_distance(x, y, obstacle.points)
+    return np.where(inside_polygon(x, y, obstacle.points), -d, d)
 
 
 def _clear_near(
@@ -194,15 +199,11 @@ def clear_space(
         if isinstance(obstacle, CircleObstacle):
             (cx, cy), r = obstacle.center, obstacle.radius_m
             bounds = (cx - r, cy - r, cx + r, cy + r)
-
-            def distance(x: np.ndarray, y: np.ndarray, o: Any = obstacle) -> np.ndarray:
-                return np.hypot(x - o.center[0], y - o.center[1]) - o.radius_m
         else:
             bounds = _bounds(obstacle.points)
 
-            def distance(x: np.ndarray, y: np.ndarray, o: Any = obstacle) -> np.ndarray:
-                d = boundary_distance(x, y, o.points)
-                return np.where(inside_polygon(x, y, o.points), -d, d)
+        def distance(x: np.ndarray, y: np.ndarray, o: Obstacle = obstacle) -> np.ndarray:
+            return signed_distance(o, x, y)
 
         _clear_near(free, raster, bounds, radius_m, distance)
     if erode_area_edge:

@@ -20,11 +20,13 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Circle, Patch, PathPatch
 from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.path import Path as MplPath
 
 from sim.metrics import Coverage, _segment_distance
 from sim.raster import Raster, side_masks
+from sim.reach import patches_of
 from sim.report import RunRecord, Trajectory, heading_for_plot
 from sim.scenario import Scenario
 from sim.world import CircleObstacle, World
@@ -42,6 +44,12 @@ MAX_IMAGE_CELLS = 1200
 drawn on a coarser raster, never finer than the map's pixels (about 700 across)."""
 MAX_DRAWN_POINTS = 20_000
 """A track longer than this is decimated for drawing (never for scoring)."""
+UNREACHABLE_STYLE = {
+    "enclosed": ("xx", "tab:purple"),
+    "narrow_passage": ("//", "tab:orange"),
+    "outside_fence": ("\\\\", "tab:brown"),
+}
+"""Hatch and colour of each reason an unreachable region is given (:mod:`sim.reach`)."""
 HEADING_BINS = 2000
 """The heading plot keeps each bin's extremes when a mission has more steps than pixels."""
 
@@ -209,6 +217,8 @@ def map_figure(
     )
     ax.plot(*start, marker="o", color="black", ms=6, linestyle="none", zorder=5, label="start")
     handles, _ = ax.get_legend_handles_labels()
+    if coverage is not None and coverage.reach is not None:
+        handles += draw_reach(ax, coverage.reach)
     handles += [
         Patch(facecolor=OBSTACLE_COLOUR, edgecolor="black", label="obstacle"),
         Patch(facecolor=LARBOARD_RGB, label="larboard swath"),
@@ -229,6 +239,33 @@ def map_figure(
     ax.set_title(title)
     figure.subplots_adjust(left=0.08, right=0.75, bottom=0.09, top=0.93)
     return figure
+
+
+def draw_reach(ax: Axes, found: Any) -> list[Patch]:
+    """The fence (dashed) and the unreachable regions, hatched by reason; returns the legend
+    handles of what was drawn."""
+    handles: list[Patch] = []
+    for rings in patches_of(found.fence):
+        ax.add_patch(_ring_patch(rings, fill=False, edgecolor="0.4", ls="--", lw=0.8, zorder=1))
+    handles.append(Patch(fill=False, edgecolor="0.4", ls="--", label="fence"))
+    drawn = set()
+    for region in found.regions:
+        hatch, colour = UNREACHABLE_STYLE[region.reason]
+        for rings in patches_of(region.shape):
+            patch = _ring_patch(rings, fill=False, hatch=hatch, edgecolor=colour, lw=0.8, zorder=2)
+            ax.add_patch(patch)
+        drawn.add(region.reason)
+    for reason, (hatch, colour) in UNREACHABLE_STYLE.items():
+        if reason in drawn:
+            label = "unreachable: " + reason.replace("_", " ")
+            handles.append(Patch(fill=False, hatch=hatch, edgecolor=colour, label=label))
+    return handles
+
+
+def _ring_patch(rings: Sequence[Sequence[tuple[float, float]]], **style: Any) -> PathPatch:
+    """A polygon with holes as one patch (the holes stay empty)."""
+    path = MplPath.make_compound_path(*(MplPath(np.asarray(r, dtype=np.float64)) for r in rings))
+    return PathPatch(path, **style)
 
 
 def break_at_wraps(steps: np.ndarray, heading_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -317,7 +354,9 @@ def polar_figure(record: dict[str, Any]) -> Figure:
     ax = _polar_axes(figure, 1, title)
     if log_radius:
         ax.set_rscale("symlog", linthresh=float(tau_low))
-    ax.bar(theta, primary, width=width, color="tab:blue", alpha=0.8, lw=0)
+    # Only the sectors with something in them get a bar: 360 empty bars cost a second a figure.
+    shown = primary > 0.0
+    ax.bar(theta[shown], primary[shown], width=width, color="tab:blue", alpha=0.8, lw=0)
     ring = np.linspace(0.0, 2.0 * math.pi, 361)
     top = float(primary.max()) if primary.size else 0.0
     for key, style in (("tau_low", ":"), ("tau_high", "--")):
@@ -337,7 +376,8 @@ def polar_figure(record: dict[str, Any]) -> Figure:
     ax.set_ylim(0.0, top)
     ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.18), fontsize=7)
     ax = _polar_axes(figure, 2, "masked polar histogram (1 = blocked)")
-    ax.bar(theta, masked, width=width, color="tab:orange", alpha=0.85, lw=0)
+    shown = masked > 0.0
+    ax.bar(theta[shown], masked[shown], width=width, color="tab:orange", alpha=0.85, lw=0)
     _bearing_marks(ax, record, 1.2)
     ax.set_ylim(0.0, 1.2)
     ax.set_yticks([1.0])

@@ -19,9 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from controller_b1.config import VehicleConfig as B1VehicleConfig
 from controller_b1.stats import summary
 from protocol.tomlconf import build
-from sim import metrics
+from sim import metrics, reach
 from sim.metrics import Coverage
 from sim.nav import NavConfig
 from sim.records import (
@@ -178,14 +179,12 @@ def leg_clearance_m(
     world: World, index: int, leg: tuple[tuple[float, float], tuple[float, float]], step_m: float
 ) -> float:
     """Distance in metres from the planned leg (from, to) to obstacle ``index`` (negative: the
-    leg runs through it), sampled every ``step_m`` along the leg."""
+    leg runs through it), sampled every ``step_m`` along the leg (all samples at once)."""
     (x0, y0), (x1, y1) = leg
     samples = max(1, math.ceil(math.hypot(x1 - x0, y1 - y0) / step_m))
-    best = math.inf
-    for i in range(samples + 1):
-        s = i / samples
-        best = min(best, world.obstacle_distances_m(x0 + s * (x1 - x0), y0 + s * (y1 - y0))[index])
-    return best
+    s = np.arange(samples + 1) / samples
+    xs, ys = x0 + s * (x1 - x0), y0 + s * (y1 - y0)
+    return float(metrics.signed_distance(world.obstacles[index], xs, ys).min())
 
 
 def first_passes(
@@ -325,6 +324,11 @@ def score(
     believed it flew; a run on the truth has neither key. ``profile`` names a profile other than
     ``ideal`` (an ideal run's report is what it always was, to the byte). The vehicle and sonar
     settings are the ones the simulator flew (:func:`effective_scenario`).
+
+    Beside coverage, the figures fair to the margin (:func:`reach_figures`):
+    ``coverage_fraction_reachable`` over ``reachable_m2``, ``margin_unreachable_m2`` and the
+    ``unreachable_regions`` with their reasons, with the ``safety_distance_m`` and
+    ``fence_margin_m`` they were computed for.
     """
     scenario = effective_scenario(run, scenario)
     mission, truth = run.mission, run.truth
@@ -333,6 +337,7 @@ def score(
     covered = metrics.coverage(
         scenario.world, path, start, scenario.coverage.swath_m, scenario.vehicle.radius_m
     )
+    covered, fair = reach_figures(covered, scenario, mission, start)
     passes = first_passes(
         run.trajectory,
         run.decisions,
@@ -368,6 +373,7 @@ def score(
         "dropouts": int(truth["dropouts"]),
         "obstacle_passes": [None if p is None else p.as_dict() for p in passes],
     }
+    report.update(fair)
     if run.truth_xy_m is not None:
         believed = travelled_path(run)
         report["coverage_fraction_nav"] = metrics.coverage(
@@ -377,6 +383,36 @@ def score(
     if scenario.profile != "ideal":
         report["profile"] = scenario.profile
     return report, covered
+
+
+def reach_figures(
+    covered: Coverage, scenario: Scenario, mission: dict[str, Any], start: tuple[float, float]
+) -> tuple[Coverage, dict[str, Any]]:
+    """Coverage fair to the margin (:mod:`sim.reach`): the reachable free area R(d_s) with the
+    safety distance and fence the run flew (:func:`sim.reach.safety_distance_of`,
+    :func:`sim.reach.fence_margin_of`), the coverage of it on the same raster as F, what the
+    margin makes unreachable, and the unreachable regions with their reasons. Returns the
+    coverage carrying the analysis (for the map) and the report's keys."""
+    radius_m = scenario.vehicle.radius_m
+    d_s = reach.safety_distance_of(mission, B1VehicleConfig().safety_distance_m)
+    analysis = reach.analyse(scenario.world, start, radius_m, d_s, reach.fence_margin_of(mission))
+    mask = reach.reachable_mask(analysis, covered.raster) & covered.free
+    cells = int(np.count_nonzero(mask))
+    covered_cells = int(np.count_nonzero(mask & covered.swept))
+    cell_m2 = covered.raster.resolution_m**2
+    figures = {
+        "safety_distance_m": d_s,
+        "fence_margin_m": analysis.fence_margin_m,
+        "safe_passing_width_m": analysis.safe_passing_width_m,
+        "reachable_m2": cells * cell_m2,
+        "covered_reachable_m2": covered_cells * cell_m2,
+        "coverage_fraction_reachable": covered_cells / cells if cells else None,
+        "margin_unreachable_m2": analysis.margin_unreachable_m2,
+        "unreachable_m2": analysis.unreachable_m2,
+        "unreachable_by_reason_m2": dict(analysis.by_reason_m2),
+        "unreachable_regions": [r.as_dict() for r in analysis.regions],
+    }
+    return dataclasses.replace(covered, reach=analysis), figures
 
 
 def write_report(out_dir: Path, report: dict[str, Any]) -> Path:
