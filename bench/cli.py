@@ -15,6 +15,8 @@
 * ``auh-bench backend``: the sim backend's cost per B1 control cycle (see :mod:`bench.backend`).
 * ``auh-bench campaign``: missions per core-hour of ``auh-sil campaign`` on paper-case2 and on
   ``mixed`` worlds, and where a mission's time goes (see :mod:`bench.campaign`).
+* ``auh-bench scaling``: wall time and peak RSS of B1, B2 and the report on open areas from
+  100 x 60 m to 1 km^2 (see :mod:`bench.scaling`).
 
 Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
 child processes the benchmarks spawn, with the few options of their child role.
@@ -112,6 +114,21 @@ def _parser() -> argparse.ArgumentParser:
     campaign.add_argument("--jobs", type=count, help="local pool workers (default: the cores)")
     campaign.add_argument("--profile", choices=("ideal", "realistic"), default="ideal")
     campaign.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    from bench.scaling import SIZES, parse_size
+
+    scaling = sub.add_parser("scaling", help="B1, B2 and report cost against the survey area")
+    scaling.add_argument(
+        "--size",
+        action="append",
+        type=parse_size,
+        metavar="WxH",
+        help="an open area in metres, repeatable (default: "
+        + ", ".join(f"{w:g}x{h:g}" for w, h in SIZES)
+        + ")",
+    )
+    scaling.add_argument("--timeout", type=positive, default=3600.0, help="s per child")
+    scaling.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 
 
@@ -180,6 +197,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
             args.missions, args.worlds, args.jobs, args.profile, progress=_progress
         )
         return result, campaign.report(result)
+    if args.command == "scaling":
+        from bench import scaling
+
+        result = scaling.run(args.size or scaling.SIZES, args.timeout, progress=_progress)
+        return result, scaling.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)
