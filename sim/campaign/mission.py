@@ -44,6 +44,9 @@ COLUMNS = (
     "collisions",
     "min_clearance_m",
     "coverage",
+    "coverage_reachable",
+    "margin_unreachable_m2",
+    "unreachable_m2",
     "path_length_m",
     "ideal_length_m",
     "mission_time_s",
@@ -201,12 +204,20 @@ def scored_row(mission: Mission, report: dict[str, Any], mission_dir: Path) -> d
         "collisions": int(report["collisions"]),
         "min_clearance_m": None if clearance is None else float(clearance),
         "coverage": float(report["coverage_fraction"]),
+        "coverage_reachable": _number(report.get("coverage_fraction_reachable")),
+        "margin_unreachable_m2": _number(report.get("margin_unreachable_m2")),
+        "unreachable_m2": _number(report.get("unreachable_m2")),
         "path_length_m": float(report["path_length_m"]),
         "ideal_length_m": float(report["free_m2"]) / scenario.coverage.lane_spacing_m,
         "mission_time_s": float(report["mission_time_s"]),
         "attempted_waypoints": len(report["attempted_waypoints"]),
         "fence_excursion_m": fence_excursion_m(*track_xy(mission_dir), scenario.world.area),
     }
+
+
+def _number(value: Any) -> float | None:
+    """A report figure that may be absent (a report written before it existed) or null."""
+    return None if value is None else float(value)
 
 
 def report_world(mission: Mission, mission_dir: Path) -> str:

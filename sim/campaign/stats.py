@@ -59,7 +59,8 @@ def summarize(
     rows: Sequence[Mapping[str, Any]], throughput: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
     """``summary.json``: the counts, the rate of missions with at least one collision among the
-    flown ones with its 95 % Wilson interval, the coverage percentiles of the flown ones, and
+    flown ones with its 95 % Wilson interval, the coverage percentiles of the flown ones (of F,
+    and of the area reachable with the safety margin), what the margin made unreachable, and
     the throughput of this invocation (``missions_per_core_hour``) as measured by the caller."""
     flown = [r for r in rows if r["exit_status"] == OK]
     failed = [r for r in rows if r["exit_status"] != OK]
@@ -79,7 +80,25 @@ def summarize(
         "collision_rate": collided / len(flown) if flown else None,
         "collision_rate_95": [low, high],
         "coverage": coverage_percentiles([float(r["coverage"]) for r in flown]),
+        "coverage_reachable": coverage_percentiles(_present(flown, "coverage_reachable")),
+        "margin_unreachable_m2": margin_cost(_present(flown, "margin_unreachable_m2")),
         "throughput": dict(throughput) if throughput is not None else None,
+    }
+
+
+def _present(rows: Sequence[Mapping[str, Any]], key: str) -> list[float]:
+    """The rows' values of ``key`` where they have one (older rows may not)."""
+    return [float(r[key]) for r in rows if r.get(key) not in (None, "")]
+
+
+def margin_cost(values: Sequence[float]) -> dict[str, float | int | None]:
+    """What the safety margin made unreachable, over the flown missions: how many lost any
+    area to it, the largest loss and the median (nearest rank), square metres."""
+    ordered = sorted(values)
+    return {
+        "missions_with_cost": sum(1 for v in ordered if v > 0.0),
+        "max": ordered[-1] if ordered else None,
+        "p50": nearest_rank(ordered, 0.50) if ordered else None,
     }
 
 

@@ -103,3 +103,21 @@ def test_worst_order_is_collisions_then_coverage_then_id() -> None:
         _row("u", coverage=0.2),
     ]
     assert [r["mission"] for r in worst_order(rows)] == ["x", "y", "u", "w", "z"]
+
+
+def test_summary_gives_the_reachable_coverage_and_the_margins_cost() -> None:
+    """GIVEN 3 flown missions with reachable coverage and margin cost, one row without them (a
+    report from before they existed) and a failure WHEN summarised THEN the reachable coverage
+    percentiles are of the three, and the margin cost counts the missions that lost any area
+    to it, with the largest loss and the median."""
+    rows = [
+        {**_row("a", coverage=0.9), "coverage_reachable": 0.99, "margin_unreachable_m2": 0.0},
+        {**_row("b", coverage=0.8), "coverage_reachable": 0.95, "margin_unreachable_m2": 12.5},
+        {**_row("c", coverage=0.7), "coverage_reachable": 0.97, "margin_unreachable_m2": 3.0},
+        _row("d", coverage=0.6),
+        _row("e", status="failed"),
+    ]
+    summary = summarize(rows)
+    assert summary["coverage_reachable"] == {"min": 0.95, "p5": 0.95, "p50": 0.97}
+    assert summary["margin_unreachable_m2"] == {"missions_with_cost": 2, "max": 12.5, "p50": 3.0}
+    assert summary["coverage"]["min"] == 0.6
