@@ -26,7 +26,7 @@ from matplotlib.path import Path as MplPath
 
 from sim.metrics import Coverage, _segment_distance
 from sim.raster import Raster, side_masks
-from sim.reach import patches_of
+from sim.reach import counted, patches_of
 from sim.report import RunRecord, Trajectory, heading_for_plot
 from sim.scenario import Scenario
 from sim.world import CircleObstacle, World
@@ -236,6 +236,8 @@ def map_figure(
     title = scenario.name
     if coverage is not None:
         title += f": coverage {coverage.fraction:.1%}"
+        if coverage.reach is not None and coverage.reach.regions:
+            title += f" ({reachable_fraction(coverage):.1%} of the reachable area)"
     ax.set_title(title)
     figure.subplots_adjust(left=0.08, right=0.75, bottom=0.09, top=0.93)
     return figure
@@ -260,6 +262,12 @@ def draw_reach(ax: Axes, found: Any) -> list[Patch]:
             label = "unreachable: " + reason.replace("_", " ")
             handles.append(Patch(fill=False, hatch=hatch, edgecolor=colour, label=label))
     return handles
+
+
+def reachable_fraction(coverage: Coverage) -> float:
+    """|R(d_s) n F n swept| / |R(d_s) n F| on the coverage raster, as the report counts it."""
+    cells, covered = counted(coverage.reach, coverage.free, coverage.swept, coverage.raster)
+    return covered / cells if cells else 0.0
 
 
 def _ring_patch(rings: Sequence[Sequence[tuple[float, float]]], **style: Any) -> PathPatch:

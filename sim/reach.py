@@ -223,6 +223,13 @@ def reachable_mask(reach: Reach, raster: Raster) -> np.ndarray:
     return polygon_mask(raster, rings(reach.reachable))
 
 
+def counted(found: Reach, free: np.ndarray, swept: np.ndarray, raster: Raster) -> tuple[int, int]:
+    """``(cells, covered)``: the cells of R(d_s) that are also in F, and those of them swept;
+    the coverage of the reachable area is their ratio, on F's own raster."""
+    mask = reachable_mask(found, raster) & free
+    return int(np.count_nonzero(mask)), int(np.count_nonzero(mask & swept))
+
+
 def safety_distance_of(mission: dict[str, Any], default_m: float) -> float:
     """d_s as the run flew it: the VFH+ parameters B2 answered B1's HELLO with (``mission.json``
     ``welcome``, which echo B1's ``vehicle.safety_distance_m``), else ``default_m``."""

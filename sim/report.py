@@ -396,9 +396,7 @@ def reach_figures(
     radius_m = scenario.vehicle.radius_m
     d_s = reach.safety_distance_of(mission, B1VehicleConfig().safety_distance_m)
     analysis = reach.analyse(scenario.world, start, radius_m, d_s, reach.fence_margin_of(mission))
-    mask = reach.reachable_mask(analysis, covered.raster) & covered.free
-    cells = int(np.count_nonzero(mask))
-    covered_cells = int(np.count_nonzero(mask & covered.swept))
+    cells, covered_cells = reach.counted(analysis, covered.free, covered.swept, covered.raster)
     cell_m2 = covered.raster.resolution_m**2
     figures = {
         "safety_distance_m": d_s,
