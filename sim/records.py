@@ -26,7 +26,7 @@ import numpy as np
 
 from controller_b1.telemetry import DECISIONS_HEADER, TRAJECTORY_HEADER
 from protocol.tomlconf import build
-from sim.backend import read_track
+from sim.backend import TRACK_COLUMNS, read_track
 from sim.nav import NavConfig
 
 
@@ -244,9 +244,15 @@ class RunRecord:
 
 
 def read_truth_xy(path: Path) -> np.ndarray:
-    """The (x, y) columns of ``truth_track.csv`` as an (n, 2) array, naming the file if bad."""
+    """The (x, y) columns of ``truth_track.csv`` as an (n, 2) array, naming the file if bad.
+    numpy's C reader takes a well-formed file (a track has a row per physics step, a few
+    hundred thousand in a long mission); anything else goes through
+    :func:`sim.backend.read_track`, which says what is wrong."""
     if not path.exists():
         raise ReportError(f"{path}: missing")
+    fast = _fast_track_xy(path)
+    if fast is not None:
+        return fast
     try:
         track = read_track(path)
     except ValueError as exc:
@@ -255,6 +261,21 @@ def read_truth_xy(path: Path) -> np.ndarray:
             message if message.startswith(str(path)) else f"{path}: {message}"
         ) from None
     return np.column_stack([track["x_m"], track["y_m"]])
+
+
+def _fast_track_xy(path: Path) -> np.ndarray | None:
+    width = len(TRACK_COLUMNS)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            if tuple(handle.readline().rstrip("\r\n").split(",")) != TRACK_COLUMNS:
+                return None
+            if any(line.count(",") != width - 1 for line in handle):
+                return None
+        columns = (TRACK_COLUMNS.index("x_m"), TRACK_COLUMNS.index("y_m"))
+        xy = np.loadtxt(path, delimiter=",", skiprows=1, usecols=columns, ndmin=2, comments=None)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return xy if len(xy) and np.isfinite(xy).all() else None
 
 
 def load_run(out_dir: Path) -> RunRecord:
