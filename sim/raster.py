@@ -108,7 +108,7 @@ def polygon_mask(raster: Raster, rings: Sequence[Sequence[tuple[float, float]]])
     multipolygon. Per cell the same test and formula as :func:`sim.metrics.inside_polygon`."""
     rows, cols = raster.shape
     xs, ys = raster.xs(), raster.ys()
-    diff = np.zeros((rows, cols + 1), dtype=np.int32)
+    crossing_rows, crossing_cols = [], []
     for ring in rings:
         points = np.asarray(ring, dtype=np.float64).reshape(-1, 2)
         if len(points) < 3:
@@ -124,11 +124,22 @@ def polygon_mask(raster: Raster, rings: Sequence[Sequence[tuple[float, float]]])
         y = ys[row]
         x_cross = (x0[edge] - x1[edge]) * (y - y1[edge]) / (y0[edge] - y1[edge]) + x1[edge]
         # The crossing toggles every cell with x < x_cross: the first k of the row.
-        k = np.searchsorted(xs, x_cross, "left")
-        np.add.at(diff, (row, np.zeros_like(row)), 1)
-        np.add.at(diff, (row, k), -1)
-    counts = np.cumsum(diff[:, :cols], axis=1, dtype=np.int32)
-    return (counts & 1).astype(bool)
+        crossing_rows.append(row)
+        crossing_cols.append(np.searchsorted(xs, x_cross, "left"))
+    mask = np.zeros(raster.shape, dtype=bool)
+    if not crossing_rows:
+        return mask
+    row, k = np.concatenate(crossing_rows), np.concatenate(crossing_cols)
+    band_rows = max(1, BAND_CELLS // (cols + 1))
+    for r0 in range(0, rows, band_rows):
+        r1 = min(rows, r0 + band_rows)
+        inside = (row >= r0) & (row < r1)
+        size = (r1 - r0) * (cols + 1)
+        base = (row[inside] - r0) * (cols + 1)
+        counts = np.bincount(base, minlength=size) - np.bincount(base + k[inside], minlength=size)
+        grid = counts.reshape(r1 - r0, cols + 1)[:, :cols]
+        mask[r0:r1] = (np.cumsum(grid, axis=1) & 1).astype(bool)
+    return mask
 
 
 def _expand(first: np.ndarray, stop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
