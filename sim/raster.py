@@ -22,10 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-PAIRS_PER_CHUNK = 1 << 18
-"""(leg, row) pairs handled at once: about 2 MB per temporary array, whatever the path's length."""
-BAND_CELLS = 1 << 20
-"""Cells of one band of rows whose difference arrays are held at once (8 MB of counts each)."""
+PAIRS_PER_CHUNK = 1 << 16
+"""(leg, row) pairs handled at once: 0.5 MB per temporary array, a few dozen of them alive at
+once, whatever the path's length."""
+BAND_CELLS = 1 << 19
+"""Cells of one band of rows whose difference arrays are held at once (4 MB of counts each)."""
 
 
 @dataclass(frozen=True)

@@ -149,18 +149,32 @@ def _fast_trajectory(path: Path) -> Trajectory | None:
                 rows += 1
         if rows == 0:
             return None
-        read = {"delimiter": ",", "skiprows": 1, "ndmin": 2, "comments": None}
-        numbers = np.loadtxt(path, usecols=range(4), dtype=np.float64, **read)
-        texts = np.loadtxt(path, usecols=(4, 5), dtype=str, **read)
-        blank = texts[:, 1] == ""
-        desired = np.where(blank, "nan", texts[:, 1]).astype(np.float64)
+        read: dict[str, Any] = {"delimiter": ",", "skiprows": 1, "comments": None}
+        numbers = np.loadtxt(path, usecols=range(4), dtype=np.float64, ndmin=2, **read)
+        texts = np.loadtxt(path, usecols=4, dtype=str, ndmin=1, **read)
+        desired = np.loadtxt(
+            path, usecols=5, dtype=np.float64, ndmin=1, converters=_desired_heading, **read
+        )
     except (OSError, UnicodeDecodeError, ValueError):
         return None
-    if not np.isfinite(numbers).all() or not (np.isfinite(desired) | blank).all():
+    if not np.isfinite(numbers).all():
         return None
     t_s, x_m, y_m, heading_deg = (np.ascontiguousarray(c) for c in numbers.T)
-    modes = tuple(sys.intern(m) for m in texts[:, 0].tolist())
+    # A handful of distinct modes: one str object each, shared by every row.
+    names, index = np.unique(texts, return_inverse=True)
+    shared = np.array([sys.intern(str(name)) for name in names], dtype=object)
+    modes = tuple(shared[index].tolist())
     return Trajectory(t_s, x_m, y_m, heading_deg, modes, desired)
+
+
+def _desired_heading(text: str) -> float:
+    """A desired heading: empty is none (NaN); anything else must be a finite number."""
+    if text == "":
+        return math.nan
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"not finite: {text!r}")
+    return value
 
 
 def read_decisions(path: Path) -> Decisions:

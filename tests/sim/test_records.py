@@ -96,3 +96,31 @@ def test_histogram_records_need_one_value_per_sector(tmp_path: Path) -> None:
     path.write_text(json.dumps(good) + "\n" + json.dumps(bad) + "\n")
     with pytest.raises(records.ReportError, match=r"line 2: masked: expected one value per sector"):
         records.read_histograms(path)
+
+
+def test_the_fast_trajectory_reader_agrees_with_the_row_by_row_one(tmp_path: Path) -> None:
+    """GIVEN B1's telemetry of 500 steps (modes changing, desired headings present and absent)
+    WHEN read THEN numpy's reader gives exactly what the row-by-row checker gives; a desired
+    heading of 'nan' or a row with a field too many goes to the checker, which names its line."""
+    telemetry = Telemetry(tmp_path)
+    for i in range(500):
+        mode = ("cruise", "survey", "hold")[i % 3]
+        telemetry.step(0.1 * i, 0.37 * i, 1.0 - 0.01 * i, (7.3 * i) % 360.0, mode, i * 0.5 or None)
+    telemetry.close()
+    path = tmp_path / "trajectory.csv"
+    fast = records.read_trajectory(path)
+    slow_rows = records._rows(path, records.TRAJECTORY_HEADER)
+    assert len(fast) == len(slow_rows) == 500
+    assert records._fast_trajectory(path) is not None
+    for k, name in enumerate(records.TRAJECTORY_HEADER[:4]):
+        assert getattr(fast, name).tolist() == [float(row[k]) for _, row in slow_rows]
+    assert fast.mode == tuple(row[4] for _, row in slow_rows)
+    expected = [float(row[5]) if row[5] else math.nan for _, row in slow_rows]
+    assert np.array_equal(fast.desired_heading_deg, np.asarray(expected), equal_nan=True)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join([*lines[:3], lines[3].rsplit(",", 1)[0] + ",nan", *lines[4:]]))
+    with pytest.raises(records.ReportError, match=r"line 4: desired_heading_deg: not finite"):
+        records.read_trajectory(path)
+    path.write_text("\n".join([*lines[:5], lines[5] + ",1", *lines[6:]]))
+    with pytest.raises(records.ReportError, match=r"line 6: expected 6 fields, got 7"):
+        records.read_trajectory(path)
