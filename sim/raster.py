@@ -171,30 +171,56 @@ def swept_mask(points: np.ndarray, swath_m: float, raster: Raster) -> np.ndarray
     mask = np.zeros(raster.shape, dtype=bool)
     if len(points) == 0:
         return mask
-    a, b = points[:-1], points[1:]
-    ends = points[[0, -1]] if len(points) > 1 else points
-    before, at, after = points[:-2], points[1:-1], points[2:]
+    n = len(points)
+    ends = points[[0, -1]] if n > 1 else points
+
+    def end(i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return ends[i], ends[i]
+
+    def leg(i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return points[i], points[i + 1]
+
+    def vertex(i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        at = points[i + 1]
+        return at, np.hstack([at - points[i], points[i + 2] - at])
+
+    def sector_rows(at: np.ndarray, legs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return _sector_rows(at, legs[:, :2], legs[:, 2:], swath_m, raster)
+
     shapes = (
-        (ends, ends, _disc_rows(ends, swath_m, raster)),
-        (a, b, _band_rows(a, b, swath_m, raster)),
-        (
-            at,
-            np.hstack([at - before, after - at]),
-            _sector_rows(at, before, after, swath_m, raster),
-        ),
+        (end, _spans(end, len(ends), lambda a, _b: _disc_rows(a, swath_m, raster))),
+        (leg, _spans(leg, n - 1, lambda a, b: _band_rows(a, b, swath_m, raster))),
+        (vertex, _spans(vertex, max(0, n - 2), sector_rows)),
     )
     _paint(mask, raster, shapes, swath_m, _mark_pieces)
     return mask
 
 
+Coords = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+Rows = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+SPAN_CHUNK = 1 << 18
+"""Items whose row spans are worked out at once (a long path's temporaries stay small)."""
+
+
+def _spans(coords: Coords, count: int, rows: Rows) -> tuple[np.ndarray, np.ndarray]:
+    """The rows [first, stop) each of ``count`` items spans, ``SPAN_CHUNK`` items at a time."""
+    first = np.empty(count, dtype=np.int64)
+    stop = np.empty(count, dtype=np.int64)
+    for start in range(0, count, SPAN_CHUNK):
+        part = slice(start, min(count, start + SPAN_CHUNK))
+        first[part], stop[part] = rows(*coords(np.arange(part.start, part.stop)))
+    return first, stop
+
+
 def _sector_rows(
-    at: np.ndarray, before: np.ndarray, after: np.ndarray, r: float, raster: Raster
+    at: np.ndarray, e_in: np.ndarray, e_out: np.ndarray, r: float, raster: Raster
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The rows each vertex's outer sector spans: from the centre to the arc's ends, and to the
-    disc's top (bottom) where the arc passes due north (south); none on a straight."""
+    """The rows each vertex's outer sector spans (the legs into and out of it are ``e_in`` and
+    ``e_out``): from the centre to the arc's ends, and to the disc's top (bottom) where the arc
+    passes due north (south); none on a straight."""
     ys = raster.ys()
-    u = _unit(at - before)
-    v = _unit(after - at)
+    u = _unit(e_in)
+    v = _unit(e_out)
     turn = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
     # The outer normals' y: the right normals (y = -u_x) on a left turn, the left ones on a right.
     sign = np.where(turn > 0.0, -1.0, 1.0)
@@ -221,11 +247,14 @@ def side_masks(points: np.ndarray, swath_m: float, raster: Raster) -> tuple[np.n
     masks = [np.zeros(raster.shape, dtype=bool) for _ in range(2)]
     if len(points) < 2:
         return masks[0], masks[1]
-    a, b = points[:-1], points[1:]
-    rows = _capsule_rows(a, b, swath_m, raster)
+
+    def leg(i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return points[i], points[i + 1]
+
+    rows = _spans(leg, len(points) - 1, lambda a, b: _capsule_rows(a, b, swath_m, raster))
     for side, mask in enumerate(masks):
         mark = _mark_larboard if side == 0 else _mark_starboard
-        _paint(mask, raster, ((a, b, rows),), swath_m, mark)
+        _paint(mask, raster, ((leg, rows),), swath_m, mark)
     return masks[0], masks[1]
 
 
@@ -258,7 +287,7 @@ def _band_rows(
     return np.searchsorted(ys, low, "left"), np.searchsorted(ys, high, "right")
 
 
-Shapes = tuple[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]], ...]
+Shapes = tuple[tuple[Coords, tuple[np.ndarray, np.ndarray]], ...]
 Marker = Callable[[np.ndarray, np.ndarray, np.ndarray, float, int], tuple[np.ndarray, np.ndarray]]
 
 
@@ -272,13 +301,13 @@ def _paint(mask: np.ndarray, raster: Raster, shapes: Shapes, swath_m: float, mar
         r1 = min(rows, r0 + band_rows)
         size = (r1 - r0) * (cols + 1)
         counts = np.zeros(size, dtype=np.int64)
-        for kind, (a, b, (first, stop)) in enumerate(shapes):
+        for kind, (coords, (first, stop)) in enumerate(shapes):
             inside = np.flatnonzero((first < r1) & (stop > r0))
             lo, hi = np.maximum(first[inside], r0), np.minimum(stop[inside], r1)
             for part in _chunks(hi - lo):
                 item, row = _expand(lo[part], hi[part])
-                item = inside[part][item]
-                x_lo, x_hi = mark(a[item], b[item], ys[row], swath_m, kind)
+                a, b = coords(inside[part][item])
+                x_lo, x_hi = mark(a, b, ys[row], swath_m, kind)
                 j_lo = np.searchsorted(xs, x_lo, "left")
                 j_hi = np.searchsorted(xs, x_hi, "right")
                 keep = j_lo < j_hi
