@@ -17,6 +17,8 @@
   ``mixed`` worlds, and where a mission's time goes (see :mod:`bench.campaign`).
 * ``auh-bench revisit``: B1's revisit plan of a 300 x 200 m survey, its dead-end escape, the
   coverage map's size and the swath stamping per control step (see :mod:`bench.revisit`).
+* ``auh-bench scaling``: wall time and peak RSS of B1, B2 and the report on open areas from
+  100 x 60 m to 1 km^2 (see :mod:`bench.scaling`).
 
 Every user-facing option is declared here, once; the ``python -m bench.*`` entry points are the
 child processes the benchmarks spawn, with the few options of their child role.
@@ -126,6 +128,21 @@ def _parser() -> argparse.ArgumentParser:
     revisit.add_argument("--runs", type=count, default=7, help="timed plans (the median is shown)")
     revisit.add_argument("--stamps", type=count, default=5000, help="timed mark_swept calls")
     revisit.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+    from bench.scaling import SIZES, parse_size
+
+    scaling = sub.add_parser("scaling", help="B1, B2 and report cost against the survey area")
+    scaling.add_argument(
+        "--size",
+        action="append",
+        type=parse_size,
+        metavar="WxH",
+        help="an open area in metres, repeatable (default: "
+        + ", ".join(f"{w:g}x{h:g}" for w, h in SIZES)
+        + ")",
+    )
+    scaling.add_argument("--timeout", type=positive, default=3600.0, help="s per child")
+    scaling.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return parser
 
 
@@ -199,6 +216,11 @@ def _run(args: argparse.Namespace) -> tuple[dict, str]:
 
         result = revisit.run(args.runs, args.stamps)
         return result, revisit.report(result)
+    if args.command == "scaling":
+        from bench import scaling
+
+        result = scaling.run(args.size or scaling.SIZES, args.timeout, progress=_progress)
+        return result, scaling.report(result)
     from bench import silbench
 
     result = silbench.run(args.scenario, alone_seconds=args.alone_seconds)

@@ -473,6 +473,7 @@ class ControlLoop:
             t_s=state.t_s,
             cpu_s=cpu_s,
         )
+        summary["fence_margin_m"] = self.config.mission.fence_margin_m
         revisits = self.phases.summary()
         if revisits is not None:
             summary["revisits"] = revisits

@@ -16,6 +16,7 @@ import csv
 import dataclasses
 import json
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +26,7 @@ import numpy as np
 
 from controller_b1.telemetry import DECISIONS_HEADER, TRAJECTORY_HEADER
 from protocol.tomlconf import build
-from sim.backend import read_track
+from sim.backend import TRACK_COLUMNS, read_track
 from sim.nav import NavConfig
 
 
@@ -112,7 +113,13 @@ def _rows(path: Path, header: Sequence[str]) -> list[tuple[int, list[str]]]:
 
 def read_trajectory(path: Path) -> Trajectory:
     """Read and check ``trajectory.csv`` (header ``t_s,x_m,y_m,heading_deg,mode,
-    desired_heading_deg``). Raises ReportError naming the line of a bad value."""
+    desired_heading_deg``). Raises ReportError naming the line of a bad value.
+
+    A long mission has a few hundred thousand rows, so a well-formed file is split and converted
+    by numpy in one go; only a file that fails that check is read row by row, to name the line."""
+    fast = _fast_trajectory(path)
+    if fast is not None:
+        return fast
     columns: list[list[float]] = [[], [], [], [], []]
     modes: list[str] = []
     for line, row in _rows(path, TRAJECTORY_HEADER):
@@ -123,6 +130,51 @@ def read_trajectory(path: Path) -> Trajectory:
         columns[4].append(_float(row[5], where, "desired_heading_deg", optional=True))
     t_s, x_m, y_m, heading_deg, desired = (np.asarray(c, dtype=np.float64) for c in columns)
     return Trajectory(t_s, x_m, y_m, heading_deg, tuple(modes), desired)
+
+
+def _fast_trajectory(path: Path) -> Trajectory | None:
+    """The trajectory of a file with the right header, no quoting, six fields on every row and
+    every value a finite number (the desired heading finite or empty); else None, and the caller
+    reads it row by row to name what is wrong. The columns go through numpy's C reader, so no
+    Python object is made per value (a 400 x 300 m mission has 200 000 rows)."""
+    width = len(TRAJECTORY_HEADER)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            if handle.readline().rstrip("\r\n") != ",".join(TRAJECTORY_HEADER):
+                return None
+            rows = 0
+            for line in handle:
+                if line.count(",") != width - 1 or '"' in line:
+                    return None
+                rows += 1
+        if rows == 0:
+            return None
+        read: dict[str, Any] = {"delimiter": ",", "skiprows": 1, "comments": None}
+        numbers = np.loadtxt(path, usecols=range(4), dtype=np.float64, ndmin=2, **read)
+        texts = np.loadtxt(path, usecols=4, dtype=str, ndmin=1, **read)
+        desired = np.loadtxt(
+            path, usecols=5, dtype=np.float64, ndmin=1, converters=_desired_heading, **read
+        )
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not np.isfinite(numbers).all():
+        return None
+    t_s, x_m, y_m, heading_deg = (np.ascontiguousarray(c) for c in numbers.T)
+    # A handful of distinct modes: one str object each, shared by every row.
+    names, index = np.unique(texts, return_inverse=True)
+    shared = np.array([sys.intern(str(name)) for name in names], dtype=object)
+    modes = tuple(shared[index].tolist())
+    return Trajectory(t_s, x_m, y_m, heading_deg, modes, desired)
+
+
+def _desired_heading(text: str) -> float:
+    """A desired heading: empty is none (NaN); anything else must be a finite number."""
+    if text == "":
+        return math.nan
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"not finite: {text!r}")
+    return value
 
 
 def read_decisions(path: Path) -> Decisions:
@@ -206,9 +258,15 @@ class RunRecord:
 
 
 def read_truth_xy(path: Path) -> np.ndarray:
-    """The (x, y) columns of ``truth_track.csv`` as an (n, 2) array, naming the file if bad."""
+    """The (x, y) columns of ``truth_track.csv`` as an (n, 2) array, naming the file if bad.
+    numpy's C reader takes a well-formed file (a track has a row per physics step, a few
+    hundred thousand in a long mission); anything else goes through
+    :func:`sim.backend.read_track`, which says what is wrong."""
     if not path.exists():
         raise ReportError(f"{path}: missing")
+    fast = _fast_track_xy(path)
+    if fast is not None:
+        return fast
     try:
         track = read_track(path)
     except ValueError as exc:
@@ -217,6 +275,21 @@ def read_truth_xy(path: Path) -> np.ndarray:
             message if message.startswith(str(path)) else f"{path}: {message}"
         ) from None
     return np.column_stack([track["x_m"], track["y_m"]])
+
+
+def _fast_track_xy(path: Path) -> np.ndarray | None:
+    width = len(TRACK_COLUMNS)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            if tuple(handle.readline().rstrip("\r\n").split(",")) != TRACK_COLUMNS:
+                return None
+            if any(line.count(",") != width - 1 for line in handle):
+                return None
+        columns = (TRACK_COLUMNS.index("x_m"), TRACK_COLUMNS.index("y_m"))
+        xy = np.loadtxt(path, delimiter=",", skiprows=1, usecols=columns, ndmin=2, comments=None)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return xy if len(xy) and np.isfinite(xy).all() else None
 
 
 def load_run(out_dir: Path) -> RunRecord:
