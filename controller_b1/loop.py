@@ -307,6 +307,7 @@ class ControlLoop:
             reply = self._handle(self.link.receive(wait_s), state)
             if reply is not None:
                 decisions.answered(reply, state)
+                self._escape_blocked(reply, state)
                 return
             if self.config.realtime or self.stop.is_set() or decisions.pending is None:
                 return
@@ -324,6 +325,16 @@ class ControlLoop:
             vehicle.command(command.speed_mps, command.heading_deg)
         return command.ping
 
+    def _escape_blocked(self, reply: Heading, state: VehicleState) -> None:
+        """Dead ends (:class:`controller_b1.phases.Phases`): escaping inside r_rs, where B2 can
+        only say "blocked", B1 steps along its own path."""
+        self.phases.note_answer(reply.heading_deg is None, state.x_m, state.y_m, state.t_s)
+        self.mission = self.phases.active
+        if reply.heading_deg is None and self.phases.escaping:
+            heading = self.phases.escape_heading(state.x_m, state.y_m, 0.5)
+            if heading is not None:
+                self.pilot.on_answer(heading, "avoiding", state)
+
     def _near_obstacle(self, state: VehicleState) -> bool:
         """Guarded motion (:mod:`controller_b1.pilot`): moving within ``guard_radius_m``."""
         radius = self.config.motion.guard_radius_m
@@ -333,11 +344,6 @@ class ControlLoop:
 
     def _log_mode(self, state: VehicleState) -> None:
         if self.pilot.mode != self._mode_logged:
-            mode = self.pilot.mode
-            self.phases.note_mode(
-                mode == Mode.BLOCKED, mode == Mode.CRUISE, state.x_m, state.y_m, state.t_s
-            )
-            self.mission = self.phases.active
             was = "start" if self._mode_logged is None else self._mode_logged.value
             log.debug("mode %s -> %s t_s=%.2f", was, self.pilot.mode.value, state.t_s)
             self._mode_logged = self.pilot.mode

@@ -24,6 +24,7 @@ from controller_b1.coverage.lanes import lane_spacing_m
 from controller_b1.covermap import CoverMap
 from controller_b1.deadend import find_escape
 from controller_b1.drivers import MissionSpec, Ping
+from controller_b1.geo import bearing_deg
 from controller_b1.mission import Mission
 from controller_b1.revisit import Geometry, RevisitPlan, cover_map, plan_revisits
 
@@ -133,7 +134,9 @@ class Revisits:
             return None
         goals = stuck.waypoints[stuck.progress.index : stuck.progress.index + 3]
         found = find_escape(self.map, (x_m, y_m), self.geometry, goals, self.config.revisit)
-        if found is None or not found.trapped or not found.waypoints:
+        # A way out of a wide pocket is taken too: a vehicle that VFH+ has let inside r_rs of
+        # obstacles on two sides gets "blocked" in every direction, trapped or not.
+        if found is None or not found.waypoints:
             return None
         self.escapes += 1
         log.info(
@@ -188,7 +191,7 @@ class Revisits:
 class Phases:
     """Which mission is flown now: the lanes (``main``), then revisit rounds, with an escape
     from a dead end flown before the mission it interrupted resumes. The loop asks
-    :attr:`active` every step and calls :meth:`on_done` and :meth:`note_mode`."""
+    :attr:`active` every step and calls :meth:`on_done` and :meth:`note_answer`."""
 
     def __init__(self, main: Mission, revisits: Revisits | None) -> None:
         self.main = main
@@ -217,14 +220,11 @@ class Phases:
         self.rounds.append(phase)
         return True
 
-    def note_mode(
-        self, blocked_now: bool, cruising: bool, x_m: float, y_m: float, t_s: float
-    ) -> None:
-        """Called when the pilot's mode changes. A second "blocked" before the vehicle cruises
-        again is a dead end: if it is trapped, the way out is flown first."""
-        if cruising:
+    def note_answer(self, blocked: bool, x_m: float, y_m: float, t_s: float) -> None:
+        """After each answer of B2's: a second "blocked" in a row is a dead end, and the way out
+        (:meth:`Revisits.escape`) is flown first when there is one."""
+        if not blocked:
             self._blocked_runs = 0
-        if not blocked_now:
             return
         self._blocked_runs += 1
         if self._blocked_runs < 2 or self.revisits is None or self._suspended is not None:
@@ -234,6 +234,31 @@ class Phases:
             self._suspended = (self.active, t_s)
             self.active = escape
             self._blocked_runs = 0
+
+    @property
+    def escaping(self) -> bool:
+        """Whether the active mission is an escape from a dead end."""
+        return self._suspended is not None
+
+    def escape_heading(self, x_m: float, y_m: float, margin_m: float) -> float | None:
+        """While escaping inside r_rs of confirmed echoes, where VFH+ can only answer "blocked":
+        the bearing to the escape path's guidance target, if a step of ``margin_m`` along it
+        keeps r_r + ``margin_m`` from every confirmed echo (the path was planned on them with
+        r_r + d_s / 2); else None. B1 then steps along its own path, one avoid step at a time,
+        until VFH+ can answer again."""
+        if not self.escaping or self.revisits is None:
+            return None
+        geometry = self.revisits.geometry
+        echoes = self.active.echoes
+        if echoes.nearest_confirmed_m(x_m, y_m, geometry.clearance_m) > geometry.clearance_m:
+            return None  # outside r_rs VFH+ decides as usual
+        tx, ty = self.active.guidance_target(x_m, y_m)
+        heading = bearing_deg(x_m, y_m, tx, ty)
+        theta = math.radians(heading)
+        ax, ay = x_m + margin_m * math.sin(theta), y_m + margin_m * math.cos(theta)
+        if echoes.confirmed_within(ax, ay, geometry.radius_m + margin_m):
+            return None
+        return heading
 
     def summary(self) -> dict[str, Any] | None:
         return None if self.revisits is None else self.revisits.summary(self.rounds)
