@@ -152,7 +152,9 @@ class Revisits:
             self.config.motion.cruise_speed_mps,
             self.config.mission,
             t_s,
-            clearance_m=stuck.clearance_m,
+            # The way out runs closer than r_rs by design (r_r + d_s / 2 while backing out): its
+            # waypoints are unreachable only against the hull itself.
+            clearance_m=self.geometry.radius_m,
             pass_through=(True,) * (len(waypoints) - 1) + (False,),
         )
         phase.echoes = stuck.echoes
@@ -200,6 +202,7 @@ class Phases:
         self.rounds: list[Mission] = []
         self._suspended: tuple[Mission, float] | None = None
         self._blocked_runs = 0
+        self._escaped: set[tuple[int, int]] = set()
 
     def on_done(self, x_m: float, y_m: float, t_s: float) -> bool:
         """The active mission is done: resume the one an escape interrupted, or start the next
@@ -229,11 +232,20 @@ class Phases:
         self._blocked_runs += 1
         if self._blocked_runs < 2 or self.revisits is None or self._suspended is not None:
             return
-        escape = self.revisits.escape(self.active, x_m, y_m, t_s)
+        self._blocked_runs = 0
+        stuck = self.active
+        key = (id(stuck), stuck.progress.index)
+        if key in self._escaped:
+            # The way out was flown from this waypoint already and led back here: the waypoint
+            # is attempted (skipped) instead, so a dead end never loops.
+            stuck.attempt_current(t_s, x_m, y_m)
+            log.info("dead end again before waypoint %d: attempted", key[1])
+            return
+        escape = self.revisits.escape(stuck, x_m, y_m, t_s)
         if escape is not None:
-            self._suspended = (self.active, t_s)
+            self._escaped.add(key)
+            self._suspended = (stuck, t_s)
             self.active = escape
-            self._blocked_runs = 0
 
     @property
     def escaping(self) -> bool:
@@ -241,17 +253,15 @@ class Phases:
         return self._suspended is not None
 
     def escape_heading(self, x_m: float, y_m: float, margin_m: float) -> float | None:
-        """While escaping inside r_rs of confirmed echoes, where VFH+ can only answer "blocked":
-        the bearing to the escape path's guidance target, if a step of ``margin_m`` along it
-        keeps r_r + ``margin_m`` from every confirmed echo (the path was planned on them with
-        r_r + d_s / 2); else None. B1 then steps along its own path, one avoid step at a time,
-        until VFH+ can answer again."""
+        """While escaping, where VFH+ answers "blocked" (the vehicle is inside r_rs of what B2's
+        grid holds): the bearing to the escape path's guidance target, if a step of
+        ``margin_m`` along it keeps r_r + ``margin_m`` from every confirmed echo (the path was
+        planned on them with r_r + d_s / 2); else None. B1 then steps along its own path, one
+        avoid step at a time, pinging ahead as always, until VFH+ can answer again."""
         if not self.escaping or self.revisits is None:
             return None
         geometry = self.revisits.geometry
         echoes = self.active.echoes
-        if echoes.nearest_confirmed_m(x_m, y_m, geometry.clearance_m) > geometry.clearance_m:
-            return None  # outside r_rs VFH+ decides as usual
         tx, ty = self.active.guidance_target(x_m, y_m)
         heading = bearing_deg(x_m, y_m, tx, ty)
         theta = math.radians(heading)
