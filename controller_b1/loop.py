@@ -221,7 +221,7 @@ class ControlLoop:
         if event is not None:
             index = self.mission.progress.index - 1
             self._save_record(state)  # first: a kill after the log line must find it saved
-            log.info("waypoint %d %s at t_s=%.1f", index, event, state.t_s)
+            log.info("%swaypoint %d %s at t_s=%.1f", self.phases.prefix, index, event, state.t_s)
             self._log_status(state, force=True)
             self._skip_unreachable(state)
         if self.mission.done and self.pilot.mode != Mode.DONE:
@@ -274,7 +274,8 @@ class ControlLoop:
         """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""
         while self.mission.current is not None and self.mission.current_unreachable():
             log.info(
-                "waypoint %d lies inside or against an obstacle: attempted",
+                "%swaypoint %d lies inside or against an obstacle: attempted",
+                self.phases.prefix,
                 self.mission.progress.index,
             )
             self.mission.attempt_current(state.t_s, state.x_m, state.y_m)

@@ -248,6 +248,14 @@ class Phases:
             self.active = escape
 
     @property
+    def prefix(self) -> str:
+        """What log lines about the active mission's waypoints start with: nothing for the
+        lanes (their indices are the plan's), else ``revisit `` or ``escape ``."""
+        if self.active is self.main:
+            return ""
+        return "escape " if self.escaping else "revisit "
+
+    @property
     def escaping(self) -> bool:
         """Whether the active mission is an escape from a dead end."""
         return self._suspended is not None

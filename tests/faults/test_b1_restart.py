@@ -45,7 +45,8 @@ def test_a_killed_b1_resumes_where_it_was(b2_endpoint: str, tmp_path: Path) -> N
     )
     assert run.returncode == 0, run.log[-2000:]
     assert f"resuming the mission at waypoint {saved_index + 1}/" in run.log
-    events = [int(i) for i in re.findall(r"waypoint (\d+) (?:reached|attempted)", run.log)]
+    # The lanes only: revisit and escape waypoints are logged as "revisit waypoint N ...".
+    events = [int(i) for i in re.findall(r"INFO waypoint (\d+) (?:reached|attempted)", run.log)]
     assert events[0] == saved_index
     assert events == list(range(saved_index, len(run.mission["waypoints"])))
     mission = run.mission
