@@ -14,7 +14,6 @@ pilot. What the plan cannot reach is reported in ``mission.json`` with its reaso
 from __future__ import annotations
 
 import logging
-import math
 from typing import Any
 
 from controller_b1 import coverage
@@ -24,7 +23,7 @@ from controller_b1.coverage.lanes import lane_spacing_m
 from controller_b1.covermap import CoverMap
 from controller_b1.deadend import find_escape
 from controller_b1.drivers import MissionSpec, Ping
-from controller_b1.geo import bearing_deg
+from controller_b1.geo import bearing_deg, bearing_vector
 from controller_b1.mission import Mission
 from controller_b1.revisit import Geometry, RevisitPlan, cover_map, plan_revisits
 
@@ -85,9 +84,9 @@ class Revisits:
 
     def ping(self, x_m: float, y_m: float, ping: Ping, max_range_m: float) -> None:
         """Every ping: the cells the beam crossed are known free, its echo is an obstacle."""
-        theta = math.radians(ping.bearing_deg)
+        ux, uy = bearing_vector(ping.bearing_deg)
         reach = max_range_m if ping.range_m is None else ping.range_m
-        end_x, end_y = x_m + reach * math.sin(theta), y_m + reach * math.cos(theta)
+        end_x, end_y = x_m + reach * ux, y_m + reach * uy
         self.map.mark_free_ray(x_m, y_m, end_x, end_y)
         if ping.range_m is not None:
             self.map.mark_echo(end_x, end_y)
@@ -114,17 +113,8 @@ class Revisits:
         if not plan.waypoints:
             return None
         waypoints = tuple((w.x_m, w.y_m) for w in plan.waypoints)
-        phase = Mission(
-            waypoints,
-            (x_m, y_m),
-            self.config.motion.cruise_speed_mps,
-            self.config.mission,
-            t_s,
-            clearance_m=done.clearance_m,
-            pass_through=tuple(w.kind == coverage.TRANSIT for w in plan.waypoints),
-        )
-        phase.echoes = done.echoes
-        return phase
+        passes = tuple(w.kind == coverage.TRANSIT for w in plan.waypoints)
+        return self._phase(done, waypoints, passes, done.clearance_m, x_m, y_m, t_s)
 
     def escape(self, stuck: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
         """A dead end (the pilot found no way twice running): the way out of a pocket whose
@@ -146,18 +136,32 @@ class Revisits:
             found.backing_m,
         )
         waypoints = tuple((w.x_m, w.y_m) for w in found.waypoints)
+        # The way out runs closer than r_rs by design (r_r + d_s / 2 while backing out): its
+        # waypoints are unreachable only against the hull itself.
+        passes = (True,) * (len(waypoints) - 1) + (False,)
+        return self._phase(stuck, waypoints, passes, self.geometry.radius_m, x_m, y_m, t_s)
+
+    def _phase(
+        self,
+        after: Mission,
+        waypoints: tuple[tuple[float, float], ...],
+        pass_through: tuple[bool, ...],
+        clearance_m: float,
+        x_m: float,
+        y_m: float,
+        t_s: float,
+    ) -> Mission:
+        """A phase from the pose on, flown with ``after``'s echo memory."""
         phase = Mission(
             waypoints,
             (x_m, y_m),
             self.config.motion.cruise_speed_mps,
             self.config.mission,
             t_s,
-            # The way out runs closer than r_rs by design (r_r + d_s / 2 while backing out): its
-            # waypoints are unreachable only against the hull itself.
-            clearance_m=self.geometry.radius_m,
-            pass_through=(True,) * (len(waypoints) - 1) + (False,),
+            clearance_m=clearance_m,
+            pass_through=pass_through,
         )
-        phase.echoes = stuck.echoes
+        phase.echoes = after.echoes
         return phase
 
     def summary(self, phases: list[Mission]) -> dict[str, Any]:
@@ -272,8 +276,8 @@ class Phases:
         echoes = self.active.echoes
         tx, ty = self.active.guidance_target(x_m, y_m)
         heading = bearing_deg(x_m, y_m, tx, ty)
-        theta = math.radians(heading)
-        ax, ay = x_m + margin_m * math.sin(theta), y_m + margin_m * math.cos(theta)
+        ux, uy = bearing_vector(heading)
+        ax, ay = x_m + margin_m * ux, y_m + margin_m * uy
         if echoes.confirmed_within(ax, ay, geometry.radius_m + margin_m):
             return None
         return heading

@@ -40,6 +40,7 @@ from enum import Enum
 
 from controller_b1.drivers import Ping, VehicleState
 from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg, wrap_deg
+from controller_b1.sounding import echo_point
 from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
 from protocol.tomlconf import field
 
@@ -264,14 +265,10 @@ class Pilot:
         radius = self.motion.confirm_radius_m
         if radius <= 0.0:
             return True
-        if kind not in ("danger", "detected") or ping.range_m is None:
+        point = echo_point(state.x_m, state.y_m, ping)
+        if kind not in ("danger", "detected") or point is None:
             self._confirm = None
             return False
-        theta = math.radians(ping.bearing_deg)
-        point = (
-            state.x_m + ping.range_m * math.sin(theta),
-            state.y_m + ping.range_m * math.cos(theta),
-        )
         candidate = self._confirm
         if candidate is not None and distance_m(*candidate, *point) <= radius:
             self._confirm = None
