@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from controller_b1.detour import DetourConfig
 from controller_b1.failsafe import FailsafeConfig
 from controller_b1.mission import MissionConfig
 from controller_b1.pilot import MotionConfig
@@ -134,6 +135,7 @@ class B1Config:
     sweep: SweepConfig = field(SweepConfig())
     mission: MissionConfig = field(MissionConfig())
     revisit: RevisitConfig = field(RevisitConfig())
+    detour: DetourConfig = field(DetourConfig())
     failsafe: FailsafeConfig = field(FailsafeConfig())
     security: SecurityConfig = field(SecurityConfig())
     hardware: HardwareConfig = field(HardwareConfig())

@@ -102,13 +102,18 @@ def clearance_mask(cmap: CoverMap, clearance_m: float, min_hits: int) -> bytearr
     search over the mask needs no bounds checks."""
     mask = cmap.mask_of_runs(cmap.fence_runs)
     echo_dilation(cmap, clearance_m, min_hits, mask)
-    cols, rows = cmap.cols, cmap.rows
+    clear_border(mask, cmap.cols, cmap.rows)
+    return mask
+
+
+def clear_border(mask: bytearray, cols: int, rows: int) -> None:
+    """Clear the outermost cells of a ``cols`` x ``rows`` mask, so that a search over it needs
+    no bounds checks."""
     mask[:cols] = bytes(cols)
     mask[(rows - 1) * cols :] = bytes(cols)
     for i in range(rows):
         mask[i * cols] = 0
         mask[i * cols + cols - 1] = 0
-    return mask
 
 
 def astar(
@@ -325,32 +330,8 @@ class Router:
         return pull_straight(cmap, mask, here, [*points, there])
 
     def _windowed(self, a: int, b: int, budget: int) -> list[int] | None:
-        """The budgeted cell A* from cell ``a`` to ``b``, run on a copy of the cells within
-        :data:`WINDOW_M` of their bounding box (its edge cleared): its scratch is the window's,
-        not the whole grid's. The path in the grid's indices, or None."""
-        cmap, mask = self.cmap, self.mask
-        cols = cmap.cols
-        (ai, aj), (bi, bj) = divmod(a, cols), divmod(b, cols)
-        grow = math.ceil(WINDOW_M / cmap.cell_m)
-        i0, i1 = max(0, min(ai, bi) - grow), min(cmap.rows, max(ai, bi) + grow + 1)
-        j0, j1 = max(0, min(aj, bj) - grow), min(cols, max(aj, bj) + grow + 1)
-        width = j1 - j0
-        sub, seen, passed = bytearray(), bytearray(), bytearray()
-        for i in range(i0, i1):
-            lo, hi = i * cols + j0, i * cols + j1
-            sub += mask[lo:hi]
-            seen += cmap.covered[lo:hi]
-            passed += cmap.free[lo:hi]
-        sub[:width] = bytes(width)
-        sub[len(sub) - width :] = bytes(width)
-        for k in range(0, len(sub), width):
-            sub[k] = sub[k + width - 1] = 0
-        start = (ai - i0) * width + aj - j0
-        goal = (bi - i0) * width + bj - j0
-        path = astar(sub, width, start, goal, (seen, passed), self.unknown_cost, budget)
-        if path is None:
-            return None
-        return [(k // width + i0) * cols + k % width + j0 for k in path]
+        known = (self.cmap.covered, self.cmap.free)
+        return windowed_astar(self.cmap, self.mask, a, b, budget, known, self.unknown_cost)
 
     def _coarse_mask(self) -> bytearray:
         """1 for each block whose cells are all set; the outer blocks clear. Built block row by
@@ -406,6 +387,42 @@ class Router:
         if blocks is None:
             return None
         return [self._block_centre(index) for index in blocks]
+
+
+def windowed_astar(
+    cmap: CoverMap,
+    mask: bytearray,
+    a: int,
+    b: int,
+    budget: int,
+    known: tuple[bytearray, bytearray] | None = None,
+    unknown_cost: float = 1.0,
+) -> list[int] | None:
+    """The budgeted cell A* from cell ``a`` to ``b``, run on a copy of the cells within
+    :data:`WINDOW_M` of their bounding box (its edge cleared): its scratch is the window's,
+    not the whole grid's. ``known`` and ``unknown_cost`` as in :func:`astar`. The path in the
+    grid's indices, or None."""
+    cols = cmap.cols
+    (ai, aj), (bi, bj) = divmod(a, cols), divmod(b, cols)
+    grow = math.ceil(WINDOW_M / cmap.cell_m)
+    i0, i1 = max(0, min(ai, bi) - grow), min(cmap.rows, max(ai, bi) + grow + 1)
+    j0, j1 = max(0, min(aj, bj) - grow), min(cols, max(aj, bj) + grow + 1)
+    width = j1 - j0
+    sub, seen, passed = bytearray(), bytearray(), bytearray()
+    for i in range(i0, i1):
+        lo, hi = i * cols + j0, i * cols + j1
+        sub += mask[lo:hi]
+        if known is not None:
+            seen += known[0][lo:hi]
+            passed += known[1][lo:hi]
+    clear_border(sub, width, i1 - i0)
+    start = (ai - i0) * width + aj - j0
+    goal = (bi - i0) * width + bj - j0
+    window_known = None if known is None else (seen, passed)
+    path = astar(sub, width, start, goal, window_known, unknown_cost, budget)
+    if path is None:
+        return None
+    return [(k // width + i0) * cols + k % width + j0 for k in path]
 
 
 def path_length_m(start: Point, points: Sequence[Point]) -> float:

@@ -213,7 +213,13 @@ class ControlLoop:
     # --- one step ---------------------------------------------------------------------------------
 
     def _target(self, state: VehicleState) -> tuple[float, float]:
-        return self.mission.guidance_target(state.x_m, state.y_m)
+        """The lane's (or revisit's) guidance target, or a planned detour's next corner when
+        VFH+ has led the vehicle away from it (:mod:`controller_b1.detour`)."""
+        goal = self.mission.guidance_target(state.x_m, state.y_m)
+        detour = None if self.revisits is None else self.revisits.detour
+        if detour is None or self.phases.escaping:
+            return goal
+        return detour.target(state.t_s, (state.x_m, state.y_m), goal)
 
     def _advance_mission(self, state: VehicleState) -> None:
         event = self.mission.update(state.t_s, state.x_m, state.y_m)

@@ -22,6 +22,7 @@ from controller_b1.coverage.frame import default_lane_heading_deg
 from controller_b1.coverage.lanes import lane_spacing_m
 from controller_b1.covermap import CoverMap
 from controller_b1.deadend import find_escape
+from controller_b1.detour import Detour
 from controller_b1.drivers import MissionSpec, Ping
 from controller_b1.geo import bearing_deg, bearing_vector
 from controller_b1.mission import Mission
@@ -67,6 +68,17 @@ class Revisits:
         self.map: CoverMap = cover_map(
             spec.area_points, config.revisit, fence_margin_m=config.mission.fence_margin_m
         )
+        self.detour = (
+            Detour(
+                self.map,
+                radius_m + config.vehicle.safety_distance_m,
+                config.revisit.echo_min_hits,
+                config.detour,
+            )
+            if config.detour.enabled
+            else None
+        )
+        """Planned detours over the same map (:mod:`controller_b1.detour`)."""
         self.rounds = 0
         self.plans: list[RevisitPlan] = []
         self.escapes = 0
@@ -89,7 +101,9 @@ class Revisits:
         end_x, end_y = x_m + reach * ux, y_m + reach * uy
         self.map.mark_free_ray(x_m, y_m, end_x, end_y)
         if ping.range_m is not None:
-            self.map.mark_echo(end_x, end_y)
+            hits = self.map.mark_echo(end_x, end_y)
+            if self.detour is not None:
+                self.detour.on_echo(end_x, end_y, hits)
 
     def next_phase(self, done: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
         """When ``done``'s waypoints are all reached or attempted: the revisit phase to fly next

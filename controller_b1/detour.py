@@ -1,0 +1,180 @@
+"""Planned detours: a look-ahead route on B1's own map when VFH+ leads away from the lane.
+
+VFH+ is a local method. It steers towards the target along the free valley its cost function
+prefers, and two of that function's three terms (mu2 for the current heading, mu3 for the last
+choice) hold on to a side once taken. Where an obstacle lies close to the fence, or several
+stand together, the side it holds on to can lead tens of metres away from the rejoin point,
+along the fence or into the next lanes: a local minimum. Ulrich and Borenstein's own answer is
+VFH* (2000): look ahead with A* over the same map before committing to a direction.
+
+B1 does that with what it already keeps: the coverage map's confirmed echoes
+(:class:`controller_b1.covermap.CoverMap`) and the fence. VFH+ alone decides while it makes
+headway towards the target. When the vehicle has drifted ``stall_m`` farther from the target
+than it has been since the target was set, the detour is **planned**: a route over cells at
+least r_rs from every confirmed echo and inside the fence (:mod:`controller_b1.gridpath`), and
+B2 is asked for a heading towards the route's first corner instead of the lane target. VFH+
+still guards every step, so an obstacle the map does not know yet (unknown cells are allowed
+in the route, as for revisits) is still avoided, and the route is planned again every
+``replan_s`` as the map learns. The route ends once the target is in sight over safe cells, or
+the target moves to another waypoint.
+
+The safe mask is kept up to date incrementally (one cell's disk cleared when that cell's echo
+is confirmed), so a plan costs one budgeted A* in a window, never a rebuild of the map. Pure:
+times are arguments.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from controller_b1.covermap import CoverMap
+from controller_b1.gridpath import (
+    clear_border,
+    line_clear,
+    nearest_set_cell,
+    pull_straight,
+    windowed_astar,
+)
+from controller_b1.planar import Point
+from protocol.tomlconf import field
+
+
+@dataclass(frozen=True)
+class DetourConfig:
+    """Planned detours (none of these come from the paper: each is our choice)."""
+
+    enabled: bool = True
+    """Plan a route on B1's map when VFH+ leads away from the target (needs the revisit
+    coverage map: area missions with ``revisit.enabled``)."""
+    stall_m: float = field(4.0, min=0.5, max=100.0)
+    """How much farther from the target than its nearest since the target was set the vehicle
+    may get before the detour is planned: more than a sweep's drift and a VFH+ side-step, less
+    than a lane spacing."""
+    replan_s: float = field(3.0, min=0.1, max=600.0)
+    """How often a planned detour is planned again (mission time), as the map learns."""
+    max_expansions: int = field(4000, min=100, max=1_000_000)
+    """The A*'s budget, in cells expanded: a route round a 40 m obstacle, about 20 ms on the
+    host. No route within it: VFH+ alone goes on."""
+    passed_m: float = field(2.0, min=0.1, max=20.0)
+    """A route corner this near counts as passed, and the next one is the target."""
+    moved_target_m: float = field(3.0, min=0.1, max=100.0)
+    """A target that moves this far is a new one (a rejoin point beyond a new echo, the next
+    waypoint): the nearest distance is measured again from it."""
+
+
+class Detour:
+    """The detour state of one mission (:meth:`target` every decision; :meth:`on_echo` every
+    echo the coverage map records)."""
+
+    def __init__(
+        self, cmap: CoverMap, clearance_m: float, min_hits: int, config: DetourConfig
+    ) -> None:
+        self.cmap = cmap
+        self.clearance_m = clearance_m
+        self.min_hits = min_hits
+        self.config = config
+        self.safe = _fence_mask(cmap)
+        self.plans = 0
+        self.engaged_count = 0
+        self._anchor: Point | None = None
+        self._nearest_m = math.inf
+        self._route: list[Point] = []
+        self._planned_s = -math.inf
+        self._engaged = False
+
+    # -- the map -------------------------------------------------------------------------------
+
+    def on_echo(self, x_m: float, y_m: float, hits: int) -> None:
+        """An echo the coverage map just counted (``hits``: its cell's count now): when it
+        confirms the cell, no point within r_rs of the cell stays safe."""
+        if hits != self.min_hits:
+            return
+        cmap = self.cmap
+        index = cmap.cell_of(x_m, y_m)
+        if index < 0:
+            return
+        _clear_disk(cmap, index, self.clearance_m, self.safe)
+
+    # -- the target ----------------------------------------------------------------------------
+
+    @property
+    def engaged(self) -> bool:
+        """Whether the current target is a planned route's corner."""
+        return self._engaged
+
+    def target(self, t_s: float, here: Point, goal: Point) -> Point:
+        """Where to ask B2 for a heading towards: ``goal`` (the lane target) while the vehicle
+        makes headway, else the planned route's next corner."""
+        config = self.config
+        if self._anchor is None or math.dist(self._anchor, goal) > config.moved_target_m:
+            self._reset(goal)
+        distance = math.dist(here, goal)
+        self._nearest_m = min(self._nearest_m, distance)
+        if not self._engaged:
+            if distance <= self._nearest_m + config.stall_m:
+                return goal
+            self._engaged = True
+            self.engaged_count += 1
+        if t_s - self._planned_s >= config.replan_s:
+            self._planned_s = t_s
+            self._route = self._plan(here, goal)
+        while self._route and math.dist(here, self._route[0]) <= config.passed_m:
+            self._route.pop(0)
+        if not self._route:
+            return goal
+        return self._route[0]
+
+    def _reset(self, goal: Point) -> None:
+        self._anchor = goal
+        self._nearest_m = math.inf
+        self._route = []
+        self._planned_s = -math.inf
+        self._engaged = False
+
+    def _plan(self, here: Point, goal: Point) -> list[Point]:
+        """The route's corners to ``goal`` over safe cells (``goal`` last), or [] (in sight
+        already, or no route within the budget: VFH+ alone)."""
+        cmap, safe = self.cmap, self.safe
+        self.plans += 1
+        if line_clear(cmap, safe, here, goal):
+            return []
+        # The vehicle may stand inside r_rs (VFH+ lets it pass that close), and the goal
+        # against an echo: both attach to the nearest safe cell.
+        reach = self.clearance_m + 2.0 * cmap.cell_m
+        a = nearest_set_cell(cmap, safe, here[0], here[1], reach)
+        b = nearest_set_cell(cmap, safe, goal[0], goal[1], reach)
+        if a < 0 or b < 0:
+            return []
+        cells = windowed_astar(cmap, safe, a, b, self.config.max_expansions)
+        if cells is None:
+            return []
+        start = cmap.centre_of(a)
+        corners = pull_straight(cmap, safe, start, [cmap.centre_of(k) for k in cells[1:]])
+        return [*corners[:-1], goal]
+
+
+def _fence_mask(cmap: CoverMap) -> bytearray:
+    """1 for the cells inside the fence, the grid's border clear."""
+    mask = cmap.mask_of_runs(cmap.fence_runs)
+    clear_border(mask, cmap.cols, cmap.rows)
+    return mask
+
+
+def _clear_disk(cmap: CoverMap, index: int, radius_m: float, mask: bytearray) -> None:
+    """Clear every cell that comes within ``radius_m`` of cell ``index``'s square."""
+    cols, c = cmap.cols, cmap.cell_m
+    row, col = divmod(index, cols)
+    reach = math.ceil(radius_m / c)
+    zeros = bytes(cols)
+    for di in range(-reach, reach + 1):
+        i = row + di
+        if not 0 <= i < cmap.rows:
+            continue
+        # The gap between the two squares' nearest edges, in rows; the columns within reach.
+        gap = max(0, abs(di) - 1) * c
+        if gap > radius_m:
+            continue
+        half = math.floor(math.sqrt(radius_m * radius_m - gap * gap) / c) + 1
+        lo, hi = max(0, col - half), min(cols, col + half + 1)
+        mask[i * cols + lo : i * cols + hi] = zeros[: hi - lo]

@@ -1,0 +1,137 @@
+"""Planned detours (controller_b1.detour): when a detour leads away from the target, B1 plans
+a route on its own map round what it has confirmed, inside the fence."""
+
+from __future__ import annotations
+
+import math
+
+from controller_b1.covermap import CoverMap
+from controller_b1.detour import Detour, DetourConfig
+from controller_b1.revisit import cover_map
+
+AREA = [(0.0, 0.0), (60.0, 0.0), (60.0, 40.0), (0.0, 40.0)]
+R_RS = 3.0
+
+
+def detour_map(**config: float) -> tuple[CoverMap, Detour]:
+    cmap = cover_map(AREA, fence_margin_m=2.0)
+    return cmap, Detour(cmap, R_RS, 2, DetourConfig(**config))  # type: ignore[arg-type]
+
+
+def confirm(cmap: CoverMap, detour: Detour, points: list[tuple[float, float]]) -> None:
+    """Each point hit twice, as the coverage map and the detour hear it from the pings."""
+    for x, y in points:
+        for _ in range(2):
+            detour.on_echo(x, y, cmap.mark_echo(x, y))
+
+
+def wall(a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
+    n = max(1, math.ceil(math.dist(a, b) / 0.2))
+    return [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n + 1)]
+
+
+def segment_point_distance(p, a, b) -> float:
+    ex, ey = b[0] - a[0], b[1] - a[1]
+    ll = ex * ex + ey * ey
+    s = 0.0 if ll == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / ll))
+    return math.hypot(p[0] - a[0] - s * ex, p[1] - a[1] - s * ey)
+
+
+def test_a_confirmed_echo_clears_every_cell_within_r_rs_and_no_farther_than_a_cell() -> None:
+    cmap, detour = detour_map()
+    echo = (30.1, 20.1)
+    confirm(cmap, detour, [echo])
+    cleared_far, kept_near = 0.0, math.inf
+    for index, safe in enumerate(detour.safe):
+        centre = cmap.centre_of(index)
+        d = math.dist(centre, echo)
+        if not safe and d < 15.0:
+            cleared_far = max(cleared_far, d)
+        if safe:
+            kept_near = min(kept_near, d)
+    # Every cell centre within r_rs is unsafe; none beyond r_rs plus a cell's diagonal and a
+    # half (the cell's square is dilated, not just the echo's point).
+    assert kept_near >= R_RS
+    assert cleared_far <= R_RS + 1.5 * cmap.cell_m * math.sqrt(2.0)
+
+
+def test_a_single_echo_does_not_touch_the_safe_mask() -> None:
+    cmap, detour = detour_map()
+    before = bytes(detour.safe)
+    detour.on_echo(30.0, 20.0, cmap.mark_echo(30.0, 20.0))
+    assert bytes(detour.safe) == before
+
+
+def test_while_the_vehicle_makes_headway_the_target_is_the_lane_target() -> None:
+    cmap, detour = detour_map()
+    confirm(cmap, detour, wall((30.0, 10.0), (30.0, 30.0)))
+    goal = (40.0, 20.0)
+    for k, x in enumerate((10.0, 12.0, 14.0, 16.0)):
+        assert detour.target(float(k), (x, 20.0), goal) == goal
+    assert not detour.engaged
+    assert detour.plans == 0
+
+
+def test_a_stalled_detour_is_planned_round_the_wall_at_r_rs() -> None:
+    cmap, detour = detour_map(stall_m=4.0)
+    echoes = wall((30.0, 8.0), (30.0, 36.0))
+    confirm(cmap, detour, echoes)
+    goal = (36.0, 20.0)
+    assert detour.target(0.0, (24.0, 20.0), goal) == goal  # 12 m: the nearest so far
+    # VFH+ led it 6 m farther away (18.4 m from the goal): the detour is planned.
+    here = (24.0, 6.0)
+    corner = detour.target(1.0, here, goal)
+    assert detour.engaged
+    assert corner != goal
+    # The wall's near end is at y = 8: the route passes below it, not above (y = 36, 3 m from
+    # the top fence band), and each leg keeps r_rs from every echo.
+    assert corner[1] < 8.0
+    route = [here, *detour._route]
+    clearance = min(
+        segment_point_distance(e, a, b) for a, b in zip(route, route[1:]) for e in echoes
+    )
+    assert clearance >= R_RS - 0.5 * cmap.cell_m  # the start attaches to its nearest safe cell
+    assert route[-1] == goal
+
+
+def test_a_passed_corner_gives_way_to_the_next() -> None:
+    cmap, detour = detour_map(stall_m=4.0, passed_m=2.0)
+    confirm(cmap, detour, wall((30.0, 8.0), (30.0, 36.0)))
+    goal = (36.0, 20.0)
+    detour.target(0.0, (24.0, 20.0), goal)
+    first = detour.target(1.0, (24.0, 6.0), goal)
+    nxt = detour.target(1.5, first, goal)
+    assert nxt != first
+
+
+def test_no_route_leaves_vfh_alone() -> None:
+    cmap, detour = detour_map(stall_m=4.0)
+    # The goal is boxed in: walls all round it.
+    box = [(34.0, 16.0), (44.0, 16.0), (44.0, 26.0), (34.0, 26.0)]
+    confirm(cmap, detour, [p for a, b in zip(box, box[1:] + box[:1]) for p in wall(a, b)])
+    goal = (39.0, 21.0)
+    detour.target(0.0, (20.0, 21.0), goal)
+    assert detour.target(1.0, (20.0, 4.0), goal) == goal
+    assert detour.engaged and detour.plans == 1
+
+
+def test_a_new_target_starts_afresh() -> None:
+    cmap, detour = detour_map(stall_m=4.0, moved_target_m=3.0)
+    confirm(cmap, detour, wall((30.0, 8.0), (30.0, 36.0)))
+    detour.target(0.0, (24.0, 20.0), (36.0, 20.0))
+    assert detour.target(1.0, (24.0, 6.0), (36.0, 20.0)) != (36.0, 20.0)
+    # The next waypoint: what was learnt about the last target's distance no longer holds.
+    assert detour.target(2.0, (24.0, 6.0), (36.0, 4.0)) == (36.0, 4.0)
+    assert not detour.engaged
+
+
+def test_a_route_is_planned_again_only_after_replan_s() -> None:
+    cmap, detour = detour_map(stall_m=4.0, replan_s=3.0)
+    confirm(cmap, detour, wall((30.0, 8.0), (30.0, 36.0)))
+    goal = (36.0, 20.0)
+    detour.target(0.0, (24.0, 20.0), goal)
+    for t in (1.0, 1.5, 2.0, 3.9):
+        detour.target(t, (24.0, 6.0), goal)
+    assert detour.plans == 1
+    detour.target(4.0, (24.0, 6.0), goal)
+    assert detour.plans == 2
