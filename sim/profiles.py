@@ -48,6 +48,7 @@ PROFILES: dict[str, dict[str, dict[str, Any]]] = {
             "current_speed_max_mps": 0.15,
             "current_variation_sd_mps": 0.02,
             "current_variation_time_s": 600.0,
+            "hold_time_constant_s": 3.0,
         },
         "nav": {
             "drift_fraction": 0.003,
@@ -92,6 +93,11 @@ SOURCES: dict[str, str] = {
     "vehicle.current_speed_max_mps": "drawn per run from 0 to 0.15 m/s (a slack to light current)",
     "vehicle.current_variation_sd_mps": "our choice: a slow wander of about 0.02 m/s",
     "vehicle.current_variation_time_s": "our choice: 10 minutes, far below a tidal period",
+    "vehicle.hold_time_constant_s": (
+        "a hovering vehicle keeps station: B1 holds with a zero-velocity setpoint, which "
+        "ArduSub's GUIDED mode tracks over ground on its DVL-aided estimate; our choice of 3 s "
+        "for its position loop to take up the current"
+    ),
     "nav.drift_fraction": (
         "DVL/INS dead reckoning drifts about 0.1 to 0.5 % of the distance travelled; 0.3 %"
     ),

@@ -20,7 +20,8 @@ simulation assumes (it moves the vehicle step by step along its heading):
   Gauss-Markov process of that standard deviation and correlation time ``heading_noise_time_s``
   (waves and thrusters the autopilot does not quite cancel); the vehicle moves and the sonar looks
   along the heading with the noise in it;
-- the current, added to the position at all times, hovering included: the constant
+- the current, added to the position under way and, unless the vehicle keeps station
+  (``hold_time_constant_s``), while it hovers: the constant
   ``current_east_mps``/``current_north_mps``, plus a drift of a speed drawn from the seed in
   [``current_speed_min_mps``, ``current_speed_max_mps``] towards ``current_direction_deg`` (drawn
   uniformly when absent), plus an optional slow Gauss-Markov variation of each component
@@ -87,6 +88,12 @@ class VehicleConfig:
     """Standard deviation of the slow variation of each current component; 0: none."""
     current_variation_time_s: float = field(600.0, min=1.0, max=86400.0)
     """Correlation time of that variation."""
+    hold_time_constant_s: float = field(0.0, min=0.0, max=600.0)
+    """Station keeping: while the vehicle holds (commanded speed 0, as in every hover and
+    sweep), its autopilot cancels the current's set over ground, which decays as
+    exp(-t / T) from the moment the hold begins; under way the current sets it in full. 0: no
+    station keeping, the current sets a hovering vehicle in full (still water in the paper
+    makes this moot)."""
 
     def __post_init__(self) -> None:
         if self.current_speed_min_mps > self.current_speed_max_mps:
@@ -259,7 +266,14 @@ class SimVehicle:
         if config.heading_noise_sd_deg > 0.0:
             rng = streams.stream(seed, streams.HEADING_WOBBLE)
             self._wobble_draws = Draws(rng, normal=True)
-        self._drifting = self._variation_draws is not None or config.current_speed_max_mps > 0.0
+        self._drifting = (
+            self._variation_draws is not None
+            or config.current_speed_max_mps > 0.0
+            or (config.hold_time_constant_s > 0.0 and self.current_mps() != (0.0, 0.0))
+        )
+        self._exposure = 1.0
+        """How much of the current sets the vehicle now: 1 under way, decaying while it holds
+        station (``hold_time_constant_s``)."""
 
     def place(self, x_m: float, y_m: float, heading_deg: float, t_s: float) -> None:
         """Put the vehicle, hovering, at a pose and time (a restarted B1 resuming a mission finds
@@ -271,6 +285,7 @@ class SimVehicle:
         self._autopilot_deg = self._now.heading_deg
         self._rate_dps = 0.0
         self._wobble_deg = 0.0
+        self._exposure = 1.0
 
     def state(self) -> VehicleState:
         """The current true pose and rates (``speed_mps``: surge through the water, without the
@@ -315,7 +330,7 @@ class SimVehicle:
                     gauss_markov(e, sd, decay, self._variation_draws.next()),
                     gauss_markov(n, sd, decay, self._variation_draws.next()),
                 )
-            current = self.current_mps()
+            current = self._held(self.current_mps(), dt_s)
         if self._plain:
             self._now = kinematics_step(
                 self._now,
@@ -329,6 +344,18 @@ class SimVehicle:
             self._now = self._step_autopilot(dt_s, current or self.current_mps())
         self._t_s = t_s
         return self._now
+
+    def _held(self, current: tuple[float, float], dt_s: float) -> tuple[float, float]:
+        """The part of ``current`` that sets the vehicle over this step: all of it under way;
+        while holding, what the autopilot's station keeping has not yet cancelled."""
+        tau = self.config.hold_time_constant_s
+        if tau <= 0.0:
+            return current
+        if self._command_speed_mps > 0.0:
+            self._exposure = 1.0
+            return current
+        self._exposure *= math.exp(-dt_s / tau)
+        return (current[0] * self._exposure, current[1] * self._exposure)
 
     def _step_autopilot(self, dt_s: float, current: tuple[float, float]) -> Kinematics:
         """A step with the second-order autopilot and/or the heading noise."""

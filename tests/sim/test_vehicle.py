@@ -123,6 +123,23 @@ def test_current_drifts_a_hovering_vehicle() -> None:
     assert state.heading_deg == 45.0 and state.speed_mps == 0.0
 
 
+def test_a_vehicle_keeping_station_takes_up_the_current_in_its_time_constant() -> None:
+    """GIVEN the same current and station keeping with a 3 s time constant
+    WHEN the vehicle hovers for 60 s, then surges at 0.5 m/s north for 10 s
+    THEN the hover sets it 0.1 * 3 m east and 0.05 * 3 m south (the integral of the decaying
+    set, to 1 %), and under way the current sets it in full again (1 m east in 10 s)."""
+    config = VehicleConfig(current_east_mps=0.1, current_north_mps=-0.05, hold_time_constant_s=3.0)
+    vehicle = SimVehicle(config, 0.0, 0.0, 0.0)
+    vehicle.hold()
+    run(vehicle, 60.0)
+    held = vehicle.state()
+    assert held.x_m == pytest.approx(0.3, rel=1e-2)
+    assert held.y_m == pytest.approx(-0.15, rel=1e-2)
+    vehicle.command(0.5, 0.0)
+    run(vehicle, 10.0)
+    assert vehicle.state().x_m - held.x_m == pytest.approx(1.0, rel=1e-6)
+
+
 def test_moving_while_turning_follows_the_arc() -> None:
     """GIVEN a vehicle at full speed turning at the full 30 deg/s
     WHEN it completes a 360 deg turn
