@@ -82,6 +82,12 @@ class MotionConfig:
     from 6.4 m away, before the danger range. The path lengthens by under 1 %."""
     cruise_weave_step_deg: float = field(3.0, min=0.1, max=45.0)
     """Weave step per ping (3 deg per 0.1 s stays inside a 30 deg/s yaw-rate limit)."""
+    cruise_weave_tolerance_deg: float = field(1.5, min=0.0, max=45.0)
+    """The weave moves on to its next step only once a ping finds the heading within this of
+    the step commanded: a lagging heading hold then weaves as slowly as it can follow, instead
+    of averaging a fast weave away. A hold with a 1 s time constant follows +-9 deg at 3 deg
+    per ping to +-0.8 deg; with this rule to +-8.2 deg. An exact autopilot lands on every step,
+    so it weaves as before. 0: one step per ping whatever the heading."""
     confirm_radius_m: float = field(1.0, min=0.0, max=10.0)
     """An echo is acted on once a second ping puts an echo within this distance of the first
     (0: act on every echo at once, the paper's rule). 1 m: a 3 deg weave step moves the beam by
@@ -124,6 +130,7 @@ class Pilot:
         self._fan_saw_echo = False
         self._fan_center = 0.0
         self._weave_index = 0
+        self._weave_aim_deg: float | None = None
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
@@ -247,6 +254,7 @@ class Pilot:
             aim = self._confirm_deg
         else:
             aim = wrap_deg(course + self._weave_offset())
+            self._weave_aim_deg = aim
         speed = self._speed(state, aim, self.motion.cruise_speed_mps, near_m)
         return Command(speed, aim, True)
 
@@ -290,6 +298,16 @@ class Pilot:
             return (2 * quarter - phase) * step
         return (phase - 4 * quarter) * step
 
+    def _advance_weave(self, state: VehicleState) -> None:
+        """After a cruising ping: the next weave step, once the heading has reached this one
+        (``cruise_weave_tolerance_deg``)."""
+        tolerance = self.motion.cruise_weave_tolerance_deg
+        aim = self._weave_aim_deg
+        lagging = aim is not None and abs(signed_diff_deg(state.heading_deg, aim)) > tolerance
+        if tolerance > 0.0 and lagging:
+            return
+        self._weave_index += 1
+
     def observe(self, ping: Ping | None, state: VehicleState, target: tuple[float, float]) -> None:
         """Update the mode from one ping (None: a dropout, which tells nothing, so a sweep aims
         at the same bearing again)."""
@@ -303,7 +321,7 @@ class Pilot:
             return
         if self.mode in (Mode.CRUISE, Mode.AVOID) and not self._confirmed(ping, state, kind):
             if self._confirm is None and self.mode == Mode.CRUISE:
-                self._weave_index += 1
+                self._advance_weave(state)
             free = self.mode == Mode.AVOID and self._answer_free and kind != "danger"
             if free and self._aimed(state, self.desired_deg or 0.0):
                 self._set_cruise()
@@ -320,7 +338,7 @@ class Pilot:
             if self._answer_free and self._aimed(state, self.desired_deg or 0.0):
                 self._set_cruise()
             return
-        self._weave_index += 1
+        self._advance_weave(state)
         if kind == "detected":  # cruising
             self.mode = Mode.SURVEY
             self.decision_wanted = False

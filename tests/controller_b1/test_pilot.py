@@ -153,11 +153,32 @@ def test_cruise_weaves_the_beam_across_the_corridor() -> None:
         command = pilot.command(_state(), TARGET, 100.0)
         assert command.heading_deg is not None
         offsets.append(round((command.heading_deg + 180.0) % 360.0 - 180.0, 6))
-        pilot.observe(Ping(0.0, command.heading_deg, None), _state(), TARGET)
+        aimed = _state(heading=command.heading_deg)  # an exact autopilot
+        pilot.observe(Ping(0.0, command.heading_deg, None), aimed, TARGET)
     assert offsets == [0, 3, 6, 9, 6, 3, 0, -3, -6, -9, -6, -3, 0]
     straight = Pilot(MotionConfig(cruise_weave_deg=0.0), SweepConfig())
     straight.start()
     assert straight.command(_state(), TARGET, 100.0).heading_deg == 0.0
+
+
+def test_the_weave_waits_for_a_lagging_heading() -> None:
+    """GIVEN a heading hold that closes a quarter of its error per ping
+    WHEN cruising north THEN each step is held until the heading is within 1.5 deg of it, so
+    the beam still reaches +-9 deg (a weave of one step per ping whatever the heading would
+    be averaged away by the lag)."""
+    pilot = _pilot()
+    heading, offsets = 0.0, []
+    for _ in range(36):
+        command = pilot.command(_state(heading=heading), TARGET, 100.0)
+        assert command.heading_deg is not None
+        aim = (command.heading_deg + 180.0) % 360.0 - 180.0
+        offsets.append(round(aim, 6))
+        heading += (aim - heading) / 4.0
+        pilot.observe(Ping(0.0, heading % 360.0, None), _state(heading=heading), TARGET)
+    # Each step is held until a ping finds the heading within 1.5 deg of it (three or four
+    # pings here), then the next: the weave still reaches +-9 deg.
+    assert offsets[:12] == [0, 3, 3, 3, 6, 6, 6, 6, 9, 9, 9, 9]
+    assert max(offsets) == 9 and min(offsets) == -9
 
 
 def test_modes_keep_the_strings_trajectory_readers_know() -> None:
