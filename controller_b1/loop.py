@@ -345,7 +345,7 @@ class ControlLoop:
     def _near_obstacle(self, state: VehicleState) -> bool:
         """Guarded motion (:mod:`controller_b1.pilot`): moving within ``guard_radius_m``."""
         radius = self.config.motion.guard_radius_m
-        if radius <= 0.0 or self.pilot.mode not in (Mode.CRUISE, Mode.AVOID):
+        if radius <= 0.0 or self.pilot.mode not in (Mode.CRUISE, Mode.SURVEY, Mode.AVOID):
             return False
         return self.mission.echoes.confirmed_within(state.x_m, state.y_m, radius)
 

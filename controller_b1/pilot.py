@@ -24,8 +24,9 @@ Two rules hold across the moving modes:
   acted on one ping later.
 * **Guarded motion.** Near a confirmed obstacle (the loop sets :attr:`Pilot.guarded` from B1's
   echo map) the vehicle asks B2 for a decision on every control step while it moves, as Ulrich and
-  Borenstein run VFH+ every cycle, instead of flying blind between two sweeps: cruising, an
-  ``avoiding`` answer turns it onto VFH+'s heading; avoiding, each answer updates the heading.
+  Borenstein run VFH+ every cycle, instead of flying blind between two sweeps: cruising or
+  surveying, an ``avoiding`` answer turns it onto VFH+'s heading; avoiding, each answer updates
+  the heading.
   Without this the vehicle cuts past the corner it has just detoured round, on the straight line
   back to its lane, with the beam looking ahead and the corner beside it.
 ``hold``     the failsafe (set by the loop): no fresh answer; hover and ask again.
@@ -204,8 +205,9 @@ class Pilot:
             self.desired_deg = None
             self._start_sweep(Mode.BLOCKED, full_circle(state.heading_deg, self.sweep))
             return
-        if self.mode == Mode.CRUISE:
-            # A guarded decision while cruising: a free target bearing changes nothing.
+        if self.mode in (Mode.CRUISE, Mode.SURVEY):
+            # A guarded decision while cruising or surveying: a free target bearing changes
+            # nothing.
             if b2_mode == "free":
                 return
             self.episode += 1
@@ -233,6 +235,8 @@ class Pilot:
             aim = self._bearings[self._index]
             speed = 0.0
             if self.mode == Mode.SURVEY:
+                # Surveying moves too (at survey speed), often along the obstacle it saw.
+                self._guard(bearing_deg(state.x_m, state.y_m, *target), state.t_s)
                 speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
                 return Command(speed, aim, self._sweep_aimed(state, aim))
             aimed = self._sweep_aimed(state, aim)

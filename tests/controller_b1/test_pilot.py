@@ -239,6 +239,24 @@ def test_guarded_cruise_asks_every_step_and_turns_onto_an_avoiding_answer() -> N
     assert pilot.mode == Mode.AVOID and pilot.desired_deg == 55.0
 
 
+def test_a_guarded_survey_asks_while_it_moves_and_keeps_surveying_on_a_free_answer() -> None:
+    """GIVEN a survey (an echo 10 m ahead) beside a confirmed obstacle WHEN it moves on
+    THEN it asks B2 while moving at survey speed; "free" keeps the survey, "avoiding" turns
+    onto VFH+'s heading (surveying alongside a wall, it would otherwise graze it)."""
+    pilot = _pilot(MotionConfig(confirm_radius_m=0.0, guard_radius_m=7.0, guard_period_s=0.0))
+    command = pilot.command(_state(), TARGET, 100.0)
+    pilot.observe(Ping(0.0, command.heading_deg or 0.0, 10.0), _state(), TARGET)
+    assert pilot.mode == Mode.SURVEY
+    pilot.guarded = True
+    command = pilot.command(_state(), TARGET, 100.0)
+    assert pilot.decision_wanted and command.speed_mps > 0.0
+    pilot.on_answer(0.0, "free", _state())
+    assert pilot.mode == Mode.SURVEY
+    pilot.command(_state(), TARGET, 100.0)
+    pilot.on_answer(300.0, "avoiding", _state())
+    assert pilot.mode == Mode.AVOID and pilot.desired_deg == 300.0
+
+
 def test_guarded_motion_decides_once_per_guard_period() -> None:
     pilot = _pilot(MotionConfig(guard_period_s=0.3))
     pilot.guarded = True
