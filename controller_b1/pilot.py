@@ -132,6 +132,9 @@ class Pilot:
         self._fan_center = 0.0
         self._weave_index = 0
         self._weave_aim_deg: float | None = None
+        self._looking = False
+        """The survey under way is a look before setting off (hovering), not an echo's."""
+        self._looked_at: tuple[float, float, float] | None = None
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
@@ -153,6 +156,7 @@ class Pilot:
 
     def _set_cruise(self) -> None:
         self._confirm = None
+        self._looking = False
         self.mode = Mode.CRUISE
         self.desired_deg = None
         self.decision_wanted = False
@@ -169,6 +173,7 @@ class Pilot:
         self._bearings = bearings
         self._index = 0
         self.decision_wanted = False
+        self._looking = False
 
     def restart_sweep(self, state: VehicleState, target: tuple[float, float]) -> None:
         """Sweep again before the next decision (e.g. B2 restarted and lost its grid)."""
@@ -237,7 +242,9 @@ class Pilot:
             if self.mode == Mode.SURVEY:
                 # Surveying moves too (at survey speed), often along the obstacle it saw.
                 self._guard(bearing_deg(state.x_m, state.y_m, *target), state.t_s)
-                speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
+                speed = 0.0
+                if not self._looking:
+                    speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
                 return Command(speed, aim, self._sweep_aimed(state, aim))
             aimed = self._sweep_aimed(state, aim)
             return Command(0.0, self._lead_bearing(), aimed)
@@ -252,6 +259,9 @@ class Pilot:
             aimed = self._aimed(state, self.desired_deg)
             return Command(speed, self.desired_deg, aimed)
         course = bearing_deg(state.x_m, state.y_m, *target)
+        if self._confirm is None and self._should_look(state, course):
+            self._start_look(state, course)
+            return self.command(state, target, near_m)
         self.desired_deg = course
         self._guard(course, state.t_s)
         if self._confirm is not None:
@@ -261,6 +271,33 @@ class Pilot:
             self._weave_aim_deg = aim
         speed = self._speed(state, aim, self.motion.cruise_speed_mps, near_m)
         return Command(speed, aim, True)
+
+    def _should_look(self, state: VehicleState, course: float) -> bool:
+        """Whether to look before setting off on ``course``: it lies beyond the turn-in-place
+        angle, and this course was not just looked along from here (within 1 m)."""
+        if self.sweep.look_half_width_deg <= 0.0:
+            return False
+        turn = self.motion.turn_in_place_deg
+        if abs(signed_diff_deg(course, state.heading_deg)) <= turn:
+            return False
+        last = self._looked_at
+        if last is not None and distance_m(last[0], last[1], state.x_m, state.y_m) <= 1.0:
+            return abs(signed_diff_deg(course, last[2])) > turn
+        return True
+
+    def _start_look(self, state: VehicleState, course: float) -> None:
+        """Hover and ping the look fan round ``course``, from the end nearer the heading."""
+        bearings = fan(course, self.sweep.look_half_width_deg, self.sweep.look_step_deg)
+        if signed_diff_deg(state.heading_deg, course) > 0.0:
+            bearings = bearings[::-1]
+        self._looked_at = (state.x_m, state.y_m, course)
+        self.mode = Mode.SURVEY
+        self._bearings = bearings
+        self._index = 0
+        self.decision_wanted = False
+        self._fan_saw_echo = False
+        self._fan_center = course
+        self._looking = True
 
     def _guard(self, travel_deg: float, t_s: float) -> None:
         """Guarded motion: ask for a decision when one is due (the loop sends it unless one is
@@ -359,6 +396,7 @@ class Pilot:
 
     def _bearings_done(self, state: VehicleState, target: tuple[float, float]) -> None:
         if self.mode == Mode.SURVEY:
+            self._looking = False
             if self._fan_saw_echo:
                 course = bearing_deg(state.x_m, state.y_m, *target)
                 self._fan_saw_echo = False

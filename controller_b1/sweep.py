@@ -44,6 +44,15 @@ class SweepConfig:
     looked that far beside it: 45 deg covers every cell beyond r_rs / sin 45 = 4.2 m (r_rs = 3 m).
     With the paper's +-14 deg a sweep never looks at the corner of the obstacle being skirted,
     VFH+ reads the unseen corner as free water, and the vehicle clips it."""
+    look_half_width_deg: float = field(30.0, min=0.0, max=90.0)
+    """Our addition to the paper: before the vehicle sets off on a course it must first turn
+    onto (more than ``motion.turn_in_place_deg`` from its heading: a lane end, a transit), it
+    hovers and pings a fan this far either side of the new course, as a survey. The cruise
+    weave only looks +-9 deg ahead, 0.7 m to the side at 4.5 m: a corner just beside the new
+    course, inside the vehicle's 2 m corridor, is never in the beam otherwise. 0: off (the
+    paper's)."""
+    look_step_deg: float = field(2.0, min=0.1, max=30.0)
+    """The look fan's step: 31 pings for +-30 deg, 0.17 m apart at the 5 m danger range."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
     lead_after_s: float = field(0.25, min=0.0, max=10.0)

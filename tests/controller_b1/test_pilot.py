@@ -17,8 +17,8 @@ def _state(x: float = 0.0, y: float = 0.0, heading: float = 0.0) -> VehicleState
 
 PAPER_MOTION = MotionConfig(confirm_radius_m=0.0, guard_radius_m=0.0)
 """The paper's rules: act on every echo at once, decide only after a sweep."""
-PAPER_SWEEP = SweepConfig(danger_half_width_deg=0.0)
-"""The paper's danger sweep: the +-14 deg fan."""
+PAPER_SWEEP = SweepConfig(danger_half_width_deg=0.0, look_half_width_deg=0.0)
+"""The paper's danger sweep, the +-14 deg fan, and no look before setting off."""
 
 
 def _pilot(motion: MotionConfig = PAPER_MOTION, sweep: SweepConfig = PAPER_SWEEP) -> Pilot:
@@ -51,6 +51,32 @@ def test_cruise_heads_for_the_target_at_cruise_speed() -> None:
 def test_a_large_heading_error_turns_on_the_spot_first() -> None:
     command = _pilot().command(_state(heading=90.0), TARGET, 100.0)
     assert command.speed_mps == 0.0 and command.heading_deg == 0.0
+
+
+def test_a_new_course_beyond_the_turn_in_place_angle_is_looked_along_first() -> None:
+    """GIVEN a vehicle heading east and a target due north WHEN it cruises THEN it hovers and
+    pings +-30 deg round north in 2 deg steps from the east end (31 pings), then sets off; an
+    echo 4 m off the course's side in that fan (inside the danger range) starts a sweep."""
+    pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
+    aims = []
+    heading = 90.0
+    while pilot.mode != Mode.CRUISE or not aims:
+        command = pilot.command(_state(heading=heading), TARGET, 100.0)
+        assert command.heading_deg is not None
+        if pilot.mode == Mode.CRUISE:
+            break
+        assert command.speed_mps == 0.0 and pilot.mode == Mode.SURVEY
+        heading = command.heading_deg
+        aims.append(round(heading, 6))
+        pilot.observe(Ping(0.0, heading, None), _state(heading=heading), TARGET)
+        assert len(aims) < 100
+    assert aims == [round((30.0 - 2.0 * k) % 360.0, 6) for k in range(31)]
+    assert pilot.command(_state(heading=heading), TARGET, 100.0).speed_mps > 0.0
+    # An echo inside the danger range, on the side of the new course, starts a sweep.
+    pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
+    command = pilot.command(_state(heading=90.0), TARGET, 100.0)
+    pilot.observe(Ping(0.0, 20.0, 4.0), _state(heading=20.0), TARGET)
+    assert pilot.mode == Mode.SWEEP
 
 
 def test_speed_brakes_into_the_waypoint() -> None:
