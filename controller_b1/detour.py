@@ -53,6 +53,10 @@ class DetourConfig:
     than a lane spacing."""
     replan_s: float = field(3.0, min=0.1, max=600.0)
     """How often a planned detour is planned again (mission time), as the map learns."""
+    unknown_cost: float = field(2.0, min=1.0, max=100.0)
+    """A route's cost per metre over water neither swept nor pinged through, against 1 over
+    known water: the route keeps to what the sonar has seen where that is about as short, since
+    VFH+ can only avoid the side of an obstacle the beam has met."""
     max_expansions: int = field(4000, min=100, max=1_000_000)
     """The A*'s budget, in cells expanded: a route round a 40 m obstacle, about 20 ms on the
     host. No route within it: VFH+ alone goes on."""
@@ -146,7 +150,10 @@ class Detour:
         b = nearest_set_cell(cmap, safe, goal[0], goal[1], reach)
         if a < 0 or b < 0:
             return []
-        cells = windowed_astar(cmap, safe, a, b, self.config.max_expansions)
+        known = (cmap.covered, cmap.free)
+        cells = windowed_astar(
+            cmap, safe, a, b, self.config.max_expansions, known, self.config.unknown_cost
+        )
         if cells is None:
             return []
         start = cmap.centre_of(a)
