@@ -8,7 +8,9 @@ vehicle's clearance is checked against every obstacle, so a collision cannot sli
 control cycles. A ping asked for before its slot (the sonar's ``ping_period_s``) runs the clock
 on to that slot first.
 
-``close()`` writes, into ``out_dir`` when given:
+Into ``out_dir`` when given, ``close()`` writes (the two CSV records stream to their files as
+the run goes, in blocks of rows, so memory stays flat with the mission's length; ``close()``
+writes the rest):
 
 - ``truth.json``: ``{"collisions": int, "min_clearance_m": float, "sim_time_s": float,
   "pings": int, "dropouts": int}``; ``collisions`` counts separate contact episodes (clearance
@@ -37,7 +39,7 @@ import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from controller_b1.drivers import MissionSpec, Ping
 from protocol.tomlconf import ConfigError, build
@@ -64,6 +66,51 @@ TRACK_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "speed_mps", "clearance_m")
 
 PING_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "bearing_deg", "range_m")
 """The columns of ``pings.csv``, in order."""
+
+ROWS_PER_WRITE = 4096
+"""Rows of ``truth_track.csv`` or ``pings.csv`` held before they are written out: the records
+stream to their files as the mission runs, so the backend's memory stays flat however long it
+is (a whole 1 km^2 survey's track in memory cost hundreds of MB)."""
+
+
+class RowFile:
+    """One CSV file written as its rows come: its header, then the rows in blocks of
+    :data:`ROWS_PER_WRITE`. The file is created (truncated) at the first block or at
+    :meth:`close`, so a backend that never writes leaves nothing behind until it closes."""
+
+    def __init__(self, path: Path | None, header: tuple[str, ...]) -> None:
+        self.path = path
+        self.rows = 0
+        self._header = ",".join(header)
+        self._pending: list[str] = []
+        self._handle: TextIO | None = None
+
+    def add(self, row: str) -> None:
+        """Append one row (without its newline)."""
+        pending = self._pending
+        pending.append(row)
+        self.rows += 1
+        if len(pending) >= ROWS_PER_WRITE:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the rows held so far (nothing without a path: they are dropped)."""
+        if self.path is None:
+            self._pending.clear()
+            return
+        if self._handle is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._handle = open(self.path, "w", encoding="utf-8", newline="\n")  # noqa: SIM115
+            self._handle.write(self._header + "\n")
+        if self._pending:
+            self._handle.write("\n".join(self._pending) + "\n")
+            self._pending.clear()
+
+    def close(self) -> None:
+        """Write what is held and close the file (creating it, header only, if need be)."""
+        self.flush()
+        if self._handle is not None:
+            self._handle.close()
 
 
 class SimBackend:
@@ -109,7 +156,11 @@ class SimBackend:
             listen=self.advance,
             heading_estimate=heading_estimate,
         )
-        self.pings: list[str] = []
+        out = self.out_dir
+        self.pings = RowFile(None if out is None else out / "pings.csv", PING_COLUMNS)
+        """``pings.csv``, streamed (:class:`RowFile`)."""
+        self.track = RowFile(None if out is None else out / "truth_track.csv", TRACK_COLUMNS)
+        """``truth_track.csv``, streamed (:class:`RowFile`)."""
         self.sonar.on_ping = self._record_ping
         self._steps = 0
         self._requested_s = 0.0
@@ -119,7 +170,6 @@ class SimBackend:
         self._min_distance_m = distance
         self._in_contact = distance < self.true_vehicle.radius_m
         self.collisions = int(self._in_contact)
-        self.track: list[tuple[float, float, float, float, float, float]] = []
         self._record(distance - self.true_vehicle.radius_m)
 
     def now_s(self) -> float:
@@ -159,12 +209,10 @@ class SimBackend:
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             (self.out_dir / "truth.json").write_text(json.dumps(self.truth(), indent=2) + "\n")
-            rows = [",".join(TRACK_COLUMNS)]
-            rows += [",".join(repr(v) for v in row) for row in self.track]
-            (self.out_dir / "truth_track.csv").write_text("\n".join(rows) + "\n")
+        self.track.close()
+        if self.out_dir is not None:
             (self.out_dir / "sim.json").write_text(json.dumps(self.settings(), indent=2) + "\n")
-            header = ",".join(PING_COLUMNS)
-            (self.out_dir / "pings.csv").write_text("\n".join([header, *self.pings, ""]))
+        self.pings.close()
 
     @property
     def min_clearance_m(self) -> float:
@@ -205,7 +253,7 @@ class SimBackend:
         if r is not None and not 0.0 <= r <= self.sonar.max_range_m:
             return  # a faulty reading: B1 counts and drops it
         s = self.vehicle.state()
-        self.pings.append(
+        self.pings.add(
             f"{ping.t_s:.2f},{s.x_m:.3f},{s.y_m:.3f},{s.heading_deg:.2f},{ping.bearing_deg:.2f},"
             f"{'' if r is None else f'{r:.3f}'}"
         )
@@ -254,7 +302,10 @@ class SimBackend:
     def _record(self, clearance_m: float) -> None:
         """Append the present true pose to the track."""
         k = self.true_vehicle.kinematics
-        self.track.append((self.now_s(), k.x_m, k.y_m, k.heading_deg, k.speed_mps, clearance_m))
+        self.track.add(
+            f"{self.now_s()!r},{k.x_m!r},{k.y_m!r},{k.heading_deg!r},{k.speed_mps!r},"
+            f"{clearance_m!r}"
+        )
 
 
 def read_track(path: str | Path) -> dict[str, list[float]]:
