@@ -72,6 +72,10 @@ ROWS_PER_WRITE = 4096
 stream to their files as the mission runs, so the backend's memory stays flat however long it
 is (a whole 1 km^2 survey's track in memory cost hundreds of MB)."""
 
+SKIP_MARGIN_M = 1e-6
+"""Slack on the clearance check's distance bound (:meth:`SimBackend._run_to_step`), far above
+the rounding of a distance (1e-12 m at a kilometre) and far below any distance that matters."""
+
 
 class RowFile:
     """One CSV file written as its rows come: its header, then the rows in blocks of
@@ -170,6 +174,12 @@ class SimBackend:
         self._min_distance_m = distance
         self._in_contact = distance < self.true_vehicle.radius_m
         self.collisions = int(self._in_contact)
+        # Where the distance to the obstacles was last computed, and a lower bound of it there
+        # (:meth:`_run_to_step`).
+        self._anchor = (scenario.start_x_m, scenario.start_y_m, distance)
+        # The fast path of _run_to_step: the truth is the vehicle itself and moves on the exact
+        # slew without any drift (the paper's model, every ideal scenario).
+        self._plain = self.nav is None and self.true_vehicle.plain
         self._record(distance - self.true_vehicle.radius_m)
 
     def now_s(self) -> float:
@@ -198,7 +208,9 @@ class SimBackend:
         self.true_vehicle.place(x_m, y_m, heading_deg, self.now_s())
         if self.nav is not None:
             self.nav.reset()
-        self._record(self.world.signed_distance_m(x_m, y_m) - self.true_vehicle.radius_m)
+        distance = self.world.signed_distance_m(x_m, y_m)
+        self._anchor = (x_m, y_m, distance)
+        self._record(distance - self.true_vehicle.radius_m)
 
     def close(self) -> None:
         """Hover the vehicle and write the truth records (once; later calls do nothing)."""
@@ -270,7 +282,14 @@ class SimBackend:
 
     def _run_to_step(self, target_step: int) -> None:
         """Integrate up to physics step ``target_step``, checking the clearance after every step
-        (a collision is clearance < 0; one episode per entry into contact)."""
+        (a collision is clearance < 0; one episode per entry into contact).
+
+        Only a new minimum, a contact or a track sample needs the distance, so a step's check
+        asks for it only below a cutoff (the smallest distance so far, at least the radius;
+        none at a track sample), and is skipped where the distance cannot be below the cutoff:
+        the distance to the obstacles changes no faster than the vehicle moves, so it is at
+        least the bound last computed at ``_anchor`` less the way from there. A skipped check
+        is one that would have found nothing."""
         vehicle, world, radius, step_s, nav = (
             self.true_vehicle,
             self.world,
@@ -278,7 +297,15 @@ class SimBackend:
             self.step_s,
             self.nav,
         )
+        hypot = math.hypot
+        ax, ay, bound = self._anchor
         while self._steps < target_step:
+            cruise = vehicle.cruise_steps(step_s) if self._plain else None
+            if cruise is not None:
+                # Speed and heading held: the steps differ only in position, integrated
+                # exactly as SimVehicle.step would.
+                ax, ay, bound = self._cruise(target_step, cruise, ax, ay, bound)
+                continue
             self._steps += 1
             if nav is None:
                 k = vehicle.step(step_s, self._steps * step_s)
@@ -287,9 +314,12 @@ class SimBackend:
                 k = vehicle.step(step_s, self._steps * step_s)
                 nav.step(k.x_m - before.x_m, k.y_m - before.y_m)
             record = self._steps % self._track_every == 0
-            # Exact only where it can matter: a new minimum, a contact, or a track sample.
             cutoff = math.inf if record else max(self._min_distance_m, radius)
-            distance = world.signed_distance_m(k.x_m, k.y_m, cutoff)
+            if bound - hypot(k.x_m - ax, k.y_m - ay) >= cutoff + SKIP_MARGIN_M:
+                distance = cutoff
+            else:
+                distance = world.signed_distance_m(k.x_m, k.y_m, cutoff)
+                ax, ay, bound = k.x_m, k.y_m, distance
             if distance < self._min_distance_m:
                 self._min_distance_m = distance
             contact = distance < radius
@@ -298,6 +328,51 @@ class SimBackend:
             self._in_contact = contact
             if record:
                 self._record(distance - radius)
+        self._anchor = (ax, ay, bound)
+
+    def _cruise(
+        self,
+        target_step: int,
+        cruise: tuple[float, float, float, float],
+        ax: float,
+        ay: float,
+        bound: float,
+    ) -> tuple[float, float, float]:
+        """:meth:`_run_to_step`'s steps while the vehicle holds its speed and heading: each
+        adds ``cruise`` (surge east, current east, surge north, current north) to the position,
+        in the order :func:`sim.vehicle.kinematics_step` adds them. Returns the anchor."""
+        vehicle, world, step_s = self.true_vehicle, self.world, self.step_s
+        radius = vehicle.radius_m
+        surge_x, drift_x, surge_y, drift_y = cruise
+        hypot = math.hypot
+        k = vehicle.kinematics
+        x, y = k.x_m, k.y_m
+        track_every = self._track_every
+        steps = self._steps
+        while steps < target_step:
+            steps += 1
+            x = x + surge_x + drift_x
+            y = y + surge_y + drift_y
+            record = steps % track_every == 0
+            cutoff = math.inf if record else max(self._min_distance_m, radius)
+            if bound - hypot(x - ax, y - ay) >= cutoff + SKIP_MARGIN_M:
+                distance = cutoff
+            else:
+                distance = world.signed_distance_m(x, y, cutoff)
+                ax, ay, bound = x, y, distance
+            if distance < self._min_distance_m:
+                self._min_distance_m = distance
+            contact = distance < radius
+            if contact and not self._in_contact:
+                self.collisions += 1
+            self._in_contact = contact
+            if record:
+                self._steps = steps
+                vehicle.cruise_to(x, y, steps * step_s)
+                self._record(distance - radius)
+        self._steps = steps
+        vehicle.cruise_to(x, y, steps * step_s)
+        return ax, ay, bound
 
     def _record(self, clearance_m: float) -> None:
         """Append the present true pose to the track."""

@@ -375,3 +375,37 @@ class SimVehicle:
     @property
     def kinematics(self) -> Kinematics:
         return self._now
+
+    @property
+    def plain(self) -> bool:
+        """Whether every step is :func:`kinematics_step` with the config's constant current (the
+        exact slew, no heading noise, no drawn or varying current)."""
+        return self._plain and not self._drifting
+
+    def cruise_steps(self, dt_s: float) -> tuple[float, float, float, float] | None:
+        """For a :attr:`plain` vehicle at its commanded speed and heading, what each step of
+        ``dt_s`` adds to the position, as :func:`kinematics_step` computes and adds it: (surge
+        east, current east, surge north, current north); None if the next step changes speed
+        or heading (or the vehicle is not plain). Such steps leave speed and heading exactly as
+        they are and the yaw rate at 0 (:meth:`cruise_to` then sets the position)."""
+        if not self._plain or self._drifting:
+            return None
+        now, config = self._now, self.config
+        target = min(max(self._command_speed_mps, 0.0), config.max_speed_mps)
+        if now.speed_mps != target or now.heading_deg != self._command_heading_deg:
+            return None
+        mid = math.radians(now.heading_deg)
+        surge = 0.5 * (now.speed_mps + now.speed_mps) * dt_s
+        return (
+            surge * math.sin(mid),
+            config.current_east_mps * dt_s,
+            surge * math.cos(mid),
+            config.current_north_mps * dt_s,
+        )
+
+    def cruise_to(self, x_m: float, y_m: float, t_s: float) -> None:
+        """Put the cruising vehicle at the position its :meth:`cruise_steps` reached by ``t_s``
+        (speed and heading unchanged, yaw rate 0)."""
+        now = self._now
+        self._now = Kinematics(x_m, y_m, now.heading_deg, now.speed_mps, 0.0)
+        self._t_s = t_s
