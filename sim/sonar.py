@@ -263,7 +263,8 @@ class SimSonar:
     ``listen(dt_s)`` lets ``dt_s`` more pass (the time of flight); ``heading_estimate()`` gives the
     vehicle's estimated heading for the bearing the Ping reports (absent: the true heading).
     Dropout, spurious echoes and noise each draw from their own stream of ``seed`` (one draw per
-    ping whether enabled or not), so switching one on leaves the others' pattern unchanged.
+    ping while enabled; a stream that is off for the run is not drawn, as no draw of it could
+    change a reading), so switching one on leaves the others' pattern unchanged.
     """
 
     def __init__(
@@ -306,6 +307,14 @@ class SimSonar:
         # A fifth stream, spawned after the first four, leaves their patterns unchanged.
         self._fault = Draws(np.random.default_rng(streams[4]), normal=False)
         self.faults = 0
+        # A stream whose effect is off for the run cannot change a reading: it is not drawn
+        # (the others' patterns do not depend on it). 1.0 never passes a probability test.
+        self._draws = (
+            config.dropout_prob > 0.0,
+            config.spurious_prob > 0.0,
+            config.range_noise_sd_m > 0.0,
+            config.fault_prob > 0.0,
+        )
         self.on_ping: Callable[[Ping], None] | None = None
         """Called with every Ping returned (the backend's ping record)."""
 
@@ -333,12 +342,13 @@ class SimSonar:
             )
         if self._heading_estimate is not None:
             bearing = wrap_deg(self._heading_estimate() + cfg.mount_bearing_deg)
+        dropout, spurious, noise, fault = self._draws
         dropped, reading = corrupt(
             true_range,
-            self._dropout.next(),
-            self._spurious.next(),
-            self._spurious_range.next(),
-            self._noise.next(),
+            self._dropout.next() if dropout else 1.0,
+            self._spurious.next() if spurious else 1.0,
+            self._spurious_range.next() if spurious else 1.0,
+            self._noise.next() if noise else 0.0,
             cfg,
         )
         self.pings += 1
@@ -346,7 +356,7 @@ class SimSonar:
             self.dropouts += 1
             self._fly(None)
             return None
-        if self._fault.next() < cfg.fault_prob:
+        if fault and self._fault.next() < cfg.fault_prob:
             reading = _GARBAGE[self.faults % len(_GARBAGE)] * (cfg.max_range_m or 1.0)
             self.faults += 1
             self._fly(None)
