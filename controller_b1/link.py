@@ -200,8 +200,17 @@ class B2Link:
         options: LinkOptions = LinkOptions(),
         clock_ns: Callable[[], int] = time.monotonic_ns,
         curve: ClientCurve | None = None,
+        hold_ranges: int = 0,
     ) -> None:
         self.endpoint = endpoint
+        self.hold_ranges = hold_ranges
+        """RANGES frames held back and sent together (0: each is sent at once). Lockstep SIL
+        only, where B2's answers do not depend on when a ping arrives, only on the order: every
+        other message, and any wait for B2, first sends what is held, so B2 still fuses every
+        ping before the DECIDE that follows it. Each send wakes the link's I/O thread, a
+        context switch that a loaded host makes B1 pay for with its time slice; a burst
+        wakes it once."""
+        self._held: list[bytes] = []
         self.curve = curve
         self.hello_params = hello
         self._own_context = context is None
@@ -234,13 +243,34 @@ class B2Link:
         # B1 built every field itself from checked values (wrapped headings and bearings,
         # ranges that passed sounding.valid_range), so encode does not validate them again;
         # B2 validates every frame it decodes.
+        frame = encode(message, validate=False)
+        if self.hold_ranges and isinstance(message, Ranges):
+            # Counted as sent when held; a frame the full queue refuses later is recounted.
+            self._held.append(frame)
+            self.counters.sent += 1
+            if len(self._held) >= self.hold_ranges:
+                self.flush()
+            return True
+        if self._held:
+            self.flush()
         try:
-            self._sock.send(encode(message, validate=False), zmq.NOBLOCK)
+            self._sock.send(frame, zmq.NOBLOCK)
         except zmq.Again:  # the queue is full: drop and count, never wait
             self.counters.unsent += 1
             return False
         self.counters.sent += 1
         return True
+
+    def flush(self) -> None:
+        """Send the RANGES frames held back (:attr:`hold_ranges`), in order."""
+        held, self._held = self._held, []
+        sock = self._sock
+        for frame in held:
+            try:
+                sock.send(frame, zmq.NOBLOCK)
+            except zmq.Again:
+                self.counters.sent -= 1
+                self.counters.unsent += 1
 
     def hello(self) -> int:
         """(Re)open the session; B2 answers WELCOME. Forgets any previous WELCOME."""
@@ -357,6 +387,8 @@ class B2Link:
         Returns as soon as at least one frame has been read, or the socket monitor reported an
         event (a dropped connection shows in ``counters.disconnects`` at once)."""
         out: list[Message] = []
+        if self._held and timeout_s > 0.0:
+            self.flush()  # B2 must have every ping before B1 waits for it
         ready = dict(self._poller.poll(max(0, int(timeout_s * 1000))))
         if self._monitor in ready:
             self.poll_handshake()
@@ -462,6 +494,8 @@ class B2Link:
         self._open()
 
     def close(self) -> None:
+        if self._held:
+            self.flush()
         self._close_socket()
         if self._own_context:
             self._context.term()

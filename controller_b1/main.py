@@ -43,6 +43,9 @@ log = logging.getLogger("auh-b1")
 
 LOCKSTEP_SNDHWM = 100_000
 """Send queue depth in lockstep SIL: more pings than a mission makes between two decisions."""
+LOCKSTEP_HOLD_RANGES = 16
+"""RANGES held back and sent together in lockstep SIL (:attr:`B2Link.hold_ranges`): 1.6 s of
+pings at 10 Hz, so B2 still fuses most of them while B1 flies on."""
 
 
 def fence_polygons(spec: MissionSpec) -> tuple[tuple[tuple[float, float], ...], ...]:
@@ -227,7 +230,13 @@ def main(argv: list[str] | None = None) -> int:
     # link's own bounded queue drops them instead.
     lockstep = config.backend == "sim" and not config.realtime
     link_options = LinkOptions(sndhwm=LOCKSTEP_SNDHWM) if lockstep else LinkOptions()
-    link = B2Link(config.connect, hello, options=link_options, curve=curve)
+    link = B2Link(
+        config.connect,
+        hello,
+        options=link_options,
+        curve=curve,
+        hold_ranges=LOCKSTEP_HOLD_RANGES if lockstep else 0,
+    )
     telemetry = Telemetry(config.telemetry_dir or None)
     record_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None
     try:

@@ -56,6 +56,48 @@ def test_a_sweep_reaches_b2_as_one_ranges_frame_and_a_decide_names_its_seq() -> 
         context.term()
 
 
+def test_held_ranges_reach_b2_in_order_before_the_next_other_message_or_wait() -> None:
+    """GIVEN a lockstep link that holds up to 3 RANGES WHEN it streams 5 pings, asks for a
+    decision and streams one more THEN B2 gets the first 3 at once, the other 2 just before the
+    DECIDE, all in order and counted as sent, and the last one when B1 waits for an answer."""
+    context = zmq.Context()
+    server = transport.router(context, "tcp://127.0.0.1:0")
+    params = HelloParams(1.0, 2.0, 15.0, 360, 30.0)
+    link = B2Link(transport.bound_endpoint(server), params, context=context, hold_ranges=3)
+
+    def frames() -> list[protocol.Message]:
+        got = []
+        while server.poll(300):
+            got.append(protocol.decode(server.recv_multipart()[1]))
+        return got
+
+    def xs(messages: list[protocol.Message]) -> list[float]:
+        return [m.x_m for m in messages if isinstance(m, protocol.Ranges)]
+
+    try:
+        link.hello()
+        assert [type(m) for m in frames()] == [protocol.Hello]
+        pings = [link.ranges(float(i), 0.0, 0.0, 15.0, (0.0,), (5.0,)) for i in range(2)]
+        assert pings == [True, True] and frames() == []
+        link.ranges(2.0, 0.0, 0.0, 15.0, (0.0,), (5.0,))
+        assert xs(frames()) == [0.0, 1.0, 2.0]
+        for i in (3, 4):
+            link.ranges(float(i), 0.0, 0.0, 15.0, (0.0,), (5.0,))
+        seq, _ = link.decide(5.0, 0.0, 0.0, (5.0, 10.0), 0.5)
+        got = frames()
+        assert [type(m) for m in got] == [protocol.Ranges, protocol.Ranges, protocol.Decide]
+        assert xs(got) == [3.0, 4.0] and got[2].seq == seq
+        link.ranges(6.0, 0.0, 0.0, 15.0, (0.0,), (5.0,))
+        assert link.receive(0.0) == [] and frames() == []
+        assert link.receive(0.01) == []
+        assert xs(frames()) == [6.0]
+        assert link.counters.sent == 8 and link.counters.unsent == 0
+    finally:
+        link.close()
+        server.close()
+        context.term()
+
+
 def test_the_beam_width_rides_in_hello_and_pings_travel_as_fans() -> None:
     """GIVEN a B1 link whose sounder is 10 deg wide WHEN it says HELLO, streams one ping at a
     bearing just under 360 deg and a 5-ping sweep 2 deg apart from 358 deg THEN B2 reads the
