@@ -249,12 +249,21 @@ class CoverMap:
         end = self.cell_of(x1, y1)
         free, cols, rows = self.free, self.cols, self.rows
         floor = math.floor
-        for k in range(steps):
-            j, i = floor(fx + k * sx), floor(fy + k * sy)
-            if 0 <= i < rows and 0 <= j < cols:
-                index = i * cols + j
-                if index != end:
-                    free[index] = 1
+        # The samples' columns and rows at C speed; each cell holds about two of them, and a
+        # cell is set once however many fall in it.
+        js = [floor(fx + k * sx) for k in range(steps)]
+        is_ = [floor(fy + k * sy) for k in range(steps)]
+        if min(js) >= 0 and max(js) < cols and min(is_) >= 0 and max(is_) < rows:
+            cells = {i * cols + j for i, j in zip(is_, js, strict=True)}
+        else:
+            cells = {
+                i * cols + j
+                for i, j in zip(is_, js, strict=True)
+                if 0 <= i < rows and 0 <= j < cols
+            }
+        cells.discard(end)
+        for index in cells:
+            free[index] = 1
 
     # -- queries ------------------------------------------------------------------------
 

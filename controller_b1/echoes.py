@@ -94,18 +94,27 @@ class EchoMap:
         best2 = radius_m * radius_m
         found = False
         coarse = self._coarse
-        for k in range(k0, k1 + 1):
-            for m in range(l0, l1 + 1):
-                centres = coarse.get((k, m))
-                if centres is None:
-                    continue
-                for cx, cy in centres:
-                    d2 = (cx - x_m) ** 2 + (cy - y_m) ** 2
-                    if d2 <= best2:
-                        best2 = d2
-                        found = True
+        if len(coarse) < (k1 - k0 + 1) * (l1 - l0 + 1):
+            # Fewer blocks hold echoes than the disc touches: look at those (the nearest is
+            # the same whatever the order).
+            blocks = [
+                centres for (k, m), centres in coarse.items() if k0 <= k <= k1 and l0 <= m <= l1
+            ]
+        else:
+            blocks = [coarse[key] for key in _block_keys(k0, k1, l0, l1) if key in coarse]
+        for centres in blocks:
+            for cx, cy in centres:
+                d2 = (cx - x_m) ** 2 + (cy - y_m) ** 2
+                if d2 <= best2:
+                    best2 = d2
+                    found = True
         return math.sqrt(best2) if found else math.inf
 
     def confirmed_cells(self) -> list[tuple[float, float]]:
         """The centres of every confirmed cell (for reports and tests)."""
         return [self.centre(cell) for cell in sorted(self._confirmed)]
+
+
+def _block_keys(k0: int, k1: int, l0: int, l1: int) -> list[tuple[int, int]]:
+    """The coarse blocks of the rectangle of block columns k0..k1 and rows l0..l1."""
+    return [(k, m) for k in range(k0, k1 + 1) for m in range(l0, l1 + 1)]
