@@ -201,6 +201,7 @@ class B2Link:
         clock_ns: Callable[[], int] = time.monotonic_ns,
         curve: ClientCurve | None = None,
         hold_ranges: int = 0,
+        batch_io: bool = False,
     ) -> None:
         self.endpoint = endpoint
         self.hold_ranges = hold_ranges
@@ -211,10 +212,16 @@ class B2Link:
         context switch that a loaded host makes B1 pay for with its time slice; a burst
         wakes it once."""
         self._held: list[bytes] = []
-        self.curve = curve
-        self.hello_params = hello
         self._own_context = context is None
         self._context = context or zmq.Context()
+        if batch_io and self._own_context and hasattr(os, "SCHED_BATCH"):
+            # Lockstep SIL: the link's I/O thread as a batch thread, which the kernel does not
+            # let preempt B1's loop when a send wakes it: it runs on the other core, or when
+            # the loop waits for B2. Before the first socket, which starts the thread.
+            self._context.set(zmq.THREAD_SCHED_POLICY, os.SCHED_BATCH)
+            self._context.set(zmq.THREAD_PRIORITY, 0)
+        self.curve = curve
+        self.hello_params = hello
         # A routing id of our own (not libzmq's per-connection one) keeps our B2 session when
         # the TCP connection drops and comes back, e.g. after ZMTP heartbeats timed out.
         self._identity = f"{hello.client}-{os.getpid()}-{os.urandom(4).hex()}".encode()

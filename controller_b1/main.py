@@ -236,6 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         options=link_options,
         curve=curve,
         hold_ranges=LOCKSTEP_HOLD_RANGES if lockstep else 0,
+        batch_io=lockstep,
     )
     telemetry = Telemetry(config.telemetry_dir or None)
     record_path = Path(config.state_dir) / progress.FILE_NAME if config.state_dir else None

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import logging
+import os
 import time
+from pathlib import Path
 
 import pytest
 import zmq
@@ -59,11 +61,12 @@ def test_a_sweep_reaches_b2_as_one_ranges_frame_and_a_decide_names_its_seq() -> 
 def test_held_ranges_reach_b2_in_order_before_the_next_other_message_or_wait() -> None:
     """GIVEN a lockstep link that holds up to 3 RANGES WHEN it streams 5 pings, asks for a
     decision and streams one more THEN B2 gets the first 3 at once, the other 2 just before the
-    DECIDE, all in order and counted as sent, and the last one when B1 waits for an answer."""
+    DECIDE, all in order and counted as sent, and the last one when B1 waits for an answer; the
+    link's I/O thread runs as a batch thread."""
     context = zmq.Context()
     server = transport.router(context, "tcp://127.0.0.1:0")
     params = HelloParams(1.0, 2.0, 15.0, 360, 30.0)
-    link = B2Link(transport.bound_endpoint(server), params, context=context, hold_ranges=3)
+    link = B2Link(transport.bound_endpoint(server), params, hold_ranges=3, batch_io=True)
 
     def frames() -> list[protocol.Message]:
         got = []
@@ -92,6 +95,15 @@ def test_held_ranges_reach_b2_in_order_before_the_next_other_message_or_wait() -
         assert link.receive(0.01) == []
         assert xs(frames()) == [6.0]
         assert link.counters.sent == 8 and link.counters.unsent == 0
+        if hasattr(os, "SCHED_BATCH"):
+            # The link's own context's I/O thread (the ROUTER's context has one too).
+            threads = Path(f"/proc/{os.getpid()}/task")
+            policies = [
+                os.sched_getscheduler(int(task.name))
+                for task in threads.iterdir()
+                if (task / "comm").read_text().strip().startswith("ZMQbg/IO")
+            ]
+            assert os.SCHED_BATCH in policies
     finally:
         link.close()
         server.close()
