@@ -37,6 +37,8 @@ class EchoMap:
         self._confirmed: set[tuple[int, int]] = set()
         self._coarse: dict[tuple[int, int], list[tuple[float, float]]] = {}
         self.coarse_m = 4.0
+        self._blocks = (math.inf, math.inf, -math.inf, -math.inf)
+        """The smallest and largest coarse block column and row holding a confirmed echo."""
 
     def __len__(self) -> int:
         return len(self._hits)
@@ -72,6 +74,8 @@ class EchoMap:
         cx, cy = self.centre(cell)
         key = (math.floor(cx / self.coarse_m), math.floor(cy / self.coarse_m))
         self._coarse.setdefault(key, []).append((cx, cy))
+        k0, l0, k1, l1 = self._blocks
+        self._blocks = (min(k0, key[0]), min(l0, key[1]), max(k1, key[0]), max(l1, key[1]))
 
     def centre(self, cell: tuple[int, int]) -> tuple[float, float]:
         return ((cell[0] + 0.5) * self.cell_m, (cell[1] + 0.5) * self.cell_m)
@@ -91,6 +95,9 @@ class EchoMap:
         c = self.coarse_m
         k0, k1 = math.floor((x_m - radius_m) / c), math.floor((x_m + radius_m) / c)
         l0, l1 = math.floor((y_m - radius_m) / c), math.floor((y_m + radius_m) / c)
+        bk0, bl0, bk1, bl1 = self._blocks
+        if k1 < bk0 or k0 > bk1 or l1 < bl0 or l0 > bl1:
+            return math.inf  # the disc's blocks miss every block that holds an echo
         best2 = radius_m * radius_m
         found = False
         coarse = self._coarse
