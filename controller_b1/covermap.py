@@ -249,18 +249,19 @@ class CoverMap:
         end = self.cell_of(x1, y1)
         free, cols, rows = self.free, self.cols, self.rows
         floor = math.floor
-        # The samples' columns and rows at C speed; each cell holds about two of them, and a
-        # cell is set once however many fall in it.
-        js = [floor(fx + k * sx) for k in range(steps)]
-        is_ = [floor(fy + k * sy) for k in range(steps)]
-        if min(js) >= 0 and max(js) < cols and min(is_) >= 0 and max(is_) < rows:
-            cells = {i * cols + j for i, j in zip(is_, js, strict=True)}
+        # The samples' cells at C speed; each cell holds about two samples and is set once.
+        # fx + k * sx is monotonic in k, so the first and last samples bound them all.
+        last = steps - 1
+        j0, j1 = floor(fx), floor(fx + last * sx)
+        i0, i1 = floor(fy), floor(fy + last * sy)
+        if min(j0, j1) >= 0 and max(j0, j1) < cols and min(i0, i1) >= 0 and max(i0, i1) < rows:
+            cells = {floor(fy + k * sy) * cols + floor(fx + k * sx) for k in range(steps)}
         else:
-            cells = {
-                i * cols + j
-                for i, j in zip(is_, js, strict=True)
-                if 0 <= i < rows and 0 <= j < cols
-            }
+            cells = set()
+            for k in range(steps):
+                j, i = floor(fx + k * sx), floor(fy + k * sy)
+                if 0 <= i < rows and 0 <= j < cols:
+                    cells.add(i * cols + j)
         cells.discard(end)
         for index in cells:
             free[index] = 1
