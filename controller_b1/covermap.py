@@ -249,12 +249,22 @@ class CoverMap:
         end = self.cell_of(x1, y1)
         free, cols, rows = self.free, self.cols, self.rows
         floor = math.floor
-        for k in range(steps):
-            j, i = floor(fx + k * sx), floor(fy + k * sy)
-            if 0 <= i < rows and 0 <= j < cols:
-                index = i * cols + j
-                if index != end:
-                    free[index] = 1
+        # The samples' cells at C speed; each cell holds about two samples and is set once.
+        # fx + k * sx is monotonic in k, so the first and last samples bound them all.
+        last = steps - 1
+        j0, j1 = floor(fx), floor(fx + last * sx)
+        i0, i1 = floor(fy), floor(fy + last * sy)
+        if min(j0, j1) >= 0 and max(j0, j1) < cols and min(i0, i1) >= 0 and max(i0, i1) < rows:
+            cells = {floor(fy + k * sy) * cols + floor(fx + k * sx) for k in range(steps)}
+        else:
+            cells = set()
+            for k in range(steps):
+                j, i = floor(fx + k * sx), floor(fy + k * sy)
+                if 0 <= i < rows and 0 <= j < cols:
+                    cells.add(i * cols + j)
+        cells.discard(end)
+        for index in cells:
+            free[index] = 1
 
     # -- queries ------------------------------------------------------------------------
 

@@ -37,6 +37,8 @@ class EchoMap:
         self._confirmed: set[tuple[int, int]] = set()
         self._coarse: dict[tuple[int, int], list[tuple[float, float]]] = {}
         self.coarse_m = 4.0
+        self._blocks = (math.inf, math.inf, -math.inf, -math.inf)
+        """The smallest and largest coarse block column and row holding a confirmed echo."""
 
     def __len__(self) -> int:
         return len(self._hits)
@@ -72,6 +74,8 @@ class EchoMap:
         cx, cy = self.centre(cell)
         key = (math.floor(cx / self.coarse_m), math.floor(cy / self.coarse_m))
         self._coarse.setdefault(key, []).append((cx, cy))
+        k0, l0, k1, l1 = self._blocks
+        self._blocks = (min(k0, key[0]), min(l0, key[1]), max(k1, key[0]), max(l1, key[1]))
 
     def centre(self, cell: tuple[int, int]) -> tuple[float, float]:
         return ((cell[0] + 0.5) * self.cell_m, (cell[1] + 0.5) * self.cell_m)
@@ -91,21 +95,33 @@ class EchoMap:
         c = self.coarse_m
         k0, k1 = math.floor((x_m - radius_m) / c), math.floor((x_m + radius_m) / c)
         l0, l1 = math.floor((y_m - radius_m) / c), math.floor((y_m + radius_m) / c)
+        bk0, bl0, bk1, bl1 = self._blocks
+        if k1 < bk0 or k0 > bk1 or l1 < bl0 or l0 > bl1:
+            return math.inf  # the disc's blocks miss every block that holds an echo
         best2 = radius_m * radius_m
         found = False
         coarse = self._coarse
-        for k in range(k0, k1 + 1):
-            for m in range(l0, l1 + 1):
-                centres = coarse.get((k, m))
-                if centres is None:
-                    continue
-                for cx, cy in centres:
-                    d2 = (cx - x_m) ** 2 + (cy - y_m) ** 2
-                    if d2 <= best2:
-                        best2 = d2
-                        found = True
+        if len(coarse) < (k1 - k0 + 1) * (l1 - l0 + 1):
+            # Fewer blocks hold echoes than the disc touches: look at those (the nearest is
+            # the same whatever the order).
+            blocks = [
+                centres for (k, m), centres in coarse.items() if k0 <= k <= k1 and l0 <= m <= l1
+            ]
+        else:
+            blocks = [coarse[key] for key in _block_keys(k0, k1, l0, l1) if key in coarse]
+        for centres in blocks:
+            for cx, cy in centres:
+                d2 = (cx - x_m) ** 2 + (cy - y_m) ** 2
+                if d2 <= best2:
+                    best2 = d2
+                    found = True
         return math.sqrt(best2) if found else math.inf
 
     def confirmed_cells(self) -> list[tuple[float, float]]:
         """The centres of every confirmed cell (for reports and tests)."""
         return [self.centre(cell) for cell in sorted(self._confirmed)]
+
+
+def _block_keys(k0: int, k1: int, l0: int, l1: int) -> list[tuple[int, int]]:
+    """The coarse blocks of the rectangle of block columns k0..k1 and rows l0..l1."""
+    return [(k, m) for k in range(k0, k1 + 1) for m in range(l0, l1 + 1)]

@@ -8,7 +8,9 @@ vehicle's clearance is checked against every obstacle, so a collision cannot sli
 control cycles. A ping asked for before its slot (the sonar's ``ping_period_s``) runs the clock
 on to that slot first.
 
-``close()`` writes, into ``out_dir`` when given:
+Into ``out_dir`` when given, ``close()`` writes (the two CSV records stream to their files as
+the run goes, in blocks of rows, so memory stays flat with the mission's length; ``close()``
+writes the rest):
 
 - ``truth.json``: ``{"collisions": int, "min_clearance_m": float, "sim_time_s": float,
   "pings": int, "dropouts": int}``; ``collisions`` counts separate contact episodes (clearance
@@ -37,7 +39,7 @@ import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from controller_b1.drivers import MissionSpec, Ping
 from protocol.tomlconf import ConfigError, build
@@ -64,6 +66,55 @@ TRACK_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "speed_mps", "clearance_m")
 
 PING_COLUMNS = ("t_s", "x_m", "y_m", "heading_deg", "bearing_deg", "range_m")
 """The columns of ``pings.csv``, in order."""
+
+ROWS_PER_WRITE = 4096
+"""Rows of ``truth_track.csv`` or ``pings.csv`` held before they are written out: the records
+stream to their files as the mission runs, so the backend's memory stays flat however long it
+is (a whole 1 km^2 survey's track in memory cost hundreds of MB)."""
+
+SKIP_MARGIN_M = 1e-6
+"""Slack on the clearance check's distance bound (:meth:`SimBackend._run_to_step`), far above
+the rounding of a distance (1e-12 m at a kilometre) and far below any distance that matters."""
+
+
+class RowFile:
+    """One CSV file written as its rows come: its header, then the rows in blocks of
+    :data:`ROWS_PER_WRITE`. The file is created (truncated) at the first block or at
+    :meth:`close`, so a backend that never writes leaves nothing behind until it closes."""
+
+    def __init__(self, path: Path | None, header: tuple[str, ...]) -> None:
+        self.path = path
+        self.rows = 0
+        self._header = ",".join(header)
+        self._pending: list[str] = []
+        self._handle: TextIO | None = None
+
+    def add(self, row: str) -> None:
+        """Append one row (without its newline)."""
+        pending = self._pending
+        pending.append(row)
+        self.rows += 1
+        if len(pending) >= ROWS_PER_WRITE:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the rows held so far (nothing without a path: they are dropped)."""
+        if self.path is None:
+            self._pending.clear()
+            return
+        if self._handle is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._handle = open(self.path, "w", encoding="utf-8", newline="\n")  # noqa: SIM115
+            self._handle.write(self._header + "\n")
+        if self._pending:
+            self._handle.write("\n".join(self._pending) + "\n")
+            self._pending.clear()
+
+    def close(self) -> None:
+        """Write what is held and close the file (creating it, header only, if need be)."""
+        self.flush()
+        if self._handle is not None:
+            self._handle.close()
 
 
 class SimBackend:
@@ -109,7 +160,11 @@ class SimBackend:
             listen=self.advance,
             heading_estimate=heading_estimate,
         )
-        self.pings: list[str] = []
+        out = self.out_dir
+        self.pings = RowFile(None if out is None else out / "pings.csv", PING_COLUMNS)
+        """``pings.csv``, streamed (:class:`RowFile`)."""
+        self.track = RowFile(None if out is None else out / "truth_track.csv", TRACK_COLUMNS)
+        """``truth_track.csv``, streamed (:class:`RowFile`)."""
         self.sonar.on_ping = self._record_ping
         self._steps = 0
         self._requested_s = 0.0
@@ -119,7 +174,12 @@ class SimBackend:
         self._min_distance_m = distance
         self._in_contact = distance < self.true_vehicle.radius_m
         self.collisions = int(self._in_contact)
-        self.track: list[tuple[float, float, float, float, float, float]] = []
+        # Where the distance to the obstacles was last computed, and a lower bound of it there
+        # (:meth:`_run_to_step`).
+        self._anchor = (scenario.start_x_m, scenario.start_y_m, distance)
+        # The fast path of _run_to_step: the truth is the vehicle itself and moves on the exact
+        # slew without any drift (the paper's model, every ideal scenario).
+        self._plain = self.nav is None and self.true_vehicle.plain
         self._record(distance - self.true_vehicle.radius_m)
 
     def now_s(self) -> float:
@@ -148,7 +208,9 @@ class SimBackend:
         self.true_vehicle.place(x_m, y_m, heading_deg, self.now_s())
         if self.nav is not None:
             self.nav.reset()
-        self._record(self.world.signed_distance_m(x_m, y_m) - self.true_vehicle.radius_m)
+        distance = self.world.signed_distance_m(x_m, y_m)
+        self._anchor = (x_m, y_m, distance)
+        self._record(distance - self.true_vehicle.radius_m)
 
     def close(self) -> None:
         """Hover the vehicle and write the truth records (once; later calls do nothing)."""
@@ -159,12 +221,10 @@ class SimBackend:
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             (self.out_dir / "truth.json").write_text(json.dumps(self.truth(), indent=2) + "\n")
-            rows = [",".join(TRACK_COLUMNS)]
-            rows += [",".join(repr(v) for v in row) for row in self.track]
-            (self.out_dir / "truth_track.csv").write_text("\n".join(rows) + "\n")
+        self.track.close()
+        if self.out_dir is not None:
             (self.out_dir / "sim.json").write_text(json.dumps(self.settings(), indent=2) + "\n")
-            header = ",".join(PING_COLUMNS)
-            (self.out_dir / "pings.csv").write_text("\n".join([header, *self.pings, ""]))
+        self.pings.close()
 
     @property
     def min_clearance_m(self) -> float:
@@ -205,7 +265,7 @@ class SimBackend:
         if r is not None and not 0.0 <= r <= self.sonar.max_range_m:
             return  # a faulty reading: B1 counts and drops it
         s = self.vehicle.state()
-        self.pings.append(
+        self.pings.add(
             f"{ping.t_s:.2f},{s.x_m:.3f},{s.y_m:.3f},{s.heading_deg:.2f},{ping.bearing_deg:.2f},"
             f"{'' if r is None else f'{r:.3f}'}"
         )
@@ -222,7 +282,14 @@ class SimBackend:
 
     def _run_to_step(self, target_step: int) -> None:
         """Integrate up to physics step ``target_step``, checking the clearance after every step
-        (a collision is clearance < 0; one episode per entry into contact)."""
+        (a collision is clearance < 0; one episode per entry into contact).
+
+        Only a new minimum, a contact or a track sample needs the distance, so a step's check
+        asks for it only below a cutoff (the smallest distance so far, at least the radius;
+        none at a track sample), and is skipped where the distance cannot be below the cutoff:
+        the distance to the obstacles changes no faster than the vehicle moves, so it is at
+        least the bound last computed at ``_anchor`` less the way from there. A skipped check
+        is one that would have found nothing."""
         vehicle, world, radius, step_s, nav = (
             self.true_vehicle,
             self.world,
@@ -230,7 +297,15 @@ class SimBackend:
             self.step_s,
             self.nav,
         )
+        hypot = math.hypot
+        ax, ay, bound = self._anchor
         while self._steps < target_step:
+            cruise = vehicle.cruise_steps(step_s) if self._plain else None
+            if cruise is not None:
+                # Speed and heading held: the steps differ only in position, integrated
+                # exactly as SimVehicle.step would.
+                ax, ay, bound = self._cruise(target_step, cruise, ax, ay, bound)
+                continue
             self._steps += 1
             if nav is None:
                 k = vehicle.step(step_s, self._steps * step_s)
@@ -239,9 +314,12 @@ class SimBackend:
                 k = vehicle.step(step_s, self._steps * step_s)
                 nav.step(k.x_m - before.x_m, k.y_m - before.y_m)
             record = self._steps % self._track_every == 0
-            # Exact only where it can matter: a new minimum, a contact, or a track sample.
             cutoff = math.inf if record else max(self._min_distance_m, radius)
-            distance = world.signed_distance_m(k.x_m, k.y_m, cutoff)
+            if bound - hypot(k.x_m - ax, k.y_m - ay) >= cutoff + SKIP_MARGIN_M:
+                distance = cutoff
+            else:
+                distance = world.signed_distance_m(k.x_m, k.y_m, cutoff)
+                ax, ay, bound = k.x_m, k.y_m, distance
             if distance < self._min_distance_m:
                 self._min_distance_m = distance
             contact = distance < radius
@@ -250,11 +328,59 @@ class SimBackend:
             self._in_contact = contact
             if record:
                 self._record(distance - radius)
+        self._anchor = (ax, ay, bound)
+
+    def _cruise(
+        self,
+        target_step: int,
+        cruise: tuple[float, float, float, float],
+        ax: float,
+        ay: float,
+        bound: float,
+    ) -> tuple[float, float, float]:
+        """:meth:`_run_to_step`'s steps while the vehicle holds its speed and heading: each
+        adds ``cruise`` (surge east, current east, surge north, current north) to the position,
+        in the order :func:`sim.vehicle.kinematics_step` adds them. Returns the anchor."""
+        vehicle, world, step_s = self.true_vehicle, self.world, self.step_s
+        radius = vehicle.radius_m
+        surge_x, drift_x, surge_y, drift_y = cruise
+        hypot = math.hypot
+        k = vehicle.kinematics
+        x, y = k.x_m, k.y_m
+        track_every = self._track_every
+        steps = self._steps
+        while steps < target_step:
+            steps += 1
+            x = x + surge_x + drift_x
+            y = y + surge_y + drift_y
+            record = steps % track_every == 0
+            cutoff = math.inf if record else max(self._min_distance_m, radius)
+            if bound - hypot(x - ax, y - ay) >= cutoff + SKIP_MARGIN_M:
+                distance = cutoff
+            else:
+                distance = world.signed_distance_m(x, y, cutoff)
+                ax, ay, bound = x, y, distance
+            if distance < self._min_distance_m:
+                self._min_distance_m = distance
+            contact = distance < radius
+            if contact and not self._in_contact:
+                self.collisions += 1
+            self._in_contact = contact
+            if record:
+                self._steps = steps
+                vehicle.cruise_to(x, y, steps * step_s)
+                self._record(distance - radius)
+        self._steps = steps
+        vehicle.cruise_to(x, y, steps * step_s)
+        return ax, ay, bound
 
     def _record(self, clearance_m: float) -> None:
         """Append the present true pose to the track."""
         k = self.true_vehicle.kinematics
-        self.track.append((self.now_s(), k.x_m, k.y_m, k.heading_deg, k.speed_mps, clearance_m))
+        self.track.add(
+            f"{self.now_s()!r},{k.x_m!r},{k.y_m!r},{k.heading_deg!r},{k.speed_mps!r},"
+            f"{clearance_m!r}"
+        )
 
 
 def read_track(path: str | Path) -> dict[str, list[float]]:
