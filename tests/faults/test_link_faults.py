@@ -14,9 +14,11 @@ from sim.faultproxy import LinkFaults, schedule
 
 pytestmark = [pytest.mark.fault]
 
-STALL_S = 1.0
-"""B1's lockstep stall limit here: a lost DECIDE or HEADING is waited out this long (the
-default 5 s would spend a minute on the losses), still far above the proxy's round trip."""
+STALL_S = 0.6
+"""B1's lockstep stall limit here: a lost DECIDE or HEADING is waited out this long (about a
+third of paper-p2p's round trips are lost: the default 5 s would spend minutes on them), still
+three times the proxy's 200 ms round trip and above its slowest (400 ms: both frames held back
+to be reordered)."""
 
 
 def test_the_schedule_drops_delays_duplicates_and_reorders_at_the_configured_rates() -> None:
