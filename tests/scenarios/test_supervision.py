@@ -132,11 +132,11 @@ def test_a_crashed_b2_is_restarted_on_the_same_port_and_the_mission_completes(
 
 
 def test_the_timeout_stops_the_run(live: Start) -> None:
-    """GIVEN a realtime mission (hundreds of wall seconds) and a 30 s timeout WHEN the timeout
+    """GIVEN a realtime mission (hundreds of wall seconds) and a 10 s timeout WHEN the timeout
     passes THEN auh-sil exits 3 naming it, and nothing is left."""
-    run = live("paper-case2", "--realtime", timeout_s=30.0)
+    run = live("paper-case2", "--realtime", timeout_s=10.0)
     assert run.finish() == 3
-    assert "the run took longer than 30 s; both processes stopped" in run.text
+    assert "the run took longer than 10 s; both processes stopped" in run.text
     assert_nothing_left(run)
 
 
