@@ -1,8 +1,8 @@
-"""Hardware in the loop: ``auh-sil run paper-p2p --hil --speedup 4``, three processes (the plant,
+"""Hardware in the loop: ``auh-sil run paper-p2p --hil --speedup 8``, three processes (the plant,
 B2, and B1 with its hardware backend over MAVLink and ping-protocol), as a user runs it. The
-plant runs four times faster than real time and B1 keeps its clock, so the 250 s mission takes
-about a minute; it must fly as SIL's paper-p2p does: to the target, no collision, left of the
-rock and then back right."""
+plant runs eight times faster than real time and B1 keeps its clock, so the 330 s mission takes
+about 45 s (at 4x it is the same mission, to a few decisions, in twice the time); it must fly as
+SIL's paper-p2p does: to the target, no collision, left of the rock and then back right."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from sim import load_scenario, report
 
 pytestmark = pytest.mark.slow
 
-SPEEDUP = "4"
+SPEEDUP = "8"
 LEFT_DEG = -5.0
 ABOUT_NORTH_DEG = 15.0
 
