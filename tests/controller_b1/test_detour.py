@@ -3,6 +3,7 @@ a route on its own map round what it has confirmed, inside the fence."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 from controller_b1.covermap import CoverMap
@@ -88,7 +89,7 @@ def test_a_stalled_detour_is_planned_round_the_wall_at_r_rs() -> None:
     assert corner[1] < 8.0
     route = [here, *detour._route]
     clearance = min(
-        segment_point_distance(e, a, b) for a, b in zip(route, route[1:]) for e in echoes
+        segment_point_distance(e, a, b) for a, b in itertools.pairwise(route) for e in echoes
     )
     assert clearance >= R_RS - 0.5 * cmap.cell_m  # the start attaches to its nearest safe cell
     assert route[-1] == goal
@@ -108,7 +109,8 @@ def test_no_route_leaves_vfh_alone() -> None:
     cmap, detour = detour_map(stall_m=4.0)
     # The goal is boxed in: walls all round it.
     box = [(34.0, 16.0), (44.0, 16.0), (44.0, 26.0), (34.0, 26.0)]
-    confirm(cmap, detour, [p for a, b in zip(box, box[1:] + box[:1]) for p in wall(a, b)])
+    sides = zip(box, box[1:] + box[:1], strict=True)
+    confirm(cmap, detour, [p for a, b in sides for p in wall(a, b)])
     goal = (39.0, 21.0)
     detour.target(0.0, (20.0, 21.0), goal)
     assert detour.target(1.0, (20.0, 4.0), goal) == goal
