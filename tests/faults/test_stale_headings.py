@@ -8,6 +8,8 @@ test sets that limit below the stand-in's delay. The real-time 500 ms rule has i
 from __future__ import annotations
 
 import csv
+import itertools
+import math
 import time
 from pathlib import Path
 
@@ -18,6 +20,7 @@ from faultrun import b1_argv, failsafe_config
 import protocol
 from protocol import transport
 from sim.processes import LoggedProcess
+from sim.scenario import load_scenario
 
 pytestmark = [pytest.mark.fault, pytest.mark.slow]
 
@@ -30,7 +33,7 @@ def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
     """GIVEN a B2 stand-in (a real ROUTER) that answers every DECIDE twice, once naming the
     previous seq at once and once naming the right seq 600 ms later (past B1's 300 ms stall
     limit) WHEN B1 flies paper-p2p against it in lockstep until it needs its first decision
-    THEN every DECIDE times out, B1 holds, and the vehicle never moves from where it asked."""
+    THEN every DECIDE times out, B1 holds, and the vehicle only brakes where it asked."""
     context = zmq.Context()
     server = transport.router(context, "tcp://127.0.0.1:0")
     endpoint = transport.bound_endpoint(server)
@@ -76,6 +79,13 @@ def test_wrong_and_late_answers_are_never_flown(tmp_path: Path) -> None:
     assert steps[0]["mode"] == "cruise"  # lockstep: no hold before the session
     first_ask = next(i for i, s in enumerate(steps) if s["mode"] == "hold")
     held = steps[first_ask:]
-    x0, y0 = float(held[0]["x_m"]), float(held[0]["y_m"])
-    assert all(abs(float(s["x_m"]) - x0) < 0.05 and abs(float(s["y_m"]) - y0) < 0.05 for s in held)
+    # Neither answer is ever flown: no desired heading while held, and the vehicle only brakes
+    # from where it asked (a guarded decision can be asked while it moves), within v^2 / 2a.
+    assert all(s["desired_heading_deg"] == "" for s in held)
+    path_m = sum(
+        math.dist((float(a["x_m"]), float(a["y_m"])), (float(b["x_m"]), float(b["y_m"])))
+        for a, b in itertools.pairwise(held)
+    )
+    vehicle = load_scenario("paper-p2p").vehicle
+    assert path_m <= vehicle.max_speed_mps**2 / (2.0 * vehicle.accel_mps2) + 0.01
     assert {s["mode"] for s in held} <= {"hold", "sweep"}
