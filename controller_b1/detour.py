@@ -80,7 +80,6 @@ class Detour:
         self.config = config
         self.safe = _fence_mask(cmap)
         self.plans = 0
-        self.engaged_count = 0
         self._anchor: Point | None = None
         self._nearest_m = math.inf
         self._route: list[Point] = []
@@ -119,7 +118,6 @@ class Detour:
             if distance <= self._nearest_m + config.stall_m:
                 return goal
             self._engaged = True
-            self.engaged_count += 1
         if t_s - self._planned_s >= config.replan_s:
             self._planned_s = t_s
             self._route = self._plan(here, goal)

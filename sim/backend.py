@@ -290,14 +290,12 @@ class SimBackend:
         the distance to the obstacles changes no faster than the vehicle moves, so it is at
         least the bound last computed at ``_anchor`` less the way from there. A skipped check
         is one that would have found nothing."""
-        vehicle, world, radius, step_s, nav = (
+        vehicle, radius, step_s, nav = (
             self.true_vehicle,
-            self.world,
             self.true_vehicle.radius_m,
             self.step_s,
             self.nav,
         )
-        hypot = math.hypot
         ax, ay, bound = self._anchor
         while self._steps < target_step:
             cruise = vehicle.cruise_steps(step_s) if self._plain else None
@@ -314,21 +312,33 @@ class SimBackend:
                 k = vehicle.step(step_s, self._steps * step_s)
                 nav.step(k.x_m - before.x_m, k.y_m - before.y_m)
             record = self._steps % self._track_every == 0
-            cutoff = math.inf if record else max(self._min_distance_m, radius)
-            if bound - hypot(k.x_m - ax, k.y_m - ay) >= cutoff + SKIP_MARGIN_M:
-                distance = cutoff
-            else:
-                distance = world.signed_distance_m(k.x_m, k.y_m, cutoff)
-                ax, ay, bound = k.x_m, k.y_m, distance
-            if distance < self._min_distance_m:
-                self._min_distance_m = distance
-            contact = distance < radius
-            if contact and not self._in_contact:
-                self.collisions += 1
-            self._in_contact = contact
+            distance, ax, ay, bound = self._clearance(k.x_m, k.y_m, record, ax, ay, bound)
             if record:
                 self._record(distance - radius)
         self._anchor = (ax, ay, bound)
+
+    def _clearance(
+        self, x: float, y: float, record: bool, ax: float, ay: float, bound: float
+    ) -> tuple[float, float, float, float]:
+        """One physics step's distance to the obstacles at (x, y), exact when ``record`` or
+        when it may be a new minimum or a contact, else the cutoff (the distance is
+        1-Lipschitz: ``bound`` at the anchor (ax, ay) less the way moved since tells when it
+        cannot be below it). Counts the minimum and contacts; returns the distance and the
+        anchor."""
+        radius = self.true_vehicle.radius_m
+        cutoff = math.inf if record else max(self._min_distance_m, radius)
+        if bound - math.hypot(x - ax, y - ay) >= cutoff + SKIP_MARGIN_M:
+            distance = cutoff
+        else:
+            distance = self.world.signed_distance_m(x, y, cutoff)
+            ax, ay, bound = x, y, distance
+        if distance < self._min_distance_m:
+            self._min_distance_m = distance
+        contact = distance < radius
+        if contact and not self._in_contact:
+            self.collisions += 1
+        self._in_contact = contact
+        return distance, ax, ay, bound
 
     def _cruise(
         self,
@@ -341,10 +351,9 @@ class SimBackend:
         """:meth:`_run_to_step`'s steps while the vehicle holds its speed and heading: each
         adds ``cruise`` (surge east, current east, surge north, current north) to the position,
         in the order :func:`sim.vehicle.kinematics_step` adds them. Returns the anchor."""
-        vehicle, world, step_s = self.true_vehicle, self.world, self.step_s
+        vehicle, step_s = self.true_vehicle, self.step_s
         radius = vehicle.radius_m
         surge_x, drift_x, surge_y, drift_y = cruise
-        hypot = math.hypot
         k = vehicle.kinematics
         x, y = k.x_m, k.y_m
         track_every = self._track_every
@@ -354,18 +363,7 @@ class SimBackend:
             x = x + surge_x + drift_x
             y = y + surge_y + drift_y
             record = steps % track_every == 0
-            cutoff = math.inf if record else max(self._min_distance_m, radius)
-            if bound - hypot(x - ax, y - ay) >= cutoff + SKIP_MARGIN_M:
-                distance = cutoff
-            else:
-                distance = world.signed_distance_m(x, y, cutoff)
-                ax, ay, bound = x, y, distance
-            if distance < self._min_distance_m:
-                self._min_distance_m = distance
-            contact = distance < radius
-            if contact and not self._in_contact:
-                self.collisions += 1
-            self._in_contact = contact
+            distance, ax, ay, bound = self._clearance(x, y, record, ax, ay, bound)
             if record:
                 self._steps = steps
                 vehicle.cruise_to(x, y, steps * step_s)
