@@ -4,6 +4,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
+# Workers for the tests that run on simulated time (pytest-xdist's -n: a number, or auto for
+# one per core).
+TEST_JOBS ?= auto
 
 # The host's lock: the exact version and hashes of every dependency with all extras, resolved for
 # CPython 3.11 on x86_64 Linux (this machine and CI). pyproject.toml keeps lower bounds only (they
@@ -54,11 +57,20 @@ lint: install
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 
+# The suite in two passes. Most tests run on simulated time (lockstep SIL, or no clock at all),
+# so their outcome does not depend on the host's load: they share the cores (tests/conftest.py
+# keeps tests that share a fixture on one worker). The wall-clock tests (deadlines, stall limits,
+# real-time plants) then run one at a time with the machine to themselves. A pass that PYTEST_ARGS
+# leaves empty exits 5, which is not a failure.
+XDIST := -n $(TEST_JOBS) --dist loadgroup
+PASS_OK := rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ] || exit $$rc
+
 test: lint
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(BIN)/python -m pytest $(XDIST) -m "not wallclock" $(PYTEST_ARGS); $(PASS_OK)
+	$(BIN)/python -m pytest -m wallclock $(PYTEST_ARGS); $(PASS_OK)
 
 test-fast: lint
-	$(BIN)/python -m pytest -m "not slow and not arm and not fuzz" $(PYTEST_ARGS)
+	$(BIN)/python -m pytest $(XDIST) -m "not slow and not arm and not fuzz" $(PYTEST_ARGS)
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info runs .pytest_cache .ruff_cache

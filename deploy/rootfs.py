@@ -29,13 +29,15 @@ What the code needs to know of an architecture is in one place, :data:`ARCHES`.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import fcntl
 import os
 import re
 import subprocess
 import sys
 import urllib.error
 import urllib.request
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,6 +108,24 @@ class RootfsError(RuntimeError):
 
 class ArchiveUnreachable(RootfsError):
     """The Debian archive could not be reached and nothing usable is cached."""
+
+
+@contextlib.contextmanager
+def cache_lock(cache: Path) -> Iterator[None]:
+    """Hold ``cache`` for this process alone while apt or pip writes into it.
+
+    apt runs with ``Debug::NoLocking`` (its own locks are for the host's database, which it never
+    touches here), so two builds at once (two deploys, or two test workers) would overwrite each
+    other's lists and half-downloaded .debs. The second waits for the first and then finds what
+    the first cached.
+    """
+    cache.mkdir(parents=True, exist_ok=True)
+    with (cache / ".lock").open("a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def default_cache(arch: Architecture = ARMHF) -> Path:
@@ -291,9 +311,11 @@ def build_rootfs(
             f"no Debian {SUITE} mirror in the host's apt sources: pass --mirror URL "
             "(or set AUH_DEBIAN_MIRROR)"
         )
-    apt = PrivateApt(cache or default_cache(arch), mirror, arch)
-    apt.update()
-    debs = apt.download(apt.resolve(packages or arch.packages))
+    cache = cache or default_cache(arch)
+    with cache_lock(cache):
+        apt = PrivateApt(cache, mirror, arch)
+        apt.update()
+        debs = apt.download(apt.resolve(packages or arch.packages))
     unpack(debs, root, arch)
     return debs
 
@@ -350,7 +372,12 @@ def install_wheels(
     when pip fails otherwise (a requirement with no such wheel, for one).
     """
     wanted = list(requirements or arch.wheels)
-    wheels = (cache or default_cache(arch)) / "wheels"
+    cache = cache or default_cache(arch)
+    with cache_lock(cache):
+        return _install_wheels(site, wanted, cache / "wheels", arch)
+
+
+def _install_wheels(site: Path, wanted: list[str], wheels: Path, arch: Architecture) -> Path:
     wheels.mkdir(parents=True, exist_ok=True)
     target = ["--target", str(site), "--no-compile", *pip_options(arch)]
     offline = ["install", "--quiet", "--no-index", "--find-links", str(wheels), *target, *wanted]

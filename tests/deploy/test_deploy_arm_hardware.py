@@ -24,7 +24,7 @@ from sim.hil import PLANT_READY, b1_hil_toml, mission_toml
 from sim.processes import LoggedProcess, python_module
 from sim.scenario import load_scenario
 
-pytestmark = [pytest.mark.arm, pytest.mark.slow]
+pytestmark = [pytest.mark.arm, pytest.mark.slow, pytest.mark.wallclock]
 
 SPEEDUP = 2.0
 FLIGHT_TIMEOUT_S = 480.0

@@ -248,3 +248,28 @@ def test_an_index_that_answers_is_reachable_one_that_refuses_is_not(
         server.server_close()
         thread.join()
     assert not rootfs.pypi_reachable(timeout_s=5.0)
+
+
+_PROBE = """
+import fcntl, sys
+with open(sys.argv[1], "a") as handle:
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        print("held")
+    else:
+        print("free")
+"""
+
+
+def test_the_cache_is_held_by_one_build_at_a_time(tmp_path: Path) -> None:
+    """GIVEN one process inside cache_lock WHEN another tries the same cache's lock THEN it is
+    refused until the first leaves, and then it gets it."""
+
+    def probe() -> str:
+        argv = [sys.executable, "-c", _PROBE, str(tmp_path / "cache" / ".lock")]
+        return subprocess.run(argv, capture_output=True, text=True, check=True).stdout.strip()
+
+    with rootfs.cache_lock(tmp_path / "cache"):
+        inside = probe()
+    assert (inside, probe()) == ("held", "free")

@@ -13,7 +13,7 @@ from controller_b1 import progress
 from sim import processes
 from sim.processes import LoggedProcess
 
-pytestmark = [pytest.mark.fault, pytest.mark.slow]
+pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
 WAYPOINT_TIMEOUT_S = 300.0
 """For B1 to reach the waypoint it is killed at (lockstep: seconds, once B2 is warm)."""

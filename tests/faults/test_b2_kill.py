@@ -32,7 +32,7 @@ from controller_b1.sweep import SweepConfig, fan
 from sim import report
 from sim.supervisor import READY_MARK
 
-pytestmark = [pytest.mark.fault, pytest.mark.slow]
+pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
 TRIALS = list(enumerate(kill_moments()))
 

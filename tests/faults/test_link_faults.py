@@ -12,7 +12,7 @@ from faultrun import failsafe_config, run_b1, start_and_wait
 
 from sim.faultproxy import LinkFaults, schedule
 
-pytestmark = [pytest.mark.fault]
+pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
 STALL_S = 0.6
 """B1's lockstep stall limit here: a lost DECIDE or HEADING is waited out this long (about a

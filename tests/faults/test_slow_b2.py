@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from faultrun import failsafe_config, run_b1, start_and_wait
 
-pytestmark = [pytest.mark.fault, pytest.mark.slow]
+pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
 DEADLINE_S = 0.1
 """B1's real-time deadline in both runs (``failsafe.decide_deadline_s``, 0.5 s by default)."""

@@ -22,7 +22,7 @@ from protocol import transport
 from sim.processes import LoggedProcess
 from sim.scenario import load_scenario
 
-pytestmark = [pytest.mark.fault, pytest.mark.slow]
+pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
 
 STALL_S = 0.3

@@ -37,33 +37,21 @@ THRESHOLDS = {
 }
 
 
-def _worlds(tmp_path: Path, profile: str) -> list[Path]:
-    paths = []
-    for family in FAMILIES:
-        for seed in SEEDS[profile]:
-            path = tmp_path / f"{family}-{seed}.toml"
-            subprocess.run(
-                [
-                    sys.executable,
-                    "-m",
-                    "sim",
-                    "worlds",
-                    family,
-                    "--seed",
-                    str(seed),
-                    "--out",
-                    str(path),
-                ],
-                check=True,
-                capture_output=True,
-                timeout=120,
-            )
-            paths.append(path)
-    return paths
+def _world(tmp_path: Path, family: str, seed: int) -> Path:
+    path = tmp_path / f"{family}-{seed}.toml"
+    subprocess.run(
+        [sys.executable, "-m", "sim", "worlds", family, "--seed", str(seed), "--out", str(path)],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
+    return path
 
 
-def _campaign(tmp_path: Path, profile: str) -> list[dict[str, str]]:
-    worlds = _worlds(tmp_path, profile)
+def _campaign(tmp_path: Path, profile: str, family: str) -> list[dict[str, str]]:
+    """One family's worlds flown one after another (``--jobs 1``): the suite runs the families
+    side by side instead, one per core."""
+    worlds = [_world(tmp_path, family, seed) for seed in SEEDS[profile]]
     out = tmp_path / "campaign"
     done = subprocess.run(
         [
@@ -78,12 +66,12 @@ def _campaign(tmp_path: Path, profile: str) -> list[dict[str, str]]:
             "--out",
             str(out),
             "--jobs",
-            "2",
+            "1",
             "--no-plots",
         ],
         capture_output=True,
         text=True,
-        timeout=900,
+        timeout=540,
     )
     with (out / "campaign.csv").open() as handle:
         rows = list(csv.DictReader(handle))
@@ -98,12 +86,15 @@ def _coverage(row: dict[str, str]) -> float:
     return float(value)
 
 
+@pytest.mark.parametrize(
+    "family", [pytest.param(family, marks=pytest.mark.xdist_group(family)) for family in FAMILIES]
+)
 @pytest.mark.parametrize("profile", ["ideal"])
 def test_unseen_worlds_are_covered_without_contact_inside_the_fence(
-    tmp_path: Path, profile: str
+    tmp_path: Path, profile: str, family: str
 ) -> None:
     clearance_m, fence_m, coverage = THRESHOLDS[profile]
-    rows = _campaign(tmp_path, profile)
+    rows = _campaign(tmp_path, profile, family)
     problems = []
     for row in rows:
         name = row["mission"]

@@ -26,7 +26,7 @@ from silrun import leftovers
 
 from sim import load_scenario, report, sil
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.wallclock]
 
 STALL_S = 1.0
 """B1's lockstep stall limit in this run (wall seconds)."""

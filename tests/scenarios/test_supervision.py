@@ -20,7 +20,7 @@ from silrun import leftovers, sil_command
 
 from sim.processes import ChildError, LoggedProcess
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.wallclock]
 
 WAIT_S = 300.0
 """How long to wait for a line (B2's start on a cold numba cache takes tens of seconds)."""

@@ -17,7 +17,7 @@ import pytest
 from controller_b1.mission import MissionConfig
 from sim import load_scenario, report
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.wallclock]
 
 SPEEDUP = "8"
 LEFT_DEG = -5.0
