@@ -60,14 +60,14 @@ lint: install
 # The suite in two passes. Most tests run on simulated time (lockstep SIL, or no clock at all),
 # so their outcome does not depend on the host's load: they share the cores (tests/conftest.py
 # keeps tests that share a fixture on one worker). The wall-clock tests (deadlines, stall limits,
-# real-time plants) then run one at a time with the machine to themselves. A pass that PYTEST_ARGS
-# leaves empty exits 5, which is not a failure.
+# real-time plants) then run one after another, with only the emulated ARMv7 flight beside them
+# on another core. A pass that PYTEST_ARGS leaves empty exits 5, which is not a failure.
 XDIST := -n $(TEST_JOBS) --dist loadgroup
 PASS_OK := rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ] || exit $$rc
 
 test: lint
 	$(BIN)/python -m pytest $(XDIST) -m "not wallclock" $(PYTEST_ARGS); $(PASS_OK)
-	$(BIN)/python -m pytest -m wallclock $(PYTEST_ARGS); $(PASS_OK)
+	$(BIN)/python -m pytest $(XDIST) -m wallclock $(PYTEST_ARGS); $(PASS_OK)
 
 test-fast: lint
 	$(BIN)/python -m pytest $(XDIST) -m "not slow and not arm and not fuzz" $(PYTEST_ARGS)

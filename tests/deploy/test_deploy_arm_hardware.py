@@ -24,7 +24,14 @@ from sim.hil import PLANT_READY, b1_hil_toml, mission_toml
 from sim.processes import LoggedProcess, python_module
 from sim.scenario import load_scenario
 
-pytestmark = [pytest.mark.arm, pytest.mark.slow, pytest.mark.wallclock]
+# Its own group in the wall-clock pass (tests/conftest.py): the emulated B1 takes one core whole,
+# the other wall-clock tests run one after another on the other.
+pytestmark = [
+    pytest.mark.arm,
+    pytest.mark.slow,
+    pytest.mark.wallclock,
+    pytest.mark.xdist_group("armv7-hardware-flight"),
+]
 
 SPEEDUP = 2.0
 FLIGHT_TIMEOUT_S = 480.0

@@ -14,11 +14,14 @@ from sim.faultproxy import LinkFaults, schedule
 
 pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
-STALL_S = 0.6
+DELAY_MS = 50
+"""Added to every frame each way: a 100 ms round trip (a tether or a board-to-board link is
+well under 1 ms)."""
+STALL_S = 0.3
 """B1's lockstep stall limit here: a lost DECIDE or HEADING is waited out this long (about a
-third of paper-p2p's round trips are lost: the default 5 s would spend minutes on them), still
-three times the proxy's 200 ms round trip and above its slowest (400 ms: both frames held back
-to be reordered)."""
+third of paper-p2p's round trips are lost: the default 5 s would spend many minutes on them),
+still three times the proxy's 100 ms round trip and above its slowest (200 ms: both frames held
+back to be reordered)."""
 
 
 def test_the_schedule_drops_delays_duplicates_and_reorders_at_the_configured_rates() -> None:
@@ -35,10 +38,10 @@ def test_the_schedule_drops_delays_duplicates_and_reorders_at_the_configured_rat
 
 
 @pytest.mark.slow
-def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
+def test_mission_completes_through_20_percent_loss_and_50_ms_delay(
     b2_endpoint: str, tmp_path: Path
 ) -> None:
-    """GIVEN 20% loss and 100 ms delay each way, plus duplicated and reordered frames
+    """GIVEN 20% loss and 50 ms delay each way, plus duplicated and reordered frames
     WHEN B1 flies paper-p2p through the proxy
     THEN it reaches the target with 0 collisions, and every HEADING it acted on answered its
     latest DECIDE within the lockstep stall limit (lost ones were waited out and held for, then
@@ -56,7 +59,7 @@ def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
             "--drop",
             "0.2",
             "--delay-ms",
-            "100",
+            str(DELAY_MS),
             "--duplicate",
             "0.05",
             "--reorder",
@@ -83,7 +86,7 @@ def test_mission_completes_through_20_percent_loss_and_100_ms_delay(
     assert acted, "no decision got through"
     assert all(float(r["rtt_us"]) <= STALL_S * 1e6 for r in acted)
     assert mission["timeouts"] >= 1  # 20 % loss each way: some round trip was lost
-    # 100 ms each way: nothing acted on can have come back faster than the added delay.
-    assert min(float(r["rtt_us"]) for r in acted) >= 200_000
+    # Nothing acted on can have come back faster than the delay added each way.
+    assert min(float(r["rtt_us"]) for r in acted) >= 2 * DELAY_MS * 1e3
     seqs = [int(r["seq"]) for r in rows]
     assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)

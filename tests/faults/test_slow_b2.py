@@ -1,10 +1,11 @@
 """A slow B2 changes nothing in lockstep: the simulation waits for it, so the mission is the same.
 
 Every frame between B1 and B2 goes through the fault proxy with a fixed delay (no loss, no
-reordering), so each answer, the WELCOME included, comes back 200 ms after B1 asked: past the
+reordering), so each answer, the WELCOME included, comes back 100 ms after B1 asked: past the
 real-time deadline, within the lockstep stall limit. Both runs set that deadline
-(``failsafe.decide_deadline_s``) to 100 ms instead of 500 ms, so that a round trip twice the
-deadline costs paper-p2p's 250 decisions 50 s of wall time instead of more than three minutes.
+(``failsafe.decide_deadline_s``) to 50 ms instead of 500 ms, so that a round trip twice the
+deadline costs paper-p2p's few hundred decisions tens of seconds of wall time rather than
+minutes.
 """
 
 from __future__ import annotations
@@ -18,19 +19,19 @@ from faultrun import failsafe_config, run_b1, start_and_wait
 
 pytestmark = [pytest.mark.fault, pytest.mark.slow, pytest.mark.wallclock]
 
-DEADLINE_S = 0.1
+DEADLINE_S = 0.05
 """B1's real-time deadline in both runs (``failsafe.decide_deadline_s``, 0.5 s by default)."""
-DELAY_MS = 100
-"""Each way: a 200 ms round trip, twice the deadline (the stall limit stays at its 5 s)."""
+DELAY_MS = 50
+"""Each way: a 100 ms round trip, twice the deadline (the stall limit stays at its 5 s)."""
 
 
-def test_a_200_ms_round_trip_gives_the_same_trajectory_byte_for_byte(
+def test_a_100_ms_round_trip_gives_the_same_trajectory_byte_for_byte(
     b2_endpoint: str, tmp_path: Path
 ) -> None:
     """GIVEN paper-p2p flown in lockstep straight to B2, and again through a proxy that delays
-    every frame 100 ms each way, both with a 100 ms real-time deadline WHEN the two
+    every frame 50 ms each way, both with a 50 ms real-time deadline WHEN the two
     trajectory.csv files are compared THEN they are byte for byte the same: every decision took
-    at least 200 ms of wall time, twice the deadline, yet none timed out or held, and the slow
+    at least 100 ms of wall time, twice the deadline, yet none timed out or held, and the slow
     WELCOME added no step at the start."""
     config = failsafe_config(tmp_path / "b1.toml", decide_deadline_s=DEADLINE_S)
     direct = run_b1(b2_endpoint, tmp_path / "direct", "--scenario", "paper-p2p", *config)
