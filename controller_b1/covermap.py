@@ -342,6 +342,13 @@ class CoverMap:
         )
         return Region(area_m2, point, bbox, tuple(runs), self.cols, free * c * c)
 
+    def fence_runs_within(self, inset_m: float) -> list[list[tuple[int, int]]]:
+        """The fence's runs with its line drawn ``inset_m`` nearer the area (never inside the
+        area itself): :attr:`fence_runs` for 0."""
+        if inset_m <= 0.0:
+            return self.fence_runs
+        return self._fence_runs(self.fence_margin_m - inset_m)
+
     def _fence_runs(self, margin_m: float) -> list[list[tuple[int, int]]]:
         """The area's runs, merged with the capsule of radius ``margin_m`` around each edge."""
         if margin_m <= 0.0:

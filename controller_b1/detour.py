@@ -11,7 +11,8 @@ B1 does that with what it already keeps: the coverage map's confirmed echoes
 (:class:`controller_b1.covermap.CoverMap`) and the fence. VFH+ alone decides while it makes
 headway towards the target. When the vehicle has drifted ``stall_m`` farther from the target
 than it has been since the target was set, the detour is **planned**: a route over cells at
-least r_rs from every confirmed echo and inside the fence (:mod:`controller_b1.gridpath`), and
+least r_rs plus the routes' margin (``revisit.route_margin_m``) from every confirmed echo and
+that margin inside the fence line (:mod:`controller_b1.gridpath`), and
 B2 is asked for a heading towards the route's first corner instead of the lane target. VFH+
 still guards every step, so an obstacle the map does not know yet (unknown cells are allowed
 in the route, as for revisits) is still avoided, and the route is planned again every
@@ -72,13 +73,18 @@ class Detour:
     echo the coverage map records)."""
 
     def __init__(
-        self, cmap: CoverMap, clearance_m: float, min_hits: int, config: DetourConfig
+        self,
+        cmap: CoverMap,
+        clearance_m: float,
+        min_hits: int,
+        config: DetourConfig,
+        fence_inset_m: float = 0.0,
     ) -> None:
         self.cmap = cmap
         self.clearance_m = clearance_m
         self.min_hits = min_hits
         self.config = config
-        self.safe = _fence_mask(cmap)
+        self.safe = _fence_mask(cmap, fence_inset_m)
         self.plans = 0
         self._anchor: Point | None = None
         self._nearest_m = math.inf
@@ -159,9 +165,10 @@ class Detour:
         return [*corners[:-1], goal]
 
 
-def _fence_mask(cmap: CoverMap) -> bytearray:
-    """1 for the cells inside the fence, the grid's border clear."""
-    mask = cmap.mask_of_runs(cmap.fence_runs)
+def _fence_mask(cmap: CoverMap, inset_m: float) -> bytearray:
+    """1 for the cells inside the fence drawn ``inset_m`` nearer the area, the grid's border
+    clear."""
+    mask = cmap.mask_of_runs(cmap.fence_runs_within(inset_m))
     clear_border(mask, cmap.cols, cmap.rows)
     return mask
 

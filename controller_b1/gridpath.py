@@ -96,11 +96,14 @@ def echo_cell_mask(cmap: CoverMap, min_hits: int, mask: bytearray) -> None:
         mask[index] = 0
 
 
-def clearance_mask(cmap: CoverMap, clearance_m: float, min_hits: int) -> bytearray:
-    """0/1: cells inside the fence whose every point is at least ``clearance_m`` from every
+def clearance_mask(
+    cmap: CoverMap, clearance_m: float, min_hits: int, fence_inset_m: float = 0.0
+) -> bytearray:
+    """0/1: cells inside the fence (drawn ``fence_inset_m`` nearer the area,
+    :meth:`CoverMap.fence_runs_within`) whose every point is at least ``clearance_m`` from every
     echo with ``min_hits`` hits or more. The grid's border cells are always clear, so that a
     search over the mask needs no bounds checks."""
-    mask = cmap.mask_of_runs(cmap.fence_runs)
+    mask = cmap.mask_of_runs(cmap.fence_runs_within(fence_inset_m))
     echo_dilation(cmap, clearance_m, min_hits, mask)
     clear_border(mask, cmap.cols, cmap.rows)
     return mask

@@ -71,9 +71,10 @@ class Revisits:
         self.detour = (
             Detour(
                 self.map,
-                radius_m + config.vehicle.safety_distance_m,
+                radius_m + config.vehicle.safety_distance_m + config.revisit.route_margin_m,
                 config.revisit.echo_min_hits,
                 config.detour,
+                fence_inset_m=config.revisit.route_margin_m,
             )
             if config.detour.enabled
             else None

@@ -10,13 +10,15 @@ and the geometry as arguments; owns no clock and no socket.
 1. **Regions**: the map's uncovered regions of at least ``min_region_m2``.
 2. **Passes**: each region gets short boustrophedon passes parallel to the main lanes, spaced
    w_t like them and centred on the region by the main plan's edge rule (``ceil(D / w_t)`` lanes
-   over a region D deep). Each pass runs along the safe cells (r_rs from every echo) that the
-   vehicle's safe component holds; where the centre line of a strip is not safe the pass slides
+   over a region D deep). Each pass runs along the safe cells (r_rs plus ``route_margin_m``
+   from every echo, and that margin inside the fence line) that the vehicle's safe component
+   holds; where the centre line of a strip is not safe the pass slides
    across, as far as the swath still reaches the whole strip, to the line that keeps the most.
 3. **Unreachable**: what the plan leaves uncovered (found by sweeping its path into a copy of
    the coverage), region by region of at least ``min_region_m2``, gets a reason: ``narrow``
-   (reachable inside the fence only closer than r_rs to an echo: through a passage narrower
-   than 2 r_rs, or it lies within r_rs of echoes and beyond the swath's reach), ``fence``
+   (reachable inside the fence only closer than that clearance to an echo: through a passage
+   narrower than twice it, or it lies within it of echoes and beyond the swath's reach),
+   ``fence``
    (reachable only from outside the fence) or ``enclosed`` (no way past the echoes at all: the
    inside of an obstacle seen all round, if its ``free_m2`` is 0).
 4. **Order**: a region's passes are cut into chains where an obstacle stands between one
@@ -85,6 +87,16 @@ class RevisitConfig:
     times per sweep."""
     unknown_cost: float = field(1.25, min=1.0, max=100.0)
     """A* cost per metre over cells neither swept nor passed by a ping, relative to known ones."""
+    route_margin_m: float = field(0.0, min=0.0, max=10.0)
+    """How much farther than r_rs B1's routes (revisit passes and transits, planned detours) keep
+    from confirmed echoes, and how far inside the fence line they stay. VFH+ in B2 does not
+    always fly a corridor that is exactly r_rs clear (its obstacle cells are a grid cell wide,
+    its sectors 5 deg, and its fence band stops the centre short of the fence line): a route
+    through one can end in a stall, the vehicle turning back and forth at its mouth until the
+    waypoint's budget runs out. 0 by default, so that B1 plans through every passage the
+    coverage metric calls reachable (2 r_rs wide). 1 m, over 30 ``mixed`` ideal worlds: median
+    path 1.73 -> 1.59 times the ideal, mission time -25 %, worst fence excursion 1.81 -> 1.05 m,
+    but lowest reachable coverage 0.893 -> 0.861 and a contact on one world (README)."""
     dead_end_window_m: float = field(60.0, min=1.0, max=2000.0)
     """How far (Chebyshev, metres) the escape search looks for the way out of a pocket: twice
     the 30 m deepest trap of the ``traps`` family."""
@@ -162,7 +174,9 @@ class _Grids:
 
     def __init__(self, cmap: CoverMap, config: RevisitConfig, clearance_m: float) -> None:
         self.cmap, self.config = cmap, config
-        self.safe = clearance_mask(cmap, clearance_m, config.echo_min_hits)
+        self.safe = clearance_mask(
+            cmap, clearance_m, config.echo_min_hits, fence_inset_m=config.route_margin_m
+        )
         self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
         self._raw: dict[bool, Components] = {}
 
@@ -218,8 +232,9 @@ def plan_revisits(
     start = (float(pose[0]), float(pose[1]))
     if not all(math.isfinite(v) for v in start):
         raise ValueError(f"pose: must be finite, got {pose!r}")
-    grids = _Grids(cmap, config, geometry.clearance_m)
-    entry, label = _entry(cmap, grids, start, geometry.clearance_m)
+    clearance = geometry.clearance_m + config.route_margin_m
+    grids = _Grids(cmap, config, clearance)
+    entry, label = _entry(cmap, grids, start, clearance)
     regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits)
     later = [cmap.cell_of(float(p[0]), float(p[1])) for p in ahead]
     regions = [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]

@@ -180,6 +180,18 @@ def test_fence_cells_reach_the_margin_past_the_area() -> None:
     assert not cmap.in_area(cmap.cell_of(50.0, -1.4))
 
 
+def test_the_fence_drawn_nearer_the_area_for_routes() -> None:
+    """GIVEN a 2 m fence margin WHEN drawn 1 m nearer the area THEN 0.4 m outside the area is
+    in it and 1.4 m is not; drawn 3 m nearer THEN it is the area itself, never less."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    assert cmap.fence_runs_within(0.0) is cmap.fence_runs
+    mask = cmap.mask_of_runs(cmap.fence_runs_within(1.0))
+    assert mask[cmap.cell_of(50.0, -0.4)] and not mask[cmap.cell_of(50.0, -1.4)]
+    assert mask[cmap.cell_of(101.4 - 1.0, 30.0)] and not mask[cmap.cell_of(101.4, 30.0)]
+    inside = cmap.mask_of_runs(cmap.fence_runs_within(3.0))
+    assert inside == cmap.mask_of_runs(cmap.area_runs)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [

@@ -155,10 +155,12 @@ def divided(gap_m: float, wall_to_edge: bool = False) -> tuple[CoverMap, list]:
     return cmap, echoes
 
 
-def test_a_passage_narrower_than_2_r_rs_is_refused_as_narrow() -> None:
+def test_a_passage_narrower_than_twice_the_routes_clearance_is_refused_as_narrow() -> None:
     """GIVEN a 5.5 m gap (2 r_rs = 6 m) into the unswept half WHEN planned THEN the half behind
     is reported narrow and no waypoint is planned; GIVEN 8 m THEN it is revisited through the gap
-    at clearance r_rs."""
+    at clearance r_rs, and with a 1 m route margin (routes keep r_rs + 1 m = 4 m, so the gap
+    must be over 8 m) it is narrow; GIVEN 10 m and that margin THEN it is revisited at clearance
+    r_rs + 1 m."""
     cmap, _ = divided(5.5)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert plan.waypoints == ()
@@ -168,6 +170,15 @@ def test_a_passage_narrower_than_2_r_rs_is_refused_as_narrow() -> None:
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
     assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS
+    margin = RevisitConfig(route_margin_m=1.0)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, margin)
+    assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
+    cmap, echoes = divided(10.0)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, margin)
+    assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS + 1.0
+    fence = cmap.mask_of_runs(cmap.fence_runs_within(1.0))
+    assert all(fence[cmap.cell_of(wp.x_m, wp.y_m)] for wp in plan.waypoints)
 
 
 def test_a_region_reachable_only_outside_the_fence_or_not_at_all() -> None:
