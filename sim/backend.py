@@ -221,9 +221,8 @@ class SimBackend:
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             (self.out_dir / "truth.json").write_text(json.dumps(self.truth(), indent=2) + "\n")
-        self.track.close()
-        if self.out_dir is not None:
             (self.out_dir / "sim.json").write_text(json.dumps(self.settings(), indent=2) + "\n")
+        self.track.close()
         self.pings.close()
 
     @property

@@ -415,14 +415,16 @@ class SimVehicle:
         east, current east, surge north, current north); None if the next step changes speed
         or heading (or the vehicle is not plain). Such steps leave speed and heading exactly as
         they are and the yaw rate at 0 (:meth:`cruise_to` then sets the position)."""
-        if not self._plain or self._drifting:
+        if not self.plain:
             return None
         now, config = self._now, self.config
         target = min(max(self._command_speed_mps, 0.0), config.max_speed_mps)
         if now.speed_mps != target or now.heading_deg != self._command_heading_deg:
             return None
+        # kinematics_step's mean heading and mean surge with no turn and no change of speed
+        # (0.5 * (v + v) is v exactly), so the sums below are bit for bit its own.
         mid = math.radians(now.heading_deg)
-        surge = 0.5 * (now.speed_mps + now.speed_mps) * dt_s
+        surge = now.speed_mps * dt_s
         return (
             surge * math.sin(mid),
             config.current_east_mps * dt_s,
