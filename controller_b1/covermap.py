@@ -268,6 +268,39 @@ class CoverMap:
 
     # -- queries ------------------------------------------------------------------------
 
+    def unseen_ahead(
+        self,
+        x_m: float,
+        y_m: float,
+        course_deg: float,
+        near_m: float,
+        far_m: float,
+        half_width_m: float,
+    ) -> float | None:
+        """How far ahead the nearest cell of the corridor along ``course_deg`` (from ``near_m``
+        to ``far_m`` ahead, ``half_width_m`` either side of the course) lies that no ping has
+        crossed; None when every cell of it has been crossed, or when an echo lies in it (an
+        obstacle there is the avoidance's, not a question of looking). Samples the corridor
+        every half cell; cells off the grid are beyond the fence and do not count."""
+        step = 0.5 * self.cell_m
+        ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
+        lateral = [k * step for k in range(-int(half_width_m / step), int(half_width_m / step) + 1)]
+        free, echoes = self.free, self.echo_hits
+        nearest: float | None = None
+        d = near_m
+        while d <= far_m + 1e-9:
+            cx, cy = x_m + d * ux, y_m + d * uy
+            for offset in lateral:
+                index = self.cell_of(cx + offset * uy, cy - offset * ux)
+                if index < 0:
+                    continue
+                if index in echoes:
+                    return None
+                if nearest is None and not free[index]:
+                    nearest = d
+            d += step
+        return nearest
+
     def covered_fraction(self) -> float:
         """The share of the area's cells that are covered (0 for an area with no cell)."""
         if self.area_cells == 0:

@@ -30,7 +30,7 @@ from controller_b1 import coverage, progress
 from controller_b1.config import B1Config
 from controller_b1.decisions import REFUSED, Decisions
 from controller_b1.drivers import Backend, VehicleState
-from controller_b1.geo import distance_m
+from controller_b1.geo import bearing_deg, distance_m
 from controller_b1.link import Link
 from controller_b1.mission import Mission
 from controller_b1.phases import Phases, Revisits, plan_waypoints
@@ -38,6 +38,7 @@ from controller_b1.pilot import Mode, Pilot
 from controller_b1.session import NO_SESSION, SessionSchedule, refuses, resweep_on_welcome
 from controller_b1.sounding import PingSchedule, echo_point, valid_range, wire_range
 from controller_b1.summary import LoopStats, StatusLine, mission_summary, status_waypoint
+from controller_b1.sweep import LOOK_CORRIDOR_NEAR_M
 from controller_b1.telemetry import Telemetry
 from protocol import Error, Heading, Message, Welcome
 from protocol.sdnotify import Notifier
@@ -349,6 +350,22 @@ class ControlLoop:
             return False
         return self.mission.echoes.confirmed_within(state.x_m, state.y_m, radius)
 
+    def _unseen_ahead(self, state: VehicleState, target: tuple[float, float]) -> bool:
+        """Cruising on an area mission: whether the corridor ahead along the course has a cell
+        no ping has crossed (``SweepConfig.look_corridor_m``, on the coverage map)."""
+        sweep = self.config.sweep
+        if self.revisits is None or sweep.look_corridor_m <= 0.0 or self.pilot.mode != Mode.CRUISE:
+            return False
+        course = bearing_deg(state.x_m, state.y_m, *target)
+        far = min(sweep.look_corridor_m, distance_m(state.x_m, state.y_m, *target))
+        if far < LOOK_CORRIDOR_NEAR_M:
+            return False
+        half_width = self.backend.vehicle.radius_m + sweep.look_corridor_side_m
+        unseen = self.revisits.map.unseen_ahead(
+            state.x_m, state.y_m, course, LOOK_CORRIDOR_NEAR_M, far, half_width
+        )
+        return unseen is not None
+
     def _log_mode(self, state: VehicleState) -> None:
         if self.pilot.mode != self._mode_logged:
             was = "start" if self._mode_logged is None else self._mode_logged.value
@@ -375,6 +392,7 @@ class ControlLoop:
         self._advance_mission(state)
         target = self._target(state)
         self.pilot.guarded = self._near_obstacle(state)
+        self.pilot.unseen_ahead = self._unseen_ahead(state, target)
         wants_ping = self._command(state, target)
         self.backend.advance(period)
         if self.pilot.mode == Mode.HOLD:

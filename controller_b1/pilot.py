@@ -9,8 +9,8 @@ Modes (:class:`Mode`; their values appear in ``trajectory.csv``):
              avoidance triggers). A fan with no echo inside the detection range returns to cruise.
 ``sweep``    an echo inside the danger range: hover and complete the sweep, then ask B2 to DECIDE
              and hover until it answers.
-``avoid``    move on B2's desired heading for ``avoid_step_m``, pinging ahead, then sweep and
-             decide again. When B2 answers ``free`` (the target bearing itself is safe) and the
+``avoid``    move on B2's desired heading for ``avoid_step_m``, pinging on every step, then sweep
+             and decide again. When B2 answers ``free`` (the target bearing itself is safe) and the
              ping along it shows nothing inside the danger range, the target is directly
              reachable: back to cruise.
 ``blocked``  B2 found no free sector: hover, sweep the whole circle, and ask again. Never guess.
@@ -140,6 +140,9 @@ class Pilot:
         self._hold_reason = "waiting for B2"
         self.guarded = False
         """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
+        self.unseen_ahead = False
+        """Set by the loop every cruising step: part of the corridor ahead has never been in the
+        beam (``SweepConfig.look_corridor_m``)."""
         self._confirm: tuple[float, float] | None = None
         self._confirm_deg = 0.0
         self._guarded_at_s = -math.inf
@@ -256,10 +259,15 @@ class Pilot:
                 return self.command(state, target, near_m)
             self._guard(self.desired_deg, state.t_s)
             speed = self._speed(state, self.desired_deg, self.motion.avoid_speed_mps, math.inf)
-            aimed = self._aimed(state, self.desired_deg)
-            return Command(speed, self.desired_deg, aimed)
+            # Ping on every step, also while turning onto the heading: each ping reaches B2's
+            # grid before the vehicle sets off. Pinging only once aimed (within 0.5 deg) left
+            # a lagging autopilot, chasing a guarded heading that moves by tenths of a degree
+            # every 0.3 s, pinging on one step in seven, blind along the way it was going.
+            return Command(speed, self.desired_deg, True)
         course = bearing_deg(state.x_m, state.y_m, *target)
-        if self._confirm is None and self._should_look(state, course):
+        if self._confirm is None and (
+            self._should_look(state, course) or self._should_look_unseen(state)
+        ):
             self._start_look(state, course)
             return self.command(state, target, near_m)
         self.desired_deg = course
@@ -284,6 +292,15 @@ class Pilot:
         if last is not None and distance_m(last[0], last[1], state.x_m, state.y_m) <= 1.0:
             return abs(signed_diff_deg(course, last[2])) > turn
         return True
+
+    def _should_look_unseen(self, state: VehicleState) -> bool:
+        """Whether to look because the corridor ahead has a cell the beam never crossed: not
+        again within 1 m of the last look, so a cell no ping can reach (a dropout, a shadow)
+        costs one look a metre at most."""
+        if not self.unseen_ahead or self.sweep.look_half_width_deg <= 0.0:
+            return False
+        last = self._looked_at
+        return last is None or distance_m(last[0], last[1], state.x_m, state.y_m) > 1.0
 
     def _start_look(self, state: VehicleState, course: float) -> None:
         """Hover and ping the look fan round ``course``, from the end nearer the heading."""
@@ -360,6 +377,8 @@ class Pilot:
             self._adapt_lead(state)
             self._next_bearing(state, target)
             return
+        if self.mode == Mode.AVOID and self._off_travel(ping):
+            return
         if self.mode in (Mode.CRUISE, Mode.AVOID) and not self._confirmed(ping, state, kind):
             if self._confirm is None and self.mode == Mode.CRUISE:
                 self._advance_weave(state)
@@ -388,6 +407,16 @@ class Pilot:
             self._fan_center = course
             self._bearings = fan(course, self.sweep.half_width_deg, self.sweep.angle_step_deg)
             self._index = 0
+
+    def _off_travel(self, ping: Ping) -> bool:
+        """Whether an avoiding ping looks too far off B2's heading to act on: one taken while
+        the vehicle still turns onto it, beyond the turn-in-place angle, where it hovers. Such a
+        ping is for B2's grid, which the next decision uses; acting on it would sweep again for
+        the obstacle the vehicle is turning away from."""
+        desired = self.desired_deg
+        if desired is None:
+            return False
+        return abs(signed_diff_deg(ping.bearing_deg, desired)) > self.motion.turn_in_place_deg
 
     def _next_bearing(self, state: VehicleState, target: tuple[float, float]) -> None:
         self._index += 1

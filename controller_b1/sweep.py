@@ -53,6 +53,18 @@ class SweepConfig:
     paper's)."""
     look_step_deg: float = field(2.0, min=0.1, max=30.0)
     """The look fan's step: 31 pings for +-30 deg, 0.17 m apart at the 5 m danger range."""
+    look_corridor_m: float = field(0.0, min=0.0, max=50.0)
+    """Our addition: while cruising, the vehicle's corridor (its radius plus
+    ``look_corridor_side_m`` either side of the course) from 3 m to this far ahead must have been
+    crossed by the beam (B1's coverage map keeps every ping's ray); where a cell of it has not,
+    the vehicle hovers and looks along its course as above. On a curving course (a lane being
+    rejoined, a transit) the +-9 deg weave can keep a corner 15-20 deg off the course until the
+    vehicle passes it 0.2 m away. 6 m (the 5 m danger range and a metre to stop in) is the
+    value measured in the README; the look from 3 m spans +-27 deg of the corridor, inside the
+    +-30 deg fan. 0 (the default): off, since a look that starts while the vehicle still moves
+    turns its coasting hull, which touched a wall on one world."""
+    look_corridor_side_m: float = field(0.5, min=0.0, max=10.0)
+    """How far beyond the vehicle's radius, either side, the corridor above reaches."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
     lead_after_s: float = field(0.25, min=0.0, max=10.0)
@@ -70,6 +82,12 @@ class SweepConfig:
     @property
     def half_width_deg(self) -> float:
         return (self.detection_number - 1) * self.angle_step_deg
+
+
+LOOK_CORRIDOR_NEAR_M = 3.0
+"""Where the corridor of ``SweepConfig.look_corridor_m`` begins ahead of the vehicle: its nearer
+cells lie beside the vehicle, beyond the look fan (1.5 m aside at 3 m is 27 deg off the course),
+and were ahead of it, in the corridor, a few metres before."""
 
 
 def fan(center_deg: float, half_width_deg: float, step_deg: float) -> tuple[float, ...]:

@@ -158,6 +158,30 @@ def test_a_free_ray_marks_the_cells_it_passed_but_not_its_echo() -> None:
     assert not cmap.free[cmap.cell_of(15.0, 11.0)]
 
 
+def _pings(cmap: CoverMap, x: float, y: float, bearings: list[float], reach: float) -> None:
+    for bearing in bearings:
+        ux, uy = math.sin(math.radians(bearing)), math.cos(math.radians(bearing))
+        cmap.mark_free_ray(x, y, x + reach * ux, y + reach * uy)
+
+
+def test_the_corridor_ahead_is_unseen_until_the_beam_has_crossed_it() -> None:
+    """GIVEN a vehicle at (50, 20) heading north WHEN nothing has been pinged THEN its corridor
+    (3 to 6 m ahead, 1.5 m either side) is unseen from 3 m; after pings every 2 deg over +-30 deg
+    it is seen; on a course 20 deg to the right, which that weave of +-9 deg never looked along,
+    the corridor is unseen from 3 m; and an echo inside a corridor hands it to the avoidance."""
+    cmap = CoverMap.for_area(AREA)
+    assert cmap.unseen_ahead(50.0, 20.0, 0.0, 3.0, 6.0, 1.5) == pytest.approx(3.0)
+    _pings(cmap, 50.0, 20.0, [2.0 * k for k in range(-15, 16)], 15.0)
+    assert cmap.unseen_ahead(50.0, 20.0, 0.0, 3.0, 6.0, 1.5) is None
+    weave = CoverMap.for_area(AREA)
+    _pings(weave, 50.0, 20.0, [3.0 * k for k in range(-3, 4)], 15.0)
+    assert weave.unseen_ahead(50.0, 20.0, 0.0, 6.0, 6.0, 0.5) is None
+    assert weave.unseen_ahead(50.0, 20.0, 20.0, 3.0, 6.0, 1.5) == pytest.approx(3.0)
+    ahead = math.radians(20.0)
+    weave.mark_echo(50.0 + 4.0 * math.sin(ahead), 20.0 + 4.0 * math.cos(ahead))
+    assert weave.unseen_ahead(50.0, 20.0, 20.0, 3.0, 6.0, 1.5) is None
+
+
 def test_the_grid_is_bounded_for_any_area() -> None:
     """GIVEN a 300 x 200 m area THEN 0.5 m cells, two bytes each; GIVEN 1 km x 1 km THEN the cell
     grows so that the grid keeps within max_cells."""

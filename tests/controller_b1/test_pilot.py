@@ -79,6 +79,28 @@ def test_a_new_course_beyond_the_turn_in_place_angle_is_looked_along_first() -> 
     assert pilot.mode == Mode.SWEEP
 
 
+def test_an_unseen_corridor_ahead_is_looked_along_once_a_metre() -> None:
+    """GIVEN a vehicle cruising on course WHEN the loop says the corridor ahead has a cell no ping
+    crossed THEN it hovers and pings the +-30 deg look fan round the course, then cruises on;
+    the same report within 1 m of that look does not look again, 1.5 m further on it does."""
+    pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
+    assert pilot.command(_state(), TARGET, 100.0).speed_mps > 0.0
+    pilot.unseen_ahead = True
+    pings = 0
+    while True:
+        command = pilot.command(_state(), TARGET, 100.0)
+        if pilot.mode == Mode.CRUISE:
+            break
+        assert command.speed_mps == 0.0 and command.heading_deg is not None
+        pilot.observe(Ping(0.0, command.heading_deg, None), _state(heading=0.0), TARGET)
+        pings += 1
+        assert pings < 100
+    assert pings == 31 and command.speed_mps > 0.0
+    assert pilot.command(_state(y=0.9), TARGET, 100.0).speed_mps > 0.0
+    pilot.command(_state(y=1.5), TARGET, 100.0)
+    assert pilot.mode == Mode.SURVEY
+
+
 def test_speed_brakes_into_the_waypoint() -> None:
     command = _pilot().command(_state(), TARGET, 0.2)
     assert command.speed_mps == pytest.approx((2 * 0.1 * 0.2) ** 0.5)
@@ -133,6 +155,29 @@ def test_an_answer_is_flown_for_one_step_then_the_pilot_decides_again() -> None:
     pilot.command(_state(x=-2.0, heading=267.5), TARGET, 100.0)
     assert pilot.mode == "sweep" and not pilot.decision_wanted
     assert pilot.episode == 1  # still the same avoidance
+
+
+def test_avoiding_pings_on_every_step_and_acts_only_on_echoes_along_its_heading() -> None:
+    """GIVEN an avoiding answer 165 deg round from the heading WHEN the vehicle turns onto it
+    THEN it hovers and pings on every step of the turn; a confirmed echo 2 m away at 300 deg
+    (the obstacle it turns away from) starts no sweep; 1 deg off the heading once turned (a
+    lagging autopilot) it still pings; and a confirmed echo 1.6 m along the heading sweeps."""
+    pilot = _pilot(MotionConfig())
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    pilot.observe(Ping(0.1, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(135.0, "avoiding", _state(heading=330.0))
+    for heading in (330.0, 300.0):
+        command = pilot.command(_state(heading=heading), TARGET, 100.0)
+        assert command.ping and command.speed_mps == 0.0 and command.heading_deg == 135.0
+        pilot.observe(Ping(0.0, heading, 2.0), _state(heading=heading), TARGET)
+        assert pilot.mode == Mode.AVOID
+    command = pilot.command(_state(heading=134.0), TARGET, 100.0)
+    assert command.ping and command.speed_mps > 0.0
+    pilot.observe(Ping(0.0, 134.0, 1.6), _state(heading=134.0), TARGET)
+    assert pilot.mode == Mode.AVOID  # one echo is a candidate
+    pilot.observe(Ping(0.1, 134.0, 1.6), _state(heading=134.0), TARGET)
+    assert pilot.mode == Mode.SWEEP
 
 
 def test_blocked_hovers_and_sweeps_the_whole_circle_before_asking_again() -> None:

@@ -6,9 +6,13 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area, which this subset does not meet yet. Its worst clearance is 0.31 m (the walls
-world) and its lowest coverage 0.971 (the traps world); the thresholds below leave 6 cm and
-0.006 under those, so that they catch a regression. Before this release's planned detours and
+reachable area, which this subset does not meet yet. Its worst clearance is 0.44 m (the edges
+world) and its lowest coverage 0.956 (the waypoints world); the coverage threshold below leaves
+0.006 under that, so that it catches a regression. Both were 0.31 m and 0.971 before the
+avoiding vehicle pinged on every step: that change removed a 4.8 m contact on a realistic world,
+and it moved this subset's paths from their first avoidance on, which cost the waypoints world
+coverage (0.956; the README has the 30-world campaign, where the lowest
+coverage moved from 0.893 to 0.886). Before this release's planned detours and
 guarded survey they were 0.52 m and 0.990, with a contact on the corners world that the look
 before setting off now avoids; over the 30-world campaign in the README the same changes took
 contacts from 1 to 0 and missions below 0.5 m from 6 to 1, for a lower coverage tail. The
@@ -33,7 +37,7 @@ SEEDS = {"ideal": (1,)}
 FENCE_MARGIN_M = 2.0
 THRESHOLDS = {
     # profile: (minimum clearance m, fence excursion beyond the area m, minimum coverage)
-    "ideal": (0.25, FENCE_MARGIN_M, 0.965),
+    "ideal": (0.25, FENCE_MARGIN_M, 0.95),
 }
 
 
