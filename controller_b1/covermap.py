@@ -382,6 +382,13 @@ class CoverMap:
             return self.fence_runs
         return self._fence_runs(self.fence_margin_m - inset_m)
 
+    def route_fence_runs(self, inset_m: float) -> list[list[tuple[int, int]]]:
+        """The runs of the cells that lie inside the fence drawn ``inset_m`` nearer the area,
+        every point of them and not only their centres: routes are planned over cells and
+        flown as straight lines through them, and a line through a cell whose centre is on the
+        fence line passes up to half the cell's diagonal (0.35 m of a 0.5 m cell) beyond it."""
+        return self.fence_runs_within(inset_m + 0.5 * math.sqrt(2.0) * self.cell_m)
+
     def _fence_runs(self, margin_m: float) -> list[list[tuple[int, int]]]:
         """The area's runs, merged with the capsule of radius ``margin_m`` around each edge."""
         if margin_m <= 0.0:

@@ -166,9 +166,9 @@ class Detour:
 
 
 def _fence_mask(cmap: CoverMap, inset_m: float) -> bytearray:
-    """1 for the cells inside the fence drawn ``inset_m`` nearer the area, the grid's border
-    clear."""
-    mask = cmap.mask_of_runs(cmap.fence_runs_within(inset_m))
+    """1 for the cells wholly inside the fence drawn ``inset_m`` nearer the area
+    (:meth:`CoverMap.route_fence_runs`), the grid's border clear."""
+    mask = cmap.mask_of_runs(cmap.route_fence_runs(inset_m))
     clear_border(mask, cmap.cols, cmap.rows)
     return mask
 

@@ -97,13 +97,23 @@ def echo_cell_mask(cmap: CoverMap, min_hits: int, mask: bytearray) -> None:
 
 
 def clearance_mask(
-    cmap: CoverMap, clearance_m: float, min_hits: int, fence_inset_m: float = 0.0
+    cmap: CoverMap,
+    clearance_m: float,
+    min_hits: int,
+    fence_inset_m: float = 0.0,
+    whole_cells: bool = False,
 ) -> bytearray:
     """0/1: cells inside the fence (drawn ``fence_inset_m`` nearer the area,
     :meth:`CoverMap.fence_runs_within`) whose every point is at least ``clearance_m`` from every
-    echo with ``min_hits`` hits or more. The grid's border cells are always clear, so that a
-    search over the mask needs no bounds checks."""
-    mask = cmap.mask_of_runs(cmap.fence_runs_within(fence_inset_m))
+    echo with ``min_hits`` hits or more. ``whole_cells``: only cells wholly inside the fence
+    (:meth:`CoverMap.route_fence_runs`), for routes flown through them; what the vehicle can
+    reach at all (dead ends) keeps every cell whose centre is inside. The grid's border cells
+    are always clear, so that a search over the mask needs no bounds checks."""
+    if whole_cells:
+        runs = cmap.route_fence_runs(fence_inset_m)
+    else:
+        runs = cmap.fence_runs_within(fence_inset_m)
+    mask = cmap.mask_of_runs(runs)
     echo_dilation(cmap, clearance_m, min_hits, mask)
     clear_border(mask, cmap.cols, cmap.rows)
     return mask

@@ -175,7 +175,11 @@ class _Grids:
     def __init__(self, cmap: CoverMap, config: RevisitConfig, clearance_m: float) -> None:
         self.cmap, self.config = cmap, config
         self.safe = clearance_mask(
-            cmap, clearance_m, config.echo_min_hits, fence_inset_m=config.route_margin_m
+            cmap,
+            clearance_m,
+            config.echo_min_hits,
+            fence_inset_m=config.route_margin_m,
+            whole_cells=True,
         )
         self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
         self._raw: dict[bool, Components] = {}

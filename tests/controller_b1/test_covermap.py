@@ -216,6 +216,43 @@ def test_the_fence_drawn_nearer_the_area_for_routes() -> None:
     assert inside == cmap.mask_of_runs(cmap.area_runs)
 
 
+def test_route_cells_lie_wholly_inside_the_fence_of_a_notched_area() -> None:
+    """GIVEN an L-shaped area with a 2 m fence WHEN routes take their cells THEN every corner of
+    every route cell lies within 2 m of the area (a line through the cells never leaves the
+    fence), while some cell of the plain fence runs has a corner beyond it; cells 1.5 m out, on
+    a straight edge, are still route cells."""
+    area = [(0.0, 0.0), (60.0, 0.0), (60.0, 20.0), (20.0, 20.0), (20.0, 50.0), (0.0, 50.0)]
+    cmap = CoverMap.for_area(area, fence_margin_m=2.0)
+
+    def beyond(runs: list[list[tuple[int, int]]]) -> float:
+        worst, c = 0.0, cmap.cell_m
+        for row, row_runs in enumerate(runs):
+            for start, end in row_runs:
+                for col in range(start, end):
+                    x, y = cmap.x0_m + col * c, cmap.y0_m + row * c
+                    for px, py in ((x, y), (x + c, y), (x, y + c), (x + c, y + c)):
+                        worst = max(worst, _outside_m(area, px, py))
+        return worst
+
+    assert beyond(cmap.fence_runs) > 2.2
+    assert beyond(cmap.route_fence_runs(0.0)) <= 2.0
+    mask = cmap.mask_of_runs(cmap.route_fence_runs(0.0))
+    assert mask[cmap.cell_of(30.0, -1.4)] and not mask[cmap.cell_of(30.0, -1.9)]
+
+
+def _outside_m(area: list[tuple[float, float]], x: float, y: float) -> float:
+    """How far (x, y) lies outside the polygon ``area`` (0 inside), by its edges."""
+    inside = False
+    n = len(area)
+    for k in range(n):
+        (ax, ay), (bx, by) = area[k], area[(k + 1) % n]
+        if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+    if inside:
+        return 0.0
+    return min(segment_distance(x, y, (*area[k], *area[(k + 1) % n])) for k in range(n))
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [

@@ -13,6 +13,7 @@ import pytest
 from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
 from controller_b1.covermap import CoverMap
 from controller_b1.deadend import find_escape
+from controller_b1.gridpath import clearance_mask
 from controller_b1.revisit import (
     ENCLOSED,
     FENCE,
@@ -192,6 +193,20 @@ def test_a_region_reachable_only_outside_the_fence_or_not_at_all() -> None:
     wall(cmap, (50.0, -10.0), (50.0, -2.5))
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [ENCLOSED]
+
+
+def test_routes_take_only_cells_wholly_inside_the_fence_and_dead_ends_every_cell() -> None:
+    """GIVEN a 2 m fence WHEN routes build their mask THEN it lies within the plain mask that
+    the dead-end detector uses; the row of cells whose centres are 1.75 m outside the area is
+    in the plain mask only (a cell counts for routes when its centre is half its diagonal,
+    0.35 m, inside the fence line), and the row 1.25 m out is in both."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    plain = clearance_mask(cmap, R_RS, 1)
+    route = clearance_mask(cmap, R_RS, 1, whole_cells=True)
+    assert all(p >= r for p, r in zip(plain, route, strict=True))
+    edge = cmap.cell_of(50.0, -1.75)
+    assert plain[edge] and not route[edge]
+    assert route[cmap.cell_of(50.0, -1.25)]
 
 
 @pytest.mark.parametrize("seed", [7, 8, 9, 10])
