@@ -45,6 +45,10 @@ from controller_b1.sounding import echo_point
 from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
 from protocol.tomlconf import field
 
+LOOK_STOPPED_MPS = 0.05
+"""A look starts turning once the surge speed is below this: at 5 cm/s and slowing, the hull
+drifts a few centimetres while it turns onto the fan's first bearing."""
+
 
 class Mode(str, Enum):
     """The pilot's modes (see the module docstring). Where a mode becomes text (``trajectory.csv``,
@@ -135,6 +139,8 @@ class Pilot:
         self._looking = False
         """The survey under way is a look before setting off (hovering), not an echo's."""
         self._looked_at: tuple[float, float, float] | None = None
+        self._look_hold_deg = 0.0
+        """The heading a look holds while the vehicle comes to a stop."""
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
         self._hold_reason = "waiting for B2"
@@ -248,6 +254,10 @@ class Pilot:
                 speed = 0.0
                 if not self._looking:
                     speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
+                elif state.speed_mps > LOOK_STOPPED_MPS:
+                    # A look hovers: it turns only once the vehicle has stopped, since turning
+                    # a coasting hull sends it sideways, towards what it stopped to look past.
+                    return Command(0.0, self._look_hold_deg, False)
                 return Command(speed, aim, self._sweep_aimed(state, aim))
             aimed = self._sweep_aimed(state, aim)
             return Command(0.0, self._lead_bearing(), aimed)
@@ -308,6 +318,7 @@ class Pilot:
         if signed_diff_deg(state.heading_deg, course) > 0.0:
             bearings = bearings[::-1]
         self._looked_at = (state.x_m, state.y_m, course)
+        self._look_hold_deg = state.heading_deg
         self.mode = Mode.SURVEY
         self._bearings = bearings
         self._index = 0

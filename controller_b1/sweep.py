@@ -53,16 +53,15 @@ class SweepConfig:
     paper's)."""
     look_step_deg: float = field(2.0, min=0.1, max=30.0)
     """The look fan's step: 31 pings for +-30 deg, 0.17 m apart at the 5 m danger range."""
-    look_corridor_m: float = field(0.0, min=0.0, max=50.0)
+    look_corridor_m: float = field(6.0, min=0.0, max=50.0)
     """Our addition: while cruising, the vehicle's corridor (its radius plus
     ``look_corridor_side_m`` either side of the course) from 3 m to this far ahead must have been
     crossed by the beam (B1's coverage map keeps every ping's ray); where a cell of it has not,
-    the vehicle hovers and looks along its course as above. On a curving course (a lane being
+    the vehicle stops and looks along its course as above. On a curving course (a lane being
     rejoined, a transit) the +-9 deg weave can keep a corner 15-20 deg off the course until the
-    vehicle passes it 0.2 m away. 6 m (the 5 m danger range and a metre to stop in) is the
-    value measured in the README; the look from 3 m spans +-27 deg of the corridor, inside the
-    +-30 deg fan. 0 (the default): off, since a look that starts while the vehicle still moves
-    turns its coasting hull, which touched a wall on one world."""
+    vehicle passes it 0.2 m away. 6 m is the 5 m danger range and a metre to stop in; the look
+    from 3 m spans +-27 deg of the corridor, inside the +-30 deg fan. 0: off (area missions
+    only; a point-to-point leg has no coverage map)."""
     look_corridor_side_m: float = field(0.5, min=0.0, max=10.0)
     """How far beyond the vehicle's radius, either side, the corridor above reaches."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)

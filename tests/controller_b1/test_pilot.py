@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from controller_b1.drivers import Ping, VehicleState
-from controller_b1.pilot import Mode, MotionConfig, Pilot
+from controller_b1.pilot import Command, Mode, MotionConfig, Pilot
 from controller_b1.sweep import SweepConfig
 
 TARGET = (0.0, 100.0)
@@ -99,6 +99,21 @@ def test_an_unseen_corridor_ahead_is_looked_along_once_a_metre() -> None:
     assert pilot.command(_state(y=0.9), TARGET, 100.0).speed_mps > 0.0
     pilot.command(_state(y=1.5), TARGET, 100.0)
     assert pilot.mode == Mode.SURVEY
+
+
+def test_a_look_turns_only_once_the_vehicle_has_stopped() -> None:
+    """GIVEN a vehicle cruising north at 0.6 m/s WHEN a look starts (the corridor ahead is
+    unseen) THEN it holds its heading at zero speed without pinging while it still coasts, and
+    turns to the fan's first bearing once its speed is below 5 cm/s."""
+    pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
+    pilot.unseen_ahead = True
+    moving = VehicleState(0.0, 0.0, 0.0, 10.0, 0.6, 0.0)
+    command = pilot.command(moving, TARGET, 100.0)
+    assert pilot.mode == Mode.SURVEY
+    assert command == Command(0.0, 10.0, False)
+    stopped = VehicleState(3.0, 0.0, 1.0, 10.0, 0.04, 0.0)
+    command = pilot.command(stopped, TARGET, 100.0)
+    assert command.speed_mps == 0.0 and command.heading_deg == pytest.approx(30.0)
 
 
 def test_speed_brakes_into_the_waypoint() -> None:

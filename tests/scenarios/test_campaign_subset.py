@@ -6,18 +6,16 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area, which this subset does not meet yet. Its worst clearance is 0.44 m (the edges
-world) and its lowest coverage 0.956 (the waypoints world); the coverage threshold below leaves
-0.006 under that, so that it catches a regression. Both were 0.31 m and 0.971 before the
-avoiding vehicle pinged on every step: that change removed a 4.8 m contact on a realistic world,
-and it moved this subset's paths from their first avoidance on, which cost the waypoints world
-coverage (0.956; the README has the 30-world campaign, where the lowest
-coverage moved from 0.893 to 0.886). Before this release's planned detours and
-guarded survey they were 0.52 m and 0.990, with a contact on the corners world that the look
-before setting off now avoids; over the 30-world campaign in the README the same changes took
-contacts from 1 to 0 and missions below 0.5 m from 6 to 1, for a lower coverage tail. The
-second world of each family is left out for the suite's time. The realistic profile is not in
-the subset: it still touches an obstacle in one of the ten worlds the README reports.
+reachable area, which this subset does not meet yet. Its worst clearance is 0.99 m (the walls
+world) and its lowest coverage 0.971 (the traps world); the coverage threshold below leaves
+0.006 under that, so that it catches a regression, and the clearance threshold stays at 0.25 m,
+since the walls world's clearance moves by tenths of a metre with any change to the paths (0.31
+m two releases ago, 0.58 m with only the avoiding vehicle's ping on every step, 0.21 m with that
+and whole-cell routes but no corridor look). Before the planned detours and guarded survey they
+were 0.52 m and 0.990, with a contact on the corners world that the look before setting off now
+avoids. The second world of each family is left out for the suite's time. The realistic profile
+is not in the subset for the same reason; the README reports ten realistic worlds, all without
+contact.
 """
 
 from __future__ import annotations
@@ -37,7 +35,7 @@ SEEDS = {"ideal": (1,)}
 FENCE_MARGIN_M = 2.0
 THRESHOLDS = {
     # profile: (minimum clearance m, fence excursion beyond the area m, minimum coverage)
-    "ideal": (0.25, FENCE_MARGIN_M, 0.95),
+    "ideal": (0.25, FENCE_MARGIN_M, 0.965),
 }
 
 
