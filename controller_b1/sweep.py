@@ -44,15 +44,16 @@ class SweepConfig:
     looked that far beside it: 45 deg covers every cell beyond r_rs / sin 45 = 4.2 m (r_rs = 3 m).
     With the paper's +-14 deg a sweep never looks at the corner of the obstacle being skirted,
     VFH+ reads the unseen corner as free water, and the vehicle clips it."""
-    look_half_width_deg: float = field(30.0, min=0.0, max=90.0)
+    look_half_width_deg: float = field(40.0, min=0.0, max=90.0)
     """Our addition to the paper: before the vehicle sets off on a course it must first turn
     onto (more than ``motion.turn_in_place_deg`` from its heading: a lane end, a transit), it
     hovers and pings a fan this far either side of the new course, as a survey. The cruise
     weave only looks +-9 deg ahead, 0.7 m to the side at 4.5 m: a corner just beside the new
-    course, inside the vehicle's 2 m corridor, is never in the beam otherwise. 0: off (the
-    paper's)."""
+    course, inside the vehicle's 2 m corridor, is never in the beam otherwise. 40 deg takes in
+    the near end of the corridor below (2 m aside at 3 m ahead is 34 deg off the course). 0: off
+    (the paper's)."""
     look_step_deg: float = field(2.0, min=0.1, max=30.0)
-    """The look fan's step: 31 pings for +-30 deg, 0.17 m apart at the 5 m danger range."""
+    """The look fan's step: 41 pings for +-40 deg, 0.17 m apart at the 5 m danger range."""
     look_corridor_m: float = field(6.0, min=0.0, max=50.0)
     """Our addition: while cruising, the vehicle's corridor (its radius plus
     ``look_corridor_side_m`` either side of the course) from 3 m to this far ahead must have been
@@ -60,10 +61,12 @@ class SweepConfig:
     the vehicle stops and looks along its course as above. On a curving course (a lane being
     rejoined, a transit) the +-9 deg weave can keep a corner 15-20 deg off the course until the
     vehicle passes it 0.2 m away. 6 m is the 5 m danger range and a metre to stop in; the look
-    from 3 m spans +-27 deg of the corridor, inside the +-30 deg fan. 0: off (area missions
+    from 3 m spans +-34 deg of the corridor, inside the +-40 deg fan. 0: off (area missions
     only; a point-to-point leg has no coverage map)."""
-    look_corridor_side_m: float = field(0.5, min=0.0, max=10.0)
-    """How far beyond the vehicle's radius, either side, the corridor above reaches."""
+    look_corridor_side_m: float = field(1.0, min=0.0, max=10.0)
+    """How far beyond the vehicle's radius, either side, the corridor above reaches. 1 m: a corner
+    1.6 m aside of a curving course, outside a corridor 0.5 m beyond the radius, was passed
+    0.41 m away on a revisit transit (the corner was 20 deg off the course at 4.8 m)."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
     lead_after_s: float = field(0.25, min=0.0, max=10.0)
@@ -85,8 +88,8 @@ class SweepConfig:
 
 LOOK_CORRIDOR_NEAR_M = 3.0
 """Where the corridor of ``SweepConfig.look_corridor_m`` begins ahead of the vehicle: its nearer
-cells lie beside the vehicle, beyond the look fan (1.5 m aside at 3 m is 27 deg off the course),
-and were ahead of it, in the corridor, a few metres before."""
+cells lie beside the vehicle, beyond the look fan (2 m aside at 2 m ahead is 45 deg off the
+course), and were ahead of it, in the corridor, a few metres before."""
 
 
 def fan(center_deg: float, half_width_deg: float, step_deg: float) -> tuple[float, ...]:

@@ -55,8 +55,9 @@ def test_a_large_heading_error_turns_on_the_spot_first() -> None:
 
 def test_a_new_course_beyond_the_turn_in_place_angle_is_looked_along_first() -> None:
     """GIVEN a vehicle heading east and a target due north WHEN it cruises THEN it hovers and
-    pings +-30 deg round north in 2 deg steps from the east end (31 pings), then sets off; an
-    echo 4 m off the course's side in that fan (inside the danger range) starts a sweep."""
+    pings +-40 deg round north in 2 deg steps from the east end (41 pings), turns back onto the
+    course and sets off; an echo 4 m off the course's side in that fan (inside the danger range)
+    starts a sweep."""
     pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
     aims = []
     heading = 90.0
@@ -70,8 +71,12 @@ def test_a_new_course_beyond_the_turn_in_place_angle_is_looked_along_first() -> 
         aims.append(round(heading, 6))
         pilot.observe(Ping(0.0, heading, None), _state(heading=heading), TARGET)
         assert len(aims) < 100
-    assert aims == [round((30.0 - 2.0 * k) % 360.0, 6) for k in range(31)]
-    assert pilot.command(_state(heading=heading), TARGET, 100.0).speed_mps > 0.0
+    assert aims == [round((40.0 - 2.0 * k) % 360.0, 6) for k in range(41)]
+    # The fan ends 40 deg off the course, beyond the turn-in-place angle: it turns back onto the
+    # course on the spot without looking again, then sets off.
+    command = pilot.command(_state(heading=heading), TARGET, 100.0)
+    assert pilot.mode == Mode.CRUISE and command.speed_mps == 0.0 and command.heading_deg == 0.0
+    assert pilot.command(_state(heading=0.0), TARGET, 100.0).speed_mps > 0.0
     # An echo inside the danger range, on the side of the new course, starts a sweep.
     pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
     command = pilot.command(_state(heading=90.0), TARGET, 100.0)
@@ -81,7 +86,7 @@ def test_a_new_course_beyond_the_turn_in_place_angle_is_looked_along_first() -> 
 
 def test_an_unseen_corridor_ahead_is_looked_along_once_a_metre() -> None:
     """GIVEN a vehicle cruising on course WHEN the loop says the corridor ahead has a cell no ping
-    crossed THEN it hovers and pings the +-30 deg look fan round the course, then cruises on;
+    crossed THEN it hovers and pings the +-40 deg look fan round the course, then cruises on;
     the same report within 1 m of that look does not look again, 1.5 m further on it does."""
     pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
     assert pilot.command(_state(), TARGET, 100.0).speed_mps > 0.0
@@ -95,7 +100,7 @@ def test_an_unseen_corridor_ahead_is_looked_along_once_a_metre() -> None:
         pilot.observe(Ping(0.0, command.heading_deg, None), _state(heading=0.0), TARGET)
         pings += 1
         assert pings < 100
-    assert pings == 31 and command.speed_mps > 0.0
+    assert pings == 41 and command.speed_mps > 0.0
     assert pilot.command(_state(y=0.9), TARGET, 100.0).speed_mps > 0.0
     pilot.command(_state(y=1.5), TARGET, 100.0)
     assert pilot.mode == Mode.SURVEY
@@ -113,7 +118,7 @@ def test_a_look_turns_only_once_the_vehicle_has_stopped() -> None:
     assert command == Command(0.0, 10.0, False)
     stopped = VehicleState(3.0, 0.0, 1.0, 10.0, 0.04, 0.0)
     command = pilot.command(stopped, TARGET, 100.0)
-    assert command.speed_mps == 0.0 and command.heading_deg == pytest.approx(30.0)
+    assert command.speed_mps == 0.0 and command.heading_deg == pytest.approx(40.0)
 
 
 def test_speed_brakes_into_the_waypoint() -> None:

@@ -6,16 +6,20 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area, which this subset does not meet yet. Its worst clearance is 0.99 m (the walls
-world) and its lowest coverage 0.971 (the traps world); the coverage threshold below leaves
-0.006 under that, so that it catches a regression, and the clearance threshold stays at 0.25 m,
-since the walls world's clearance moves by tenths of a metre with any change to the paths (0.31
-m two releases ago, 0.58 m with only the avoiding vehicle's ping on every step, 0.21 m with that
-and whole-cell routes but no corridor look). Before the planned detours and guarded survey they
-were 0.52 m and 0.990, with a contact on the corners world that the look before setting off now
-avoids. The second world of each family is left out for the suite's time. The realistic profile
-is not in the subset for the same reason; the README reports ten realistic worlds, all without
-contact.
+reachable area. This subset meets the first (its worst clearance is 0.64 m, the gaps world) but
+not yet the second: its lowest coverage is 0.955 (the waypoints world). The coverage threshold
+below leaves 0.005 under that, so that it catches a regression, and the clearance threshold
+stays at 0.25 m,
+since a world's clearance moves by tenths of a metre with any change to the paths (the walls
+world: 0.31 m two releases ago, 0.58 m with only the avoiding vehicle's ping on every step,
+0.21 m with that and whole-cell routes but no corridor look, 0.99 m with the corridor look 0.5
+m beyond the radius and a +-30 deg look fan, 0.66 m with 1 m and +-40 deg). The wider look
+costs the waypoints world coverage (0.976 -> 0.955): it leaves an obstacle on a lane's end
+another way, and 60 m of the lane below it go unswept. Before the planned detours and guarded
+survey they were 0.52 m and 0.990, with a contact on the corners world that the look before
+setting off now avoids. The second world of each family is left out for the suite's time. The
+realistic profile is not in the subset for the same reason; the README reports ten realistic
+worlds and 30 more, all without contact.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ SEEDS = {"ideal": (1,)}
 FENCE_MARGIN_M = 2.0
 THRESHOLDS = {
     # profile: (minimum clearance m, fence excursion beyond the area m, minimum coverage)
-    "ideal": (0.25, FENCE_MARGIN_M, 0.965),
+    "ideal": (0.25, FENCE_MARGIN_M, 0.95),
 }
 
 
