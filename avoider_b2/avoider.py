@@ -17,7 +17,7 @@ from avoider_b2.config import B2Config
 from avoider_b2.fence import Fence
 from avoider_b2.grid import CertaintyGrid
 from avoider_b2.params import VfhParams
-from avoider_b2.vfh.kernels import decide_kernel
+from avoider_b2.vfh.kernels import candidate_directions, decide_kernel, select_direction
 from avoider_b2.vfh.pipeline import Workspace
 from controller_b1.geo import bearing_deg
 from protocol.messages import Decide, Heading, Hello, Ranges
@@ -83,7 +83,8 @@ class Avoider:
         )
         self.work = Workspace(params.window_cells, params.sectors)
         self.fence: Fence | None = None
-        """The geofence from HELLO (protocol v2), laid over the grid at each decision."""
+        """The geofence from HELLO (protocol v2): its no-go zones are laid over the grid at each
+        decision, and the directions that lead out of the fence are blocked in H^M."""
         self.previous_deg = math.nan
         self.decisions = 0
         self.last_target_deg = math.nan
@@ -132,9 +133,7 @@ class Avoider:
         )
         if hello.fence_m is not None and hello.fence_margin_m is not None:
             try:
-                avoider.fence = Fence.from_wire(
-                    hello.fence_m, hello.fence_margin_m, params.r_rs_m, params.cell_m
-                )
+                avoider.fence = Fence.from_wire(hello.fence_m, hello.fence_margin_m, params.cell_m)
             except ValueError as exc:
                 raise Refused(f"HELLO.fence_m: {exc}") from None
         return avoider
@@ -212,6 +211,8 @@ class Avoider:
             w.candidates,
             w.is_target,
         )
+        if self.fence is not None:
+            best, count = self._within_fence(decide, heading, target, best, count)
         compute_us = (time.perf_counter_ns() - start_ns) / 1000.0
         w.active, w.candidate_count, w.right_deg, w.left_deg = active, count, right, left
         chosen = math.nan if best < 0 else float(w.candidates[best])
@@ -241,6 +242,29 @@ class Avoider:
             binary=binary,
             masked=masked,
         )
+
+    def _within_fence(
+        self, decide: Decide, heading: float, target: float, best: int, count: int
+    ) -> tuple[int, int]:
+        """Stage 3's H^M with the directions that lead out of the fence blocked, and stage 4
+        again on it: (chosen index or -1, candidate count). Unchanged when none leads out.
+
+        The lookahead is r_rs, or the target's distance when that is shorter: the centre stops
+        at its target, so a lane end on the area's edge is not refused for the fence beyond."""
+        assert self.fence is not None
+        p, w = self.params, self.work
+        reach_m = math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
+        lookahead_m = max(p.cell_m, min(p.r_rs_m, reach_m))
+        outward = self.fence.outward(decide.x_m, decide.y_m, lookahead_m, p.sectors)
+        if outward is None:
+            return best, count
+        np.maximum(w.masked, outward, out=w.masked)
+        _, s_max, mu1, mu2, mu3 = self._masking
+        count = candidate_directions(w.masked, target, s_max, w.candidates, w.is_target)
+        best = select_direction(
+            w.candidates, count, target, heading, self.previous_deg, mu1, mu2, mu3
+        )
+        return best, count
 
     def candidates_deg(self) -> list[float]:
         """The last decision's stage 4 candidates, in the order stage 4 listed them."""

@@ -1,16 +1,24 @@
-"""The geofence as VFH+ sees it: virtual obstacle cells laid over the certainty grid.
+"""The geofence as VFH+ sees it: a limit on the directions the vehicle may take, and no-go zones
+as virtual obstacle cells.
 
 The fence is the survey area grown by ``margin_m``; the vehicle's centre must stay inside it, and
-outside every no-go zone. VFH+ keeps the centre ``r_rs`` from every obstacle cell, so the fence
-becomes a band of cells of full certainty ``r_rs - slack_m`` outside the fence line (the centre
-then stops ``slack_m`` inside it, room for the heading a step takes to change), and a no-go zone
-becomes its own outline. Being obstacles, both go through the same four stages as anything the
-sounder found: no heading that leads out of the fence ever survives the masked histogram, as
-ArduPilot's avoidance treats its fence as an obstacle.
+outside every no-go zone.
 
-The band is laid over a copy of the grid at decision time, only when the active window reaches
-it, and never enters the grid itself: echoes and free beams never touch it, and it cannot be
-forgotten.
+**The outer fence limits directions, not cells.** A direction survives only if the centre,
+moving along it for the lookahead (r_rs, or the distance to the target when that is shorter),
+stays inside the stop line ``slack_m`` within the fence line; and, once the centre is beyond the
+stop line (pushed there by a current, say), only if it leads no further out. Directions along the
+fence and back inside are never blocked. This is ArduPilot's fence avoidance (AC_Avoid), which
+limits only the velocity component towards each fence edge and lets the vehicle slide along it.
+The fence used to be a band of full-certainty cells r_rs - slack beyond the fence line; a
+vehicle pushed within r_rs of such a band finds every cell of it enlarged over a half circle,
+the directions along the fence blocked with the ones out of it, and with an obstacle ahead
+nothing left at all: a realistic run hovered blocked against the fence line for 15 hours.
+
+**A no-go zone is an obstacle**: its outline becomes a band of full-certainty cells inside it,
+which goes through the same four stages as anything the sounder found and keeps the centre r_rs
+away. Both are laid over a copy at decision time and never enter the grid itself: echoes and
+free beams never touch them, and they cannot be forgotten.
 """
 
 from __future__ import annotations
@@ -61,14 +69,13 @@ def _boundary_distance(points: np.ndarray, polygon: Polygon) -> np.ndarray:
 
 class Fence:
     """The fence of one session: ``area`` and ``nogo`` polygons (flat x, y sequences, world
-    metres), ``margin_m``, and the VFH+ clearance ``r_rs_m`` it is enforced with."""
+    metres), ``margin_m``, and the grid's ``cell_m``."""
 
     def __init__(
         self,
         area: Sequence[float],
         nogo: Sequence[Sequence[float]],
         margin_m: float,
-        r_rs_m: float,
         cell_m: float,
         slack_m: float = 0.5,
         band_m: float = 1.5,
@@ -79,25 +86,59 @@ class Fence:
         self.nogo = [_as_polygon(zone) for zone in nogo]
         self.margin_m = float(margin_m)
         self.cell_m = float(cell_m)
-        # Where the band starts outside the area's boundary, and how thick it is: thick enough
-        # that no beam of cells can be stepped over between two decisions.
-        self.band_from_m = max(0.0, self.margin_m + r_rs_m - slack_m)
+        # The stop line lies slack_m within the fence line: room for the heading a step takes
+        # to change, and for the current to push the centre before the next decision.
+        self.stop_m = self.margin_m - float(slack_m)
+        # A no-go band is thick enough that no beam of cells can be stepped over between two
+        # decisions.
         self.band_m = max(band_m, 2.0 * cell_m)
         self._cache_key: tuple[int, int, int] | None = None
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def from_wire(
-        cls, polygons: Sequence[Sequence[float]], margin_m: float, r_rs_m: float, cell_m: float
+        cls, polygons: Sequence[Sequence[float]], margin_m: float, cell_m: float
     ) -> Fence:
         """The fence of a HELLO's ``fence_m`` (area first, then no-go zones)."""
-        return cls(polygons[0], polygons[1:], margin_m, r_rs_m, cell_m)
+        return cls(polygons[0], polygons[1:], margin_m, cell_m)
+
+    def stop_margin_m(self, points: np.ndarray) -> np.ndarray:
+        """How far each point (float64[m, 2]) lies inside the stop line (negative beyond it)."""
+        depth = _boundary_distance(points, self.area)
+        return self.stop_m + np.where(_inside(points, self.area), depth, -depth)
+
+    def outward(
+        self, x_m: float, y_m: float, lookahead_m: float, sectors: int
+    ) -> np.ndarray | None:
+        """uint8[sectors], 1 for each direction (sector k at k * 360 / sectors degrees) that
+        leads the centre at (``x_m``, ``y_m``) out of the fence within ``lookahead_m``: across
+        the stop line, or, from beyond it, further out. None when no direction does.
+
+        The path is sampled every half cell. A direction may lead out by one sector's width
+        over the lookahead (``lookahead_m`` sin alpha), so that the sector nearest an edge
+        that runs between two sectors still slides along it."""
+        here = float(self.stop_margin_m(np.array([[x_m, y_m]]))[0])
+        tolerance_m = lookahead_m * math.sin(math.radians(360.0 / sectors))
+        if here > lookahead_m + tolerance_m:
+            return None
+        steps = max(1, math.ceil(lookahead_m / (0.5 * self.cell_m)))
+        along = lookahead_m * np.arange(1, steps + 1) / steps
+        theta = np.radians(np.arange(sectors) * (360.0 / sectors))
+        xs = x_m + np.outer(np.sin(theta), along)
+        ys = y_m + np.outer(np.cos(theta), along)
+        margins = self.stop_margin_m(np.column_stack((xs.ravel(), ys.ravel())))
+        worst = margins.reshape(sectors, steps).min(axis=1)
+        blocked = worst < min(0.0, here) - tolerance_m
+        return blocked.astype(np.uint8) if blocked.any() else None
 
     def cells(self, i0: int, j0: int, window_cells: int) -> tuple[np.ndarray, np.ndarray]:
         """The world cells (I, J arrays) of the window with lower-left world cell (``i0``,
-        ``j0``) that are fence or no-go obstacle cells (cached per window position)."""
+        ``j0``) that are no-go obstacle cells (cached per window position)."""
         key = (i0, j0, window_cells)
         if key == self._cache_key and self._cache is not None:
+            return self._cache
+        if not self.nogo:
+            self._cache_key, self._cache = key, (np.zeros(0, np.int64), np.zeros(0, np.int64))
             return self._cache
         u = np.arange(window_cells)
         grid_i, grid_j = np.meshgrid(i0 + u, j0 + u, indexing="ij")
@@ -105,16 +146,6 @@ class Fence:
         centres = np.column_stack(((ii + 0.5) * self.cell_m, (jj + 0.5) * self.cell_m))
         blocked = np.zeros(len(centres), dtype=bool)
         lo, hi = centres.min(axis=0), centres.max(axis=0)
-        middle = (lo + hi)[None, :] / 2.0
-        half_diagonal = float(np.hypot(*(hi - lo))) / 2.0 + self.cell_m
-        clear_inside = (
-            bool(_inside(middle, self.area)[0])
-            and float(_boundary_distance(middle, self.area)[0]) > half_diagonal
-        )
-        if not clear_inside:
-            outside = ~_inside(centres, self.area)
-            gap = _boundary_distance(centres, self.area)
-            blocked |= outside & (gap >= self.band_from_m) & (gap <= self.band_from_m + self.band_m)
         for zone in self.nogo:
             zlo, zhi = zone.min(axis=0), zone.max(axis=0)
             if np.any(hi < zlo - 1.0) or np.any(lo > zhi + 1.0):
@@ -135,13 +166,13 @@ class Fence:
         centre: tuple[float, float],
         reach_m: float,
     ) -> np.ndarray:
-        """``certainty`` (the grid's rolling storage) with the window's fence cells within
+        """``certainty`` (the grid's rolling storage) with the window's no-go cells within
         ``reach_m`` of ``centre`` at ``value``: a copy when there are any, else ``certainty``
         itself.
 
         The reach is the target's distance plus r_rs: VFH+ blocks a direction for an obstacle
-        however far beyond the target it lies, and a lane end on the area's edge, 2 m from the
-        target, must not be refused for the fence 6 m behind it."""
+        however far beyond the target it lies, and a target 2 m short of a zone must not be
+        refused for the zone's far side."""
         ii, jj = self.cells(i0, j0, window_cells)
         if len(ii) and np.isfinite(reach_m):
             near = (
