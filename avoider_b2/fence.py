@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 Polygon = np.ndarray
@@ -67,6 +68,58 @@ def _boundary_distance(points: np.ndarray, polygon: Polygon) -> np.ndarray:
     return best
 
 
+@numba.njit(cache=True, error_model="numpy")
+def signed_depth(x: float, y: float, xs: np.ndarray, ys: np.ndarray) -> float:
+    """How far (x, y) lies inside the polygon with vertices ``xs``, ``ys`` (negative outside):
+    even-odd inside test and the distance to the nearest edge, in one pass over the edges."""
+    n = xs.shape[0]
+    inside = False
+    best = math.inf
+    for k in range(n):
+        ax, ay = xs[k], ys[k]
+        bx, by = xs[(k + 1) % n], ys[(k + 1) % n]
+        if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+        ex, ey = bx - ax, by - ay
+        length2 = ex * ex + ey * ey
+        px, py = x - ax, y - ay
+        t = 0.0
+        if length2 > 0.0:
+            t = min(1.0, max(0.0, (px * ex + py * ey) / length2))
+        best = min(best, math.hypot(px - t * ex, py - t * ey))
+    return best if inside else -best
+
+
+@numba.njit(cache=True, error_model="numpy")
+def outward_kernel(
+    x: float,
+    y: float,
+    lookahead: float,
+    steps: int,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    stop_m: float,
+    out: np.ndarray,
+) -> bool:
+    """Fills ``out`` (uint8[sectors]) for :meth:`Fence.outward`; True when any is blocked."""
+    n = out.shape[0]
+    alpha = 360.0 / n
+    here = stop_m + signed_depth(x, y, xs, ys)
+    floor = min(0.0, here) - lookahead * math.sin(math.radians(alpha))
+    any_blocked = False
+    for k in range(n):
+        theta = math.radians(k * alpha)
+        sx, sy = math.sin(theta), math.cos(theta)
+        out[k] = 0
+        for step in range(1, steps + 1):
+            along = lookahead * step / steps
+            if stop_m + signed_depth(x + along * sx, y + along * sy, xs, ys) < floor:
+                out[k] = 1
+                any_blocked = True
+                break
+    return any_blocked
+
+
 class Fence:
     """The fence of one session: ``area`` and ``nogo`` polygons (flat x, y sequences, world
     metres), ``margin_m``, and the grid's ``cell_m``."""
@@ -92,6 +145,9 @@ class Fence:
         # A no-go band is thick enough that no beam of cells can be stepped over between two
         # decisions.
         self.band_m = max(band_m, 2.0 * cell_m)
+        self._xs = np.ascontiguousarray(self.area[:, 0])
+        self._ys = np.ascontiguousarray(self.area[:, 1])
+        self._outward: np.ndarray | None = None
         self._cache_key: tuple[int, int, int] | None = None
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -102,10 +158,9 @@ class Fence:
         """The fence of a HELLO's ``fence_m`` (area first, then no-go zones)."""
         return cls(polygons[0], polygons[1:], margin_m, cell_m)
 
-    def stop_margin_m(self, points: np.ndarray) -> np.ndarray:
-        """How far each point (float64[m, 2]) lies inside the stop line (negative beyond it)."""
-        depth = _boundary_distance(points, self.area)
-        return self.stop_m + np.where(_inside(points, self.area), depth, -depth)
+    def stop_margin_m(self, x_m: float, y_m: float) -> float:
+        """How far the point lies inside the stop line (negative beyond it)."""
+        return self.stop_m + signed_depth(x_m, y_m, self._xs, self._ys)
 
     def outward(
         self, x_m: float, y_m: float, lookahead_m: float, sectors: int
@@ -114,22 +169,26 @@ class Fence:
         leads the centre at (``x_m``, ``y_m``) out of the fence within ``lookahead_m``: across
         the stop line, or, from beyond it, further out. None when no direction does.
 
-        The path is sampled every half cell. A direction may lead out by one sector's width
+        The path is sampled every cell. A direction may lead out by one sector's width
         over the lookahead (``lookahead_m`` sin alpha), so that the sector nearest an edge
         that runs between two sectors still slides along it."""
-        here = float(self.stop_margin_m(np.array([[x_m, y_m]]))[0])
         tolerance_m = lookahead_m * math.sin(math.radians(360.0 / sectors))
-        if here > lookahead_m + tolerance_m:
+        if self.stop_margin_m(x_m, y_m) > lookahead_m + tolerance_m:
             return None
-        steps = max(1, math.ceil(lookahead_m / (0.5 * self.cell_m)))
-        along = lookahead_m * np.arange(1, steps + 1) / steps
-        theta = np.radians(np.arange(sectors) * (360.0 / sectors))
-        xs = x_m + np.outer(np.sin(theta), along)
-        ys = y_m + np.outer(np.cos(theta), along)
-        margins = self.stop_margin_m(np.column_stack((xs.ravel(), ys.ravel())))
-        worst = margins.reshape(sectors, steps).min(axis=1)
-        blocked = worst < min(0.0, here) - tolerance_m
-        return blocked.astype(np.uint8) if blocked.any() else None
+        if self._outward is None or len(self._outward) != sectors:
+            self._outward = np.zeros(sectors, np.uint8)
+        steps = max(1, math.ceil(lookahead_m / self.cell_m))
+        blocked = outward_kernel(
+            float(x_m),
+            float(y_m),
+            float(lookahead_m),
+            steps,
+            self._xs,
+            self._ys,
+            self.stop_m,
+            self._outward,
+        )
+        return self._outward if blocked else None
 
     def cells(self, i0: int, j0: int, window_cells: int) -> tuple[np.ndarray, np.ndarray]:
         """The world cells (I, J arrays) of the window with lower-left world cell (``i0``,
@@ -189,7 +248,4 @@ class Fence:
 
     def outside_m(self, x_m: float, y_m: float) -> float:
         """How far the point lies beyond the fence line (0 inside the fence)."""
-        point = np.array([[x_m, y_m]])
-        if _inside(point, self.area)[0]:
-            return 0.0
-        return max(0.0, float(_boundary_distance(point, self.area)[0]) - self.margin_m)
+        return max(0.0, -signed_depth(x_m, y_m, self._xs, self._ys) - self.margin_m)

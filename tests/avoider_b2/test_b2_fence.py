@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
 import pytest
 from b2_world import Circle, decide, hello, sweep
 
@@ -105,7 +104,7 @@ def test_outward_directions_are_those_that_cross_the_stop_line_or_lead_further_o
     tolerance) and north, south and west open; from beyond it, every direction with an eastward
     part blocked."""
     fence = Fence(AREA, (), margin_m=2.0, cell_m=0.5)
-    assert fence.stop_margin_m(np.array([[50.0, 25.0], [53.0, 25.0]])).tolist() == [1.5, -1.5]
+    assert (fence.stop_margin_m(50.0, 25.0), fence.stop_margin_m(53.0, 25.0)) == (1.5, -1.5)
     assert fence.outside_m(53.0, 25.0) == pytest.approx(1.0)
     assert fence.outside_m(49.0, 25.0) == 0.0
     assert fence.outward(25.0, 25.0, 3.0, 360) is None
