@@ -286,14 +286,20 @@ class CoverMap:
         ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
         lateral = [k * step for k in range(-int(half_width_m / step), int(half_width_m / step) + 1)]
         free, echoes = self.free, self.echo_hits
+        # cell_of, inlined: this runs on every cruising step, over some 200 samples.
+        c, x0, y0, cols, rows = self.cell_m, self.x0_m, self.y0_m, self.cols, self.rows
+        across = [(offset * uy, offset * ux) for offset in lateral]
+        floor = math.floor
         nearest: float | None = None
         d = near_m
         while d <= far_m + 1e-9:
             cx, cy = x_m + d * ux, y_m + d * uy
-            for offset in lateral:
-                index = self.cell_of(cx + offset * uy, cy - offset * ux)
-                if index < 0:
+            for ox, oy in across:
+                j = floor((cx + ox - x0) / c)
+                i = floor((cy - oy - y0) / c)
+                if not (0 <= i < rows and 0 <= j < cols):
                     continue
+                index = i * cols + j
                 if index in echoes:
                     return None
                 if nearest is None and not free[index]:
