@@ -17,7 +17,12 @@ from avoider_b2.config import B2Config
 from avoider_b2.fence import Fence
 from avoider_b2.grid import CertaintyGrid
 from avoider_b2.params import VfhParams
-from avoider_b2.vfh.kernels import candidate_directions, decide_kernel, select_direction
+from avoider_b2.vfh.kernels import (
+    candidate_directions,
+    clear_to_target,
+    decide_kernel,
+    select_direction,
+)
 from avoider_b2.vfh.pipeline import Workspace
 from controller_b1.geo import bearing_deg
 from protocol.messages import Decide, Heading, Hello, Ranges
@@ -211,11 +216,14 @@ class Avoider:
             w.candidates,
             w.is_target,
         )
+        fence_blocked = None
         if self.fence is not None:
-            best, count = self._within_fence(decide, heading, target, best, count)
+            best, count, fence_blocked = self._within_fence(decide, heading, target, best, count)
+        chosen = math.nan if best < 0 else float(w.candidates[best])
+        if chosen != target and self._target_in_reach(decide, target, active, fence_blocked):
+            chosen = target
         compute_us = (time.perf_counter_ns() - start_ns) / 1000.0
         w.active, w.candidate_count, w.right_deg, w.left_deg = active, count, right, left
-        chosen = math.nan if best < 0 else float(w.candidates[best])
         self.decisions += 1
         self.last_target_deg = target
         if math.isnan(chosen):
@@ -243,11 +251,46 @@ class Avoider:
             masked=masked,
         )
 
+    def _target_in_reach(
+        self, decide: Decide, target: float, active: int, fence_blocked: np.ndarray | None
+    ) -> bool:
+        """Whether the target itself may be flown to although H^M blocks its direction: the
+        straight line to it passes r_rs clear of every occupied cell of the window, and it
+        leads out of no fence.
+
+        VFH+ blocks a direction for an enlarged cell anywhere along it, however far beyond the
+        target: a revisit pass point 3.8 m from a rock (r_rs = 3 m) was refused from 2.7 m
+        away, because the rock's enlargement covered the direction beyond the point, and the
+        vehicle circled it until its time ran out. The target is where B1 stops or turns (a
+        waypoint, the look-ahead point on a lane), so cells beyond it do not matter; cells
+        beside the line do, and every occupied cell counts, however weak, so this never goes
+        where VFH+ would not keep r_rs."""
+        p, w = self.params, self.work
+        reach_m = math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
+        if reach_m <= 0.0 or reach_m + p.r_rs_m > p.window_radius_cells * p.cell_m:
+            return False
+        sector = round(target / (360.0 / p.sectors)) % p.sectors
+        if not w.masked[sector]:
+            return False  # stage 4 passed over an open target: its choice stands
+        if fence_blocked is not None and fence_blocked[sector]:
+            return False
+        return bool(
+            clear_to_target(
+                w.dx,
+                w.dy,
+                active,
+                (decide.target_x_m - decide.x_m) / p.cell_m,
+                (decide.target_y_m - decide.y_m) / p.cell_m,
+                p.r_rs_m / p.cell_m,
+            )
+        )
+
     def _within_fence(
         self, decide: Decide, heading: float, target: float, best: int, count: int
-    ) -> tuple[int, int]:
+    ) -> tuple[int, int, np.ndarray | None]:
         """Stage 3's H^M with the directions that lead out of the fence blocked, and stage 4
-        again on it: (chosen index or -1, candidate count). Unchanged when none leads out.
+        again on it: (chosen index or -1, candidate count, the fence's blocked sectors or None).
+        Unchanged when none leads out.
 
         The lookahead is r_rs, or the target's distance when that is shorter: the centre stops
         at its target, so a lane end on the area's edge is not refused for the fence beyond."""
@@ -257,14 +300,14 @@ class Avoider:
         lookahead_m = max(p.cell_m, min(p.r_rs_m, reach_m))
         outward = self.fence.outward(decide.x_m, decide.y_m, lookahead_m, p.sectors)
         if outward is None:
-            return best, count
+            return best, count, None
         np.maximum(w.masked, outward, out=w.masked)
         _, s_max, mu1, mu2, mu3 = self._masking
         count = candidate_directions(w.masked, target, s_max, w.candidates, w.is_target)
         best = select_direction(
             w.candidates, count, target, heading, self.previous_deg, mu1, mu2, mu3
         )
-        return best, count
+        return best, count, outward
 
     def candidates_deg(self) -> list[float]:
         """The last decision's stage 4 candidates, in the order stage 4 listed them."""

@@ -427,6 +427,31 @@ def select_direction(
     return best
 
 
+@numba.njit(cache=True, error_model="numpy")
+def clear_to_target(
+    dx: np.ndarray,
+    dy: np.ndarray,
+    active: int,
+    target_dx_cells: float,
+    target_dy_cells: float,
+    clearance_cells: float,
+) -> bool:
+    """Whether the straight segment from the vehicle to the target (offsets in cells, east and
+    north) passes at least ``clearance_cells`` from every active cell (stage 1's ``dx``, ``dy``
+    for ``active`` cells: every occupied cell of the window, however weak)."""
+    length2 = target_dx_cells * target_dx_cells + target_dy_cells * target_dy_cells
+    clearance2 = clearance_cells * clearance_cells
+    for k in range(active):
+        qx, qy = dx[k], dy[k]
+        t = 0.0
+        if length2 > 0.0:
+            t = min(1.0, max(0.0, (qx * target_dx_cells + qy * target_dy_cells) / length2))
+        ex, ey = qx - t * target_dx_cells, qy - t * target_dy_cells
+        if ex * ex + ey * ey < clearance2:
+            return False
+    return True
+
+
 # --- stages 1-4 in one call ----------------------------------------------------------------------
 
 

@@ -344,3 +344,36 @@ def test_the_target_direction_is_the_former_formula_bit_for_bit() -> None:
         assert 0.0 <= got < 360.0, where
     assert struct.pack("<d", target_deg(cases[0])) == struct.pack("<d", 0.0)
     assert target_deg(cases[1]) == 12.5
+
+
+def _towards(target_y_m: float, rock: Circle) -> Heading:
+    """One sweep at the origin with ``rock`` ahead, then a DECIDE towards (0, target_y_m)."""
+    avoider = Avoider.from_hello(hello(safety_m=2.0))  # r_rs = 3 m
+    avoider.fuse(sweep(0.0, 0.0, [rock]))
+    return avoider.decide(decide(0.0, 0.0, 0.0, target_y_m))
+
+
+def test_a_target_short_of_an_obstacle_is_flown_to_when_the_line_to_it_is_r_rs_clear() -> None:
+    """GIVEN a rock whose face is 7.8 m due north and a target 3 m north (4.8 m short of the
+    face, more than r_rs = 3 m) WHEN deciding THEN the answer is the target itself (mode free),
+    although the masked histogram blocks its direction: VFH+ blocks a direction for an
+    enlarged cell however far beyond the target it lies."""
+    reply = _towards(3.0, Circle(0.0, 9.8, 2.0))
+    assert (reply.mode, reply.heading_deg) == ("free", 0.0)
+    assert reply.masked is not None and reply.masked[0] == 1
+
+
+def test_a_target_within_r_rs_of_an_obstacle_is_not_flown_to() -> None:
+    """GIVEN the same rock and a target 1.8 m short of its face THEN VFH+'s own answer stands:
+    a heading off to one side, not the target."""
+    reply = _towards(6.0, Circle(0.0, 9.8, 2.0))
+    assert reply.mode == "avoiding" and reply.heading_deg is not None
+    assert abs(wrap180(reply.heading_deg)) >= 15.0
+
+
+def test_a_line_that_grazes_an_obstacle_beside_it_is_not_flown() -> None:
+    """GIVEN a rock 2.5 m beside the middle of the line to a target 8 m north THEN the target's
+    direction stays refused: every cell within r_rs of the line counts, not only those beyond."""
+    reply = _towards(8.0, Circle(3.5, 4.0, 1.0))
+    assert reply.heading_deg is not None
+    assert abs(wrap180(reply.heading_deg)) >= 5.0
