@@ -222,10 +222,17 @@ class Pilot:
         if self.mode in (Mode.CRUISE, Mode.SURVEY):
             # A guarded decision while cruising or surveying: a free target bearing changes
             # nothing.
-            if b2_mode == "free":
-                return
+            if b2_mode == "free" or self._looking:
+                return  # (an answer asked for before a look began waits for the look's end)
             self.episode += 1
             self.episode_decisions = 1
+            if self._should_look(state, heading_deg):
+                # No sweep came before this answer, so the beam may never have been along it:
+                # look first, as before setting off on a new course. Turning straight onto a
+                # heading 80 deg off, a guarded answer took the vehicle past a wall's end that
+                # no ping had reached, 0.18 m from it.
+                self._start_look(state, heading_deg)
+                return
         elif self.mode == Mode.AVOID:
             # A guarded decision mid-step: steer by it, and finish the step from where it began.
             self.desired_deg = heading_deg
@@ -249,10 +256,11 @@ class Pilot:
             aim = self._bearings[self._index]
             speed = 0.0
             if self.mode == Mode.SURVEY:
-                # Surveying moves too (at survey speed), often along the obstacle it saw.
-                self._guard(bearing_deg(state.x_m, state.y_m, *target), state.t_s)
                 speed = 0.0
                 if not self._looking:
+                    # Surveying moves too (at survey speed), often along the obstacle it saw.
+                    # A look hovers, and a guarded answer must not cut it short.
+                    self._guard(bearing_deg(state.x_m, state.y_m, *target), state.t_s)
                     speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
                 elif state.speed_mps > LOOK_STOPPED_MPS:
                     # A look hovers: it turns only once the vehicle has stopped, since turning

@@ -330,6 +330,36 @@ def test_guarded_cruise_asks_every_step_and_turns_onto_an_avoiding_answer() -> N
     assert pilot.mode == Mode.AVOID and pilot.desired_deg == 55.0
 
 
+def test_a_guarded_answer_far_off_the_heading_is_looked_along_before_it_is_flown() -> None:
+    """GIVEN guarded cruise with looks on WHEN B2 answers a heading 80 deg off the vehicle's
+    THEN the vehicle hovers and pings the +-40 deg look fan round that heading (41 pings, no
+    guarded decision cutting it short), then cruises; the same answer from the same place is
+    then flown (AVOID) without a second look. No sweep came before a guarded answer, so the beam
+    may never have been along it."""
+    pilot = _pilot(
+        MotionConfig(confirm_radius_m=0.0, guard_period_s=0.0),
+        SweepConfig(danger_half_width_deg=0.0),
+    )
+    pilot.guarded = True
+    pilot.command(_state(), TARGET, 100.0)
+    assert pilot.decision_wanted
+    pilot.on_answer(80.0, "avoiding", _state())
+    assert pilot.mode == Mode.SURVEY
+    aims = []
+    while pilot.mode == Mode.SURVEY:
+        command = pilot.command(_state(), TARGET, 100.0)
+        assert not pilot.decision_wanted and command.speed_mps == 0.0
+        assert command.heading_deg is not None
+        aims.append(round(command.heading_deg, 6))
+        pilot.observe(Ping(0.0, command.heading_deg, None), _state(), TARGET)
+        assert len(aims) < 100
+    assert aims == [round(40.0 + 2.0 * k, 6) for k in range(41)]
+    assert pilot.mode == Mode.CRUISE
+    pilot.command(_state(), TARGET, 100.0)
+    pilot.on_answer(80.0, "avoiding", _state())
+    assert pilot.mode == Mode.AVOID and pilot.desired_deg == 80.0
+
+
 def test_a_guarded_survey_asks_while_it_moves_and_keeps_surveying_on_a_free_answer() -> None:
     """GIVEN a survey (an echo 10 m ahead) beside a confirmed obstacle WHEN it moves on
     THEN it asks B2 while moving at survey speed; "free" keeps the survey, "avoiding" turns
