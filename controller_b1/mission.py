@@ -56,9 +56,9 @@ class MissionConfig:
     error, which ILOS is not integrating, must not leave a bias behind)."""
     fence_margin_m: float = field(2.0, min=0.0, max=1000.0)
     """The geofence: the survey area grown by this much is a hard limit for the vehicle's centre
-    (0: the area itself). B2 treats it as an obstacle (protocol v2 HELLO ``fence_m``), so no
-    detour leaves it. 2 m: a detour round an obstacle on the boundary may bulge past the edge by
-    less than the vehicle's diameter, no further."""
+    (0: the area itself). B2 blocks every direction that leads out of it (protocol v2 HELLO
+    ``fence_m``), so no detour leaves it. 2 m: a detour round an obstacle on the boundary may
+    bulge past the edge by less than the vehicle's diameter, no further."""
     echo_confirm_hits: int = field(2, min=1, max=100)
     """Echoes within one 3 x 3 block of 0.5 m cells that confirm an obstacle there. 2: a real
     obstacle answers ping after ping, a spurious echo comes once."""
