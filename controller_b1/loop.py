@@ -223,6 +223,7 @@ class ControlLoop:
         return detour.target(state.t_s, (state.x_m, state.y_m), goal)
 
     def _advance_mission(self, state: VehicleState) -> None:
+        self.mission.note_blocked(state.t_s, self.pilot.mode == Mode.BLOCKED)
         event = self.mission.update(state.t_s, state.x_m, state.y_m)
         self.mission.track(state.t_s, state.x_m, state.y_m, self.pilot.mode == Mode.CRUISE)
         if event is not None:

@@ -9,12 +9,13 @@ A waypoint is *reached* inside the capture radius; a pass-through waypoint (the 
 points of a point-to-point leg) also once the vehicle is beyond the line through it square to its
 leg, as ArduPilot's waypoint navigation does, so that a detour round an obstacle never has to come
 back for a point on the straight line. It is *attempted* (marked and skipped, the
-triangles of the paper's Figure 12) when either
+triangles of the paper's Figure 12) when
 * a *confirmed* obstacle point the sounder found (:mod:`controller_b1.echoes`: echoes repeated
   from the same place, so one spurious echo never counts) lies within the VFH+ clearance
   r_rs = r_r + d_s of it: it lies inside or against an obstacle, where VFH+ will never let the
   vehicle go; or
-* its leg has taken longer than a budget that scales with the leg's length.
+* its leg has taken longer than a budget that scales with the leg's length; or
+* B2 has answered blocked for ``blocked_attempt_s`` without a break.
 The mission is done when every waypoint is reached or attempted.
 """
 
@@ -40,6 +41,14 @@ class MissionConfig:
     """A leg may take this many times its length at cruise speed..."""
     leg_time_slack_s: float = field(240.0, min=0.0)
     """...plus this much (sweeps and detours cost time), before its waypoint is attempted."""
+    blocked_attempt_s: float = field(600.0, min=0.0)
+    """A waypoint towards which B2 has answered blocked for this long without a break (the
+    vehicle hovering, sweeping the whole circle and asking again) is attempted: sweeps from the
+    same place that have not changed the answer will not. 600 s is two whole-circle sweeps of
+    the realistic sounder (236 s each on a `gaps` world, the heading hold settling on every
+    bearing), ten of the ideal one. Without it a realistic mission hovered blocked for 3,400 s
+    at each of several revisit waypoints, under budgets sized for their transits. 0: off (wait
+    for the leg's budget)."""
     transit_spacing_m: float = field(10.0, min=1.0)
     """Point-to-point legs get an intermediate waypoint every this many metres (paper 3.2)."""
     echo_memory: int = field(200_000, min=0, max=10_000_000)
@@ -107,6 +116,8 @@ class Mission:
         self.lane_offset_m = 0.0
         """sigma * the ILOS integral: the target's offset to the left of the leg, metres."""
         self._tracked_s: float | None = None
+        self._blocked_since_s: float | None = None
+        """When B2's answers towards the current waypoint began to be blocked without a break."""
 
     @property
     def done(self) -> bool:
@@ -139,10 +150,24 @@ class Mission:
         ):
             self._advance(t_s, reached=True)
             return "reached"
-        if t_s - self.progress.leg_started_s > self.leg_budget_s():
+        if t_s - self.progress.leg_started_s > self.leg_budget_s() or self._blocked_out(t_s):
             self._advance(t_s, reached=False, position=(x_m, y_m))
             return "attempted"
         return None
+
+    def note_blocked(self, t_s: float, blocked: bool) -> None:
+        """Whether the vehicle is blocked at ``t_s`` (B2 found no free sector and it hovers,
+        sweeping): the time it has been so without a break counts towards
+        ``blocked_attempt_s``."""
+        if not blocked:
+            self._blocked_since_s = None
+        elif self._blocked_since_s is None:
+            self._blocked_since_s = t_s
+
+    def _blocked_out(self, t_s: float) -> bool:
+        limit = self.config.blocked_attempt_s
+        since = self._blocked_since_s
+        return limit > 0.0 and since is not None and t_s - since > limit
 
     def _passed(self, x_m: float, y_m: float) -> bool:
         """True once the vehicle is beyond the line through the waypoint square to its leg."""
@@ -168,6 +193,7 @@ class Mission:
     ) -> None:
         old = self.progress
         index = old.index
+        self._blocked_since_s = None
         # After an attempted waypoint the next leg starts from where the vehicle is, so the
         # vehicle does not first fly back towards the waypoint it could not reach.
         leg_from = self.waypoints[index] if reached or position is None else position

@@ -65,6 +65,28 @@ def test_holding_does_not_use_up_the_leg_budget() -> None:
     assert mission.update(budget + 100.1, 0.0, 2.0) == "attempted"
 
 
+def test_a_waypoint_blocked_for_long_is_attempted_and_a_heading_restarts_the_wait() -> None:
+    """GIVEN a leg with a long budget WHEN B2 has answered blocked for longer than
+    ``blocked_attempt_s`` without a break THEN the waypoint is attempted; an answer with a
+    heading in between starts the wait again, and the next leg starts unblocked."""
+    mission = _mission(leg_time_slack_s=10_000.0, blocked_attempt_s=600.0)
+    mission.note_blocked(100.0, True)
+    assert mission.update(650.0, 0.0, 2.0) is None
+    mission.note_blocked(650.0, False)
+    mission.note_blocked(660.0, True)
+    assert mission.update(1250.0, 0.0, 2.0) is None
+    assert mission.update(1260.1, 0.0, 2.0) == "attempted"
+    assert mission.progress.attempted == (0,)
+    mission.note_blocked(1260.2, True)
+    assert mission.update(1800.0, 0.0, 2.0) is None
+
+
+def test_blocked_attempt_zero_keeps_the_paper_rule_of_waiting_out_the_budget() -> None:
+    mission = _mission(leg_time_slack_s=10_000.0, blocked_attempt_s=0.0)
+    mission.note_blocked(0.0, True)
+    assert mission.update(5000.0, 0.0, 2.0) is None
+
+
 def test_a_pass_through_waypoint_counts_once_the_vehicle_is_beyond_it() -> None:
     """GIVEN the intermediate point (0, 10) of a leg from (0, 0) WHEN the vehicle detours 6 m to
     the side THEN the point counts as reached once the vehicle is beyond y = 10, not before."""
