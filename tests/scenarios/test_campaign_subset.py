@@ -6,20 +6,16 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area. This subset meets the first (its worst clearance is 0.64 m, the gaps world) but
-not yet the second: its lowest coverage is 0.955 (the waypoints world). The coverage threshold
-below leaves 0.005 under that, so that it catches a regression, and the clearance threshold
-stays at 0.25 m,
-since a world's clearance moves by tenths of a metre with any change to the paths (the walls
-world: 0.31 m two releases ago, 0.58 m with only the avoiding vehicle's ping on every step,
-0.21 m with that and whole-cell routes but no corridor look, 0.99 m with the corridor look 0.5
-m beyond the radius and a +-30 deg look fan, 0.66 m with 1 m and +-40 deg). The wider look
-costs the waypoints world coverage (0.976 -> 0.955): it leaves an obstacle on a lane's end
-another way, and 60 m of the lane below it go unswept. Before the planned detours and guarded
-survey they were 0.52 m and 0.990, with a contact on the corners world that the look before
-setting off now avoids. The second world of each family is left out for the suite's time. The
-realistic profile is not in the subset for the same reason; the README reports ten realistic
-worlds and 30 more, all without contact.
+reachable area, and this subset meets both: its worst clearance is 1.34 m (the corners and gaps
+worlds) and its lowest coverage 0.995 (the waypoints world). The thresholds below are the goals
+themselves. They used to sit below what the subset flew (0.25 m and 0.95, when the walls world
+passed 0.31 m from an obstacle and the waypoints world covered 0.955): a world's clearance moves by
+tenths of a metre with any change to the paths, and these 8 missions are checked, not tuned on.
+What lifted coverage was a target within reach (B2 flies to a target whose straight line is r_rs
+clear, where VFH+ alone refused revisit points near obstacles), and the fence as a limit on
+directions rather than a band of obstacle cells. The second world of each family is left out for
+the suite's time. The realistic profile is not in the subset for the same reason; the README
+reports ten realistic worlds and 30 more, all without contact.
 """
 
 from __future__ import annotations
@@ -39,7 +35,7 @@ SEEDS = {"ideal": (1,)}
 FENCE_MARGIN_M = 2.0
 THRESHOLDS = {
     # profile: (minimum clearance m, fence excursion beyond the area m, minimum coverage)
-    "ideal": (0.25, FENCE_MARGIN_M, 0.95),
+    "ideal": (0.5, FENCE_MARGIN_M, 0.99),
 }
 
 
