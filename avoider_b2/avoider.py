@@ -177,11 +177,8 @@ class Avoider:
         w = self.work
         start_ns = time.perf_counter_ns()
         certainty = self.grid.certainty
+        reach_m = math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
         if self.fence is not None:
-            reach_m = (
-                math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
-                + p.r_rs_m
-            )
             certainty = self.fence.overlay(
                 certainty,
                 i0,
@@ -189,7 +186,7 @@ class Avoider:
                 p.window_cells,
                 p.certainty_max,
                 (decide.x_m, decide.y_m),
-                reach_m,
+                reach_m + p.r_rs_m,
             )
         best, count, active, right, left = decide_kernel(
             certainty,
@@ -218,9 +215,13 @@ class Avoider:
         )
         fence_blocked = None
         if self.fence is not None:
-            best, count, fence_blocked = self._within_fence(decide, heading, target, best, count)
+            best, count, fence_blocked = self._within_fence(
+                decide, reach_m, heading, target, best, count
+            )
         chosen = math.nan if best < 0 else float(w.candidates[best])
-        if chosen != target and self._target_in_reach(decide, target, active, fence_blocked):
+        if chosen != target and self._target_in_reach(
+            decide, reach_m, target, active, fence_blocked
+        ):
             chosen = target
         compute_us = (time.perf_counter_ns() - start_ns) / 1000.0
         w.active, w.candidate_count, w.right_deg, w.left_deg = active, count, right, left
@@ -252,7 +253,12 @@ class Avoider:
         )
 
     def _target_in_reach(
-        self, decide: Decide, target: float, active: int, fence_blocked: np.ndarray | None
+        self,
+        decide: Decide,
+        reach_m: float,
+        target: float,
+        active: int,
+        fence_blocked: np.ndarray | None,
     ) -> bool:
         """Whether the target itself may be flown to although H^M blocks its direction: the
         straight line to it passes r_rs clear of every occupied cell of the window, and it
@@ -264,9 +270,8 @@ class Avoider:
         vehicle circled it until its time ran out. The target is where B1 stops or turns (a
         waypoint, the look-ahead point on a lane), so cells beyond it do not matter; cells
         beside the line do, and every occupied cell counts, however weak, so this never goes
-        where VFH+ would not keep r_rs."""
+        where VFH+ would not keep r_rs. ``reach_m``: the target's distance."""
         p, w = self.params, self.work
-        reach_m = math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
         if reach_m <= 0.0 or reach_m + p.r_rs_m > p.window_radius_cells * p.cell_m:
             return False
         sector = round(target / (360.0 / p.sectors)) % p.sectors
@@ -286,7 +291,7 @@ class Avoider:
         )
 
     def _within_fence(
-        self, decide: Decide, heading: float, target: float, best: int, count: int
+        self, decide: Decide, reach_m: float, heading: float, target: float, best: int, count: int
     ) -> tuple[int, int, np.ndarray | None]:
         """Stage 3's H^M with the directions that lead out of the fence blocked, and stage 4
         again on it: (chosen index or -1, candidate count, the fence's blocked sectors or None).
@@ -296,7 +301,6 @@ class Avoider:
         at its target, so a lane end on the area's edge is not refused for the fence beyond."""
         assert self.fence is not None
         p, w = self.params, self.work
-        reach_m = math.hypot(decide.target_x_m - decide.x_m, decide.target_y_m - decide.y_m)
         lookahead_m = max(p.cell_m, min(p.r_rs_m, reach_m))
         outward = self.fence.outward(decide.x_m, decide.y_m, lookahead_m, p.sectors)
         if outward is None:

@@ -40,34 +40,6 @@ def _as_polygon(flat: Sequence[float]) -> Polygon:
     return points
 
 
-def _inside(points: np.ndarray, polygon: Polygon) -> np.ndarray:
-    """Even-odd point-in-polygon for many points at once (bool[m])."""
-    x, y = points[:, 0], points[:, 1]
-    inside = np.zeros(len(points), dtype=bool)
-    ax, ay = polygon[:, 0], polygon[:, 1]
-    bx, by = np.roll(ax, -1), np.roll(ay, -1)
-    for k in range(len(polygon)):
-        straddles = (ay[k] > y) != (by[k] > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            cross_x = ax[k] + (y - ay[k]) * (bx[k] - ax[k]) / (by[k] - ay[k])
-        inside ^= straddles & (x < cross_x)
-    return inside
-
-
-def _boundary_distance(points: np.ndarray, polygon: Polygon) -> np.ndarray:
-    """Distance from each point to the polygon's boundary (float64[m])."""
-    best = np.full(len(points), np.inf)
-    ax, ay = polygon[:, 0], polygon[:, 1]
-    bx, by = np.roll(ax, -1), np.roll(ay, -1)
-    for k in range(len(polygon)):
-        ex, ey = bx[k] - ax[k], by[k] - ay[k]
-        length2 = ex * ex + ey * ey
-        px, py = points[:, 0] - ax[k], points[:, 1] - ay[k]
-        t = np.clip((px * ex + py * ey) / length2, 0.0, 1.0) if length2 > 0 else 0.0
-        best = np.minimum(best, np.hypot(px - t * ex, py - t * ey))
-    return best
-
-
 @numba.njit(cache=True, error_model="numpy")
 def signed_depth(x: float, y: float, xs: np.ndarray, ys: np.ndarray) -> float:
     """How far (x, y) lies inside the polygon with vertices ``xs``, ``ys`` (negative outside):
@@ -91,6 +63,16 @@ def signed_depth(x: float, y: float, xs: np.ndarray, ys: np.ndarray) -> float:
 
 
 @numba.njit(cache=True, error_model="numpy")
+def signed_depths(px: np.ndarray, py: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """:func:`signed_depth` of many points (float64[m]); the sign bit tells inside from
+    outside even on the boundary (+0.0 inside, -0.0 outside)."""
+    out = np.empty(px.shape[0])
+    for k in range(px.shape[0]):
+        out[k] = signed_depth(px[k], py[k], xs, ys)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
 def outward_kernel(
     x: float,
     y: float,
@@ -99,13 +81,13 @@ def outward_kernel(
     xs: np.ndarray,
     ys: np.ndarray,
     stop_m: float,
+    floor_m: float,
     out: np.ndarray,
 ) -> bool:
-    """Fills ``out`` (uint8[sectors]) for :meth:`Fence.outward`; True when any is blocked."""
+    """Fills ``out`` (uint8[sectors]) for :meth:`Fence.outward`: 1 where a sample along the
+    direction lies further beyond the stop line than ``floor_m``. True when any is blocked."""
     n = out.shape[0]
     alpha = 360.0 / n
-    here = stop_m + signed_depth(x, y, xs, ys)
-    floor = min(0.0, here) - lookahead * math.sin(math.radians(alpha))
     any_blocked = False
     for k in range(n):
         theta = math.radians(k * alpha)
@@ -113,7 +95,7 @@ def outward_kernel(
         out[k] = 0
         for step in range(1, steps + 1):
             along = lookahead * step / steps
-            if stop_m + signed_depth(x + along * sx, y + along * sy, xs, ys) < floor:
+            if stop_m + signed_depth(x + along * sx, y + along * sy, xs, ys) < floor_m:
                 out[k] = 1
                 any_blocked = True
                 break
@@ -173,7 +155,8 @@ class Fence:
         over the lookahead (``lookahead_m`` sin alpha), so that the sector nearest an edge
         that runs between two sectors still slides along it."""
         tolerance_m = lookahead_m * math.sin(math.radians(360.0 / sectors))
-        if self.stop_margin_m(x_m, y_m) > lookahead_m + tolerance_m:
+        here = self.stop_margin_m(x_m, y_m)
+        if here > lookahead_m + tolerance_m:
             return None
         if self._outward is None or len(self._outward) != sectors:
             self._outward = np.zeros(sectors, np.uint8)
@@ -186,6 +169,7 @@ class Fence:
             self._xs,
             self._ys,
             self.stop_m,
+            min(0.0, here) - tolerance_m,
             self._outward,
         )
         return self._outward if blocked else None
@@ -202,15 +186,15 @@ class Fence:
         u = np.arange(window_cells)
         grid_i, grid_j = np.meshgrid(i0 + u, j0 + u, indexing="ij")
         ii, jj = grid_i.ravel(), grid_j.ravel()
-        centres = np.column_stack(((ii + 0.5) * self.cell_m, (jj + 0.5) * self.cell_m))
-        blocked = np.zeros(len(centres), dtype=bool)
-        lo, hi = centres.min(axis=0), centres.max(axis=0)
+        cx, cy = (ii + 0.5) * self.cell_m, (jj + 0.5) * self.cell_m
+        blocked = np.zeros(len(cx), dtype=bool)
+        lo, hi = np.array([cx.min(), cy.min()]), np.array([cx.max(), cy.max()])
         for zone in self.nogo:
             zlo, zhi = zone.min(axis=0), zone.max(axis=0)
             if np.any(hi < zlo - 1.0) or np.any(lo > zhi + 1.0):
                 continue
-            inside = _inside(centres, zone)
-            blocked |= inside & (_boundary_distance(centres, zone) <= self.band_m)
+            depth = signed_depths(cx, cy, zone[:, 0].copy(), zone[:, 1].copy())
+            blocked |= ~np.signbit(depth) & (depth <= self.band_m)
         result = (ii[blocked], jj[blocked])
         self._cache_key, self._cache = key, result
         return result

@@ -237,10 +237,12 @@ def warm_up(config: B2Config) -> float:
         ahead = math.cos(math.radians(bearing))
         reach = wall_m / ahead if ahead > 1e-6 else math.inf
         ranges.append(reach if reach <= 15.0 else no_echo_m(15.0))
-    # The area's west edge 1 m behind the first pose puts the fence's direction limit to work.
+    # The area's west edge 1 m behind the first pose puts the fence's direction limit to work,
+    # and a no-go zone inside the window its cells.
     area = float32_array([-1.0, -1.0, 40.0, -1.0, 40.0, 60.0, -1.0, 60.0])
+    nogo = float32_array([8.0, 8.0, 10.0, 8.0, 10.0, 10.0, 8.0, 10.0])
     frames: list[Message] = [
-        Hello(0, 0, "warm-up", 1.0, 5.0, 15.0, 360, 30.0, 2.0, (area,)),
+        Hello(0, 0, "warm-up", 1.0, 5.0, 15.0, 360, 30.0, 2.0, (area, nogo)),
         Ranges(1, 0, 0.0, 0.0, 0.0, 15.0, float32_array(bearings), float32_array(ranges)),
         Decide(2, 0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.8, True),
         # A second pose makes the grid roll, which compiles that kernel too.
