@@ -273,10 +273,20 @@ class ControlLoop:
             )
         if ping is not None and self.revisits:
             self.revisits.ping(state.x_m, state.y_m, ping, sonar.max_range_m)
-        self.pilot.observe(ping, state, target)
         hit = None if ping is None else echo_point(state.x_m, state.y_m, ping)
+        beyond = hit is not None and self._beyond_leg(state, hit)
+        self.pilot.observe(ping, state, target, beyond)
         if hit is not None and self.mission.note_echo(*hit):
             self._skip_unreachable(state)
+
+    def _beyond_leg(self, state: VehicleState, hit: tuple[float, float]) -> bool:
+        """Whether an echo lies beyond the current waypoint (:meth:`Mission.beyond_leg_end`),
+        while the vehicle is bound for that waypoint's leg and not for a planned detour's
+        corner, which leaves the straight line."""
+        detour = None if self.revisits is None else self.revisits.detour
+        if detour is not None and detour.engaged:
+            return False
+        return self.mission.beyond_leg_end(state.x_m, state.y_m, hit)
 
     def _skip_unreachable(self, state: VehicleState) -> None:
         """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""

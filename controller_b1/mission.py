@@ -292,6 +292,20 @@ class Mission:
         near = current is not None and distance_m(x_m, y_m, *current) < self.clearance_m + 1.0
         return near and self.current_unreachable()
 
+    def beyond_leg_end(self, x_m: float, y_m: float, point: tuple[float, float]) -> bool:
+        """Whether an obstacle point lies beyond the current waypoint, seen from the vehicle at
+        (x_m, y_m): the straight line to the waypoint comes nearest to it at the waypoint
+        itself, and that is at least ``clearance_m`` from it. Flying this leg never takes the
+        vehicle nearer to such a point than VFH+'s clearance; the next leg is judged afresh."""
+        current = self.current
+        if current is None:
+            return False
+        wx, wy = current
+        ex, ey = wx - x_m, wy - y_m
+        if (point[0] - x_m) * ex + (point[1] - y_m) * ey < ex * ex + ey * ey:
+            return False
+        return distance_m(*point, wx, wy) >= self.clearance_m
+
     def current_unreachable(self) -> bool:
         """True when a confirmed obstacle lies within ``clearance_m`` of the current waypoint."""
         current = self.current

@@ -22,6 +22,11 @@ Two rules hold across the moving modes:
   same place (within ``confirm_radius_m``) starts a survey or a sweep. One spurious echo costs one
   ping (0.1 s, 8 cm at cruise speed), never a hover; a real obstacle inside the danger range is
   acted on one ping later.
+* **Danger is judged along the leg.** An echo inside the danger range that lies beyond the
+  current waypoint, at least r_rs from it (the loop tells :meth:`Pilot.observe` so), counts as
+  detected, not danger: flying to the waypoint never takes the vehicle nearer to it than VFH+'s
+  clearance. A waypoint 3.5 m short of a rock otherwise hovered the vehicle for a sweep after
+  every second of its approach, 3 cm at a time, until the leg's budget ran out.
 * **Guarded motion.** Near a confirmed obstacle (the loop sets :attr:`Pilot.guarded` from B1's
   echo map) the vehicle asks B2 for a decision on every control step while it moves, as Ulrich and
   Borenstein run VFH+ every cycle, instead of flying blind between two sweeps: cruising or
@@ -385,12 +390,23 @@ class Pilot:
             return
         self._weave_index += 1
 
-    def observe(self, ping: Ping | None, state: VehicleState, target: tuple[float, float]) -> None:
+    def observe(
+        self,
+        ping: Ping | None,
+        state: VehicleState,
+        target: tuple[float, float],
+        beyond_leg: bool = False,
+    ) -> None:
         """Update the mode from one ping (None: a dropout, which tells nothing, so a sweep aims
-        at the same bearing again)."""
+        at the same bearing again). ``beyond_leg``: its echo lies beyond the current waypoint,
+        at least r_rs from it (see "danger is judged along the leg")."""
         if ping is None or self.mode in (Mode.HOLD, Mode.DONE):
             return
         kind = classify(ping.range_m, self.sweep)
+        if kind == "danger" and beyond_leg and (self.mode != Mode.AVOID or self._answer_free):
+            # (Avoiding on B2's own heading, the vehicle is off the straight line to the
+            # waypoint, and the echo keeps its meaning.)
+            kind = "detected"
         course = bearing_deg(state.x_m, state.y_m, *target)
         if self.mode in (Mode.SWEEP, Mode.BLOCKED):
             self._adapt_lead(state)

@@ -57,6 +57,24 @@ def test_a_waypoint_against_a_sensed_obstacle_is_unreachable() -> None:
     assert not mission.current_unreachable()  # the next waypoint is clear of both echoes
 
 
+def test_an_echo_beyond_the_waypoint_by_r_rs_is_beyond_the_leg_end() -> None:
+    """GIVEN r_rs = 3 m and the vehicle at (0, 6) bound for the waypoint (0, 10) THEN a rock
+    3.5 m past the waypoint, 3.2 m past it and 1 m aside, or 3.5 m aside level with it lies
+    beyond the leg's end (the leg comes nearest to it at the waypoint); one 2.9 m past it, or
+    one beside the leg short of the waypoint, does not."""
+    mission = Mission(
+        ((0.0, 10.0), (10.0, 10.0)), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0
+    )
+    assert mission.beyond_leg_end(0.0, 6.0, (0.0, 13.5))
+    assert mission.beyond_leg_end(0.0, 6.0, (1.0, 13.2))
+    assert not mission.beyond_leg_end(0.0, 6.0, (0.0, 12.9))
+    assert mission.beyond_leg_end(0.0, 6.0, (3.5, 10.0))
+    assert not mission.beyond_leg_end(0.0, 6.0, (3.5, 8.0))
+    mission.attempt_current(5.0, 0.0, 6.0)
+    # The next leg runs east: the same rock is now beside it, not beyond its end.
+    assert not mission.beyond_leg_end(0.0, 10.0, (0.0, 13.5))
+
+
 def test_holding_does_not_use_up_the_leg_budget() -> None:
     mission = _mission(leg_time_factor=2.0, leg_time_slack_s=10.0)
     budget = mission.leg_budget_s()

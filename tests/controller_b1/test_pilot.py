@@ -227,6 +227,29 @@ def test_a_free_answer_with_danger_ahead_sweeps_again() -> None:
     assert pilot.mode == "sweep"
 
 
+def test_danger_beyond_the_leg_end_surveys_on_instead_of_hovering() -> None:
+    """GIVEN an echo 4 m ahead, inside the 5 m danger range WHEN the loop says it lies beyond
+    the waypoint by r_rs THEN cruising it only surveys (moving on at survey speed), and
+    avoiding on a free answer it returns to cruise; avoiding on B2's own heading, and with no
+    such word from the loop, it is danger as before: a hover and a sweep."""
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET, beyond_leg=True)
+    assert pilot.mode == Mode.SURVEY
+    assert pilot.command(_state(), TARGET, 100.0).speed_mps > 0.0
+    pilot = _pilot()
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(0.0, "free", _state(heading=300.0))
+    pilot.observe(Ping(0.0, 0.0, 3.0), _state(heading=0.0), TARGET, beyond_leg=True)
+    assert pilot.mode == Mode.CRUISE
+    pilot.observe(Ping(0.0, 0.0, 3.0), _state(heading=0.0), TARGET)
+    assert pilot.mode == Mode.SWEEP
+    _complete_sweep(pilot)
+    pilot.on_answer(20.0, "avoiding", _state(heading=300.0))
+    pilot.observe(Ping(0.0, 20.0, 3.0), _state(heading=20.0), TARGET, beyond_leg=True)
+    assert pilot.mode == Mode.SWEEP
+
+
 def test_hold_hovers_with_no_heading() -> None:
     pilot = _pilot()
     pilot.on_hold("no fresh HEADING")
