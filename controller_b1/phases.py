@@ -128,6 +128,12 @@ class Revisits:
         if not plan.waypoints:
             return None
         waypoints = tuple((w.x_m, w.y_m) for w in plan.waypoints)
+        if log.isEnabledFor(logging.DEBUG):
+            log.debug(
+                "revisit round %d waypoints: %s",
+                self.rounds,
+                " ".join(f"{w.kind}({w.x_m:.2f},{w.y_m:.2f})" for w in plan.waypoints),
+            )
         passes = tuple(w.kind == coverage.TRANSIT for w in plan.waypoints)
         return self._phase(done, waypoints, passes, done.clearance_m, x_m, y_m, t_s)
 
