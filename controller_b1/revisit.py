@@ -14,6 +14,10 @@ and the geometry as arguments; owns no clock and no socket.
    from every echo, and that margin inside the fence line) that the vehicle's safe component
    holds; where the centre line of a strip is not safe the pass slides
    across, as far as the swath still reaches the whole strip, to the line that keeps the most.
+   **2b. Spot passes**: what those passes leave of the regions' water the beam has crossed
+   (where an obstacle stood on every line that keeps a whole strip in the swath: a pocket
+   between rocks) gets passes on any safe line parallel to the lanes whose swath reaches it,
+   greedily the one that sweeps the most (:func:`spot_passes`).
 3. **Unreachable**: what the plan leaves uncovered (found by sweeping its path into a copy of
    the coverage), region by region of at least ``min_region_m2``, gets a reason: ``narrow``
    (reachable inside the fence only closer than that clearance to an echo: through a passage
@@ -54,6 +58,12 @@ from controller_b1.gridruns import Components
 from controller_b1.planar import Point
 from controller_b1.tour import order_segments
 from protocol.tomlconf import field
+
+MAX_SPOT_PASSES: Final = 3
+"""Stage 2b's passes per missed region at most: each is a transit there and back, and three
+lines 2 w apart sweep 30 m across, deeper than any pocket the strips leave."""
+MIN_SPOT_M2: Final = 4.0
+"""The least beam-crossed area one stage 2b pass must sweep: a 2 x 2 m patch."""
 
 ENCLOSED: Final = "enclosed"
 NARROW: Final = "narrow"
@@ -247,6 +257,10 @@ def plan_revisits(
         passes = region_passes(cmap, grids, region, label, geometry) if label >= 0 else []
         if passes:
             planned.extend((region, chain) for chain in chains(cmap, grids.safe, passes))
+    if label >= 0:
+        flown = [p for _, chain in planned for p in chain]
+        for region in _missed_by(cmap, flown, geometry.swath_m, config, later):
+            planned.extend((region, [p]) for p in spot_passes(cmap, grids, region, label, geometry))
     origin = entry[-1] if entry else start
     order = order_segments(origin, [(p[0].start, p[-1].end) for _, p in planned])
     waypoints = [Waypoint(x, y, TRANSIT) for x, y in entry]
@@ -294,6 +308,73 @@ def _left_over(
         here = (wp.x_m, wp.y_m)
     regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits, predicted)
     return [r for r in regions if not any(i >= 0 and r.holds(i) for i in later)]
+
+
+def _missed_by(
+    cmap: CoverMap, passes: list[Pass], swath_m: float, config: RevisitConfig, later: list[int]
+) -> list[Region]:
+    """Stage 2b's regions: what the strips' passes leave uncovered, of at least
+    ``min_region_m2`` of water the beam has crossed (the inside of an obstacle never is)."""
+    predicted = bytearray(cmap.covered)
+    for flown in passes:
+        stamp_capsule(cmap, predicted, *flown.start, *flown.end, swath_m)
+    regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits, predicted)
+    return [
+        r
+        for r in regions
+        if r.free_m2 >= config.min_region_m2 and not any(i >= 0 and r.holds(i) for i in later)
+    ]
+
+
+def spot_passes(
+    cmap: CoverMap, grids: _Grids, region: Region, label: int, geometry: Geometry
+) -> list[Pass]:
+    """Stage 2b: passes for what a region's strips could not fly. A strip's pass must keep the
+    whole strip inside the swath, so where an obstacle stands on every such line (a pocket
+    between rocks, say) the strip is left out. Here any line parallel to the lanes whose swath
+    reaches the missed water is a candidate: greedily, the safe stretch that sweeps the most
+    of its beam-crossed cells, cut to the part that does, while one still sweeps
+    :data:`MIN_SPOT_M2` of them (at most :data:`MAX_SPOT_PASSES` per region)."""
+    along, across = lane_frame(geometry.lane_heading_deg % 180.0)
+    c = cmap.cell_m
+    reach = geometry.swath_m - 0.5 * c
+    reach2 = reach * reach
+    cols, x0, y0 = cmap.cols, cmap.x0_m, cmap.y0_m
+    left: list[Point] = []
+    for index in region.cells():
+        if cmap.free[index]:
+            row, col = divmod(index, cols)
+            x, y = x0 + (col + 0.5) * c, y0 + (row + 0.5) * c
+            left.append((x * along[0] + y * along[1], x * across[0] + y * across[1]))
+    least = max(1, math.ceil(MIN_SPOT_M2 / (c * c)))
+    out: list[Pass] = []
+    while len(left) >= least and len(out) < MAX_SPOT_PASSES:
+        s_lo, s_hi = min(p[0] for p in left), max(p[0] for p in left)
+        t_lo, t_hi = min(p[1] for p in left), max(p[1] for p in left)
+        best: tuple[int, float, float, float] = (0, 0.0, 0.0, 0.0)
+        t = t_lo - reach
+        while t <= t_hi + reach + 1e-9:
+            near = [p for p in left if abs(p[1] - t) <= reach]
+            if len(near) > best[0]:
+                span = (s_lo - reach, s_hi + reach)
+                for a, b, _ in _safe_stretches(cmap, grids, label, along, across, t, span):
+                    swept = [p[0] for p in near if _within(p, a, b, t, reach2)]
+                    if len(swept) > best[0]:
+                        best = (len(swept), max(a, min(swept)), min(b, max(swept)), t)
+            t += c
+        count, a, b, t = best
+        if count < least:
+            break
+        out.append(Pass(to_world((a, t), along, across), to_world((b, t), along, across)))
+        left = [p for p in left if not _within(p, a, b, t, reach2)]
+    return out
+
+
+def _within(p: Point, a: float, b: float, t: float, reach2: float) -> bool:
+    """Whether lane-frame point ``p`` lies within the swath of the stretch s in [a, b] at t."""
+    ds = a - p[0] if p[0] < a else (p[0] - b if p[0] > b else 0.0)
+    dt = p[1] - t
+    return ds * ds + dt * dt <= reach2
 
 
 def chains(cmap: CoverMap, safe: bytearray, passes: list[Pass]) -> list[list[Pass]]:

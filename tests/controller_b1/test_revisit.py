@@ -388,3 +388,43 @@ def test_without_goals_the_escape_leads_to_the_uncovered_region_nearest_the_way_
     assert escape.goal == west.point
     assert escape.waypoints[0].x_m < 40.0
     assert (escape.waypoints[-1].x_m, escape.waypoints[-1].y_m) == west.point
+
+
+def test_pockets_beside_a_wall_no_strip_line_can_fly_get_spot_passes(monkeypatch) -> None:
+    """GIVEN a 20 x 16 m hole (two strips, lines at y = 24 and 32, each free to slide only
+    0.75 m to keep its whole strip in the swath) with a 12 m wall at y = 33 standing within
+    r_rs of every line of the upper strip, the water pinged through WHEN planned and flown
+    THEN nothing pinged is left uncovered: spot passes below and above the strip's band sweep
+    the pockets on both sides of the wall, at r_rs from it. Without stage 2b those pockets
+    are left over, reported narrow."""
+
+    def hole() -> tuple[CoverMap, list[tuple[float, float]]]:
+        cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+        lanes(cmap)
+        for index in range(cmap.cols * cmap.rows):
+            x, y = cmap.centre_of(index)
+            if 40.0 <= x <= 60.0 and 20.0 <= y <= 36.0:
+                cmap.covered[index] = 0
+        echoes = wall(cmap, (44.0, 33.0), (56.0, 33.0))
+        for k in range(65):
+            y = 20.0 + 0.25 * k
+            if abs(y - 33.0) > 0.3:
+                cmap.mark_free_ray(40.0, y, 60.0, y)
+        return cmap, echoes
+
+    def left_pinged(cmap: CoverMap) -> float:
+        return sum(r.free_m2 for r in cmap.uncovered_regions(1.0, 2))
+
+    start = (0.0, 0.0)
+    cmap, echoes = hole()
+    plan = plan_revisits(cmap, start, GEOMETRY)
+    assert path_clearance(start, plan.waypoints, echoes) >= R_RS
+    fly(cmap, start, plan.waypoints)
+    assert left_pinged(cmap) < 1.0
+
+    monkeypatch.setattr("controller_b1.revisit.MAX_SPOT_PASSES", 0)
+    cmap, _ = hole()
+    plan = plan_revisits(cmap, start, GEOMETRY)
+    assert NARROW in [u.reason for u in plan.unreachable]
+    fly(cmap, start, plan.waypoints)
+    assert left_pinged(cmap) >= 10.0
