@@ -40,6 +40,10 @@ from controller_b1.gridpath import (
 from controller_b1.planar import Point
 from protocol.tomlconf import field
 
+POCKET_M2 = 200.0
+"""The largest pocket :meth:`Detour.enclosed` calls closed off: the inside of a 10 m rock less
+r_rs all round is 155 m2; open water floods past this at once."""
+
 
 @dataclass(frozen=True)
 class DetourConfig:
@@ -106,6 +110,37 @@ class Detour:
         _clear_disk(cmap, index, self.clearance_m, self.safe)
 
     # -- the target ----------------------------------------------------------------------------
+
+    def enclosed(self, here: Point, point: Point) -> bool:
+        """Whether ``point`` lies in a pocket of safe cells that confirmed echoes (and the
+        fence) close off from the vehicle at ``here``: a flood from its nearest safe cell that
+        runs out of cells within :data:`POCKET_M2` without meeting the vehicle's. The inside
+        of an obstacle the beam has seen all round is such a pocket. A revisit planned while
+        one side of it was unseen can send the vehicle there, and VFH+ then circles it until
+        the leg's budget runs out (about 300 s a waypoint)."""
+        cmap, safe = self.cmap, self.safe
+        reach = self.clearance_m + 2.0 * cmap.cell_m
+        goal = nearest_set_cell(cmap, safe, point[0], point[1], reach)
+        if goal < 0:
+            return False  # against an echo: the mission's own rule judges that
+        mine = nearest_set_cell(cmap, safe, here[0], here[1], reach)
+        cols = cmap.cols
+        limit = math.ceil(POCKET_M2 / (cmap.cell_m * cmap.cell_m))
+        seen = {goal}
+        frontier = [goal]
+        while frontier:
+            index = frontier.pop()
+            if index == mine:
+                return False
+            col = index % cols
+            for step in (-cols, cols, -1 if col > 0 else 0, 1 if col < cols - 1 else 0):
+                k = index + step
+                if step and 0 <= k < len(safe) and safe[k] and k not in seen:
+                    if len(seen) >= limit:
+                        return False
+                    seen.add(k)
+                    frontier.append(k)
+        return True
 
     @property
     def engaged(self) -> bool:

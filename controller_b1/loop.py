@@ -113,6 +113,7 @@ class ControlLoop:
         self._last_watchdog_ns = 0
         self._mode_logged: Mode | None = None
         self._started = False
+        self._enclosed_checked_s = -float("inf")
 
     # --- the persisted progress record ---------------------------------------------------------
 
@@ -232,6 +233,7 @@ class ControlLoop:
             log.info("%swaypoint %d %s at t_s=%.1f", self.phases.prefix, index, event, state.t_s)
             self._log_status(state, force=True)
             self._skip_unreachable(state)
+        self._skip_enclosed(state)
         if self.mission.done and self.pilot.mode != Mode.DONE:
             if self.phases.on_done(state.x_m, state.y_m, state.t_s):
                 self.mission = self.phases.active
@@ -287,6 +289,27 @@ class ControlLoop:
         if detour is not None and detour.engaged:
             return False
         return self.mission.beyond_leg_end(state.x_m, state.y_m, hit)
+
+    def _skip_enclosed(self, state: VehicleState) -> None:
+        """While a planned detour is engaged (VFH+ has led the vehicle away from its target),
+        once per replan period: attempt the current waypoint if it lies in a pocket echoes
+        close off (:meth:`Detour.enclosed`)."""
+        detour = None if self.revisits is None else self.revisits.detour
+        current = self.mission.current
+        if detour is None or current is None or not detour.engaged or self.phases.escaping:
+            return
+        if state.t_s - self._enclosed_checked_s < detour.config.replan_s:
+            return
+        self._enclosed_checked_s = state.t_s
+        if detour.enclosed((state.x_m, state.y_m), current):
+            log.info(
+                "%swaypoint %d lies in a pocket obstacles close off: attempted",
+                self.phases.prefix,
+                self.mission.progress.index,
+            )
+            self.mission.attempt_current(state.t_s, state.x_m, state.y_m)
+            self._save_record(state)
+            self._log_status(state, force=True)
 
     def _skip_unreachable(self, state: VehicleState) -> None:
         """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""

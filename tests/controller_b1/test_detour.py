@@ -137,3 +137,25 @@ def test_a_route_is_planned_again_only_after_replan_s() -> None:
     assert detour.plans == 1
     detour.target(4.0, (24.0, 6.0), goal)
     assert detour.plans == 2
+
+
+def circle(x: float, y: float, radius: float, arc_deg: float = 360.0) -> list[tuple[float, float]]:
+    """Echoes every 2 deg round a circle, starting east, over ``arc_deg``."""
+    return [
+        (x + radius * math.cos(math.radians(a)), y + radius * math.sin(math.radians(a)))
+        for a in range(0, int(arc_deg) + 1, 2)
+    ]
+
+
+def test_the_inside_of_a_rock_seen_all_round_is_a_pocket_and_open_water_is_not() -> None:
+    """GIVEN a 5 m rock whose west half alone has echoed THEN its centre (2 m beyond r_rs of
+    every echo) is not closed off; once the east half echoes too it is, while open water
+    beside the rock and a point 1 m off its rim (the nearest safe water is outside) are not."""
+    cmap, detour = detour_map()
+    here = (10.0, 10.0)
+    confirm(cmap, detour, circle(30.0, 20.0, 5.0, 360.0)[45:136])  # 90-270 deg: the west half
+    assert not detour.enclosed(here, (30.0, 20.0))
+    confirm(cmap, detour, circle(30.0, 20.0, 5.0))
+    assert detour.enclosed(here, (30.0, 20.0))
+    assert not detour.enclosed(here, (30.0, 10.0))
+    assert not detour.enclosed(here, (30.0, 26.0))
