@@ -307,19 +307,29 @@ class ControlLoop:
                 self.phases.prefix,
                 self.mission.progress.index,
             )
-            self.mission.attempt_current(state.t_s, state.x_m, state.y_m)
+            self.mission.attempt_current(state.t_s, state.x_m, state.y_m, rejoin=True)
             self._save_record(state)
             self._log_status(state, force=True)
 
     def _skip_unreachable(self, state: VehicleState) -> None:
         """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""
         while self.mission.current is not None and self.mission.current_unreachable():
+            short_m = self.mission.shorten_current(state.x_m, state.y_m)
+            if short_m is not None:
+                log.info(
+                    "%swaypoint %d lies inside or against an obstacle: its leg ends %.1f m "
+                    "short of it",
+                    self.phases.prefix,
+                    self.mission.progress.index,
+                    short_m,
+                )
+                return
             log.info(
                 "%swaypoint %d lies inside or against an obstacle: attempted",
                 self.phases.prefix,
                 self.mission.progress.index,
             )
-            self.mission.attempt_current(state.t_s, state.x_m, state.y_m)
+            self.mission.attempt_current(state.t_s, state.x_m, state.y_m, rejoin=True)
             self._save_record(state)
             self._log_status(state, force=True)
 

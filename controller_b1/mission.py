@@ -13,7 +13,10 @@ triangles of the paper's Figure 12) when
 * a *confirmed* obstacle point the sounder found (:mod:`controller_b1.echoes`: echoes repeated
   from the same place, so one spurious echo never counts) lies within the VFH+ clearance
   r_rs = r_r + d_s of it: it lies inside or against an obstacle, where VFH+ will never let the
-  vehicle go; or
+  vehicle go. Its leg then ends short, at the last point r_rs clear
+  (:meth:`Mission.shorten_current`), and the waypoint is attempted when that is reached (or
+  at once, when no such point lies ahead). The next leg then starts at the waypoint, so the
+  vehicle rejoins that leg's line past the obstacle; or
 * its leg has taken longer than a budget that scales with the leg's length; or
 * B2 has answered blocked for ``blocked_attempt_s`` without a break.
 The mission is done when every waypoint is reached or attempted.
@@ -118,6 +121,9 @@ class Mission:
         self._tracked_s: float | None = None
         self._blocked_since_s: float | None = None
         """When B2's answers towards the current waypoint began to be blocked without a break."""
+        self._short_end: tuple[float, float] | None = None
+        """Where the current leg ends instead of its waypoint, which lies against an obstacle
+        (:meth:`shorten_current`)."""
 
     @property
     def done(self) -> bool:
@@ -125,7 +131,9 @@ class Mission:
 
     @property
     def current(self) -> tuple[float, float] | None:
-        return None if self.done else self.waypoints[self.progress.index]
+        if self.done:
+            return None
+        return self._short_end or self.waypoints[self.progress.index]
 
     def leg_budget_s(self) -> float:
         """How long the current leg may take before its waypoint is attempted."""
@@ -148,6 +156,10 @@ class Mission:
         if distance_m(x_m, y_m, *current) <= self.config.capture_radius_m or (
             self.pass_through[self.progress.index] and self._passed(x_m, y_m)
         ):
+            if self._short_end is not None:
+                # The leg is flown, but its waypoint, inside or against an obstacle, is not.
+                self._advance(t_s, reached=False, position=self.waypoints[self.progress.index])
+                return "attempted"
             self._advance(t_s, reached=True)
             return "reached"
         if t_s - self.progress.leg_started_s > self.leg_budget_s() or self._blocked_out(t_s):
@@ -172,7 +184,7 @@ class Mission:
     def _passed(self, x_m: float, y_m: float) -> bool:
         """True once the vehicle is beyond the line through the waypoint square to its leg."""
         ax, ay = self.progress.leg_from
-        bx, by = self.waypoints[self.progress.index]
+        bx, by = self.current or self.progress.leg_from
         return (x_m - bx) * (bx - ax) + (y_m - by) * (by - ay) >= 0.0
 
     def pause(self, dt_s: float) -> None:
@@ -183,10 +195,18 @@ class Mission:
             old.index, old.reached, old.attempted, old.leg_started_s + dt_s, old.leg_from
         )
 
-    def attempt_current(self, t_s: float, x_m: float, y_m: float) -> None:
-        """Mark the current waypoint attempted (it lies inside or right behind an obstacle)."""
+    def attempt_current(self, t_s: float, x_m: float, y_m: float, rejoin: bool = False) -> None:
+        """Mark the current waypoint attempted (it lies inside or right behind an obstacle).
+        The next leg starts where the vehicle is, or with ``rejoin`` at the waypoint itself:
+        then the guidance target runs along the next leg's own line (a lane whose start is
+        blocked, say) from the first point clear of the obstacle, and the vehicle rejoins that
+        line instead of flying a diagonal from where it gave up to the leg's far end."""
         if not self.done:
-            self._advance(t_s, reached=False, position=(x_m, y_m))
+            self._advance(
+                t_s,
+                reached=False,
+                position=self.waypoints[self.progress.index] if rejoin else (x_m, y_m),
+            )
 
     def _advance(
         self, t_s: float, reached: bool, position: tuple[float, float] | None = None
@@ -194,6 +214,7 @@ class Mission:
         old = self.progress
         index = old.index
         self._blocked_since_s = None
+        self._short_end = None
         # After an attempted waypoint the next leg starts from where the vehicle is, so the
         # vehicle does not first fly back towards the waypoint it could not reach.
         leg_from = self.waypoints[index] if reached or position is None else position
@@ -305,6 +326,35 @@ class Mission:
         if (point[0] - x_m) * ex + (point[1] - y_m) * ey < ex * ex + ey * ey:
             return False
         return distance_m(*point, wx, wy) >= self.clearance_m
+
+    def shorten_current(self, x_m: float, y_m: float) -> float | None:
+        """The current waypoint lies inside or against an obstacle: end its leg instead at the
+        last point before it that is ``clearance_m`` clear of every confirmed obstacle, so
+        that a lane whose end is blocked is still flown up to the obstacle, rather than the
+        vehicle turning for the next waypoint on a diagonal across the lane's unswept rest.
+        Returns how far short of the waypoint the leg now ends, metres, or None when no such
+        point lies ahead of the vehicle (at least a capture radius beyond its projection on
+        the leg): then the waypoint is to be attempted."""
+        current = self.current
+        if current is None:
+            return None
+        ax, ay = self.progress.leg_from
+        bx, by = self.waypoints[self.progress.index]
+        dx, dy = bx - ax, by - ay
+        length = math.hypot(dx, dy)
+        if length < 1e-9:
+            return None
+        ux, uy = dx / length, dy / length
+        here = (x_m - ax) * ux + (y_m - ay) * uy + self.config.capture_radius_m
+        step = 0.5
+        along = ((current[0] - ax) * ux + (current[1] - ay) * uy) - step
+        while along > here:
+            px, py = ax + ux * along, ay + uy * along
+            if not self.echoes.confirmed_within(px, py, self.clearance_m):
+                self._short_end = (px, py)
+                return length - along
+            along -= step
+        return None
 
     def current_unreachable(self) -> bool:
         """True when a confirmed obstacle lies within ``clearance_m`` of the current waypoint."""

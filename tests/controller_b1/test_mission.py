@@ -75,6 +75,35 @@ def test_an_echo_beyond_the_waypoint_by_r_rs_is_beyond_the_leg_end() -> None:
     assert not mission.beyond_leg_end(0.0, 10.0, (0.0, 13.5))
 
 
+def test_a_lane_whose_end_lies_against_an_obstacle_is_flown_up_to_r_rs_short_of_it() -> None:
+    """GIVEN a lane from (0, 0) to (0, 10) and a rock confirmed at (0, 11), 1 m past its end,
+    with r_rs = 3 m WHEN the waypoint is found against it THEN the leg ends 2 m short, at
+    (0, 8), the first point back along the lane 3 m clear of the rock: the guidance target
+    stops there, and reaching it attempts the waypoint (it was not reached) and starts the
+    next leg from the waypoint, on whose line the vehicle rejoins. Once the vehicle is past
+    that point, there is nothing to shorten."""
+    mission = Mission(
+        ((0.0, 10.0), (10.0, 10.0)), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0
+    )
+    mission.note_echo(0.0, 11.0)
+    assert mission.note_echo(0.05, 11.0)
+    assert mission.shorten_current(0.0, 1.0) == pytest.approx(2.0)
+    assert mission.current == pytest.approx((0.0, 8.0))
+    assert not mission.current_unreachable()
+    assert mission.guidance_target(0.0, 4.5) == pytest.approx((0.0, 8.0))
+    assert mission.update(10.0, 0.0, 7.4) is None
+    assert mission.update(10.0, 0.0, 7.6) == "attempted"
+    assert mission.progress.attempted == (0,)
+    assert mission.progress.leg_from == (0.0, 10.0)
+    assert mission.current == (10.0, 10.0)
+    # From (0, 7.6) the target runs along y = 10, past the rock (r_rs from it), not to (10, 10).
+    assert mission.guidance_target(0.0, 7.6) == pytest.approx((4.0, 10.0))
+    late = Mission(((0.0, 10.0),), (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0)
+    late.note_echo(0.0, 11.0)
+    late.note_echo(0.05, 11.0)
+    assert late.shorten_current(0.0, 7.8) is None
+
+
 def test_holding_does_not_use_up_the_leg_budget() -> None:
     mission = _mission(leg_time_factor=2.0, leg_time_slack_s=10.0)
     budget = mission.leg_budget_s()
