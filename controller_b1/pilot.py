@@ -271,6 +271,10 @@ class Pilot:
                     # A look hovers: it turns only once the vehicle has stopped, since turning
                     # a coasting hull sends it sideways, towards what it stopped to look past.
                     return Command(0.0, self._look_hold_deg, False)
+                else:
+                    # Hovering, a look turns through its fan as a hovering sweep does: with a
+                    # lead, pinging each bearing as the heading passes it.
+                    return Command(0.0, self._lead_bearing(), self._sweep_aimed(state, aim))
                 return Command(speed, aim, self._sweep_aimed(state, aim))
             aimed = self._sweep_aimed(state, aim)
             return Command(0.0, self._lead_bearing(), aimed)
@@ -427,6 +431,8 @@ class Pilot:
             return
         if self.mode == Mode.SURVEY:
             self._fan_saw_echo |= kind == "detected"
+            if self._looking:
+                self._adapt_lead(state)
             self._next_bearing(state, target)
             return
         if self.mode == Mode.AVOID:
@@ -475,13 +481,18 @@ class Pilot:
 
     def _turn_sign(self, index: int) -> float:
         """+1 when the sweep turns clockwise from bearing ``index`` to the next, -1 when
-        anticlockwise, 0 at a fan's end (the next bearing is not one angle step on)."""
+        anticlockwise, 0 at a fan's end (the next bearing is not one step on: the angle step,
+        or a look's own step)."""
         if index + 1 >= len(self._bearings):
             return 0.0
         step = signed_diff_deg(self._bearings[index + 1], self._bearings[index])
-        if abs(abs(step) - self.sweep.angle_step_deg) > 1e-6:
+        if abs(abs(step) - self._fan_step()) > 1e-6:
             return 0.0
         return 1.0 if step > 0 else -1.0
+
+    def _fan_step(self) -> float:
+        """The step between the bearings of the fan under way: a look's own, else 1 deg."""
+        return self.sweep.look_step_deg if self._looking else self.sweep.angle_step_deg
 
     def _lead_bearing(self) -> float:
         """The heading commanded during a hovering sweep: ``_lead`` bearings ahead of the one to
@@ -506,7 +517,7 @@ class Pilot:
         waited = state.t_s - self._aim_started_s
         sign = self._turn_sign(self._index)
         ahead = sign * signed_diff_deg(state.heading_deg, self._bearings[self._index])
-        if sign != 0.0 and ahead > self.sweep.angle_step_deg:
+        if sign != 0.0 and ahead > self._fan_step():
             self._lead = max(0, self._lead - 1)
         elif waited > self.sweep.lead_after_s:
             self._lead = min(self.sweep.max_lead_steps, self._lead + 1)
@@ -525,7 +536,7 @@ class Pilot:
             self._approached = True
         if self._aimed(state, aim_deg):
             return True
-        if self.mode != Mode.SURVEY and self._approached and passed > 0.0:
+        if (self.mode != Mode.SURVEY or self._looking) and self._approached and passed > 0.0:
             return True
         if state.t_s - self._aim_started_s < self.sweep.aim_settle_s:
             return False

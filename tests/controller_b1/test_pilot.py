@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from controller_b1.drivers import Ping, VehicleState
+from controller_b1.geo import signed_diff_deg
 from controller_b1.pilot import Command, Mode, MotionConfig, Pilot
 from controller_b1.sweep import SweepConfig
 
@@ -119,6 +120,41 @@ def test_a_look_turns_only_once_the_vehicle_has_stopped() -> None:
     stopped = VehicleState(3.0, 0.0, 1.0, 10.0, 0.04, 0.0)
     command = pilot.command(stopped, TARGET, 100.0)
     assert command.speed_mps == 0.0 and command.heading_deg == pytest.approx(40.0)
+
+
+def _look_with_lag(sweep: SweepConfig) -> tuple[int, list[float]]:
+    """A look along a course 90 deg off the heading, flown by a heading hold that lags (first
+    order, 1 s) and pinged wherever the pilot asks; returns the control steps it took and the
+    bearings pinged."""
+    pilot = _pilot(PAPER_MOTION, sweep)
+    heading, pinged = 90.0, []
+    for step in range(2000):
+        state = VehicleState(0.1 * step, 0.0, 0.0, heading, 0.0, 0.0)
+        command = pilot.command(state, TARGET, 100.0)
+        if pilot.mode == Mode.CRUISE and pinged:
+            return step, pinged
+        assert command.heading_deg is not None
+        heading += 0.1 * signed_diff_deg(command.heading_deg, heading)
+        if command.ping:
+            pinged.append(heading % 360.0)
+            pilot.observe(Ping(0.1 * step, heading, None), state, TARGET)
+    raise AssertionError("the look never ended")
+
+
+def test_a_look_leads_a_lagging_heading_hold_through_its_fan() -> None:
+    """GIVEN a heading hold that lags (1 s) WHEN the vehicle looks along a new course THEN the
+    look turns on through its +-40 deg fan with a lead, pinging each 2 deg bearing as the
+    heading passes it, in about half the time it takes stopping on every bearing (16.4 s
+    against 32.5 s, the initial turn to the fan included); every 2 deg
+    of the fan still has its ping."""
+    sweep = SweepConfig(danger_half_width_deg=0.0)
+    led, pinged = _look_with_lag(sweep)
+    stopping, _ = _look_with_lag(SweepConfig(danger_half_width_deg=0.0, max_lead_steps=0))
+    assert led < 0.6 * stopping
+    assert len(pinged) == 41
+    for k in range(41):
+        bearing = (40.0 - 2.0 * k) % 360.0
+        assert min(abs(signed_diff_deg(p, bearing)) for p in pinged) <= 2.0
 
 
 def test_speed_brakes_into_the_waypoint() -> None:
