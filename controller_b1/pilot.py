@@ -528,8 +528,17 @@ class Pilot:
         within two angle steps (never stall on jitter)."""
         key = (self.mode, self._index, aim_deg)
         if key != self._aim_key:
+            # The next bearing of the same fan is approached already: the heading reached the
+            # last one turning this way. Resetting here snapped a leading command back onto a
+            # bearing the heading had just overshot, and a lagging hold swung back and forth.
+            last = self._aim_key
+            self._approached = (
+                last is not None
+                and last[0] == self.mode
+                and last[1] == self._index - 1
+                and self._turn_sign(self._index - 1) != 0.0
+            )
             self._aim_key, self._aim_started_s = key, state.t_s
-            self._approached = False
         sign = self._turn_sign(self._index)
         passed = sign * signed_diff_deg(state.heading_deg, aim_deg)
         if sign != 0.0 and passed < 0.0:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from controller_b1.drivers import Ping, VehicleState
@@ -155,6 +157,43 @@ def test_a_look_leads_a_lagging_heading_hold_through_its_fan() -> None:
     for k in range(41):
         bearing = (40.0 - 2.0 * k) % 360.0
         assert min(abs(signed_diff_deg(p, bearing)) for p in pinged) <= 2.0
+
+
+def test_a_look_never_snaps_back_onto_a_bearing_an_overshooting_hold_has_passed() -> None:
+    """GIVEN the realistic profile's heading hold (second order, 1 s, 10 % overshoot, heading
+    noise; the sim's own model) and a lead already grown to its longest by earlier sweeps WHEN
+    the vehicle looks along a course 90 deg off THEN, once the fan's first bearing is pinged,
+    the commanded heading only ever moves on through the fan: each next bearing counts as
+    approached when the heading reached the last one turning this way. (Resetting that
+    snapped the command back onto each bearing the heading had just overshot: this look took
+    16.3 s against 10.5 s, and looks in a realistic mission about 24 s.) All 41 bearings are
+    pinged, within 15 s."""
+    from sim.vehicle import SimVehicle, VehicleConfig
+
+    hold = VehicleConfig(
+        heading_time_constant_s=1.0, heading_overshoot_pct=10.0, heading_noise_sd_deg=0.5
+    )
+    pilot = _pilot(PAPER_MOTION, SweepConfig(danger_half_width_deg=0.0))
+    pilot._lead = pilot.sweep.max_lead_steps
+    vehicle = SimVehicle(hold, 0.0, 0.0, 90.0, 0.0, seed=3)
+    commands, pings, t = [], 0, 0.0
+    while pilot.mode != Mode.CRUISE or not pings:
+        state = vehicle.state()
+        command = pilot.command(state, TARGET, 100.0)
+        if pilot.mode == Mode.CRUISE:
+            break
+        assert command.heading_deg is not None and t < 15.0
+        if pings:
+            commands.append(command.heading_deg)
+        vehicle.command(0.0, command.heading_deg)
+        for _ in range(5):
+            t += 0.02
+            vehicle.step(0.02, t)
+        if command.ping:
+            pilot.observe(Ping(t, state.heading_deg, None), state, TARGET)
+            pings += 1
+    assert pings == 41
+    assert all(signed_diff_deg(b, a) <= 1e-9 for a, b in itertools.pairwise(commands))
 
 
 def test_speed_brakes_into_the_waypoint() -> None:
