@@ -258,8 +258,8 @@ def plan_revisits(
         if passes:
             planned.extend((region, chain) for chain in chains(cmap, grids.safe, passes))
     if label >= 0:
-        flown = [p for _, chain in planned for p in chain]
-        for region in _missed_by(cmap, flown, geometry.swath_m, config, later):
+        strip_passes = [p for _, chain in planned for p in chain]
+        for region in _missed_by(cmap, strip_passes, geometry.swath_m, config, later):
             planned.extend((region, [p]) for p in spot_passes(cmap, grids, region, label, geometry))
     origin = entry[-1] if entry else start
     order = order_segments(origin, [(p[0].start, p[-1].end) for _, p in planned])
