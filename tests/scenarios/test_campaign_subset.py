@@ -6,8 +6,9 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area, and this subset meets both: its worst clearance is 1.34 m (the corners and gaps
-worlds) and its lowest coverage 0.995 (the waypoints world). The thresholds below are the goals
+reachable area, and this subset meets both: its worst clearance is 1.06 m (the clutter world)
+and its lowest coverage 0.999 (the clutter world; the waypoints world, at 0.995 before its lane
+ends came to stop short of obstacles, now covers 1.000). The thresholds below are the goals
 themselves. They used to sit below what the subset flew (0.25 m and 0.95, when the walls world
 passed 0.31 m from an obstacle and the waypoints world covered 0.955): a world's clearance moves by
 tenths of a metre with any change to the paths, and these 8 missions are checked, not tuned on.
