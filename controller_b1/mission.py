@@ -317,9 +317,11 @@ class Mission:
         """Whether an obstacle point lies beyond the current waypoint, seen from the vehicle at
         (x_m, y_m): the straight line to the waypoint comes nearest to it at the waypoint
         itself, and that is at least ``clearance_m`` from it. Flying this leg never takes the
-        vehicle nearer to such a point than VFH+'s clearance; the next leg is judged afresh."""
+        vehicle nearer to such a point than VFH+'s clearance; the next leg is judged afresh.
+        Never for a pass-through waypoint: the vehicle does not stop there but flies on, along
+        the next leg, towards what lies beyond it (a point-to-point leg's obstacle, say)."""
         current = self.current
-        if current is None:
+        if current is None or self.pass_through[self.progress.index]:
             return False
         wx, wy = current
         ex, ey = wx - x_m, wy - y_m

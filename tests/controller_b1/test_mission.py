@@ -73,6 +73,16 @@ def test_an_echo_beyond_the_waypoint_by_r_rs_is_beyond_the_leg_end() -> None:
     mission.attempt_current(5.0, 0.0, 6.0)
     # The next leg runs east: the same rock is now beside it, not beyond its end.
     assert not mission.beyond_leg_end(0.0, 10.0, (0.0, 13.5))
+    # A pass-through waypoint is flown past, towards whatever lies beyond it.
+    through = Mission(
+        ((0.0, 10.0), (0.0, 20.0)),
+        (0.0, 0.0),
+        0.8,
+        MissionConfig(),
+        clearance_m=3.0,
+        pass_through=(True, False),
+    )
+    assert not through.beyond_leg_end(0.0, 6.0, (0.0, 13.5))
 
 
 def test_a_lane_whose_end_lies_against_an_obstacle_is_flown_up_to_r_rs_short_of_it() -> None:

@@ -87,7 +87,8 @@ def _check_fresh_sweep(run: KillRun, figures: Figures, where: str) -> None:
         assert math.isnan(answer_deg), where
         assert trajectory.mode[decided] == "blocked", where
     else:
-        assert answer_deg == pytest.approx(float(figures.recovery_answer), abs=0.05), where
+        # The log line prints one decimal: 1.75 deg reads "1.8", 0.05 and a hair away.
+        assert answer_deg == pytest.approx(float(figures.recovery_answer), abs=0.05 + 1e-9), where
         assert trajectory.mode[decided] == "avoid", where
         assert trajectory.desired_heading_deg[decided] == pytest.approx(answer_deg, abs=0.01), where
 
