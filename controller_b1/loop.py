@@ -29,6 +29,7 @@ from typing import Any
 from controller_b1 import coverage, progress
 from controller_b1.config import B1Config
 from controller_b1.decisions import REFUSED, Decisions
+from controller_b1.detour import Detour
 from controller_b1.drivers import Backend, VehicleState
 from controller_b1.geo import bearing_deg, distance_m
 from controller_b1.link import Link
@@ -218,10 +219,15 @@ class ControlLoop:
         """The lane's (or revisit's) guidance target, or a planned detour's next corner when
         VFH+ has led the vehicle away from it (:mod:`controller_b1.detour`)."""
         goal = self.mission.guidance_target(state.x_m, state.y_m)
-        detour = None if self.revisits is None else self.revisits.detour
+        detour = self._detour
         if detour is None or self.phases.escaping:
             return goal
         return detour.target(state.t_s, (state.x_m, state.y_m), goal)
+
+    @property
+    def _detour(self) -> Detour | None:
+        """The planned detours of an area mission with revisits, else None."""
+        return None if self.revisits is None else self.revisits.detour
 
     def _advance_mission(self, state: VehicleState) -> None:
         self.mission.note_blocked(state.t_s, self.pilot.mode == Mode.BLOCKED)
@@ -285,7 +291,7 @@ class ControlLoop:
         """Whether an echo lies beyond the current waypoint (:meth:`Mission.beyond_leg_end`),
         while the vehicle is bound for that waypoint's leg and not for a planned detour's
         corner, which leaves the straight line."""
-        detour = None if self.revisits is None else self.revisits.detour
+        detour = self._detour
         if detour is not None and detour.engaged:
             return False
         return self.mission.beyond_leg_end(state.x_m, state.y_m, hit)
@@ -294,7 +300,7 @@ class ControlLoop:
         """While a planned detour is engaged (VFH+ has led the vehicle away from its target),
         once per replan period: attempt the current waypoint if it lies in a pocket echoes
         close off (:meth:`Detour.enclosed`)."""
-        detour = None if self.revisits is None else self.revisits.detour
+        detour = self._detour
         current = self.mission.current
         if detour is None or current is None or not detour.engaged or self.phases.escaping:
             return
@@ -302,14 +308,7 @@ class ControlLoop:
             return
         self._enclosed_checked_s = state.t_s
         if detour.enclosed((state.x_m, state.y_m), current):
-            log.info(
-                "%swaypoint %d lies in a pocket obstacles close off: attempted",
-                self.phases.prefix,
-                self.mission.progress.index,
-            )
-            self.mission.attempt_current(state.t_s, state.x_m, state.y_m, rejoin=True)
-            self._save_record(state)
-            self._log_status(state, force=True)
+            self._attempt_current(state, "lies in a pocket obstacles close off")
 
     def _skip_unreachable(self, state: VehicleState) -> None:
         """Attempt (and skip) waypoints that lie against a sensed obstacle, one after another."""
@@ -324,14 +323,17 @@ class ControlLoop:
                     short_m,
                 )
                 return
-            log.info(
-                "%swaypoint %d lies inside or against an obstacle: attempted",
-                self.phases.prefix,
-                self.mission.progress.index,
-            )
-            self.mission.attempt_current(state.t_s, state.x_m, state.y_m, rejoin=True)
-            self._save_record(state)
-            self._log_status(state, force=True)
+            self._attempt_current(state, "lies inside or against an obstacle")
+
+    def _attempt_current(self, state: VehicleState, why: str) -> None:
+        """Attempt the current waypoint for an obstacle (``why``: what the log says of it), the
+        next leg rejoining its own line (:meth:`Mission.attempt_current`)."""
+        log.info(
+            "%swaypoint %d %s: attempted", self.phases.prefix, self.mission.progress.index, why
+        )
+        self.mission.attempt_current(state.t_s, state.x_m, state.y_m, rejoin=True)
+        self._save_record(state)
+        self._log_status(state, force=True)
 
     def _decide(self, state: VehicleState, target: tuple[float, float]) -> None:
         """Ask B2 if due, then take what B2 sent: unless in real time, wait for the answer up to
