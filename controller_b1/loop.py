@@ -27,6 +27,7 @@ from types import FrameType
 from typing import Any
 
 from controller_b1 import coverage, progress
+from controller_b1.arcecho import ArcPlacer, FanPing
 from controller_b1.b2window import B2Window
 from controller_b1.config import B1Config
 from controller_b1.decisions import REFUSED, Decisions
@@ -108,6 +109,8 @@ class ControlLoop:
         self.revisits = Revisits.for_mission(spec, config, backend.vehicle.radius_m, beam)
         self.phases = Phases(self.mission, self.revisits)
         self.pilot = Pilot(config.motion, config.sweep, beam)
+        self._placer = ArcPlacer(beam)
+        """Where in its beam each echo came from, for the echo memory and the coverage map."""
         self.record_path = record_path
         self.mission_id = progress.fingerprint(spec.name, self.waypoints)
         self.resumed_at: int | None = None
@@ -308,13 +311,21 @@ class ControlLoop:
         hit = None if ping is None else echo_point(state.x_m, state.y_m, ping)
         beyond = hit is not None and self._beyond_leg(state, hit)
         self.pilot.observe(ping, state, target, beyond)
-        if ping is None or hit is None:
+        if ping is None:
             return
         if refute_m > 0.0:
             ux, uy = bearing_vector(ping.bearing_deg)
             self.mission.note_clear(state.x_m, state.y_m, ux, uy, refute_m)
-        if self.mission.note_echo(*hit):
-            self._skip_unreachable(state)
+        # A ping without an echo goes in too: it shows its neighbours where theirs did not
+        # come from.
+        placed = self._placer.push(
+            FanPing(ping.t_s, state.x_m, state.y_m, ping.bearing_deg, ping.range_m)
+        )
+        for point in placed:
+            if self.revisits:
+                self.revisits.echo(*point)
+            if self.mission.note_echo(*point):
+                self._skip_unreachable(state)
 
     def _beyond_leg(self, state: VehicleState, hit: tuple[float, float]) -> bool:
         """Whether an echo lies beyond the current waypoint (:meth:`Mission.beyond_leg_end`),

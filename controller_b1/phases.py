@@ -107,9 +107,9 @@ class Revisits:
     def ping(
         self, x_m: float, y_m: float, ping: Ping, max_range_m: float, refute_m: float = 0.0
     ) -> None:
-        """Every ping: the cells the beam crossed are known free, its echo is an obstacle, and
-        the echoes it crossed within ``refute_m`` (:func:`controller_b1.echoes.refute_reach_m`)
-        lose one."""
+        """Every ping: the cells the beam crossed are known free, and the echoes it crossed
+        within ``refute_m`` (:func:`controller_b1.echoes.refute_reach_m`) lose one. Its own echo
+        comes to :meth:`echo` once placed."""
         ux, uy = bearing_vector(ping.bearing_deg)
         reach = max_range_m if ping.range_m is None else ping.range_m
         end_x, end_y = x_m + reach * ux, y_m + reach * uy
@@ -121,9 +121,13 @@ class Revisits:
             for index in self.map.refute_ray(x_m, y_m, ux, uy, refute_m):
                 if self.detour is not None:
                     self.detour.on_refute(index)
-            hits = self.map.mark_echo(end_x, end_y)
-            if self.detour is not None:
-                self.detour.on_echo(end_x, end_y, hits)
+
+    def echo(self, x_m: float, y_m: float) -> None:
+        """An echo, placed where in its beam it most likely came from
+        (:mod:`controller_b1.arcecho`), is an obstacle."""
+        hits = self.map.mark_echo(x_m, y_m)
+        if self.detour is not None:
+            self.detour.on_echo(x_m, y_m, hits)
 
     def next_phase(self, done: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
         """When ``done``'s waypoints are all reached or attempted: the revisit phase to fly next

@@ -47,6 +47,7 @@ def test_echoes_make_a_region_behind_a_narrow_gap_unreachable() -> None:
         if not 18.0 <= x <= 22.0:
             for _ in range(3):
                 revisits.ping(x, 15.0, Ping(0.0, 0.0, 5.0), 15.0)
+                revisits.echo(x, 20.0)  # where the loop's placer puts an exact ray's echo
     for x in (4.0, 12.0, 20.0, 28.0, 36.0):
         for k in range(0, 36):
             revisits.track(x, k * 0.5)
