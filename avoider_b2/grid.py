@@ -18,10 +18,13 @@ Updates (Borenstein and Koren's HIMM rule, as VFH+ uses it), per RANGES message:
 * an unknown range (65535) is skipped.
 
 A cell at or above ``confirmed_certainty`` (two echoes' worth) is *confirmed*: free beams never
-take it below that level again. Seafloor obstacles do not move, and without this floor the tip of
-a sharp corner is forgotten: beams of a 1 deg sweep that pass the tip by a few centimetres cross
-its 0.5 m cell without an echo, each taking one away, until VFH+ no longer sees the corner and
-steers the vehicle into it. A single spurious echo (one increment, below the level) still fades.
+take it below that level again. Under a wide beam only a cell where some echo most likely came
+from is (:func:`place_echoes`: the axis, narrowed by the pings either side of it in a
+fan, as B1's ``controller_b1.arcecho`` does for its maps). Seafloor obstacles do not move, and
+without this floor the tip of a sharp corner is forgotten: beams of a 1 deg sweep that pass the
+tip by a few centimetres cross its 0.5 m cell without an echo, each taking one away, until VFH+
+no longer sees the corner and steers the vehicle into it. A single spurious echo (one increment,
+below the level) still fades.
 
 All decrements of one message are applied before its increments. Both kinds saturate (at 0 and
 at the cap), and applying them in two phases makes the result independent of the order of the
@@ -315,6 +318,70 @@ def fuse_pings(
     return landed
 
 
+PLACE_RANGE_TOL_M = 0.15
+"""How much longer a neighbour's range must be to show the overlap of two cones clear, and how
+much shorter to point to a side (B1's ``controller_b1.arcecho.RANGE_TOL_M``)."""
+PLACE_STATION_M = 0.3
+"""How far apart two pings may be taken and still be compared as one fan's
+(``controller_b1.arcecho.STATION_M``)."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def place_echoes(
+    seq: np.ndarray,
+    first: int,
+    max_range_m: float,
+    half_deg: float,
+    cell_m: float,
+    ox: int,
+    oy: int,
+    placed: np.ndarray,
+) -> None:
+    """Mark in ``placed`` the cell each echo of pings ``first`` .. n - 2 of ``seq`` most likely
+    came from (rows x, y, bearing, range; ping i's neighbours are pings i - 1 and i + 1).
+
+    A neighbour taken within :data:`PLACE_STATION_M` whose cone overlaps this one and met
+    nothing as near leaves the rest of the cone; of that, a single neighbour that met something
+    nearer points to the edge on its side; otherwise the middle is taken. The rule of
+    ``controller_b1.arcecho.placed_bearing_deg``, which the tests hold it to."""
+    n = seq.shape[0]
+    cells = placed.shape[0]
+    for i in range(first, n - 1):
+        r = seq[i, 3]
+        if not r <= max_range_m:
+            continue  # no echo, unknown, or not a number
+        lo, hi = -half_deg, half_deg
+        nearer, edge = 0, 0.0
+        for j in (i - 1, i + 1):
+            if j < 0:
+                continue
+            rj = seq[j, 3]
+            if rj != rj or rj == UNKNOWN_RANGE_M:
+                continue
+            if math.hypot(seq[j, 0] - seq[i, 0], seq[j, 1] - seq[i, 1]) > PLACE_STATION_M:
+                continue
+            offset = (seq[j, 2] - seq[i, 2] + 180.0) % 360.0 - 180.0
+            if not 1e-6 < abs(offset) < 2.0 * half_deg:
+                continue
+            if rj > max_range_m or rj > r + PLACE_RANGE_TOL_M:
+                # The other cone, offset - half .. offset + half, is clear at this range.
+                if offset > 0.0:
+                    hi = min(hi, offset - half_deg)
+                else:
+                    lo = max(lo, offset + half_deg)
+            elif rj < r - PLACE_RANGE_TOL_M:
+                nearer += 1
+                edge = 1.0 if offset > 0.0 else -1.0
+        psi = 0.0
+        if lo <= hi:
+            psi = (hi if edge > 0.0 else lo) if nearer == 1 else 0.5 * (lo + hi)
+        a = math.radians(seq[i, 2] + psi)
+        ci = math.floor((seq[i, 0] + r * math.sin(a)) / cell_m)
+        cj = math.floor((seq[i, 1] + r * math.cos(a)) / cell_m)
+        if ox <= ci < ox + cells and oy <= cj < oy + cells:
+            placed[ci % cells, cj % cells] = 1
+
+
 class CertaintyGrid:
     """A rolling certainty grid centred on the vehicle (see the module docstring).
 
@@ -360,9 +427,12 @@ class CertaintyGrid:
         # marks are never cleared.
         self._marks = np.zeros((self.cells, self.cells), np.int64)
         self._stamp = 1
-        # Under a beam of non-zero width, the cells where some ping's axis met its echo: only
-        # they are held at the confirmed level (see fuse).
-        self.axis = np.zeros((self.cells, self.cells), np.uint8)
+        # Under a beam of non-zero width, the cells where some echo most likely came from
+        # (place_echoes): only they are held at the confirmed level (see fuse).
+        self.placed = np.zeros((self.cells, self.cells), np.uint8)
+        # The last two pings fused (x, y, bearing, range): a ping is placed once the one after
+        # it is known.
+        self._tail = np.zeros((0, 4))
         self._no_bearings = np.zeros(0, np.float32)
 
     def world_cell(self, x_m: float, y_m: float) -> tuple[int, int]:
@@ -377,7 +447,7 @@ class CertaintyGrid:
         if self.ox is not None and self.oy is not None and (ox, oy) != (self.ox, self.oy):
             clear_moved(self.certainty, self.ox, self.oy, ox, oy)
             if self.beam_width_deg > 0.0:
-                clear_moved(self.axis, self.ox, self.oy, ox, oy)
+                clear_moved(self.placed, self.ox, self.oy, ox, oy)
         self.ox, self.oy = ox, oy
 
     def fuse(
@@ -414,10 +484,11 @@ class CertaintyGrid:
         cone = self.beam_width_deg > 0.0
         held = self.certainty >= confirmed if confirmed else None
         if held is not None and cone:
-            # An arc's cells are where the echo may have come from; only a cell some axis met
-            # is known to hold the obstacle. Held for good, arc-only cells would keep the
-            # water in front of an oblique wall, where part of the arc lies, as a wall.
-            np.logical_and(held, self.axis, out=held)
+            # An arc's cells are where the echo may have come from; only a cell some echo was
+            # placed in is known to hold the obstacle. Held for good, the other arc cells, and
+            # the axis of a beam that met an oblique wall at its edge, would keep the water in
+            # front of the wall as a wall.
+            np.logical_and(held, self.placed, out=held)
         landed = int(
             fuse_pings(
                 self.certainty,
@@ -445,11 +516,36 @@ class CertaintyGrid:
         if held is not None:
             np.maximum(self.certainty, confirmed, out=self.certainty, where=held)
         if cone and confirmed:
-            ends = self._ends[:pings]
-            hit = ends[:, 0] >= 0
-            n = self.cells
-            self.axis[(ends[hit, 0] + self.ox) % n, (ends[hit, 1] + self.oy) % n] = 1
+            if fan is not None:
+                bearings = np.mod(start + step * np.arange(pings), 360.0)
+            self._place(x_m, y_m, bearings, ranges, max_range_m)
         return landed
+
+    def _place(
+        self, x_m: float, y_m: float, bearings: np.ndarray, ranges: np.ndarray, max_range_m: float
+    ) -> None:
+        """Mark the cells the echoes most likely came from (:func:`place_echoes`), each ping's
+        once the one after it is known: the last ping waits for the next message."""
+        tail = self._tail
+        seq = np.empty((tail.shape[0] + ranges.shape[0], 4))
+        seq[: tail.shape[0]] = tail
+        batch = seq[tail.shape[0] :]
+        batch[:, 0], batch[:, 1] = x_m, y_m
+        batch[:, 2], batch[:, 3] = bearings, ranges
+        self._tail = seq[-2:].copy()
+        # With two pings kept, the first was placed already and only lends its range.
+        first = 1 if tail.shape[0] == 2 else 0
+        assert self.ox is not None and self.oy is not None
+        place_echoes(
+            seq,
+            first,
+            float(max_range_m),
+            0.5 * self.beam_width_deg,
+            self.cell_m,
+            int(self.ox),
+            int(self.oy),
+            self.placed,
+        )
 
     def certainty_at(self, x_m: float, y_m: float) -> int:
         """The certainty of the cell holding (``x_m``, ``y_m``); 0 outside the grid."""

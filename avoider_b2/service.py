@@ -242,7 +242,8 @@ def warm_up(config: B2Config) -> float:
     area = float32_array([-1.0, -1.0, 40.0, -1.0, 40.0, 60.0, -1.0, 60.0])
     nogo = float32_array([8.0, 8.0, 10.0, 8.0, 10.0, 10.0, 8.0, 10.0])
     frames: list[Message] = [
-        Hello(0, 0, "warm-up", 1.0, 5.0, 15.0, 360, 30.0, 2.0, (area, nogo)),
+        # A wide beam, so that the kernel placing its echoes (place_echoes) is ready too.
+        Hello(0, 0, "warm-up", 1.0, 5.0, 15.0, 360, 30.0, 2.0, (area, nogo), beam_width_deg=10.0),
         Ranges(1, 0, 0.0, 0.0, 0.0, 15.0, float32_array(bearings), float32_array(ranges)),
         Decide(2, 0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.8, True),
         # A second pose makes the grid roll, which compiles that kernel too.

@@ -96,8 +96,10 @@ def test_a_wide_beam_still_clears_only_along_its_ray() -> None:
 
 def test_under_a_wide_beam_only_cells_an_axis_met_are_held_at_the_confirmed_level() -> None:
     """GIVEN a 20 deg beam and confirmed_certainty 6, two echoes at 8 m due north (the arc's
-    cells, the ray's own cell (0, 16) among them, all reach 6)
-    WHEN beams at +-8 deg, each echoing at 12 m, cross the arc's cells off the axis ten times
+    cells, the ray's own cell (0, 16) among them, all reach 6; pings at one bearing say nothing
+    of where in the beam the echo lies, so they are placed on the axis)
+    WHEN beams at +-8 deg from 1 m to the south (another station, so no neighbours of the
+    echoes), each echoing at 13 m, cross the arc's cells off the axis ten times
     THEN those cells fall below 6 towards 0 (free water the arc had put an obstacle in), while
     the cell the axis met keeps 6; with a thin beam the ray's cell is held as before."""
     grid = CertaintyGrid(beam_width_deg=20.0, confirmed_certainty=6)
@@ -106,7 +108,8 @@ def test_under_a_wide_beam_only_cells_an_axis_met_are_held_at_the_confirmed_leve
     assert raised[(0, 16)] == 6 and len(raised) >= 6 and set(raised.values()) == {6}
     for _ in range(10):
         for bearing in (-8.0, 8.0):
-            _ping(grid, bearing % 360.0, 12.0)
+            bearings = np.full(1, bearing % 360.0, np.float32)
+            grid.fuse(X_M, Y_M - 1.0, bearings, np.full(1, 13.0, np.float32), 15.0)
     after = _raised(grid)
     assert after.get((0, 16)) == 6
     crossed = [cell for cell in raised if cell != (0, 16) and after.get(cell, 0) < 6]
@@ -116,6 +119,87 @@ def test_under_a_wide_beam_only_cells_an_axis_met_are_held_at_the_confirmed_leve
     for _ in range(10):
         _ping(thin, 0.0, 12.0)
     assert _raised(thin).get((0, 16)) == 6
+
+
+def _placed_world_cells(grid: CertaintyGrid) -> set[tuple[int, int]]:
+    assert grid.ox is not None and grid.oy is not None
+    n = grid.cells
+    return {
+        (grid.ox + (int(a) - grid.ox) % n, grid.oy + (int(b) - grid.oy) % n)
+        for a, b in np.argwhere(grid.placed)
+    }
+
+
+def test_b2_places_each_echo_in_the_cell_b1_places_it_in() -> None:
+    """GIVEN 600 random pings under a 10 deg beam: fans at 5 deg steps with jumps between
+    them, a station that moves 0.5 m now and then, a fifth without an echo, sent to B2 in
+    messages of one to four pings
+    THEN the cells B2 holds as the echoes' places are exactly those of B1's
+    ``controller_b1.arcecho`` (the one rule, in numpy for B2 and the standard library for B1),
+    and the rule moved at least a third of them off the axis."""
+    from controller_b1.arcecho import ArcPlacer, FanPing
+
+    rng = np.random.default_rng(13)
+    max_range_m = 15.0
+    grid = CertaintyGrid(beam_width_deg=10.0, confirmed_certainty=6)
+    placer = ArcPlacer(10.0)
+    b1_cells: set[tuple[int, int]] = set()
+    axis_cells: set[tuple[int, int]] = set()
+    x, y, bearing, t = 0.25, 0.25, 0.0, 0.0
+    sent = 0
+    while sent < 600:
+        if rng.random() < 0.1:
+            x, y = x + 0.5, y - 0.5  # another station
+        count = int(rng.integers(1, 5))
+        bearings, ranges = [], []
+        for _ in range(count):
+            bearing = (bearing + (5.0 if rng.random() < 0.85 else 40.0)) % 360.0
+            no_echo = rng.random() < 0.2
+            range_m = None if no_echo else float(np.float32(rng.uniform(3.0, 12.0)))
+            bearings.append(bearing)
+            ranges.append(max_range_m + 1.0 if range_m is None else range_m)
+            t += 0.1
+            ping = FanPing(t, x, y, bearing, range_m)
+            for px, py in placer.push(ping):
+                b1_cells.add(_cell(px, py))
+            if range_m is not None:
+                rad = math.radians(bearing)
+                axis_cells.add(_cell(x + range_m * math.sin(rad), y + range_m * math.cos(rad)))
+        grid.fuse(x, y, np.array(bearings, np.float32), np.array(ranges, np.float32), max_range_m)
+        sent += count
+    assert _placed_world_cells(grid) == b1_cells
+    assert len(b1_cells - axis_cells) >= len(b1_cells) // 3
+
+
+def test_a_wall_seen_obliquely_is_held_on_the_wall_not_in_the_water_before_it() -> None:
+    """GIVEN a 10 deg beam, confirmed_certainty 6, and the wall y = 10.25 m seen twice by a fan
+    at half-beam steps from 30 to 70 deg off its normal (cone ranges: the beam's edge nearest
+    the normal returns), whose axes met their echoes up to 1.5 m into the water
+    WHEN the vehicle then looks square on at the wall from every 0.5 m along x = 2-12 m, three
+    times each, its beams crossing the water in front of it
+    THEN no cell of that water is held at the confirmed level: the fan's echoes were held where
+    they came from, on the wall's row, not on their axes (which the old axis rule held)."""
+    grid = CertaintyGrid(beam_width_deg=10.0, confirmed_certainty=6)
+    fan = np.arange(30.0, 75.0, 5.0)
+    cone = 10.0 / np.cos(np.radians(np.maximum(0.0, fan - 5.0)))
+    for _ in range(2):
+        for bearing, range_m in zip(fan, cone, strict=True):
+            _ping(grid, float(bearing), float(range_m))
+    wall_row = _cell(0.0, 10.25)[1]
+    rad = np.radians(fan)
+    axes = {
+        _cell(X_M + r * math.sin(a), Y_M + r * math.cos(a)) for a, r in zip(rad, cone, strict=True)
+    }
+    in_water = {(i, j) for i, j in axes if j < wall_row - 1 and 4 <= i <= 24}
+    assert len(in_water) >= 2 and all(_raised(grid)[cell] >= 6 for cell in in_water)
+    for _ in range(3):
+        for k in range(21):
+            x_m = 2.25 + 0.5 * k
+            grid.fuse(x_m, Y_M, np.zeros(1, np.float32), np.full(1, 10.0, np.float32), 15.0)
+    raised = _raised(grid)
+    water = {cell: v for cell, v in raised.items() if cell[1] < wall_row - 1 and 4 <= cell[0] <= 24}
+    assert all(v < 6 for v in water.values()), water
+    assert all(raised.get(cell, 0) < 6 for cell in in_water)
 
 
 def _blocked_after_two_echoes(width_deg: float) -> set[int]:
