@@ -40,6 +40,7 @@ import numba
 import numpy as np
 
 from avoider_b2.rolling import as_float32, clear_moved
+from controller_b1.arcecho import RANGE_TOL_M, STATION_M
 from protocol.messages import UNKNOWN_RANGE_M
 
 # Constants the kernels below compile in. They are defined here rather than imported from
@@ -318,14 +319,6 @@ def fuse_pings(
     return landed
 
 
-PLACE_RANGE_TOL_M = 0.15
-"""How much longer a neighbour's range must be to show the overlap of two cones clear, and how
-much shorter to point to a side (B1's ``controller_b1.arcecho.RANGE_TOL_M``)."""
-PLACE_STATION_M = 0.3
-"""How far apart two pings may be taken and still be compared as one fan's
-(``controller_b1.arcecho.STATION_M``)."""
-
-
 @numba.njit(cache=True, error_model="numpy")
 def place_echoes(
     seq: np.ndarray,
@@ -340,9 +333,10 @@ def place_echoes(
     """Mark in ``placed`` the cell each echo of pings ``first`` .. n - 2 of ``seq`` most likely
     came from (rows x, y, bearing, range; ping i's neighbours are pings i - 1 and i + 1).
 
-    A neighbour taken within :data:`PLACE_STATION_M` whose cone overlaps this one and met
-    nothing as near leaves the rest of the cone; of that, a single neighbour that met something
-    nearer points to the edge on its side; otherwise the middle is taken. The rule of
+    A neighbour taken within ``STATION_M`` whose cone overlaps this one and met nothing as near
+    (``RANGE_TOL_M``; both B1's, from ``controller_b1.arcecho``) leaves the rest of the cone; of
+    that, a single neighbour that met something nearer points to the edge on its side; otherwise
+    the middle is taken. The rule of
     ``controller_b1.arcecho.placed_bearing_deg``, which the tests hold it to."""
     n = seq.shape[0]
     cells = placed.shape[0]
@@ -358,18 +352,18 @@ def place_echoes(
             rj = seq[j, 3]
             if rj != rj or rj == UNKNOWN_RANGE_M:
                 continue
-            if math.hypot(seq[j, 0] - seq[i, 0], seq[j, 1] - seq[i, 1]) > PLACE_STATION_M:
+            if math.hypot(seq[j, 0] - seq[i, 0], seq[j, 1] - seq[i, 1]) > STATION_M:
                 continue
             offset = (seq[j, 2] - seq[i, 2] + 180.0) % 360.0 - 180.0
             if not 1e-6 < abs(offset) < 2.0 * half_deg:
                 continue
-            if rj > max_range_m or rj > r + PLACE_RANGE_TOL_M:
+            if rj > max_range_m or rj > r + RANGE_TOL_M:
                 # The other cone, offset - half .. offset + half, is clear at this range.
                 if offset > 0.0:
                     hi = min(hi, offset - half_deg)
                 else:
                     lo = max(lo, offset + half_deg)
-            elif rj < r - PLACE_RANGE_TOL_M:
+            elif rj < r - RANGE_TOL_M:
                 nearer += 1
                 edge = 1.0 if offset > 0.0 else -1.0
         psi = 0.0

@@ -34,6 +34,8 @@ import math
 from dataclasses import dataclass
 from typing import Final
 
+from controller_b1.geo import bearing_vector, signed_diff_deg
+
 RANGE_TOL_M: Final = 0.15
 """How much longer a neighbour's range must be to show the overlap clear, and how much shorter
 to point to a side: three times the realistic sounder's 5 cm noise."""
@@ -57,11 +59,6 @@ class FanPing:
     range_m: float | None
 
 
-def _offset_deg(a_deg: float, b_deg: float) -> float:
-    """``b`` - ``a`` wrapped to [-180, 180)."""
-    return (b_deg - a_deg + 180.0) % 360.0 - 180.0
-
-
 def placed_bearing_deg(
     ping: FanPing, neighbours: tuple[FanPing, ...], beam_width_deg: float
 ) -> float:
@@ -74,7 +71,7 @@ def placed_bearing_deg(
     lo, hi = -half, half
     nearer: list[float] = []
     for other in neighbours:
-        offset = _offset_deg(ping.bearing_deg, other.bearing_deg)
+        offset = signed_diff_deg(other.bearing_deg, ping.bearing_deg)
         if not 1e-6 < abs(offset) < 2.0 * half:
             continue
         if other.range_m is None or other.range_m > ping.range_m + RANGE_TOL_M:
@@ -130,5 +127,5 @@ class ArcPlacer:
 
 def _point(ping: FanPing, bearing_deg: float) -> tuple[float, float]:
     assert ping.range_m is not None
-    rad = math.radians(bearing_deg)
-    return ping.x_m + ping.range_m * math.sin(rad), ping.y_m + ping.range_m * math.cos(rad)
+    ux, uy = bearing_vector(bearing_deg)
+    return ping.x_m + ping.range_m * ux, ping.y_m + ping.range_m * uy
