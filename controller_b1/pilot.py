@@ -21,7 +21,12 @@ Two rules hold across the moving modes:
   changes nothing by itself: the next ping goes along the same bearing, and only an echo from the
   same place (within ``confirm_radius_m``) starts a survey or a sweep. One spurious echo costs one
   ping (0.1 s, 8 cm at cruise speed), never a hover; a real obstacle inside the danger range is
-  acted on one ping later.
+  acted on one ping later. Avoiding, the confirming ping aims at the echo's point from where the
+  vehicle now is, and an echo a survey fan met alone (no neighbour in the fan within
+  ``confirm_radius_m``) is held the same way when a guarded answer cuts the fan short: B2's grid
+  does not block a sector on one echo, by design, so an echo nothing confirms is an obstacle VFH+
+  steers into. A rock met once at a fan's end, 5.1 m out and 10 deg left of the heading B2 then
+  chose, was passed 0.12 m inside the hull.
 * **Danger is judged along the leg.** An echo inside the danger range that lies beyond the
   current waypoint, at least r_rs from it (the loop tells :meth:`Pilot.observe` so), counts as
   detected, not danger: flying to the waypoint never takes the vehicle nearer to it than VFH+'s
@@ -50,6 +55,9 @@ from controller_b1.sounding import echo_point
 from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
 from protocol.tomlconf import field
 
+CONFIRM_AIM_DEG = 2.0
+"""Avoiding, the confirming ping waits until the heading is this near the echo's bearing: at the
+5 m danger range, 0.17 m to the side of the point, within the 1 m it must return from."""
 LOOK_STOPPED_MPS = 0.05
 """A look starts turning once the surge speed is below this: at 5 cm/s and slowing, the hull
 drifts a few centimetres while it turns onto the fan's first bearing."""
@@ -166,6 +174,8 @@ class Pilot:
         must reach to take in that echo (0: the look fan's own half width)."""
         self._confirm: tuple[float, float] | None = None
         self._confirm_deg = 0.0
+        self._fan_last_echo: tuple[float, float] | None = None
+        """The last echo point of the fan under way (None: its last ping met nothing)."""
         self._guarded_at_s = -math.inf
         self._aim_key: tuple[Mode, int, float] | None = None
         self._aim_started_s = 0.0
@@ -198,6 +208,8 @@ class Pilot:
         self._index = 0
         self.decision_wanted = False
         self._looking = False
+        # The sweep's own pings, and B2's decision on them, judge what is there now.
+        self._confirm = None
 
     def _sweep_bearings(
         self, heading_deg: float, course_deg: float, echo_deg: float | None = None
@@ -302,6 +314,13 @@ class Pilot:
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
             self._guard(self.desired_deg, state.t_s)
+            confirm_aim = self._confirm_aim(state)
+            if confirm_aim is not None:
+                # Ping the unconfirmed echo's point once aimed at it (a ping on the way would
+                # refute or replace it with another bearing's return).
+                speed = self._speed(state, confirm_aim, self.motion.avoid_speed_mps, math.inf)
+                aimed = abs(signed_diff_deg(confirm_aim, state.heading_deg)) <= CONFIRM_AIM_DEG
+                return Command(speed, confirm_aim, aimed)
             speed = self._speed(state, self.desired_deg, self.motion.avoid_speed_mps, math.inf)
             # Ping on every step, also while turning onto the heading: each ping reaches B2's
             # grid before the vehicle sets off. Pinging only once aimed (within 0.5 deg) left
@@ -359,6 +378,7 @@ class Pilot:
         self._index = 0
         self.decision_wanted = False
         self._fan_saw_echo = False
+        self._fan_last_echo = None
         self._fan_center = course
         self._looking = True
 
@@ -388,6 +408,35 @@ class Pilot:
         self._confirm = point
         self._confirm_deg = ping.bearing_deg
         return False
+
+    def _confirm_aim(self, state: VehicleState) -> float | None:
+        """Avoiding: the bearing from here to the echo waiting for confirmation, or None (none
+        waits, or it has fallen behind the travel heading or beyond the detection range, where
+        going on cannot bring the vehicle onto it before a sweep looks again)."""
+        candidate = self._confirm
+        if candidate is None or self.desired_deg is None:
+            return None
+        aim = bearing_deg(state.x_m, state.y_m, *candidate)
+        behind = abs(signed_diff_deg(aim, self.desired_deg)) > 90.0
+        if behind or distance_m(state.x_m, state.y_m, *candidate) > self.sweep.detection_range_m:
+            self._confirm = None
+            return None
+        return aim
+
+    def _hold_fan_echo(self, ping: Ping, state: VehicleState) -> None:
+        """A survey fan's ping: an echo with no neighbour in the fan within ``confirm_radius_m``
+        waits for confirmation (see "confirm before acting"); one with a neighbour is confirmed
+        by it."""
+        point = echo_point(state.x_m, state.y_m, ping)
+        last, self._fan_last_echo = self._fan_last_echo, point
+        if point is None:
+            return
+        radius = self.motion.confirm_radius_m
+        alone = last is None or distance_m(*last, *point) > radius
+        if radius > 0.0 and alone:
+            self._confirm, self._confirm_deg = point, ping.bearing_deg
+        elif self._confirm is not None and distance_m(*self._confirm, *point) <= radius:
+            self._confirm = None
 
     def _weave_offset(self) -> float:
         """A triangle wave over [-weave, +weave] in weave steps, advanced once per ping."""
@@ -434,7 +483,7 @@ class Pilot:
             self._adapt_lead(state)
             self._next_bearing(state, target)
             return
-        if self.mode == Mode.AVOID and self._off_travel(ping):
+        if self.mode == Mode.AVOID and self._confirm is None and self._off_travel(ping):
             return
         if self.mode in (Mode.CRUISE, Mode.AVOID) and not self._confirmed(ping, state, kind):
             if self._confirm is None and self.mode == Mode.CRUISE:
@@ -450,6 +499,7 @@ class Pilot:
             return
         if self.mode == Mode.SURVEY:
             self._fan_saw_echo |= kind == "detected"
+            self._hold_fan_echo(ping, state)
             if self._looking:
                 self._adapt_lead(state)
             self._next_bearing(state, target)
@@ -464,6 +514,7 @@ class Pilot:
             self.decision_wanted = False
             # The fan must see the obstacle itself: one stray echo costs one fan, no more.
             self._fan_saw_echo = False
+            self._fan_last_echo = None
             self._fan_center = course
             self._bearings = fan(course, self.sweep.half_width_deg, self._step_deg)
             self._index = 0
@@ -489,6 +540,7 @@ class Pilot:
             if self._fan_saw_echo:
                 course = bearing_deg(state.x_m, state.y_m, *target)
                 self._fan_saw_echo = False
+                self._fan_last_echo = None
                 self._fan_center = course
                 self._bearings = fan(course, self.sweep.half_width_deg, self._step_deg)
                 self._index = 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import pytest
 
@@ -602,3 +603,54 @@ def test_a_sweep_under_a_10_degree_beam_pings_every_5_degrees() -> None:
             assert len(aims) < 100
         looks[beam] = len(aims)
     assert looks == {0.0: 41, 10.0: 17}
+
+
+def _surveying(pilot: Pilot) -> None:
+    """Cruise into a survey: an echo 10 m ahead, confirmed by the next ping."""
+    pilot.observe(Ping(0.0, 0.0, 10.0), _state(), TARGET)
+    pilot.observe(Ping(0.1, 0.0, 10.0), _state(), TARGET)
+    assert pilot.mode == Mode.SURVEY
+
+
+def test_an_echo_a_survey_met_alone_is_pinged_again_from_where_the_vehicle_avoids() -> None:
+    """GIVEN a survey fan whose last ping met a rock alone, 5.1 m out at 350 deg, and a guarded
+    answer of 353 deg that cuts the fan short WHEN the vehicle avoids THEN it turns to the rock's
+    point as seen from where it now is and pings only once aimed there; a return from that
+    point inside the danger range sweeps. B2 blocks no sector on one echo, so flying 353 deg
+    passed that rock inside the hull."""
+    pilot = _pilot(MotionConfig(guard_period_s=0.0))
+    _surveying(pilot)
+    pilot.observe(Ping(0.2, 350.0, 5.1), _state(heading=350.0), TARGET)
+    pilot.on_answer(353.0, "avoiding", _state(heading=350.0))
+    assert pilot.mode == Mode.AVOID
+    moved = _state(x=0.2, y=0.5, heading=353.0)
+    command = pilot.command(moved, TARGET, 100.0)
+    rock = (5.1 * math.sin(math.radians(350.0)), 5.1 * math.cos(math.radians(350.0)))
+    to_rock = math.degrees(math.atan2(rock[0] - 0.2, rock[1] - 0.5)) % 360.0
+    assert command.heading_deg == pytest.approx(to_rock) and not command.ping
+    aimed = _state(x=0.2, y=0.5, heading=to_rock)
+    assert pilot.command(aimed, TARGET, 100.0).ping
+    pilot.observe(Ping(0.3, to_rock, math.dist(rock, (0.2, 0.5))), aimed, TARGET)
+    assert pilot.mode == Mode.SWEEP
+
+
+def test_a_refuted_echo_is_dropped_and_one_the_fan_confirmed_is_not_pinged_again() -> None:
+    """GIVEN the same cut-short survey WHEN the ping at the rock's point returns nothing THEN
+    the vehicle flies B2's heading again; and GIVEN a fan whose echo had a neighbour within
+    ``confirm_radius_m`` WHEN a guarded answer cuts it short THEN it flies the answer at once."""
+    pilot = _pilot(MotionConfig(guard_period_s=0.0))
+    _surveying(pilot)
+    pilot.observe(Ping(0.2, 350.0, 5.1), _state(heading=350.0), TARGET)
+    pilot.on_answer(353.0, "avoiding", _state(heading=350.0))
+    aim = pilot.command(_state(heading=350.0), TARGET, 100.0).heading_deg
+    assert aim == pytest.approx(350.0)
+    pilot.observe(Ping(0.3, 350.0, None), _state(heading=350.0), TARGET)
+    command = pilot.command(_state(heading=350.0), TARGET, 100.0)
+    assert pilot.mode == Mode.AVOID and command.heading_deg == 353.0 and command.ping
+
+    pilot = _pilot(MotionConfig(guard_period_s=0.0))
+    _surveying(pilot)
+    pilot.observe(Ping(0.2, 349.0, 5.1), _state(heading=349.0), TARGET)
+    pilot.observe(Ping(0.3, 350.0, 5.1), _state(heading=350.0), TARGET)
+    pilot.on_answer(353.0, "avoiding", _state(heading=350.0))
+    assert pilot.command(_state(heading=350.0), TARGET, 100.0).heading_deg == 353.0
