@@ -42,7 +42,7 @@ from controller_b1.pilot import Mode, Pilot
 from controller_b1.session import NO_SESSION, SessionSchedule, refuses, resweep_on_welcome
 from controller_b1.sounding import PingSchedule, echo_point, valid_range, wire_range
 from controller_b1.summary import LoopStats, StatusLine, mission_summary, status_waypoint
-from controller_b1.sweep import LOOK_CORRIDOR_NEAR_M
+from controller_b1.sweep import LOOK_CORRIDOR_NEAR_M, corridor_far_m
 from controller_b1.telemetry import Telemetry
 from protocol import Error, Heading, Message, Welcome
 from protocol.sdnotify import Notifier
@@ -444,7 +444,7 @@ class ControlLoop:
         if self.revisits is None or sweep.look_corridor_m <= 0.0 or self.pilot.mode != Mode.CRUISE:
             return False
         course = bearing_deg(state.x_m, state.y_m, *target)
-        far = min(sweep.look_corridor_m, distance_m(state.x_m, state.y_m, *target))
+        far = corridor_far_m(distance_m(state.x_m, state.y_m, *target), sweep.look_corridor_m)
         if far < LOOK_CORRIDOR_NEAR_M:
             return False
         half_width = self.backend.vehicle.radius_m + sweep.look_corridor_side_m

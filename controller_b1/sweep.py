@@ -104,6 +104,17 @@ cells lie beside the vehicle, beyond the look fan (2 m aside at 2 m ahead is 45 
 course), and were ahead of it, in the corridor, a few metres before."""
 
 
+def corridor_far_m(leg_m: float, corridor_m: float) -> float:
+    """How far ahead the look corridor (``SweepConfig.look_corridor_m``) reaches on a leg
+    ``leg_m`` long: to the waypoint, at most ``corridor_m``. A leg shorter than the corridor's
+    near end is checked to ``corridor_m`` as if it went on along its course: a revisit's
+    waypoints can lie 1-3 m apart, and skipping every short leg took the vehicle up a chain of
+    them to 0.77 m from a corner no ping had reached, none of its steps ever looked along."""
+    if leg_m < LOOK_CORRIDOR_NEAR_M:
+        return corridor_m
+    return min(corridor_m, leg_m)
+
+
 def fan(center_deg: float, half_width_deg: float, step_deg: float) -> tuple[float, ...]:
     """Bearings from ``center - half_width`` to ``center + half_width`` in ``step_deg`` steps,
     left (anticlockwise) to right, wrapped into [0, 360).

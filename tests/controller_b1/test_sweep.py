@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import pytest
 
-from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
+from controller_b1.sweep import (
+    LOOK_CORRIDOR_NEAR_M,
+    SweepConfig,
+    classify,
+    corridor_far_m,
+    fan,
+    full_circle,
+    sweep_bearings,
+)
 
 
 def test_table1_detection_number_gives_the_narrow_fan_of_29_directions() -> None:
@@ -91,3 +99,14 @@ def test_fans_under_a_wide_beam_are_pinged_at_half_its_width() -> None:
     bearings = sweep_bearings(0.0, 10.0, config, config.fan_step_deg(config.angle_step_deg, 10.0))
     assert len(bearings) == 19
     assert bearings[0] == pytest.approx(315.0) and bearings[-1] == pytest.approx(45.0)
+
+
+def test_the_look_corridor_reaches_to_the_waypoint_and_past_a_short_leg() -> None:
+    """A long leg is checked to 6 m, a 4.5 m one to its waypoint; a leg shorter than the
+    corridor's 3 m near end is checked to 6 m along its course (a revisit chain's 1-3 m steps
+    were never checked at all), and a corridor of 0 stays off."""
+    assert corridor_far_m(20.0, 6.0) == 6.0
+    assert corridor_far_m(4.5, 6.0) == 4.5
+    assert corridor_far_m(1.6, 6.0) == 6.0
+    assert corridor_far_m(0.0, 6.0) == 6.0
+    assert corridor_far_m(1.6, 0.0) < LOOK_CORRIDOR_NEAR_M
