@@ -311,19 +311,35 @@ class CoverMap:
         crossed; None when every cell of it has been crossed, or when an echo lies in it (an
         obstacle there is the avoidance's, not a question of looking). Samples the corridor
         every half cell; cells off the grid are beyond the fence and do not count."""
+        found = self.unseen_in_corridor(x_m, y_m, course_deg, near_m, far_m, half_width_m)
+        return None if found is None else found[0]
+
+    def unseen_in_corridor(
+        self,
+        x_m: float,
+        y_m: float,
+        course_deg: float,
+        near_m: float,
+        far_m: float,
+        half_width_m: float,
+    ) -> tuple[float, float] | None:
+        """:meth:`unseen_ahead`, with the widest angle off the course (degrees, seen from
+        ``(x_m, y_m)``) at which an unseen cell of the corridor lies: how wide a look must be to
+        take them all in."""
         step = 0.5 * self.cell_m
         ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
         lateral = [k * step for k in range(-int(half_width_m / step), int(half_width_m / step) + 1)]
         free, echoes = self.free, self.echo_hits
         # cell_of, inlined: this runs on every cruising step, over some 200 samples.
         c, x0, y0, cols, rows = self.cell_m, self.x0_m, self.y0_m, self.cols, self.rows
-        across = [(offset * uy, offset * ux) for offset in lateral]
+        across = [(offset * uy, offset * ux, abs(offset)) for offset in lateral]
         floor = math.floor
         nearest: float | None = None
+        widest = 0.0
         d = near_m
         while d <= far_m + 1e-9:
             cx, cy = x_m + d * ux, y_m + d * uy
-            for ox, oy in across:
+            for ox, oy, aside in across:
                 j = floor((cx + ox - x0) / c)
                 i = floor((cy - oy - y0) / c)
                 if not (0 <= i < rows and 0 <= j < cols):
@@ -331,10 +347,12 @@ class CoverMap:
                 index = i * cols + j
                 if index in echoes:
                     return None
-                if nearest is None and not free[index]:
-                    nearest = d
+                if not free[index]:
+                    if nearest is None:
+                        nearest = d
+                    widest = max(widest, math.degrees(math.atan2(aside, d)))
             d += step
-        return nearest
+        return None if nearest is None else (nearest, widest)
 
     def covered_fraction(self) -> float:
         """The share of the area's cells that are covered (0 for an area with no cell)."""

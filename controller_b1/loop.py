@@ -441,7 +441,11 @@ class ControlLoop:
         """Cruising on an area mission: whether the corridor ahead along the course has a cell
         no ping has crossed (``SweepConfig.look_corridor_m``, on the coverage map)."""
         sweep = self.config.sweep
-        if self.revisits is None or sweep.look_corridor_m <= 0.0 or self.pilot.mode != Mode.CRUISE:
+        if self.revisits is None or sweep.look_corridor_m <= 0.0:
+            return False
+        if self.pilot.mode == Mode.AVOID:
+            return self._unseen_beside(state)
+        if self.pilot.mode != Mode.CRUISE:
             return False
         course = bearing_deg(state.x_m, state.y_m, *target)
         far = corridor_far_m(distance_m(state.x_m, state.y_m, *target), sweep.look_corridor_m)
@@ -452,6 +456,33 @@ class ControlLoop:
             state.x_m, state.y_m, course, LOOK_CORRIDOR_NEAR_M, far, half_width
         )
         return unseen is not None or self._forgotten_ahead(state, course, far, half_width)
+
+    def _unseen_beside(self, state: VehicleState) -> bool:
+        """Avoiding on an area mission: whether the corridor along B2's heading, from the
+        hull's edge on, has a cell no ping has crossed. A look is then made wide enough to take
+        it in. VFH+ counts water no ping has crossed as free, and each guarded answer may turn
+        the vehicle a little further towards its target. In one case the turns took the vehicle
+        onto a heading no sweep had spanned, past a wall's end that lay 50-60 deg off the
+        heading, 1.2-2 m away, and so beyond the 3 m at which the cruising corridor begins. It
+        passed the wall's end 0.17 m away."""
+        desired = self.pilot.desired_deg
+        if desired is None or self.revisits is None:
+            return False
+        sweep = self.config.sweep
+        radius = self.backend.vehicle.radius_m
+        found = self.revisits.map.unseen_in_corridor(
+            state.x_m,
+            state.y_m,
+            desired,
+            radius,
+            sweep.look_corridor_m,
+            radius + sweep.look_corridor_side_m,
+        )
+        if found is None:
+            return False
+        widest = found[1] + FORGOTTEN_LOOK_MARGIN_DEG
+        self.pilot.look_half_width_deg = min(widest, FORGOTTEN_MAX_OFF_DEG)
+        return True
 
     def _forgotten_ahead(
         self, state: VehicleState, course: float, far_m: float, half_width_m: float

@@ -174,6 +174,8 @@ class Pilot:
         must reach to take in that echo (0: the look fan's own half width)."""
         self._confirm: tuple[float, float] | None = None
         self._confirm_deg = 0.0
+        self._look_then_avoid = False
+        """The look under way was made while avoiding: B2's heading is flown after it."""
         self._fan_last_echo: tuple[float, float] | None = None
         """The last echo point of the fan under way (None: its last ping met nothing)."""
         self._guarded_at_s = -math.inf
@@ -191,6 +193,7 @@ class Pilot:
     def _set_cruise(self) -> None:
         self._confirm = None
         self._looking = False
+        self._look_then_avoid = False
         self.mode = Mode.CRUISE
         self.desired_deg = None
         self.decision_wanted = False
@@ -210,6 +213,7 @@ class Pilot:
         self._looking = False
         # The sweep's own pings, and B2's decision on them, judge what is there now.
         self._confirm = None
+        self._look_then_avoid = False
 
     def _sweep_bearings(
         self, heading_deg: float, course_deg: float, echo_deg: float | None = None
@@ -312,6 +316,12 @@ class Pilot:
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
             if travelled >= self.motion.avoid_step_m:
                 self.restart_sweep(state, target)
+                return self.command(state, target, near_m)
+            if self._should_look_unseen(state):
+                # The corridor along B2's heading holds water no ping has crossed: look along
+                # it, then fly it (the loop widens the look to take that water in).
+                self._start_look(state, self.desired_deg)
+                self._look_then_avoid = True
                 return self.command(state, target, near_m)
             self._guard(self.desired_deg, state.t_s)
             confirm_aim = self._confirm_aim(state)
@@ -536,7 +546,13 @@ class Pilot:
 
     def _bearings_done(self, state: VehicleState, target: tuple[float, float]) -> None:
         if self.mode == Mode.SURVEY:
-            self._looking = False
+            looked, self._looking = self._looking, False
+            if looked and self._look_then_avoid:
+                # An avoiding look (see :meth:`command`): back onto B2's heading, whose next
+                # guarded answer has the look's pings; a danger echo would have swept instead.
+                self._look_then_avoid = False
+                self.mode = Mode.AVOID
+                return
             if self._fan_saw_echo:
                 course = bearing_deg(state.x_m, state.y_m, *target)
                 self._fan_saw_echo = False

@@ -182,6 +182,24 @@ def test_the_corridor_ahead_is_unseen_until_the_beam_has_crossed_it() -> None:
     assert weave.unseen_ahead(50.0, 20.0, 20.0, 3.0, 6.0, 1.5) is None
 
 
+def test_the_corridor_beside_the_hull_reports_how_wide_a_look_must_be() -> None:
+    """GIVEN a vehicle at (50, 20) that has pinged every 2 deg over +-30 deg round north WHEN
+    its corridor from 1 m ahead (2 m either side) is asked THEN the unseen cells nearest to the
+    hull lie 1 m ahead and 63 deg off the course (atan2(2, 1)), which is how wide the look must
+    be; a look of +-75 deg leaves nothing unseen; and the cruising corridor from 3 m has nothing
+    unseen from the start."""
+    cmap = CoverMap.for_area(AREA)
+    _pings(cmap, 50.0, 20.0, [2.0 * k for k in range(-15, 16)], 15.0)
+    assert cmap.unseen_in_corridor(50.0, 20.0, 0.0, 3.0, 6.0, 1.0) is None
+    found = cmap.unseen_in_corridor(50.0, 20.0, 0.0, 1.0, 6.0, 2.0)
+    assert found is not None
+    assert found[0] == pytest.approx(1.0)
+    assert found[1] == pytest.approx(math.degrees(math.atan2(2.0, 1.0)))
+    assert cmap.unseen_ahead(50.0, 20.0, 0.0, 1.0, 6.0, 2.0) == pytest.approx(1.0)
+    _pings(cmap, 50.0, 20.0, [1.0 * k for k in range(-75, 76)], 15.0)
+    assert cmap.unseen_in_corridor(50.0, 20.0, 0.0, 1.0, 6.0, 2.0) is None
+
+
 def test_the_grid_is_bounded_for_any_area() -> None:
     """GIVEN a 300 x 200 m area THEN 0.5 m cells, two bytes each; GIVEN 1 km x 1 km THEN the cell
     grows so that the grid keeps within max_cells."""

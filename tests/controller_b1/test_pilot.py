@@ -654,3 +654,28 @@ def test_a_refuted_echo_is_dropped_and_one_the_fan_confirmed_is_not_pinged_again
     pilot.observe(Ping(0.3, 350.0, 5.1), _state(heading=350.0), TARGET)
     pilot.on_answer(353.0, "avoiding", _state(heading=350.0))
     assert pilot.command(_state(heading=350.0), TARGET, 100.0).heading_deg == 353.0
+
+
+def test_unseen_water_beside_b2s_heading_is_looked_at_then_the_heading_is_flown() -> None:
+    """GIVEN an avoiding answer of 112 deg after a sweep WHEN the loop reports water no ping has
+    crossed in the corridor along it, and widens the look to +-70 deg THEN the vehicle hovers and
+    pings the fan from 42 to 182 deg before moving (a wall's end 59 deg off that heading, 2.2 m
+    away, was passed 0.17 m off when flown blind); after the look it flies 112 deg again, and
+    the same report within 1 m of the look starts no second one."""
+    pilot = _pilot(MotionConfig(confirm_radius_m=0.0), SweepConfig(danger_half_width_deg=0.0))
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(112.0, "avoiding", _state())
+    assert pilot.mode == Mode.AVOID
+    pilot.unseen_ahead, pilot.look_half_width_deg = True, 70.0
+    aims = []
+    while pilot.mode == Mode.SURVEY or not aims:
+        command = pilot.command(_state(heading=112.0), TARGET, 100.0)
+        assert command.speed_mps == 0.0 and command.heading_deg is not None
+        aims.append(round(command.heading_deg, 6))
+        pilot.observe(Ping(0.0, command.heading_deg, None), _state(heading=112.0), TARGET)
+        assert len(aims) < 200
+    assert aims[0] == 42.0 and aims[-1] == 182.0 and len(aims) == 71
+    assert pilot.mode == Mode.AVOID and pilot.desired_deg == 112.0
+    command = pilot.command(_state(x=0.5, heading=112.0), TARGET, 100.0)
+    assert pilot.mode == Mode.AVOID and command.heading_deg == 112.0 and command.speed_mps > 0.0
