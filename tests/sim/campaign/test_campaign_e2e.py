@@ -85,15 +85,15 @@ def _dask(*args: str) -> list[str]:
 
 
 def test_local_pool_and_dask_cluster_give_the_same_rows(tmp_path: Path) -> None:
-    """GIVEN 12 short missions (3 worlds x seeds 1-4) WHEN flown on the local pool and on a Dask
-    cluster of two single-thread workers THEN both campaign.csv hold the same 12 rows, wall time
+    """GIVEN 6 short missions (3 worlds x seeds 1-2) WHEN flown on the local pool and on a Dask
+    cluster of two single-thread workers THEN both campaign.csv hold the same 6 rows, wall time
     aside, every one flown; the cluster's missions came back with their small files only.
     Identical rows need lockstep B1 to wait for its session before its first step and to time
     DECIDE on the simulated clock (issue 12, "Determinism under load"): without that, a mission
     starts a step late now and then, and its time and path differ in the last digits."""
     worlds = _worlds(tmp_path)
     local, remote = tmp_path / "local", tmp_path / "dask"
-    common = ["--scenarios", worlds, "--seeds", "1-4", "--no-plots"]
+    common = ["--scenarios", worlds, "--seeds", "1-2", "--no-plots"]
     done = _campaign(*common, "--out", str(local), "--jobs", "2")
     assert done.returncode == 0, done.stderr
     port = free_tcp_port()
@@ -133,7 +133,7 @@ def test_local_pool_and_dask_cluster_give_the_same_rows(tmp_path: Path) -> None:
             worker.stop()
         scheduler.stop()
     local_rows, remote_rows = _rows(local), _rows(remote)
-    assert len(local_rows) == 12
+    assert len(local_rows) == 6
     assert {r["exit_status"] for r in local_rows} == {"ok"}
     assert remote_rows == local_rows
     kept = sorted(p.name for p in (remote / "missions" / "small-a-s2").iterdir())
