@@ -12,7 +12,8 @@ Modes (:class:`Mode`; their values appear in ``trajectory.csv``):
 ``avoid``    move on B2's desired heading for ``avoid_step_m``, pinging on every step, then sweep
              and decide again. When B2 answers ``free`` (the target bearing itself is safe) and the
              ping along it shows nothing inside the danger range, the target is directly
-             reachable: back to cruise.
+             reachable: back to cruise. Where the loop reports water no ping has crossed in the
+             corridor along the heading (:attr:`Pilot.unseen_ahead`), look first, then go on.
 ``blocked``  B2 found no free sector: hover, sweep the whole circle, and ask again. Never guess.
 
 Two rules hold across the moving modes:
