@@ -444,7 +444,10 @@ class ControlLoop:
         if self.revisits is None or sweep.look_corridor_m <= 0.0:
             return False
         if self.pilot.mode == Mode.AVOID:
-            return self._unseen_beside(state)
+            return self._unseen_beside(state, self.pilot.desired_deg)
+        if self.pilot.mode == Mode.SURVEY:
+            # A moving survey, not a look (the pilot asks only then).
+            return self._unseen_beside(state, bearing_deg(state.x_m, state.y_m, *target))
         if self.pilot.mode != Mode.CRUISE:
             return False
         course = bearing_deg(state.x_m, state.y_m, *target)
@@ -457,15 +460,15 @@ class ControlLoop:
         )
         return unseen is not None or self._forgotten_ahead(state, course, far, half_width)
 
-    def _unseen_beside(self, state: VehicleState) -> bool:
-        """Avoiding on an area mission: whether the corridor along B2's heading, from the
-        hull's edge on, has a cell no ping has crossed. A look is then made wide enough to take
-        it in. VFH+ counts water no ping has crossed as free, and each guarded answer may turn
-        the vehicle a little further towards its target. In one case the turns took the vehicle
-        onto a heading no sweep had spanned, past a wall's end that lay 50-60 deg off the
-        heading, 1.2-2 m away, and so beyond the 3 m at which the cruising corridor begins. It
-        passed the wall's end 0.17 m away."""
-        desired = self.pilot.desired_deg
+    def _unseen_beside(self, state: VehicleState, desired: float | None) -> bool:
+        """Avoiding (along B2's heading) or surveying on (along the course) on an area mission:
+        whether the corridor along ``desired``, from the hull's edge on, has a cell no ping has
+        crossed. A look is then made wide enough to take it in. VFH+ counts water no ping has
+        crossed as free, and each guarded answer may turn the vehicle a little further towards
+        its target. In one case the turns took the vehicle onto a heading no sweep had spanned,
+        past a wall's end that lay 50-60 deg off the heading, 1.2-2 m away, and so beyond the
+        3 m at which the cruising corridor begins. It passed the wall's end 0.17 m away. A
+        moving survey's +-14 deg fan passed a corner 27 deg off its curving course 0.18 m away."""
         if desired is None or self.revisits is None:
             return False
         sweep = self.config.sweep

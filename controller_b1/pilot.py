@@ -296,6 +296,11 @@ class Pilot:
             speed = 0.0
             if self.mode == Mode.SURVEY:
                 speed = 0.0
+                if not self._looking and self._should_look_unseen(state):
+                    # Moving on, the corridor along the course holds water no ping has crossed
+                    # (the fan spans only +-14 deg of it): look first, as avoiding does.
+                    self._start_look(state, bearing_deg(state.x_m, state.y_m, *target))
+                    return self.command(state, target, near_m)
                 if not self._looking:
                     # Surveying moves too (at survey speed), often along the obstacle it saw.
                     # A look hovers, and a guarded answer must not cut it short.

@@ -679,3 +679,24 @@ def test_unseen_water_beside_b2s_heading_is_looked_at_then_the_heading_is_flown(
     assert pilot.mode == Mode.AVOID and pilot.desired_deg == 112.0
     command = pilot.command(_state(x=0.5, heading=112.0), TARGET, 100.0)
     assert pilot.mode == Mode.AVOID and command.heading_deg == 112.0 and command.speed_mps > 0.0
+
+
+def test_a_moving_survey_looks_at_unseen_water_along_its_course_before_going_on() -> None:
+    """GIVEN a survey moving on at survey speed (an echo 10 m ahead) WHEN the loop reports water
+    no ping has crossed in the corridor along the course, 60 deg wide THEN it hovers and pings
+    the fan from -60 to +60 deg round the course instead of going on with its +-14 deg fan (a
+    corner 27 deg off a curving course was passed 0.18 m away); with nothing in it, it cruises."""
+    pilot = _pilot(MotionConfig(confirm_radius_m=0.0), SweepConfig(danger_half_width_deg=0.0))
+    pilot.observe(Ping(0.0, 0.0, 10.0), _state(), TARGET)
+    assert pilot.mode == Mode.SURVEY
+    assert pilot.command(_state(), TARGET, 100.0).speed_mps > 0.0
+    pilot.unseen_ahead, pilot.look_half_width_deg = True, 60.0
+    aims = []
+    while pilot.mode == Mode.SURVEY:
+        command = pilot.command(_state(), TARGET, 100.0)
+        assert command.speed_mps == 0.0 and command.heading_deg is not None
+        aims.append(round(command.heading_deg, 6))
+        pilot.observe(Ping(0.0, command.heading_deg, None), _state(), TARGET)
+        assert len(aims) < 200
+    assert aims[0] == 300.0 and aims[-1] == 60.0 and len(aims) == 61
+    assert pilot.mode == Mode.CRUISE
