@@ -438,15 +438,17 @@ class ControlLoop:
         return self.mission.echoes.confirmed_within(state.x_m, state.y_m, radius)
 
     def _unseen_ahead(self, state: VehicleState, target: tuple[float, float]) -> bool:
-        """Cruising on an area mission: whether the corridor ahead along the course has a cell
-        no ping has crossed (``SweepConfig.look_corridor_m``, on the coverage map)."""
+        """Cruising, avoiding or surveying on an area mission: whether the corridor ahead has a
+        cell no ping has crossed (``SweepConfig.look_corridor_m``, on the coverage map)."""
         sweep = self.config.sweep
         if self.revisits is None or sweep.look_corridor_m <= 0.0:
             return False
         if self.pilot.mode == Mode.AVOID:
             return self._unseen_beside(state, self.pilot.desired_deg)
         if self.pilot.mode == Mode.SURVEY:
-            # A moving survey, not a look (the pilot asks only then).
+            # A moving survey; a look under way reads no report, so it costs no scan.
+            if self.pilot.looking:
+                return False
             return self._unseen_beside(state, bearing_deg(state.x_m, state.y_m, *target))
         if self.pilot.mode != Mode.CRUISE:
             return False

@@ -658,5 +658,10 @@ class Pilot:
         return max(0.0, min(limit, brake) * math.cos(math.radians(error)))
 
     @property
+    def looking(self) -> bool:
+        """A look is under way (a hovering survey fan, which no corridor report changes)."""
+        return self._looking
+
+    @property
     def hold_reason(self) -> str:
         return self._hold_reason
