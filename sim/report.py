@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from controller_b1.config import VehicleConfig as B1VehicleConfig
+from controller_b1.pilot import Mode
 from controller_b1.stats import summary
 from protocol.tomlconf import build
 from sim import metrics, reach
@@ -43,6 +44,7 @@ from sim.world import CircleObstacle, Obstacle, World
 
 __all__ = [
     "AVOIDING_MODES",
+    "BLOCKED_MODE",
     "LEG_STEP_M",
     "Decisions",
     "Pass",
@@ -65,6 +67,7 @@ __all__ = [
     "rtt_summary_us",
     "score",
     "side_of_pass",
+    "time_by_mode_s",
     "travelled_path",
     "true_path",
     "write_report",
@@ -74,6 +77,8 @@ LEG_STEP_M = 0.1
 """Sampling step along a planned leg when measuring its clearance from an obstacle."""
 AVOIDING_MODES = ("avoiding", "blocked")
 """HEADING modes that mean B2 is steering round something (``free`` is the target bearing)."""
+BLOCKED_MODE = Mode.BLOCKED.value
+"""The pilot's mode in ``trajectory.csv`` while B2 finds no free sector and the vehicle hovers."""
 
 
 def rtt_summary_us(rtt_us: np.ndarray) -> dict[str, float | None]:
@@ -245,6 +250,23 @@ def avoidance_count(decisions: Decisions) -> int:
     return count
 
 
+def time_by_mode_s(trajectory: Trajectory) -> tuple[dict[str, float], float]:
+    """Where a mission's time went: the seconds spent in each pilot mode (a row's mode is the
+    mode of the control steps since the row before, the first row's since the mission's start
+    at 0), and the longest unbroken spell of ``blocked`` (B2 found no free sector, and the
+    vehicle hovered). A long spell is a vehicle held where VFH+ sees no way out, which shows
+    in coverage only as area never reached."""
+    spent: dict[str, float] = {}
+    longest = spell = before = 0.0
+    for t, mode in zip(trajectory.t_s.tolist(), trajectory.mode, strict=True):
+        dt = t - before
+        before = t
+        spent[mode] = spent.get(mode, 0.0) + dt
+        spell = spell + dt if mode == BLOCKED_MODE else 0.0
+        longest = max(longest, spell)
+    return dict(sorted(spent.items())), longest
+
+
 def obstacle_disc(obstacle: Obstacle) -> tuple[tuple[float, float], float]:
     """An obstacle's centre and the radius of the disc about it that holds it, metres: a
     circle's own; a polygon's area centroid and its farthest vertex from that."""
@@ -347,6 +369,7 @@ def score(
         scenario.sonar.max_range_m,
         scenario.vehicle.radius_m,
     )
+    modes, longest_blocked = time_by_mode_s(run.trajectory)
     report = {
         "scenario": scenario.name,
         "seed": effective_seed(mission, scenario),
@@ -364,6 +387,8 @@ def score(
         "timeouts": run.decisions.mode.count("timeout"),
         "holds": int(mission.get("holds", 0)),
         "avoidances": avoidance_count(run.decisions),
+        "time_by_mode_s": modes,
+        "longest_blocked_s": longest_blocked,
         "waypoints": len(mission["waypoints"]),
         "attempted_waypoints": [list(map(float, w)) for w in mission["attempted_waypoints"]],
         "b2_rtt_us": rtt_summary_us(run.decisions.rtt_us),

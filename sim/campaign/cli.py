@@ -234,7 +234,8 @@ def _campaign_on(
         draw_worst(executor, missions, rows, settings, out)
     print(
         f"auh-sil campaign flown={summary['flown']} failed={summary['failed']} "
-        f"with_collisions={summary['with_collisions']} coverage_p50={summary['coverage']['p50']}",
+        f"with_collisions={summary['with_collisions']} coverage_p50={summary['coverage']['p50']} "
+        f"blocked_over_{summary['blocked']['long_s']:.0f}s={summary['blocked']['missions_over_long_s']}",
         file=stream,
     )
     print(f"auh-sil campaign {out / results.CSV_FILE}, {out / results.SUMMARY_FILE}", file=stream)

@@ -31,6 +31,7 @@ from sim.campaign.plan import Mission, Runner, Settings
 from sim.campaign.stats import OK
 from sim.display import Display
 from sim.metrics import boundary_distance, inside_polygon
+from sim.report import BLOCKED_MODE
 from sim.scenario import Scenario, dumps_scenario, load_scenario
 from sim.supervisor import READY_MARK, ChildFailed, RunTimeout, SilError
 
@@ -51,6 +52,8 @@ COLUMNS = (
     "ideal_length_m",
     "mission_time_s",
     "attempted_waypoints",
+    "blocked_s",
+    "longest_blocked_s",
     "fence_excursion_m",
     "wall_s",
     "exit_status",
@@ -211,6 +214,8 @@ def scored_row(mission: Mission, report: dict[str, Any], mission_dir: Path) -> d
         "ideal_length_m": float(report["free_m2"]) / scenario.coverage.lane_spacing_m,
         "mission_time_s": float(report["mission_time_s"]),
         "attempted_waypoints": len(report["attempted_waypoints"]),
+        "blocked_s": _number(report.get("time_by_mode_s", {}).get(BLOCKED_MODE, 0.0)),
+        "longest_blocked_s": _number(report.get("longest_blocked_s")),
         "fence_excursion_m": fence_excursion_m(*track_xy(mission_dir), scenario.world.area),
     }
 

@@ -8,6 +8,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from controller_b1.mission import MissionConfig
 from controller_b1.stats import nearest_rank
 
 Z_95 = 1.959963984540054
@@ -15,6 +16,10 @@ Z_95 = 1.959963984540054
 
 OK = "ok"
 """The ``exit_status`` of a mission that flew to its end and was scored."""
+
+BLOCKED_LONG_S = MissionConfig().blocked_attempt_s
+"""A blocked hover this long is a long one (the summary counts them): B1's default wait before it
+gives up a waypoint towards which B2 answers blocked (``mission.blocked_attempt_s``)."""
 
 
 def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float, float]:
@@ -82,6 +87,7 @@ def summarize(
         "coverage": coverage_percentiles([float(r["coverage"]) for r in flown]),
         "coverage_reachable": coverage_percentiles(_present(flown, "coverage_reachable")),
         "margin_unreachable_m2": margin_cost(_present(flown, "margin_unreachable_m2")),
+        "blocked": blocked_hovers(_present(flown, "longest_blocked_s")),
         "throughput": dict(throughput) if throughput is not None else None,
     }
 
@@ -99,6 +105,18 @@ def margin_cost(values: Sequence[float]) -> dict[str, float | int | None]:
         "missions_with_cost": sum(1 for v in ordered if v > 0.0),
         "max": ordered[-1] if ordered else None,
         "p50": nearest_rank(ordered, 0.50) if ordered else None,
+    }
+
+
+def blocked_hovers(longest_s: Sequence[float]) -> dict[str, float | int | None]:
+    """The longest blocked hover of each flown mission (B2 found no free sector): the longest
+    of all, and how many missions had one of ``BLOCKED_LONG_S`` or more, a vehicle held where
+    VFH+ saw no way out for as long as B1 waits before it gives a waypoint up."""
+    ordered = sorted(longest_s)
+    return {
+        "longest_s": ordered[-1] if ordered else None,
+        "missions_over_long_s": sum(1 for v in ordered if v >= BLOCKED_LONG_S),
+        "long_s": BLOCKED_LONG_S,
     }
 
 

@@ -209,6 +209,21 @@ def test_avoidances_are_runs_of_steering_answers() -> None:
     assert report.avoidance_count(decisions) == 2
 
 
+def test_time_by_mode_adds_up_and_the_longest_blocked_spell_is_unbroken() -> None:
+    """GIVEN rows 0.5 s apart from t = 0: cruise 2 rows, blocked 3, sweep 1, blocked 2, cruise 1
+    (a row holds the time since the row before, the first none) WHEN the time is split by mode
+    THEN cruise 1.0 s, blocked 2.5 s, sweep 0.5 s, summing to the mission's 4 s, and the
+    longest blocked spell is the first one's 1.5 s, not the 2.5 s of both."""
+    modes = ("cruise",) * 2 + ("blocked",) * 3 + ("sweep",) + ("blocked",) * 2 + ("cruise",)
+    t_s = 0.5 * np.arange(len(modes))
+    zeros = np.zeros(len(modes))
+    trajectory = report.Trajectory(t_s, zeros, zeros, zeros, modes, zeros)
+    spent, longest = report.time_by_mode_s(trajectory)
+    assert spent == {"blocked": 2.5, "cruise": 1.0, "sweep": 0.5}
+    assert sum(spent.values()) == t_s[-1] - t_s[0]
+    assert longest == 1.5
+
+
 def test_obstacle_discs_are_centroid_and_farthest_vertex() -> None:
     """GIVEN the small scenario's circle and 2 m square WHEN their discs are taken THEN the
     circle keeps its own, the square gets its centre and half its diagonal."""
@@ -248,6 +263,8 @@ def test_a_complete_lawnmower_run_scores_full_coverage_and_its_length(tmp_path: 
     assert built["mission_time_s"] == 0.5 * (len(path) - 1)
     assert (built["collisions"], built["min_clearance_m"], built["b2_restarts"]) == (0, None, 1)
     assert (built["pings"], built["dropouts"], built["wall_s"]) == (10, 1, 1.5)
+    assert built["time_by_mode_s"] == {"cruise": built["mission_time_s"]}
+    assert built["longest_blocked_s"] == 0.0
     report.write_report(tmp_path, built)
     text = (tmp_path / "report.json").read_text()
     assert json.loads(text) == built

@@ -121,3 +121,22 @@ def test_summary_gives_the_reachable_coverage_and_the_margins_cost() -> None:
     assert summary["coverage_reachable"] == {"min": 0.95, "p5": 0.95, "p50": 0.97}
     assert summary["margin_unreachable_m2"] == {"missions_with_cost": 2, "max": 12.5, "p50": 3.0}
     assert summary["coverage"]["min"] == 0.6
+
+
+def test_summary_counts_the_missions_held_blocked_for_as_long_as_a_waypoint_is_waited_for() -> None:
+    """GIVEN flown missions whose longest blocked hovers are 0, 120, 600 and 19,107 s, a row
+    without the figure (an older report) and a failure WHEN summarised THEN the longest is
+    19,107 s and two missions reach the 600 s after which B1 gives a waypoint up."""
+    rows = [
+        {**_row("a"), "longest_blocked_s": 0.0},
+        {**_row("b"), "longest_blocked_s": 120.0},
+        {**_row("c"), "longest_blocked_s": 600.0},
+        {**_row("d"), "longest_blocked_s": 19107.0},
+        _row("e"),
+        {**_row("f", status="failed"), "longest_blocked_s": 50000.0},
+    ]
+    assert summarize(rows)["blocked"] == {
+        "longest_s": 19107.0,
+        "missions_over_long_s": 2,
+        "long_s": 600.0,
+    }
