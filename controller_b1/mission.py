@@ -74,12 +74,14 @@ class MissionConfig:
     echo_confirm_hits: int = field(2, min=1, max=100)
     """Echoes within one 3 x 3 block of 0.5 m cells that confirm an obstacle there. 2: a real
     obstacle answers ping after ping, a spurious echo comes once."""
-    echo_refute_range_m: float = field(0.0, min=0.0, max=100.0)
+    echo_refute_range_m: float = field(2.0, min=0.0, max=100.0)
     """How far from the vehicle a ping that met an echo beyond takes echoes off the cells its
-    beam crossed (:mod:`controller_b1.echoes`); 0, the default: never. 6 m keeps a beam grazing
-    a face from r_rs off it within ``echo_refute_margin_m`` of its echo. Off by default: over
-    30 realistic worlds it lifted coverage p5 from 0.914 to 0.921, but the worst clearance fell
-    from 0.92 to 0.22 m and the summed mission time rose by 13 % (README, "Echoes refuted")."""
+    beam crossed (:mod:`controller_b1.echoes`); 0: never. 2 m, r_r + d_s / 2, the clearance an
+    escape from a dead end keeps: a vehicle hovering blocked for hours sweeps the same circle
+    thousands of times, its spurious echoes (0.5 %, at any range, densest near the vehicle)
+    fall together in the water beside it, and confirmed there for good they left no step of
+    an escape clear (README, "Echoes refuted"). 6 m, tried first, cost clearance: a beam
+    grazing a face farther out crosses cells that hold part of it."""
     echo_refute_margin_m: float = field(1.0, min=0.0, max=10.0)
     """How far short of its own echo a ping stops refuting: twice a 0.5 m cell, far beyond the
     realistic 5 cm range noise."""

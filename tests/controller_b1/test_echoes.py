@@ -7,6 +7,7 @@ import math
 import pytest
 
 from controller_b1.echoes import EchoMap, refute_reach_m
+from controller_b1.mission import MissionConfig
 
 
 def test_one_echo_is_not_confirmed_and_a_second_from_the_same_place_is() -> None:
@@ -89,6 +90,36 @@ def test_the_refuting_reach_stops_short_of_the_echo_and_near_the_vehicle() -> No
     assert refute_reach_m(0.6, 1.0, 6.0) == 0.0
     assert refute_reach_m(4.0, 1.0, 6.0) == pytest.approx(3.0)
     assert refute_reach_m(14.0, 1.0, 6.0) == pytest.approx(6.0)
+
+
+def _hover_sweep(echoes: EchoMap, config: MissionConfig, ring_m: float) -> None:
+    """One whole-circle sweep, 5 deg apart, from (0, 0) inside a ring of walls ``ring_m``
+    away in every direction (each ping meets the ring), refuting as the loop does."""
+    for k in range(72):
+        bearing = math.radians(5.0 * k)
+        ux, uy = math.sin(bearing), math.cos(bearing)
+        reach = refute_reach_m(ring_m, config.echo_refute_margin_m, config.echo_refute_range_m)
+        echoes.refute_ray(0.0, 0.0, ux, uy, reach)
+        echoes.add(ring_m * ux, ring_m * uy)
+
+
+def test_by_default_spurious_echoes_beside_a_hovering_vehicle_do_not_last() -> None:
+    """GIVEN a vehicle hovering 2.5 m inside a ring of walls, and two spurious echoes that fell
+    together 0.8 m east of it (a confirmed cell, as thousands of sweeps make) WHEN it sweeps the
+    whole circle twice with the default mission config THEN the pair is refuted (the nearest
+    confirmed echo is the ring, 2.5 m off) while the ring stays confirmed all round; with
+    refutation off (0 m) the pair stays 0.8 m off, nearer than the 1.5 m an escape's step
+    keeps."""
+    for refute_m, nearest_m in ((MissionConfig().echo_refute_range_m, 2.5), (0.0, 0.8)):
+        config = MissionConfig(echo_refute_range_m=refute_m)
+        echoes = EchoMap(cell_m=0.5, confirm_hits=2)
+        echoes.add(0.80, 0.05)
+        echoes.add(0.85, 0.10)
+        for _ in range(2):
+            _hover_sweep(echoes, config, 2.5)
+        assert echoes.nearest_confirmed_m(0.0, 0.0, 5.0) == pytest.approx(nearest_m, abs=0.36)
+        ring = [math.radians(a) for a in range(0, 360, 5)]
+        assert all(echoes.confirmed(2.5 * math.sin(a), 2.5 * math.cos(a)) for a in ring)
 
 
 def test_a_forgotten_confirmed_echo_in_the_corridor_is_listed_until_seen_again() -> None:
