@@ -214,10 +214,17 @@ def scored_row(mission: Mission, report: dict[str, Any], mission_dir: Path) -> d
         "ideal_length_m": float(report["free_m2"]) / scenario.coverage.lane_spacing_m,
         "mission_time_s": float(report["mission_time_s"]),
         "attempted_waypoints": len(report["attempted_waypoints"]),
-        "blocked_s": _number(report.get("time_by_mode_s", {}).get(BLOCKED_MODE, 0.0)),
+        "blocked_s": _blocked_s(report),
         "longest_blocked_s": _number(report.get("longest_blocked_s")),
         "fence_excursion_m": fence_excursion_m(*track_xy(mission_dir), scenario.world.area),
     }
+
+
+def _blocked_s(report: dict[str, Any]) -> float | None:
+    """The seconds a mission hovered blocked; None for a report written before the modes' times
+    were (not 0, which would say it never was)."""
+    modes = report.get("time_by_mode_s")
+    return None if modes is None else float(modes.get(BLOCKED_MODE, 0.0))
 
 
 def _number(value: Any) -> float | None:

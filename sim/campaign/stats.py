@@ -112,10 +112,9 @@ def blocked_hovers(longest_s: Sequence[float]) -> dict[str, float | int | None]:
     """The longest blocked hover of each flown mission (B2 found no free sector): the longest
     of all, and how many missions had one of ``BLOCKED_LONG_S`` or more, a vehicle held where
     VFH+ saw no way out for as long as B1 waits before it gives a waypoint up."""
-    ordered = sorted(longest_s)
     return {
-        "longest_s": ordered[-1] if ordered else None,
-        "missions_over_long_s": sum(1 for v in ordered if v >= BLOCKED_LONG_S),
+        "longest_s": max(longest_s, default=None),
+        "missions_over_long_s": sum(1 for v in longest_s if v >= BLOCKED_LONG_S),
         "long_s": BLOCKED_LONG_S,
     }
 
