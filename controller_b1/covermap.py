@@ -235,14 +235,15 @@ class CoverMap:
                     points.clear()
         return hits
 
-    def mark_free_ray(self, x0: float, y0: float, x1: float, y1: float) -> None:
+    def mark_free_ray(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
         """Mark known free the cells a ping passed through from (x0, y0) to (x1, y1), world
-        metres: the echo's own cell (or the end of an open ray) is not marked."""
+        metres: the echo's own cell (or the end of an open ray) is not marked. Returns the cells
+        marked."""
         c = self.cell_m
         length = math.hypot(x1 - x0, y1 - y0)
         steps = int(length / (0.5 * c))
         if steps <= 0:
-            return
+            return set()
         # Half-cell steps in grid units; the samples are walked inline (this runs every ping).
         fx, fy = (x0 - self.x0_m) / c, (y0 - self.y0_m) / c
         sx, sy = 0.5 * (x1 - x0) / length, 0.5 * (y1 - y0) / length
@@ -265,6 +266,56 @@ class CoverMap:
         cells.discard(end)
         for index in cells:
             free[index] = 1
+        return cells
+
+    def clear_points(
+        self,
+        x0: float,
+        y0: float,
+        ux: float,
+        uy: float,
+        clear_to_m: float,
+        tan_half: float,
+        cells: set[int],
+    ) -> list[tuple[int, int]]:
+        """A cone's axis from (x0, y0) along the unit vector (ux, uy) that met its first return
+        farther than ``clear_to_m``: the echo positions in ``cells`` (the cells the axis crossed,
+        :meth:`mark_free_ray`) that lie nearer than ``clear_to_m`` along it and within
+        ``tan_half`` x that distance of it, and no farther than a quarter cell, are water, and
+        are forgotten, with one echo off their cell's count each; a cell left with no position
+        is forgotten whole. A cell kept as its whole square (more positions than
+        :data:`POINTS_PER_CELL`) is left alone. Returns ``(cell, hits before)`` of each cell
+        that lost echoes."""
+        echoes, positions = self.echo_hits, self.echo_points
+        if clear_to_m <= 0.0 or not echoes:
+            return []
+        limit = 0.25 * self.cell_m
+        changed = []
+        for index in cells & echoes.keys():
+            points = positions.get(index)
+            if not points:
+                continue
+            kept = []
+            for px, py in points:
+                dx, dy = px - x0, py - y0
+                along = dx * ux + dy * uy
+                if 0.0 < along < clear_to_m and abs(dx * uy - dy * ux) <= min(
+                    limit, along * tan_half
+                ):
+                    continue
+                kept.append((px, py))
+            lost = len(points) - len(kept)
+            if not lost:
+                continue
+            before = echoes[index]
+            if kept:
+                points[:] = kept
+                echoes[index] = max(len(kept), before - lost)
+            else:
+                del echoes[index]
+                del positions[index]
+            changed.append((index, before))
+        return changed
 
     def refute_ray(self, x0: float, y0: float, ux: float, uy: float, reach_m: float) -> list[int]:
         """A ping from (x0, y0) along the unit vector (ux, uy) crossed water up to ``reach_m``

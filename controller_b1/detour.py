@@ -111,11 +111,11 @@ class Detour:
         _clear_disk(cmap, index, self.clearance_m, self.safe)
 
     def on_refute(self, index: int) -> None:
-        """A cell the coverage map's echoes left (:meth:`CoverMap.refute_ray`): when it is no
-        longer confirmed, its disk is safe again, less the disks of the confirmed echoes that
-        reach into it."""
+        """A cell the coverage map's echoes left (:meth:`CoverMap.refute_ray`,
+        :meth:`CoverMap.clear_points`): when it is no longer confirmed, its disk is safe again,
+        less the disks of the confirmed echoes that reach into it."""
         cmap = self.cmap
-        if cmap.echo_hits.get(index, 0) != self.min_hits - 1:
+        if cmap.echo_hits.get(index, 0) >= self.min_hits:
             return
         fence = self._fence
         for lo, hi in _disk_spans(cmap, index, self.clearance_m):

@@ -14,6 +14,7 @@ pilot. What the plan cannot reach is reported in ``mission.json`` with its reaso
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 from controller_b1 import coverage
@@ -61,6 +62,10 @@ class Revisits:
         # (``SweepConfig.beam_step_fraction``) leave no cell between their rays uncrossed.
         quarter = 0.25 * beam_width_deg
         self._side_rays_deg = (-quarter, quarter) if quarter > 0.0 else ()
+        # The cone's first return also shows where its earlier echoes were not: the map's echo
+        # positions near its axis and short of the return are forgotten (CoverMap.clear_points).
+        # An exact ray does not: grazing a face, it passes the face's own echoes.
+        self._clear_tan = math.tan(math.radians(quarter))
         self.swath_m = spec.swath_m
         heading = spec.lane_heading_deg
         if heading is None:
@@ -113,14 +118,24 @@ class Revisits:
         ux, uy = bearing_vector(ping.bearing_deg)
         reach = max_range_m if ping.range_m is None else ping.range_m
         end_x, end_y = x_m + reach * ux, y_m + reach * uy
-        self.map.mark_free_ray(x_m, y_m, end_x, end_y)
+        crossed = self.map.mark_free_ray(x_m, y_m, end_x, end_y)
         for offset in self._side_rays_deg:
             vx, vy = bearing_vector(ping.bearing_deg + offset)
             self.map.mark_free_ray(x_m, y_m, x_m + reach * vx, y_m + reach * vy)
-        if ping.range_m is not None:
-            for index in self.map.refute_ray(x_m, y_m, ux, uy, refute_m):
-                if self.detour is not None:
-                    self.detour.on_refute(index)
+        if ping.range_m is None:
+            return
+        detour, hits = self.detour, self.map.echo_hits
+        confirmed = self.config.revisit.echo_min_hits
+        for index in self.map.refute_ray(x_m, y_m, ux, uy, refute_m):
+            if detour is not None and hits.get(index, 0) == confirmed - 1:
+                detour.on_refute(index)
+        if self._clear_tan > 0.0:
+            clear_to = ping.range_m - self.config.revisit.clear_margin_m
+            for index, before in self.map.clear_points(
+                x_m, y_m, ux, uy, clear_to, self._clear_tan, crossed
+            ):
+                if detour is not None and before >= confirmed > hits.get(index, 0):
+                    detour.on_refute(index)
 
     def echo(self, x_m: float, y_m: float) -> None:
         """An echo, placed where in its beam it most likely came from

@@ -95,6 +95,11 @@ class RevisitConfig:
     """Echoes in a cell before planning treats it as an obstacle: a single spurious echo (0.5 %
     of pings in the realistic profile) must not close a passage; real obstacles are hit many
     times per sweep."""
+    clear_margin_m: float = field(0.5, min=0.0, max=10.0)
+    """How far short of its first return a cone's axis shows the map's echo positions to be
+    water (:meth:`CoverMap.clear_points`): ten times the realistic range noise. An echo placed
+    in the water beside a face (a wide beam's arc, a drifted estimate) would otherwise stay for
+    good and narrow every passage the plan looks through."""
     unknown_cost: float = field(1.25, min=1.0, max=100.0)
     """A* cost per metre over cells neither swept nor passed by a ping, relative to known ones."""
     route_margin_m: float = field(0.0, min=0.0, max=10.0)

@@ -329,3 +329,43 @@ def test_run_labels_match_a_cell_flood(seed: int) -> None:
         assert got == want, f"seed {seed} density {density}"
         for cell in range(rows * cols):
             assert (comps.label_at(*divmod(cell, cols)) >= 0) == bool(mask[cell])
+
+
+def test_a_cones_axis_forgets_the_echo_positions_it_passed_short_of_its_return() -> None:
+    """GIVEN echoes placed twice each at (20, 23), 1 m into the water in front of a wall at
+    y = 24, and at (20.4, 24) and (21.5, 24) on the wall, WHEN a cone's axis due north from
+    (20, 15) passes (20, 23) and returns from the wall at 9 m THEN the water echo's cell is
+    forgotten whole (its only position lay 0 m off the axis, 8 m along, short of 9 - 0.5 m),
+    while the wall's two stay: one is beyond the clearing's end, and the other lies 1.5 m off
+    the axis, in a cell the axis never crossed."""
+    cmap = CoverMap.for_area(AREA)
+    for p in ((20.0, 23.0), (20.4, 24.0), (21.5, 24.0)):
+        cmap.mark_echo(*p)
+        cmap.mark_echo(*p)
+    water, wall, aside = (cmap.cell_of(*p) for p in ((20.0, 23.0), (20.4, 24.0), (21.5, 24.0)))
+    crossed = cmap.mark_free_ray(20.0, 15.0, 20.0, 24.0)
+    assert water in crossed and aside not in crossed
+    changed = cmap.clear_points(20.0, 15.0, 0.0, 1.0, 8.5, math.tan(math.radians(2.5)), crossed)
+    assert changed == [(water, 2)]
+    assert water not in cmap.echo_hits and water not in cmap.echo_points
+    assert cmap.echo_hits[wall] == 2 and cmap.echo_hits[aside] == 2
+
+
+def test_clearing_keeps_the_positions_off_the_axis_and_counts_one_echo_off_per_position() -> None:
+    """GIVEN a cell holding two positions, one on an axis and one 0.2 m off it, 4 m out, with
+    three echoes in all WHEN the axis clears up to 8 m within 2.5 deg (0.17 m at 4 m) THEN the
+    one on the axis goes, the other stays with the cell's count down by one; a second axis
+    0.2 m off the first clears the second position and so the cell."""
+    cmap = CoverMap.for_area(AREA)
+    cmap.mark_echo(30.1, 14.1)
+    cmap.mark_echo(30.1, 14.1)
+    cmap.mark_echo(30.3, 14.1)
+    cell = cmap.cell_of(30.1, 14.1)
+    assert cmap.echo_hits[cell] == 3 and len(cmap.echo_points[cell]) == 2
+    tan = math.tan(math.radians(2.5))
+    crossed = cmap.mark_free_ray(30.1, 10.1, 30.1, 18.1)
+    assert cmap.clear_points(30.1, 10.1, 0.0, 1.0, 8.0, tan, crossed) == [(cell, 3)]
+    assert cmap.echo_points[cell] == [(30.3, 14.1)] and cmap.echo_hits[cell] == 2
+    crossed = cmap.mark_free_ray(30.3, 10.1, 30.3, 18.1)
+    assert cmap.clear_points(30.3, 10.1, 0.0, 1.0, 8.0, tan, crossed) == [(cell, 2)]
+    assert cell not in cmap.echo_hits

@@ -74,3 +74,19 @@ def test_a_cones_ping_marks_its_axis_and_the_axes_halfway_to_its_edges_crossed()
         cmap = revisits.map
         crossed[beam] = [bool(cmap.free[cmap.cell_of(20.25 + dx, 17.0)]) for dx in (-0.3, 0.0, 0.3)]
     assert crossed == {0.0: [False, True, False], 10.0: [True, True, True]}
+
+
+def test_a_cones_return_beyond_an_echo_clears_it_from_the_map_and_an_exact_ray_does_not() -> None:
+    """GIVEN an echo confirmed 6 m north of the vehicle WHEN a ping due north returns at 10 m
+    THEN under a 10 deg cone (the nearest return anywhere in it: nothing was at 6 m) the echo is
+    forgotten; under an exact ray it stays (a ray grazing a face passes the face's own
+    echoes); a cone that returned at 6.3 m, within the 0.5 m margin, keeps it."""
+    kept = {}
+    for beam, range_m in ((10.0, 10.0), (0.0, 10.0), (10.0, 6.3)):
+        revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0, beam_width_deg=beam)
+        assert revisits is not None
+        revisits.echo(20.25, 16.0)
+        revisits.echo(20.25, 16.0)
+        revisits.ping(20.25, 10.0, Ping(0.0, 0.0, range_m), 15.0)
+        kept[beam, range_m] = revisits.map.echo_hits.get(revisits.map.cell_of(20.25, 16.0), 0)
+    assert kept == {(10.0, 10.0): 0, (0.0, 10.0): 2, (10.0, 6.3): 2}
