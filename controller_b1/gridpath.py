@@ -5,7 +5,10 @@
 
 - ``safe``: inside the fence and at least r_rs = r_r + d_s from every confirmed echo, measured
   from the echo's exact position to every point of the cell (:func:`echo_dilation`), so
-  any point of a safe cell, and any segment over safe cells, keeps r_rs.
+  any point of a safe cell, and any segment over safe cells, keeps r_rs. Revisit routes keep
+  it at the cells' centres instead (``centres``): a passage then needs to be only a cell's
+  width wider than 2 r_rs, not three, for a chain of cells to pass it, and a segment over
+  their cells keeps r_rs less half a cell's diagonal (0.35 m of d_s = 2 m).
 - ``body``: the same with a smaller clearance (r_r + d_s / 2, or r_r alone: where the vehicle's
   disk fits without touching an echo). Used only to back out of a pocket it is already in.
 
@@ -37,12 +40,17 @@ from controller_b1.planar import Point
 SQRT2 = math.sqrt(2.0)
 
 
-def echo_dilation(cmap: CoverMap, radius_m: float, min_hits: int, mask: bytearray) -> None:
+def echo_dilation(
+    cmap: CoverMap, radius_m: float, min_hits: int, mask: bytearray, centres: bool = False
+) -> None:
     """Clear in ``mask`` every cell whose square comes within ``radius_m`` of a confirmed echo
     (``min_hits`` hits or more): its exact positions, or its whole cell if it has too many. Any
-    point of a cell left set is then at least ``radius_m`` from every such echo."""
+    point of a cell left set is then at least ``radius_m`` from every such echo. ``centres``:
+    only the cells whose centre does, so that every centre left set keeps ``radius_m`` and any
+    point of its cell at least ``radius_m`` less half the cell's diagonal."""
     c = cmap.cell_m
     zeros = bytes(cmap.cols)
+    clear = _clear_centres if centres else _clear_box
     for index in cmap.echo_cells(min_hits):
         points = cmap.echo_points.get(index) or []
         if points:
@@ -51,7 +59,7 @@ def echo_dilation(cmap: CoverMap, radius_m: float, min_hits: int, mask: bytearra
             cx, cy = cmap.centre_of(index)
             boxes = [(cx - 0.5 * c, cy - 0.5 * c, cx + 0.5 * c, cy + 0.5 * c)]
         for box in boxes:
-            _clear_box(cmap, box, radius_m, mask, zeros)
+            clear(cmap, box, radius_m, mask, zeros)
 
 
 def _clear_box(
@@ -90,6 +98,34 @@ def _clear_box(
             mask[base + j_lo : base + j_hi + 1] = zeros[: j_hi - j_lo + 1]
 
 
+def _clear_centres(
+    cmap: CoverMap,
+    box: tuple[float, float, float, float],
+    r: float,
+    mask: bytearray,
+    zeros: bytes,
+) -> None:
+    c, x0, y0, cols = cmap.cell_m, cmap.x0_m, cmap.y0_m, cmap.cols
+    last_col = cols - 1
+    bx0, by0, bx1, by1 = box
+    r2 = r * r
+    # Rows whose centre y0 + (i + 0.5) c lies strictly within r of [by0, by1].
+    i_lo = max(0, math.floor((by0 - r - y0) / c - 0.5) + 1)
+    i_hi = min(cmap.rows - 1, math.ceil((by1 + r - y0) / c - 0.5) - 1)
+    for i in range(i_lo, i_hi + 1):
+        yc = y0 + (i + 0.5) * c
+        dy = by0 - yc if yc < by0 else (yc - by1 if yc > by1 else 0.0)
+        if dy >= r:
+            continue
+        half = math.sqrt(r2 - dy * dy)
+        # Columns whose centre lies strictly inside (bx0 - half, bx1 + half).
+        j_lo = max(0, math.floor((bx0 - half - x0) / c - 0.5) + 1)
+        j_hi = min(last_col, math.ceil((bx1 + half - x0) / c - 0.5) - 1)
+        if j_hi >= j_lo:
+            base = i * cols
+            mask[base + j_lo : base + j_hi + 1] = zeros[: j_hi - j_lo + 1]
+
+
 def echo_cell_mask(cmap: CoverMap, min_hits: int, mask: bytearray) -> None:
     """Clear in ``mask`` the cells that hold a confirmed echo (no clearance grown)."""
     for index in cmap.echo_cells(min_hits):
@@ -102,19 +138,21 @@ def clearance_mask(
     min_hits: int,
     fence_inset_m: float = 0.0,
     whole_cells: bool = False,
+    centres: bool = False,
 ) -> bytearray:
     """0/1: cells inside the fence (drawn ``fence_inset_m`` nearer the area,
     :meth:`CoverMap.fence_runs_within`) whose every point is at least ``clearance_m`` from every
     echo with ``min_hits`` hits or more. ``whole_cells``: only cells wholly inside the fence
     (:meth:`CoverMap.route_fence_runs`), for routes flown through them; what the vehicle can
-    reach at all (dead ends) keeps every cell whose centre is inside. The grid's border cells
-    are always clear, so that a search over the mask needs no bounds checks."""
+    reach at all (dead ends) keeps every cell whose centre is inside. ``centres``: the clearance
+    is kept at the cells' centres (:func:`echo_dilation`). The grid's border cells are always
+    clear, so that a search over the mask needs no bounds checks."""
     if whole_cells:
         runs = cmap.route_fence_runs(fence_inset_m)
     else:
         runs = cmap.fence_runs_within(fence_inset_m)
     mask = cmap.mask_of_runs(runs)
-    echo_dilation(cmap, clearance_m, min_hits, mask)
+    echo_dilation(cmap, clearance_m, min_hits, mask, centres)
     clear_border(mask, cmap.cols, cmap.rows)
     return mask
 

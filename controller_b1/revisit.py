@@ -195,6 +195,7 @@ class _Grids:
             config.echo_min_hits,
             fence_inset_m=config.route_margin_m,
             whole_cells=True,
+            centres=True,
         )
         self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
         self._raw: dict[bool, Components] = {}

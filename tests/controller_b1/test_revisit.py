@@ -31,6 +31,8 @@ GEOMETRY = Geometry(
     radius_m=1.0, safety_m=2.0, swath_m=W, lane_spacing_m=8.0, lane_heading_deg=90.0
 )
 R_RS = GEOMETRY.clearance_m
+HALF_DIAGONAL_M = 0.5 * math.sqrt(2.0) * RevisitConfig().cell_m
+"""How much nearer than r_rs a route may pass between the centres of its cells."""
 
 
 def wall(
@@ -100,25 +102,26 @@ def path_clearance(start, waypoints, echoes) -> float:
 def test_a_hole_behind_a_rock_is_revisited_and_covered_at_clearance() -> None:
     """GIVEN lanes broken around a rock (the hole on both sides of it) WHEN revisits are planned
     from the area's far corner and flown THEN no region worth a revisit is left but (part of)
-    the rock's inside, which is reported enclosed; every point of the path keeps r_rs from every
-    echo and lies in the fence; the kinds pair up lane_start, lane_end."""
+    the rock's inside, which is reported enclosed; every point of the path keeps r_rs less half
+    a cell's diagonal from every echo (r_rs at the cells' centres) and lies in the fence; the
+    kinds pair up lane_start, lane_end."""
     cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
     lanes(cmap, {28.0: (30.0, 60.0)})
-    echoes = rock(cmap, 45.0, 28.0, 3.0)
+    echoes = rock(cmap, 45.0, 28.0, 4.0)
     start = (100.0, 60.0)
     plan = plan_revisits(cmap, start, GEOMETRY)
     assert len(plan.regions) == 2
     assert [u.reason for u in plan.unreachable] == [ENCLOSED]
     kinds = [wp.kind for wp in plan.waypoints if wp.kind != TRANSIT]
     assert kinds == [LANE_START, LANE_END] * (len(kinds) // 2) and kinds
-    assert path_clearance(start, plan.waypoints, echoes) >= R_RS
+    assert path_clearance(start, plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
     fence = cmap.mask_of_runs(cmap.fence_runs)
     assert all(fence[cmap.cell_of(wp.x_m, wp.y_m)] for wp in plan.waypoints)
     fly(cmap, start, plan.waypoints)
     inside = set(plan.unreachable[0].region.cells())
     for region in cmap.uncovered_regions(RevisitConfig().min_region_m2, 2):
         assert set(region.cells()) <= inside
-    assert all(math.dist(cmap.centre_of(c), (45.0, 28.0)) < 3.0 for c in inside)
+    assert all(math.dist(cmap.centre_of(c), (45.0, 28.0)) < 4.0 for c in inside)
     assert plan.passes_m > 0 and plan.transit_m > 0
 
 
@@ -159,9 +162,9 @@ def divided(gap_m: float, wall_to_edge: bool = False) -> tuple[CoverMap, list]:
 def test_a_passage_narrower_than_twice_the_routes_clearance_is_refused_as_narrow() -> None:
     """GIVEN a 5.5 m gap (2 r_rs = 6 m) into the unswept half WHEN planned THEN the half behind
     is reported narrow and no waypoint is planned; GIVEN 8 m THEN it is revisited through the gap
-    at clearance r_rs, and with a 1 m route margin (routes keep r_rs + 1 m = 4 m, so the gap
-    must be over 8 m) it is narrow; GIVEN 10 m and that margin THEN it is revisited at clearance
-    r_rs + 1 m."""
+    at clearance r_rs (at the route cells' centres), and with a 1 m route margin (routes keep
+    r_rs + 1 m = 4 m, so the gap must be over 8 m) it is narrow; GIVEN 10 m and that margin THEN
+    it is revisited at clearance r_rs + 1 m."""
     cmap, _ = divided(5.5)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert plan.waypoints == ()
@@ -170,16 +173,33 @@ def test_a_passage_narrower_than_twice_the_routes_clearance_is_refused_as_narrow
     cmap, echoes = divided(8.0)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
-    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
     margin = RevisitConfig(route_margin_m=1.0)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, margin)
     assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
     cmap, echoes = divided(10.0)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, margin)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
-    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS + 1.0
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS + 1.0 - HALF_DIAGONAL_M
     fence = cmap.mask_of_runs(cmap.fence_runs_within(1.0))
     assert all(fence[cmap.cell_of(wp.x_m, wp.y_m)] for wp in plan.waypoints)
+
+
+def test_a_passage_a_little_wider_than_twice_r_rs_is_flown_through() -> None:
+    """GIVEN a 6.6 m gap (2 r_rs = 6 m: 0.3 m to spare either side, like the throats of the
+    ``corners`` family) WHEN planned THEN the half behind it is revisited through the gap, since
+    the route keeps r_rs at its cells' centres; kept from every point of its cells, as before,
+    no cell of the wall's column is left in the gap (0.25 m cells' worth of room is not a
+    cell)."""
+    cmap, echoes = divided(6.6)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
+    assert not [u for u in plan.unreachable if u.region.area_m2 > 1000.0]
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
+    column = [cmap.cell_of(50.1, 26.0 + 0.5 * k) for k in range(17)]
+    for centres, expected in ((True, True), (False, False)):
+        safe = clearance_mask(cmap, R_RS, 2, whole_cells=True, centres=centres)
+        assert any(safe[i] for i in column) is expected
 
 
 def test_a_region_reachable_only_outside_the_fence_or_not_at_all() -> None:
@@ -374,7 +394,7 @@ def test_pings_tell_open_water_from_an_obstacles_inside() -> None:
     the hole has free area and the rock's inside, enclosed, has none."""
     cmap = CoverMap.for_area(AREA)
     lanes(cmap, {28.0: (30.0, 95.0)})
-    rock(cmap, 80.0, 28.0, 3.0)
+    rock(cmap, 80.0, 28.0, 4.0)
     for y in (26.0, 28.0, 30.0):
         cmap.mark_free_ray(30.0, y, 60.0, y)
     regions = cmap.uncovered_regions(1.0, 2)
@@ -435,7 +455,7 @@ def test_pockets_beside_a_wall_no_strip_line_can_fly_get_spot_passes(monkeypatch
     start = (0.0, 0.0)
     cmap, echoes = hole()
     plan = plan_revisits(cmap, start, GEOMETRY)
-    assert path_clearance(start, plan.waypoints, echoes) >= R_RS
+    assert path_clearance(start, plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
     fly(cmap, start, plan.waypoints)
     assert left_pinged(cmap) < 1.0
 

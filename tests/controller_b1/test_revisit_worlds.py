@@ -13,12 +13,13 @@ import pytest
 from controller_b1.coverage import plan_coverage
 from controller_b1.covermap import CoverMap
 from controller_b1.planar import edges_of, point_in_polygon, segment_distance
-from controller_b1.revisit import Geometry, cover_map, plan_revisits
+from controller_b1.revisit import Geometry, RevisitConfig, cover_map, plan_revisits
 from sim.world import CircleObstacle, Obstacle
 from sim.worlds.generate import generate
 
 R_R, D_S = 1.0, 2.0
 R_RS = R_R + D_S
+HALF_DIAGONAL_M = 0.5 * math.sqrt(2.0) * RevisitConfig().cell_m
 SAMPLE_M = 0.25
 
 
@@ -68,8 +69,8 @@ def fly(cmap: CoverMap, points: list[tuple[float, float]], swath_m: float) -> No
 def test_revisits_keep_r_rs_from_the_true_outlines_and_add_coverage(family: str, seed: int) -> None:
     """GIVEN a generated world, its lanes flown with holes near the obstacles and the outlines
     met as echoes WHEN revisits are planned from the plan's end THEN every point of their path
-    keeps r_rs from the true obstacles (to the echoes' 0.25 m sampling) and flying them covers
-    more of the area."""
+    keeps r_rs from the true obstacles, less half a route cell's diagonal (r_rs at the cells'
+    centres) and the echoes' 0.25 m sampling, and flying them covers more of the area."""
     scenario = generate(family, seed)
     spec = scenario.mission_spec()
     obstacles = scenario.world.obstacles
@@ -94,7 +95,7 @@ def test_revisits_keep_r_rs_from_the_true_outlines_and_add_coverage(family: str,
     plan = plan_revisits(cmap, end, geometry)
     path = polyline([end, *((wp.x_m, wp.y_m) for wp in plan.waypoints)], SAMPLE_M)
     worst = min(clearance(obstacles, *p) for p in path)
-    assert worst >= R_RS - 0.01, f"{family}-{seed}: {worst:.3f} m"
+    assert worst >= R_RS - HALF_DIAGONAL_M - 0.01, f"{family}-{seed}: {worst:.3f} m"
     fly(cmap, path, spec.swath_m)
     if plan.regions:
         assert cmap.covered_fraction() > before, f"{family}-{seed}"
