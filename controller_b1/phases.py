@@ -62,10 +62,11 @@ class Revisits:
         # (``SweepConfig.beam_step_fraction``) leave no cell between their rays uncrossed.
         quarter = 0.25 * beam_width_deg
         self._side_rays_deg = (-quarter, quarter) if quarter > 0.0 else ()
-        # The cone's first return also shows where its earlier echoes were not: the map's echo
-        # positions near its axis and short of the return are forgotten (CoverMap.clear_points).
-        # An exact ray does not: grazing a face, it passes the face's own echoes.
-        self._clear_tan = math.tan(math.radians(quarter))
+        # The cone's first return also shows where its earlier echoes were not: with
+        # revisit.cone_clearing, the map's echo positions near its axis and short of the return
+        # are forgotten (CoverMap.clear_points). An exact ray does not: grazing a face, it
+        # passes the face's own echoes.
+        self._clear_tan = math.tan(math.radians(quarter)) if config.revisit.cone_clearing else 0.0
         self.swath_m = spec.swath_m
         heading = spec.lane_heading_deg
         if heading is None:

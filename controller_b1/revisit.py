@@ -95,11 +95,18 @@ class RevisitConfig:
     """Echoes in a cell before planning treats it as an obstacle: a single spurious echo (0.5 %
     of pings in the realistic profile) must not close a passage; real obstacles are hit many
     times per sweep."""
+    cone_clearing: bool = False
+    """Under a beam of non-zero width, forget the map's echo positions a cone's axis passed
+    short of its first return (:meth:`CoverMap.clear_points`): an echo placed in the water
+    beside a face (a wide beam's arc, a drifted estimate) otherwise stays for good and narrows
+    every passage the plan looks through. Off by default: on the realistic profile (dead
+    reckoning, 6.8 m off the truth by then) it also forgot where an obstacle had been met on
+    an earlier pass, and the vehicle later met that obstacle's corner on its blind side
+    (README, "Navigation on unseen worlds"). With position fixes (the ``aided`` profile) it
+    raised the lowest coverage of 30 worlds from 0.918 to 0.939 with no contact."""
     clear_margin_m: float = field(0.5, min=0.0, max=10.0)
-    """How far short of its first return a cone's axis shows the map's echo positions to be
-    water (:meth:`CoverMap.clear_points`): ten times the realistic range noise. An echo placed
-    in the water beside a face (a wide beam's arc, a drifted estimate) would otherwise stay for
-    good and narrow every passage the plan looks through."""
+    """How far short of its first return a cone's axis clears (``cone_clearing``): ten times
+    the realistic range noise."""
     unknown_cost: float = field(1.25, min=1.0, max=100.0)
     """A* cost per metre over cells neither swept nor passed by a ping, relative to known ones."""
     route_margin_m: float = field(0.0, min=0.0, max=10.0)

@@ -6,6 +6,7 @@ from controller_b1.config import B1Config
 from controller_b1.drivers import MissionSpec, Ping
 from controller_b1.mission import Mission, MissionConfig
 from controller_b1.phases import Revisits
+from controller_b1.revisit import RevisitConfig
 
 AREA = ((0.0, 0.0), (40.0, 0.0), (40.0, 40.0), (0.0, 40.0))
 SPEC = MissionSpec("square", AREA, 4.0, 0.0, 0.0, None, 5.0, 0.2, lane_heading_deg=0.0)
@@ -77,16 +78,30 @@ def test_a_cones_ping_marks_its_axis_and_the_axes_halfway_to_its_edges_crossed()
 
 
 def test_a_cones_return_beyond_an_echo_clears_it_from_the_map_and_an_exact_ray_does_not() -> None:
-    """GIVEN an echo confirmed 6 m north of the vehicle WHEN a ping due north returns at 10 m
-    THEN under a 10 deg cone (the nearest return anywhere in it: nothing was at 6 m) the echo is
-    forgotten; under an exact ray it stays (a ray grazing a face passes the face's own
-    echoes); a cone that returned at 6.3 m, within the 0.5 m margin, keeps it."""
+    """GIVEN an echo confirmed 6 m north of the vehicle and revisit.cone_clearing on WHEN a
+    ping due north returns at 10 m THEN under a 10 deg cone (the nearest return anywhere in it:
+    nothing was at 6 m) the echo is forgotten; under an exact ray it stays (a ray grazing a
+    face passes the face's own echoes); a cone that returned at 6.3 m, within the 0.5 m margin,
+    keeps it; with cone_clearing off (the default) it stays."""
+    on = B1Config(revisit=RevisitConfig(cone_clearing=True))
     kept = {}
-    for beam, range_m in ((10.0, 10.0), (0.0, 10.0), (10.0, 6.3)):
-        revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0, beam_width_deg=beam)
+    for config, beam, range_m in (
+        (on, 10.0, 10.0),
+        (on, 0.0, 10.0),
+        (on, 10.0, 6.3),
+        (B1Config(), 10.0, 10.0),
+    ):
+        revisits = Revisits.for_mission(SPEC, config, radius_m=1.0, beam_width_deg=beam)
         assert revisits is not None
         revisits.echo(20.25, 16.0)
         revisits.echo(20.25, 16.0)
         revisits.ping(20.25, 10.0, Ping(0.0, 0.0, range_m), 15.0)
-        kept[beam, range_m] = revisits.map.echo_hits.get(revisits.map.cell_of(20.25, 16.0), 0)
-    assert kept == {(10.0, 10.0): 0, (0.0, 10.0): 2, (10.0, 6.3): 2}
+        kept[config is on, beam, range_m] = revisits.map.echo_hits.get(
+            revisits.map.cell_of(20.25, 16.0), 0
+        )
+    assert kept == {
+        (True, 10.0, 10.0): 0,
+        (True, 0.0, 10.0): 2,
+        (True, 10.0, 6.3): 2,
+        (False, 10.0, 10.0): 2,
+    }
