@@ -76,8 +76,8 @@ def find_escape(
         raise ValueError(f"pose: must be finite, got {pose!r}")
     hits = config.echo_min_hits
     r_rs = geometry.clearance_m
-    # Out means where the revisit routes go: r_rs at the cells' centres.
-    safe = clearance_mask(cmap, r_rs, hits, centres=True)
+    # Out means where the revisit routes go (Geometry.centre_routes).
+    safe = clearance_mask(cmap, r_rs, hits, centres=geometry.centre_routes)
     parts = Components(safe, cmap.rows, cmap.cols)
     targets = _goal_cells(cmap, safe, parts, goals, r_rs, config)
     if not targets:

@@ -77,6 +77,7 @@ class Revisits:
             swath_m=spec.swath_m,
             lane_spacing_m=lane_spacing_m(spec.swath_m, spec.overlap),
             lane_heading_deg=heading,
+            centre_routes=beam_width_deg <= 0.0,
         )
         self.map: CoverMap = cover_map(
             spec.area_points, config.revisit, fence_margin_m=config.mission.fence_margin_m

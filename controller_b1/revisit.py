@@ -131,13 +131,21 @@ DEFAULT_CONFIG: Final = RevisitConfig()
 class Geometry:
     """What a revisit plan needs of the vehicle and the main plan: ``radius_m`` r_r,
     ``safety_m`` d_s (the clearance kept is r_rs = r_r + d_s), ``swath_m`` the one-side swath w,
-    ``lane_spacing_m`` w_t and ``lane_heading_deg`` the main lanes' heading."""
+    ``lane_spacing_m`` w_t and ``lane_heading_deg`` the main lanes' heading.
+
+    ``centre_routes``: routes keep r_rs at their cells' centres (a leg over them r_rs less half
+    a cell's diagonal), so a passage a cell wider than 2 r_rs is flown; False: at every point of
+    their cells, so it takes up to three cells more. B1 sets it for an exact ray and clears it
+    under a beam of non-zero width: there B2's grid holds a face a few tenths of a metre into
+    the water, VFH+ does not fly such passages, and routes planned through them cost coverage
+    and time (README, "Navigation on unseen worlds")."""
 
     radius_m: float
     safety_m: float
     swath_m: float
     lane_spacing_m: float
     lane_heading_deg: float
+    centre_routes: bool = True
 
     @property
     def clearance_m(self) -> float:
@@ -194,7 +202,9 @@ class RevisitPlan:
 class _Grids:
     """The masks and labels one planning call shares."""
 
-    def __init__(self, cmap: CoverMap, config: RevisitConfig, clearance_m: float) -> None:
+    def __init__(
+        self, cmap: CoverMap, config: RevisitConfig, clearance_m: float, centres: bool
+    ) -> None:
         self.cmap, self.config = cmap, config
         self.safe = clearance_mask(
             cmap,
@@ -202,7 +212,7 @@ class _Grids:
             config.echo_min_hits,
             fence_inset_m=config.route_margin_m,
             whole_cells=True,
-            centres=True,
+            centres=centres,
         )
         self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
         self._raw: dict[bool, Components] = {}
@@ -260,7 +270,7 @@ def plan_revisits(
     if not all(math.isfinite(v) for v in start):
         raise ValueError(f"pose: must be finite, got {pose!r}")
     clearance = geometry.clearance_m + config.route_margin_m
-    grids = _Grids(cmap, config, clearance)
+    grids = _Grids(cmap, config, clearance, geometry.centre_routes)
     entry, label = _entry(cmap, grids, start, clearance)
     regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits)
     later = [cmap.cell_of(float(p[0]), float(p[1])) for p in ahead]

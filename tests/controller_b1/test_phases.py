@@ -105,3 +105,14 @@ def test_a_cones_return_beyond_an_echo_clears_it_from_the_map_and_an_exact_ray_d
         (True, 10.0, 6.3): 2,
         (False, 10.0, 10.0): 2,
     }
+
+
+def test_routes_keep_r_rs_at_cell_centres_for_a_ray_and_at_whole_cells_under_a_cone() -> None:
+    """Under a cone B2's grid holds faces a few tenths of a metre into the water, so B1 plans
+    its routes on whole cells there (Geometry.centre_routes)."""
+    centres = {}
+    for beam in (0.0, 10.0):
+        revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0, beam_width_deg=beam)
+        assert revisits is not None
+        centres[beam] = revisits.geometry.centre_routes
+    assert centres == {0.0: True, 10.0: False}

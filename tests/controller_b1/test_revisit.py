@@ -4,6 +4,7 @@ reason, order the regions no worse than index order, and find the way out of a U
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import random
@@ -190,7 +191,7 @@ def test_a_passage_a_little_wider_than_twice_r_rs_is_flown_through() -> None:
     ``corners`` family) WHEN planned THEN the half behind it is revisited through the gap, since
     the route keeps r_rs at its cells' centres; kept from every point of its cells, as before,
     no cell of the wall's column is left in the gap (0.25 m cells' worth of room is not a
-    cell)."""
+    cell), and the half behind is reported narrow, as under a cone."""
     cmap, echoes = divided(6.6)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
@@ -200,6 +201,10 @@ def test_a_passage_a_little_wider_than_twice_r_rs_is_flown_through() -> None:
     for centres, expected in ((True, True), (False, False)):
         safe = clearance_mask(cmap, R_RS, 2, whole_cells=True, centres=centres)
         assert any(safe[i] for i in column) is expected
+    # Under a cone B1 plans on whole cells (Geometry.centre_routes False): the gap is narrow.
+    cone = dataclasses.replace(GEOMETRY, centre_routes=False)
+    plan = plan_revisits(cmap, (10.0, 30.0), cone)
+    assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
 
 
 def test_a_region_reachable_only_outside_the_fence_or_not_at_all() -> None:
