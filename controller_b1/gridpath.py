@@ -5,8 +5,9 @@
 
 - ``safe``: inside the fence and at least r_rs = r_r + d_s from every confirmed echo, measured
   from the echo's exact position to every point of the cell (:func:`echo_dilation`), so
-  any point of a safe cell, and any segment over safe cells, keeps r_rs. Revisit routes keep
-  it at the cells' centres instead (``centres``): a passage then needs to be only a cell's
+  any point of a safe cell, and any segment over safe cells, keeps r_rs. For an exact ray,
+  revisit routes keep it at the cells' centres instead (``centres``,
+  :attr:`controller_b1.revisit.Geometry.centre_routes`): a passage then needs to be only a cell's
   width wider than 2 r_rs, not three, for a chain of cells to pass it, and a segment over
   their cells keeps r_rs less half a cell's diagonal (0.35 m of d_s = 2 m).
 - ``body``: the same with a smaller clearance (r_r + d_s / 2, or r_r alone: where the vehicle's
