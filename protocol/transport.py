@@ -137,7 +137,9 @@ def bound_endpoint(sock: zmq.Socket) -> str:
 
 
 def free_tcp_port(host: str = "127.0.0.1") -> int:
-    """A TCP port that was free a moment ago on ``host`` (for starting a child that binds it)."""
+    """A TCP port that was free a moment ago on ``host``: somewhere to connect to where nothing
+    listens. Not for a child to bind: any process's outgoing connection can take the port before
+    the child binds it. A child binds port 0 and names its port (B2's READY line) instead."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.bind((host, 0))
         return int(probe.getsockname()[1])

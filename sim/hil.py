@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING, Any
 
 from controller_b1.config import HardwareConfig
 from controller_b1.drivers import MissionSpec
-from protocol.transport import free_tcp_port
 from sim.processes import LoggedProcess, describe_exit, python_module
 from sim.supervisor import ChildFailed, LineHook, Supervisor
 
@@ -152,10 +151,9 @@ def run_hil(
                 scenario.sonar.beam_width_deg,
             )
         )
-        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
         supervisor = Supervisor(
-            b2_command(endpoint, options.b2_config),
-            b1_hil_command(options, config, endpoint),
+            lambda bind: b2_command(bind, options.b2_config),
+            lambda endpoint: b1_hil_command(options, config, endpoint),
             out_dir,
             display,
             timeout_s=options.timeout_s,

@@ -35,7 +35,6 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from protocol.transport import free_tcp_port
 from protocol.version import add_version_argument
 from sim import campaign, missionrun
 from sim import check as check_cli
@@ -187,11 +186,10 @@ def run_mission(
 
         return run_hil(options, display, b2_command, scenario_argument(options.scenario), on_line)
     out_dir = options.out_dir
-    endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
-    display.message(f"scenario {options.scenario}, b2 on {endpoint}, telemetry in {out_dir}")
+    display.message(f"scenario {options.scenario}, telemetry in {out_dir}")
     supervisor = Supervisor(
-        b2_command(endpoint, options.b2_config),
-        b1_command(options, endpoint),
+        lambda bind: b2_command(bind, options.b2_config),
+        lambda endpoint: b1_command(options, endpoint),
         out_dir,
         display,
         timeout_s=options.timeout_s,

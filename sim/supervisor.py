@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import queue
+import re
 import signal
 import subprocess
 import threading
@@ -26,6 +27,20 @@ from sim.processes import describe_exit
 
 READY_MARK = "READY"
 TAIL_LINES = 30
+
+ANY_LOOPBACK_PORT = "tcp://127.0.0.1:0"
+"""Where a supervised B2 binds first: a port the kernel picks at bind time. A port probed free
+beforehand can be taken by any process's outgoing connection during the second or two B2 takes
+to start, and B2 then fails with "Address already in use"."""
+
+_READY_BIND = re.compile(r"READY bind=(\S+)")
+
+
+def ready_endpoint(line: str) -> str | None:
+    """The endpoint B2's READY line says it listens on, or None if ``line`` names none."""
+    found = _READY_BIND.search(line)
+    return found.group(1) if found else None
+
 
 START_TIMEOUT_S = 300.0
 """How long a child may take to say READY. Generous: a cold numba cache compiles every VFH+ stage
@@ -47,6 +62,9 @@ EXIT_USAGE = 2
 EXIT_TIMEOUT = 3
 
 STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+
+Command = Callable[[str], list[str]]
+"""A child's argv for an endpoint: where B2 binds, or where B1 connects."""
 
 LineHook = Callable[["Supervisor", str, str], None]
 """Called on the orchestrator's thread with (supervisor, child name, line) for every log line."""
@@ -181,17 +199,22 @@ class Outcome:
 class Supervisor:
     """Runs B2 then B1 to the end of B1, restarting B2 on the same port if it dies meanwhile.
 
+    B2 binds ``bind`` (by default a port the kernel picks); B1 connects to the endpoint B2's
+    READY line names, and a restarted B2 binds that same endpoint again, as a unit with a fixed
+    port would on the boards.
+
     The shell that owns the processes and the wall clock; :meth:`run` always stops both children
     before it returns or raises.
     """
 
     def __init__(
         self,
-        b2_argv: list[str],
-        b1_argv: list[str],
+        b2_command: Command,
+        b1_command: Command,
         log_dir: Path,
         display: Display,
         *,
+        bind: str = ANY_LOOPBACK_PORT,
         timeout_s: float | None = None,
         start_timeout_s: float = START_TIMEOUT_S,
         grace_s: float = GRACE_S,
@@ -199,8 +222,11 @@ class Supervisor:
         on_line: LineHook | None = None,
     ) -> None:
         self._events: queue.Queue[tuple] = queue.Queue()
-        self.b2 = Child("b2", b2_argv, log_dir / "b2.log", self._events)
-        self.b1 = Child("b1", b1_argv, log_dir / "b1.log", self._events)
+        self.b2_command = b2_command
+        self.b1_command = b1_command
+        self.endpoint = bind
+        self.b2 = Child("b2", b2_command(bind), log_dir / "b2.log", self._events)
+        self.b1 = Child("b1", [], log_dir / "b1.log", self._events)
         self.display = display
         self.timeout_s = timeout_s
         self.start_timeout_s = start_timeout_s
@@ -219,8 +245,9 @@ class Supervisor:
             self._start_b2()
             self._wait_b2_ready(deadline)
             b2_ready_s = time.monotonic() - started
-            self.display.message(f"b2 ready after {b2_ready_s:.1f} s")
+            self.display.message(f"b2 on {self.endpoint}, ready after {b2_ready_s:.1f} s")
             b1_started = time.monotonic()
+            self.b1.argv = self.b1_command(self.endpoint)
             self.b1.start()
             self.display.message(f"b1 pid={self.b1.pid}")
             returncode = self._run_b1(deadline)
@@ -301,6 +328,7 @@ class Supervisor:
         )
         self.b2.stop(self.grace_s)
         time.sleep(RESTART_DELAY_S)
+        self.b2.argv = self.b2_command(self.endpoint)
         self._start_b2()
 
     def _check_deadline(self, deadline: float | None, now: float) -> None:
@@ -329,6 +357,7 @@ class Supervisor:
             return
         if name == "b2" and generation == self.b2.generation and READY_MARK in line:
             self._b2_ready = True
+            self.endpoint = ready_endpoint(line) or self.endpoint
         if name == "b1":
             progress = parse_progress(line)
             if progress is not None:

@@ -22,7 +22,7 @@ from sim.display import Display, Progress
 from sim.supervisor import EXIT_TIMEOUT, ChildFailed, RunTimeout, Supervisor
 
 B2_STANDIN = r"""
-import os, signal, subprocess, sys, time
+import os, signal, socket, subprocess, sys, time
 mode, marker = sys.argv[1], sys.argv[2]
 def on_term(signum, frame):
     print("b2 stand-in: SIGTERM, closing", flush=True)
@@ -39,7 +39,12 @@ if mode == "grandchild":
 if mode == "chatty":
     for i in range(40000):
         print(f"auh-b2 DEBUG chatter {i:05d} " + "x" * 80)
-print("auh-b2 INFO READY bind=tcp://127.0.0.1:0", flush=True)
+host, port = sys.argv[3].removeprefix("tcp://").rsplit(":", 1)
+listener = socket.socket()
+listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+listener.bind((host, int(port)))
+listener.listen()
+print(f"auh-b2 INFO READY bind=tcp://{host}:{listener.getsockname()[1]}", flush=True)
 if mode == "crash-once" and not os.path.exists(marker):
     open(marker, "w").close()
     time.sleep(0.2)
@@ -56,7 +61,7 @@ import signal, sys, time
 mode = sys.argv[1]
 if mode == "stubborn":
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-print("auh-b1 INFO READY mission=stand-in waypoints=3", flush=True)
+print(f"auh-b1 INFO READY mission=stand-in waypoints=3 connect={sys.argv[3]}", flush=True)
 for i in range(1, 4):
     print(f"auh-b1 INFO progress waypoint={i}/3 mode=cruise t_s={10 * i}.0", flush=True)
     time.sleep(0.05)
@@ -72,8 +77,8 @@ print("auh-b1 INFO done completed=true", flush=True)
 """
 
 
-def standin(script: str, mode: str, marker: Path | None = None) -> list[str]:
-    return [sys.executable, "-c", script, mode, str(marker or "")]
+def standin(script: str, mode: str, marker: Path | None, endpoint: str) -> list[str]:
+    return [sys.executable, "-c", script, mode, str(marker or ""), endpoint]
 
 
 def supervisor(
@@ -81,8 +86,8 @@ def supervisor(
 ) -> tuple[Supervisor, io.StringIO]:
     out = io.StringIO()
     sup = Supervisor(
-        standin(B2_STANDIN, b2_mode, tmp_path / "crashed-once"),
-        standin(B1_STANDIN, b1_mode),
+        lambda bind: standin(B2_STANDIN, b2_mode, tmp_path / "crashed-once", bind),
+        lambda endpoint: standin(B1_STANDIN, b1_mode, None, endpoint),
         tmp_path,
         Display(out, tty=False),
         **options,  # type: ignore[arg-type]
@@ -142,15 +147,16 @@ def test_a_crashed_b1_gives_its_exit_code_and_last_lines(tmp_path: Path) -> None
 def test_b2_dying_while_b1_runs_is_restarted_and_counted(tmp_path: Path) -> None:
     """GIVEN B2 that is killed once after READY while B1 still runs
     WHEN supervised
-    THEN B2 is started again with the same command line (the same port), the restart is
-    counted, B1 finishes, and both B2 processes are gone."""
+    THEN B2 is started again on the port its first READY named, the restart is counted, B1
+    finishes, and both B2 processes are gone."""
     sup, out = supervisor(tmp_path, "crash-once", "slow")
-    argv_before = list(sup.b2.argv)
     outcome = sup.run()
     assert outcome.b1_returncode == 0
     assert outcome.b2_restarts == 1
     assert len(outcome.b2_pids) == 2 and outcome.b2_pids[0] != outcome.b2_pids[1]
-    assert sup.b2.argv == argv_before
+    ready = re.findall(r"READY bind=(\S+)", (tmp_path / "b2.log").read_text())
+    assert len(ready) == 2 and ready[0] == ready[1] == sup.endpoint
+    assert sup.b2.argv[-1] == sup.endpoint
     assert (
         "auh-sil b2 killed by SIGKILL while b1 runs: restart 1 on the same port" in out.getvalue()
     )
@@ -193,9 +199,11 @@ def test_ctrl_c_stops_both(tmp_path: Path) -> None:
 
     def press_ctrl_c(_sup: Supervisor, name: str, line: str) -> None:
         if name == "b1" and "waypoint=2/3" in line:
-            os.kill(os.getpid(), signal.SIGINT)
+            # To this thread, as a terminal's Ctrl-C reaches a process whose other threads
+            # are busy; and a run timeout, so that a lost interrupt fails in seconds.
+            signal.raise_signal(signal.SIGINT)
 
-    sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c)
+    sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c, timeout_s=60.0)
     with pytest.raises(KeyboardInterrupt):
         sup.run()
     assert not sup.b1.running() and not sup.b2.running()
@@ -247,3 +255,19 @@ def test_b2_that_exits_before_ready_fails_with_its_last_lines(tmp_path: Path) ->
         sup.run()
     assert caught.value.tail == ["b2 stand-in: fatal: cannot bind"]
     assert sup.b1.pids == []
+
+
+def test_b1_connects_to_the_port_b2_bound(tmp_path: Path) -> None:
+    """GIVEN B2 told to bind port 0 WHEN supervised THEN B2's READY names the port the kernel
+    gave it, the supervisor says it, and B1 is started with that endpoint, not port 0."""
+    sup, out = supervisor(tmp_path, "ok", "ok")
+    outcome = sup.run()
+    assert outcome.b1_returncode == 0
+    (bound,) = re.findall(r"READY bind=(\S+)", (tmp_path / "b2.log").read_text())
+    assert bound.startswith("tcp://127.0.0.1:") and not bound.endswith(":0")
+    assert sup.endpoint == bound
+    assert (
+        f"auh-b1 INFO READY mission=stand-in waypoints=3 connect={bound}"
+        in (tmp_path / "b1.log").read_text()
+    )
+    assert f"auh-sil b2 on {bound}, ready after " in out.getvalue()
