@@ -22,7 +22,7 @@ import psutil
 
 from bench import context, procs, stats
 from bench.table import render
-from protocol.transport import free_tcp_port
+from sim.supervisor import ANY_LOOPBACK_PORT, ready_endpoint
 
 KINDS: tuple[tuple[str, str], ...] = (
     ("raw_tcp", "raw"),
@@ -79,29 +79,28 @@ def curve_b2_config(workdir: Path, endpoint: str) -> Path:
     return config
 
 
-def _server_argv(kind: str, workdir: Path) -> tuple[list[str], str | None]:
-    """argv of the server of ``kind``, and its endpoint when known before it starts."""
+def _server_argv(kind: str, workdir: Path) -> list[str]:
+    """argv of the server of ``kind``. Each binds a port the kernel picks and names it in its
+    READY line: a port probed free beforehand can be taken while the server starts."""
     if kind == "decision":
-        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
-        return procs.python_module("avoider_b2", "--bind", endpoint, "--plaintext"), endpoint
+        return procs.python_module("avoider_b2", "--bind", ANY_LOOPBACK_PORT, "--plaintext")
     if kind == "decision_curve":
-        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
-        config = curve_b2_config(workdir, endpoint)
-        return procs.python_module("avoider_b2", "--config", str(config)), endpoint
-    return procs.python_module("bench.echo", kind), None
+        config = curve_b2_config(workdir, ANY_LOOPBACK_PORT)
+        return procs.python_module("avoider_b2", "--config", str(config))
+    return procs.python_module("bench.echo", kind)
 
 
 def run_pair(kind: str, plan: procs.PinPlan, options: LatencyOptions, workdir: Path) -> dict:
     """Start the server, run the client against it, stop both; the client's raw results plus
     the server's footprint."""
-    argv, endpoint = _server_argv(kind, workdir)
+    argv = _server_argv(kind, workdir)
     log = workdir / f"{kind}-server.log"
     server = procs.spawn(argv, log_path=log, cpus=plan.server)
     try:
         ready_s, line = procs.wait_ready(server, log, timeout_s=options.ready_timeout_s)
         ready_cpu_s = cpu_s_of(server.pid)
-        if endpoint is None:
-            endpoint = line.split("READY", 1)[1].split()[0]
+        # B2 says "READY bind=ENDPOINT ...", the echo servers "READY ENDPOINT".
+        endpoint = ready_endpoint(line) or line.split("READY", 1)[1].split()[0]
         client_log = workdir / f"{kind}-client.log"
         client = procs.spawn(
             procs.python_module(

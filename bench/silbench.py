@@ -29,7 +29,7 @@ import psutil
 from bench import context, procs, stats
 from bench.memory import status_kib
 from bench.table import render
-from protocol.transport import free_tcp_port
+from sim.supervisor import ANY_LOOPBACK_PORT, ready_endpoint
 
 SIL_KEYS = (
     "scenario",
@@ -151,10 +151,11 @@ def b2_startup_s(cache_dir: Path, workdir: Path, label: str, timeout_s: float) -
     """Seconds from spawning ``auh-b2`` to its READY line with numba's cache in ``cache_dir``."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     log = workdir / f"b2-{label}.log"
-    endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     started = time.perf_counter()
     b2 = procs.spawn(
-        procs.python_module("avoider_b2", "--bind", endpoint, "--plaintext"), log_path=log, env=env
+        procs.python_module("avoider_b2", "--bind", ANY_LOOPBACK_PORT, "--plaintext"),
+        log_path=log,
+        env=env,
     )
     try:
         procs.wait_ready(b2, log, timeout_s=timeout_s)
@@ -167,13 +168,16 @@ def b2_startup_s(cache_dir: Path, workdir: Path, label: str, timeout_s: float) -
 def b1_alone(workdir: Path, seconds: float, timeout_s: float) -> dict[str, object]:
     """B1's modules against a real B2 for ``seconds``, without the sim: its peak RSS and what
     it loaded."""
-    endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     b2_log = workdir / "b2-alone.log"
     b2 = procs.spawn(
-        procs.python_module("avoider_b2", "--bind", endpoint, "--plaintext"), log_path=b2_log
+        procs.python_module("avoider_b2", "--bind", ANY_LOOPBACK_PORT, "--plaintext"),
+        log_path=b2_log,
     )
     try:
-        procs.wait_ready(b2, b2_log, timeout_s=timeout_s)
+        _, ready = procs.wait_ready(b2, b2_log, timeout_s=timeout_s)
+        endpoint = ready_endpoint(ready)
+        if endpoint is None:
+            raise procs.ChildError(f"B2's READY line names no endpoint: {ready!r}")
         b1_log = workdir / "b1-alone.log"
         b1 = procs.spawn(
             procs.python_module("bench.b1alone", endpoint, "--seconds", repr(seconds)),
