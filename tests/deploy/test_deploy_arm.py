@@ -11,6 +11,7 @@ Debian's python3-zmq 24.0.1 and its libzmq has CURVE).
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -29,7 +30,6 @@ from deploy_helpers import (
 )
 
 from deploy import keys, rootfs
-from protocol.transport import free_tcp_port
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
 
@@ -108,13 +108,12 @@ def test_b1_imports_on_armv7_with_debians_libraries(armhf_root: Path, b1_site: P
 def host_b2(tmp_path: Path) -> Iterator[tuple[str, Service]]:
     """A host ``auh-b2`` on a loopback port with the shipped CURVE config and fresh keys (made
     under ``tmp_path/keys``), started and ready (its endpoint, its process)."""
-    endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     key_dir = tmp_path / "keys"
     keys.generate(key_dir, ("b1", "b2"))
     config = local_config(
         "b2",
         tmp_path / "b2.toml",
-        bind=endpoint,
+        bind="tcp://127.0.0.1:0",
         secret_key=str(key_dir / "b2/b2.key_secret"),
         authorized_dir=str(key_dir / "b2/authorized"),
     )
@@ -127,6 +126,9 @@ def host_b2(tmp_path: Path) -> Iterator[tuple[str, Service]]:
     )
     try:
         wait_for_message(listener, "READY=1", b2, B2_READY_TIMEOUT_S)
+        # B2 binds a port the kernel picks (one probed free beforehand can be taken while B2
+        # starts) and names it in its READY line.
+        (endpoint,) = re.findall(r"READY bind=(\S+)", b2.log())
         yield endpoint, b2
     finally:
         b2.stop()

@@ -19,7 +19,6 @@ from test_deploy_arm import arm_python, armhf_root, b1_site  # noqa: F401 (fixtu
 
 from deploy import rootfs
 from deploy.stage import DRIVER_WHEELS, DeployError, fetch_driver_wheels
-from protocol.transport import free_tcp_port
 from sim.hil import PLANT_READY, b1_hil_toml, mission_toml
 from sim.processes import LoggedProcess, python_module
 from sim.scenario import load_scenario
@@ -66,16 +65,15 @@ def test_b1_with_the_hardware_backend_flies_paper_p2p_on_armv7(
     scenario = load_scenario("paper-p2p")
     mission = tmp_path / "mission.toml"
     mission.write_text(mission_toml(scenario.mission_spec()))
-    endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
     plant_argv = python_module(
         "sim.plant", "paper-p2p", "--mavlink", "tcp:127.0.0.1:0", "--ping", "udp:127.0.0.1:0",
         "--out", str(tmp_path / "truth"), "--speedup", repr(SPEEDUP),
     )  # fmt: skip
-    b2_argv = [sys.executable, "-m", "avoider_b2", "--bind", endpoint, "--plaintext"]
+    b2_argv = [sys.executable, "-m", "avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"]
     b2 = LoggedProcess(b2_argv, tmp_path / "b2.log")
     plant = LoggedProcess(plant_argv, tmp_path / "plant.log")
     try:
-        b2.wait_for("READY", 180.0)
+        endpoint = b2.wait_for(r"READY bind=(\S+)", 180.0).group(1)
         ready = plant.wait_for(PLANT_READY, 30.0)
         config = tmp_path / "b1.toml"
         config.write_text(

@@ -13,6 +13,7 @@ board, and the public key paths moved to the fresh keys.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 from pathlib import Path
@@ -118,11 +119,10 @@ def test_b2_execstart_is_supervised(
     WHEN run under a notify socket with WATCHDOG_USEC=1 s
     THEN READY=1 arrives after the warm-up, WATCHDOG=1 keeps coming, SIGSTOP silences it, SIGCONT
     resumes it, and SIGTERM ends it cleanly with nothing left behind."""
-    bind = f"tcp://127.0.0.1:{free_tcp_port()}"
-    service = staged_service("b2", tmp_path, staged, notify_listener, bind=bind)
+    service = staged_service("b2", tmp_path, staged, notify_listener, bind="tcp://127.0.0.1:0")
     check_supervision(service, notify_listener)
     assert any((tmp_path / "cache-auh-b2").rglob("*.nbi")), "numba wrote no cache to its dir"
-    assert f"READY bind={bind} security=curve key=" in service.log()
+    assert re.search(r"READY bind=tcp://127\.0\.0\.1:[1-9]\d* security=curve key=", service.log())
 
 
 def test_b1_execstart_is_supervised_while_b2_is_absent(

@@ -16,7 +16,7 @@ from secrun import LoggedProcess, b1_argv, b1_config, b2_config, start_b2
 
 from deploy import keys
 from protocol import Hello, Welcome, decode, encode, security
-from protocol.transport import dealer, free_tcp_port
+from protocol.transport import dealer
 
 pytestmark = [pytest.mark.security, pytest.mark.slow]
 
@@ -184,13 +184,12 @@ def test_a_refused_b1_is_welcomed_once_b2_restarts_allowing_its_key(
     THEN B1, which held meanwhile, is welcomed by the new B2 without being restarted (libzmq
     does not retry a refused connection, so B1 opens a fresh socket after a failed handshake)."""
     boards, stranger = key_dir / "boards", key_dir / "stranger"
-    bind = f"tcp://127.0.0.1:{free_tcp_port()}"
     refusing = tmp_path / "b2-refusing.toml"
     refusing.write_text(
-        f'bind = "{bind}"\n\n[security]\nsecret_key = "{boards / "b2/b2.key_secret"}"\n'
+        f'bind = "tcp://127.0.0.1:0"\n\n[security]\nsecret_key = "{boards / "b2/b2.key_secret"}"\n'
         f'authorized_dir = "{stranger / "b2/authorized"}"\n'
     )
-    b2, _ = start_b2(refusing, tmp_path / "b2-refusing.log")
+    b2, bind = start_b2(refusing, tmp_path / "b2-refusing.log")
     config = b1_config(
         tmp_path / "b1.toml",
         bind,

@@ -15,7 +15,6 @@ from pathlib import Path
 import psutil
 import pytest
 
-from protocol.transport import free_tcp_port
 from sim.campaign import results
 from sim.campaign.mission import WALL_CLOCK_COLUMNS
 from sim.processes import LoggedProcess
@@ -96,17 +95,16 @@ def test_local_pool_and_dask_cluster_give_the_same_rows(tmp_path: Path) -> None:
     common = ["--scenarios", worlds, "--seeds", "1-2", "--no-plots"]
     done = _campaign(*common, "--out", str(local), "--jobs", "2")
     assert done.returncode == 0, done.stderr
-    port = free_tcp_port()
-    address = f"tcp://127.0.0.1:{port}"
     env = dict(os.environ, TMPDIR=str(tmp_path))
+    # Port 0: the scheduler names the port it was given, one no other process can take first.
     scheduler = LoggedProcess(
-        _dask("scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"),
+        _dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"),
         tmp_path / "scheduler.log",
         env=env,
     )
     workers: list[LoggedProcess] = []
     try:
-        scheduler.wait_for("Scheduler at", 60.0)
+        address = scheduler.wait_for(r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)", 60.0).group(1)
         for n in range(2):
             worker = LoggedProcess(
                 _dask(
