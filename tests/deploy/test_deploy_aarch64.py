@@ -23,8 +23,8 @@ import pytest
 from deploy_helpers import NotifyListener, Service, UnitFile, service_env, staged_wheel
 
 from deploy import rootfs
-from protocol.transport import free_tcp_port
 from sim.sil import RunOptions, b1_command, b2_command
+from sim.supervisor import ANY_LOOPBACK_PORT
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
 
@@ -34,6 +34,10 @@ B2_READY_TIMEOUT_S = 180.0
 """The B2 unit's TimeoutStartSec= (a cold numba JIT; about 50 s emulated here)."""
 FLIGHT_TIMEOUT_S = 300.0
 """paper-p2p takes seconds against either B2 (lockstep); past this something is wrong."""
+LOCKSTEP_STALL_S = 120.0
+"""B1's wall-time limit on one answer. Its default, 5 s, is for a B2 on its own core; an emulated
+B2 on a shared two-core host can take longer over one decision, and B1 would then fly the
+failsafe rather than B2's heading, and the two trajectories would part for that alone."""
 PROBE = """
 import json, platform, sys
 import avoider_b2, msgpack, numba, numpy, zmq
@@ -118,9 +122,13 @@ def kernel_cache_use(service: Service) -> tuple[int, int]:
 
 def fly_paper_p2p(endpoint: str, out_dir: Path) -> bytes:
     """A host B1 flies paper-p2p (seed 1, lockstep) against ``endpoint``; its trajectory.csv."""
-    argv = b1_command(
-        RunOptions(scenario="paper-p2p", out_dir=out_dir, seed=1, log_level="warning"), endpoint
+    out_dir.mkdir(parents=True, exist_ok=True)
+    config = out_dir.parent / f"b1-{out_dir.name}.toml"
+    config.write_text(f"[failsafe]\nlockstep_stall_s = {LOCKSTEP_STALL_S}\n")
+    options = RunOptions(
+        scenario="paper-p2p", out_dir=out_dir, seed=1, log_level="warning", b1_config=config
     )
+    argv = b1_command(options, endpoint)
     flight = subprocess.run(
         argv, capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S, check=False
     )
@@ -173,8 +181,7 @@ def test_b2_on_aarch64_loads_its_cache_and_steers_paper_p2p_as_on_x86(
     timings = {}
     emulated = b""
     for start in ("cold", "warm"):
-        endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
-        argv = arm64_python(arm64_root, *b2_command(endpoint)[1:])
+        argv = arm64_python(arm64_root, *b2_command(ANY_LOOPBACK_PORT)[1:])
         b2, endpoint, timings[start] = start_b2(argv, env, tmp_path / f"b2-{start}.log")
         try:
             cache_use = kernel_cache_use(b2)
@@ -193,19 +200,23 @@ def test_b2_on_aarch64_loads_its_cache_and_steers_paper_p2p_as_on_x86(
     assert timings["warm"] < timings["cold"], timings
 
     host_env = {"NUMBA_CACHE_DIR": str(tmp_path / "host-cache")}
-    endpoint = f"tcp://127.0.0.1:{free_tcp_port()}"
-    host_b2, endpoint, _ = start_b2(b2_command(endpoint), host_env, tmp_path / "b2-host.log")
+    host_b2, endpoint, _ = start_b2(
+        b2_command(ANY_LOOPBACK_PORT), host_env, tmp_path / "b2-host.log"
+    )
     try:
         host = fly_paper_p2p(endpoint, tmp_path / "x86")
     finally:
         host_b2.stop()
-    ours, theirs = emulated.splitlines(), host.splitlines()
-    assert ours == theirs, f"trajectory.csv is not x86's: {first_difference(ours, theirs)}"
+    # Compared by a helper: pytest's own rendering of two long unequal lists takes minutes.
+    parted = first_difference(emulated.splitlines(), host.splitlines())
+    assert parted is None, f"trajectory.csv is not x86's: {parted}"
 
 
-def first_difference(ours: list[bytes], theirs: list[bytes]) -> str:
-    """Where two trajectories part: the first differing row of each."""
+def first_difference(ours: list[bytes], theirs: list[bytes]) -> str | None:
+    """Where two trajectories part: the first differing row of each; None if they are equal."""
     for number, (a, b) in enumerate(zip(ours, theirs, strict=False)):
         if a != b:
             return f"row {number}: aarch64 {a.decode()!r}, x86 {b.decode()!r}"
-    return f"one is a prefix of the other ({len(ours)} and {len(theirs)} rows)"
+    if len(ours) != len(theirs):
+        return f"one is a prefix of the other ({len(ours)} and {len(theirs)} rows)"
+    return None
