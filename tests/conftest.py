@@ -14,11 +14,33 @@ beside each other. The ARMv7 hardware flight is their one exception: it keeps a 
 and needs one whole core for the emulated B1, so it runs on the other worker, beside them.
 
 Without xdist the groups are inert markers.
+
+Every test must leave the stop signals' handlers as it found them: a worker process runs many
+tests, and a handler left behind by one (a B1 loop or a B2 service run in-process) would swallow
+the Ctrl-C of a later test that checks what Ctrl-C does.
 """
 
 from __future__ import annotations
 
+import signal
+from collections.abc import Iterator
+
 import pytest
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+@pytest.fixture(autouse=True)
+def _stop_signal_handlers_kept() -> Iterator[None]:
+    before = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}
+    yield
+    changed = []
+    for signum, handler in before.items():
+        now = signal.getsignal(signum)
+        if now is not handler:
+            changed.append(f"{signal.Signals(signum).name}: {handler!r} -> {now!r}")
+            signal.signal(signum, handler)
+    assert not changed, "the test left stop-signal handlers changed: " + "; ".join(changed)
 
 
 @pytest.hookimpl(tryfirst=True)
