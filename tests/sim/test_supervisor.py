@@ -199,13 +199,18 @@ def test_ctrl_c_stops_both(tmp_path: Path) -> None:
 
     def press_ctrl_c(_sup: Supervisor, name: str, line: str) -> None:
         if name == "b1" and "waypoint=2/3" in line:
-            # To this thread, as a terminal's Ctrl-C reaches a process whose other threads
-            # are busy; and a run timeout, so that a lost interrupt fails in seconds.
-            signal.raise_signal(signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
 
-    sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c, timeout_s=60.0)
-    with pytest.raises(KeyboardInterrupt):
-        sup.run()
+    # Python's own Ctrl-C handler, as in a program started from a terminal. A test process
+    # started in the background by a shell without job control inherits SIGINT ignored, and
+    # Python then leaves it ignored. The run timeout makes a lost interrupt fail in seconds.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c, timeout_s=60.0)
+        with pytest.raises(KeyboardInterrupt):
+            sup.run()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert not sup.b1.running() and not sup.b2.running()
     assert "b2 stand-in: SIGTERM, closing" in (tmp_path / "b2.log").read_text()
     assert_gone(sup.b1.pids + sup.b2.pids)
