@@ -119,6 +119,15 @@ class RevisitConfig:
     coverage metric calls reachable (2 r_rs wide). 1 m, over 30 ``mixed`` ideal worlds: median
     path 1.73 -> 1.59 times the ideal, mission time -25 %, worst fence excursion 1.81 -> 1.05 m,
     but lowest reachable coverage 0.893 -> 0.861 and a contact on one world (README)."""
+    centre_slack_m: float = field(0.2, min=0.0, max=1.0)
+    """For an exact ray (``Geometry.centre_routes``): how much nearer than r_rs (plus
+    ``route_margin_m``) the centres of a route's cells may come to a confirmed echo. The
+    coverage metric calls a passage reachable from 2 r_rs wide, but the centres of 0.5 m cells
+    fall anywhere across it: in one just over 2 r_rs wide, no chain of centres may keep r_rs
+    from both sides, and what lies behind it is reported narrow. Over the five ideal ``corners``
+    worlds of 400 still under 0.99, 0.2 m raised two to the goal (0.972 -> 0.999 and 0.984 ->
+    0.9995), moved the others by -0.004 to +0.003 and cost 13-51 % more time; 0.35 m, half a
+    cell's diagonal, did worse on both worlds it was tried on (README)."""
     dead_end_window_m: float = field(60.0, min=1.0, max=2000.0)
     """How far (Chebyshev, metres) the escape search looks for the way out of a pocket: twice
     the 30 m deepest trap of the ``traps`` family."""
@@ -134,7 +143,8 @@ class Geometry:
     ``lane_spacing_m`` w_t and ``lane_heading_deg`` the main lanes' heading.
 
     ``centre_routes``: routes keep r_rs at their cells' centres (a leg over them r_rs less half
-    a cell's diagonal), so a passage a cell wider than 2 r_rs is flown; False: at every point of
+    a cell's diagonal), or r_rs less ``RevisitConfig.centre_slack_m`` in a revisit plan, so a
+    passage a little wider than 2 r_rs is flown; False: at every point of
     their cells, so it takes up to three cells more. B1 sets it for an exact ray and clears it
     under a beam of non-zero width: there B2's grid holds a face a few tenths of a metre into
     the water, VFH+ does not fly such passages, and routes planned through them cost coverage
@@ -270,6 +280,8 @@ def plan_revisits(
     if not all(math.isfinite(v) for v in start):
         raise ValueError(f"pose: must be finite, got {pose!r}")
     clearance = geometry.clearance_m + config.route_margin_m
+    if geometry.centre_routes:
+        clearance -= config.centre_slack_m
     grids = _Grids(cmap, config, clearance, geometry.centre_routes)
     entry, label = _entry(cmap, grids, start, clearance)
     regions = cmap.uncovered_regions(config.min_region_m2, config.echo_min_hits)

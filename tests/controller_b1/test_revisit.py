@@ -33,7 +33,11 @@ GEOMETRY = Geometry(
 )
 R_RS = GEOMETRY.clearance_m
 HALF_DIAGONAL_M = 0.5 * math.sqrt(2.0) * RevisitConfig().cell_m
-"""How much nearer than r_rs a route may pass between the centres of its cells."""
+SLACK_M = RevisitConfig().centre_slack_m
+"""How much nearer than r_rs a route's cell centres may come (an exact ray)."""
+ROUTE_CLEARANCE_M = R_RS - SLACK_M - HALF_DIAGONAL_M
+"""The least a route keeps from an echo: its cells' centres r_rs less the slack, and a leg
+between two centres half a cell's diagonal less."""
 
 
 def wall(
@@ -115,7 +119,7 @@ def test_a_hole_behind_a_rock_is_revisited_and_covered_at_clearance() -> None:
     assert [u.reason for u in plan.unreachable] == [ENCLOSED]
     kinds = [wp.kind for wp in plan.waypoints if wp.kind != TRANSIT]
     assert kinds == [LANE_START, LANE_END] * (len(kinds) // 2) and kinds
-    assert path_clearance(start, plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
+    assert path_clearance(start, plan.waypoints, echoes) >= ROUTE_CLEARANCE_M
     fence = cmap.mask_of_runs(cmap.fence_runs)
     assert all(fence[cmap.cell_of(wp.x_m, wp.y_m)] for wp in plan.waypoints)
     fly(cmap, start, plan.waypoints)
@@ -174,14 +178,14 @@ def test_a_passage_narrower_than_twice_the_routes_clearance_is_refused_as_narrow
     cmap, echoes = divided(8.0)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
-    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= ROUTE_CLEARANCE_M
     margin = RevisitConfig(route_margin_m=1.0)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, margin)
     assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
     cmap, echoes = divided(10.0)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, margin)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
-    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS + 1.0 - HALF_DIAGONAL_M
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= ROUTE_CLEARANCE_M + 1.0
     fence = cmap.mask_of_runs(cmap.fence_runs_within(1.0))
     assert all(fence[cmap.cell_of(wp.x_m, wp.y_m)] for wp in plan.waypoints)
 
@@ -196,12 +200,33 @@ def test_a_passage_a_little_wider_than_twice_r_rs_is_flown_through() -> None:
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
     assert not [u for u in plan.unreachable if u.region.area_m2 > 1000.0]
-    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
+    assert path_clearance((10.0, 30.0), plan.waypoints, echoes) >= ROUTE_CLEARANCE_M
     column = [cmap.cell_of(50.1, 26.0 + 0.5 * k) for k in range(17)]
     for centres, expected in ((True, True), (False, False)):
         safe = clearance_mask(cmap, R_RS, 2, whole_cells=True, centres=centres)
         assert any(safe[i] for i in column) is expected
     # Under a cone B1 plans on whole cells (Geometry.centre_routes False): the gap is narrow.
+    cone = dataclasses.replace(GEOMETRY, centre_routes=False)
+    plan = plan_revisits(cmap, (10.0, 30.0), cone)
+    assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
+
+
+def test_a_passage_just_over_twice_r_rs_is_flown_through_with_the_centre_slack() -> None:
+    """GIVEN a 6.2 m gap (0.1 m to spare either side of 2 r_rs), where every cell centre in
+    the gap's column lies 2.86 m from a wall's end WHEN planned with the default 0.2 m centre
+    slack THEN the half behind it is revisited through the gap, every leg at least r_rs less the
+    slack and half a cell's diagonal from every echo; with no slack it is reported narrow, and
+    under a cone (whole-cell routes) it is narrow whatever the slack."""
+    cmap, echoes = divided(6.2)
+    assert SLACK_M == 0.2
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
+    assert not [u for u in plan.unreachable if u.region.area_m2 > 1000.0]
+    clearance = path_clearance((10.0, 30.0), plan.waypoints, echoes)
+    assert ROUTE_CLEARANCE_M <= clearance < R_RS
+    none = dataclasses.replace(RevisitConfig(), centre_slack_m=0.0)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, none)
+    assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
     cone = dataclasses.replace(GEOMETRY, centre_routes=False)
     plan = plan_revisits(cmap, (10.0, 30.0), cone)
     assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
@@ -460,7 +485,7 @@ def test_pockets_beside_a_wall_no_strip_line_can_fly_get_spot_passes(monkeypatch
     start = (0.0, 0.0)
     cmap, echoes = hole()
     plan = plan_revisits(cmap, start, GEOMETRY)
-    assert path_clearance(start, plan.waypoints, echoes) >= R_RS - HALF_DIAGONAL_M
+    assert path_clearance(start, plan.waypoints, echoes) >= ROUTE_CLEARANCE_M
     fly(cmap, start, plan.waypoints)
     assert left_pinged(cmap) < 1.0
 

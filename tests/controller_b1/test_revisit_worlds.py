@@ -20,6 +20,7 @@ from sim.worlds.generate import generate
 R_R, D_S = 1.0, 2.0
 R_RS = R_R + D_S
 HALF_DIAGONAL_M = 0.5 * math.sqrt(2.0) * RevisitConfig().cell_m
+SLACK_M = RevisitConfig().centre_slack_m
 SAMPLE_M = 0.25
 
 
@@ -95,7 +96,7 @@ def test_revisits_keep_r_rs_from_the_true_outlines_and_add_coverage(family: str,
     plan = plan_revisits(cmap, end, geometry)
     path = polyline([end, *((wp.x_m, wp.y_m) for wp in plan.waypoints)], SAMPLE_M)
     worst = min(clearance(obstacles, *p) for p in path)
-    assert worst >= R_RS - HALF_DIAGONAL_M - 0.01, f"{family}-{seed}: {worst:.3f} m"
+    assert worst >= R_RS - SLACK_M - HALF_DIAGONAL_M - 0.01, f"{family}-{seed}: {worst:.3f} m"
     fly(cmap, path, spec.swath_m)
     if plan.regions:
         assert cmap.covered_fraction() > before, f"{family}-{seed}"
