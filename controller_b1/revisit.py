@@ -119,15 +119,17 @@ class RevisitConfig:
     coverage metric calls reachable (2 r_rs wide). 1 m, over 30 ``mixed`` ideal worlds: median
     path 1.73 -> 1.59 times the ideal, mission time -25 %, worst fence excursion 1.81 -> 1.05 m,
     but lowest reachable coverage 0.893 -> 0.861 and a contact on one world (README)."""
-    centre_slack_m: float = field(0.2, min=0.0, max=1.0)
+    centre_slack_m: float = field(0.0, min=0.0, max=1.0)
     """For an exact ray (``Geometry.centre_routes``): how much nearer than r_rs (plus
     ``route_margin_m``) the centres of a route's cells may come to a confirmed echo. The
     coverage metric calls a passage reachable from 2 r_rs wide, but the centres of 0.5 m cells
     fall anywhere across it: in one just over 2 r_rs wide, no chain of centres may keep r_rs
-    from both sides, and what lies behind it is reported narrow. Over the five ideal ``corners``
-    worlds of 400 still under 0.99, 0.2 m raised two to the goal (0.972 -> 0.999 and 0.984 ->
-    0.9995), moved the others by -0.004 to +0.003 and cost 13-51 % more time; 0.35 m, half a
-    cell's diagonal, did worse on both worlds it was tried on (README)."""
+    from both sides, and what lies behind it is reported narrow. 0 by default: 0.2 m raised two
+    of the five ideal ``corners`` worlds still under 0.99 to the goal, but over ``corners``
+    1-30 it took two missions under it (0.998 -> 0.962, 0.999 -> 0.984), for one raised over
+    it. Planned through passages VFH+ in B2 does not fly, the revisits gave up more of their
+    waypoints (45 -> 62 and 30 -> 66 on those two), as with ``route_margin_m`` the other way
+    (README)."""
     dead_end_window_m: float = field(60.0, min=1.0, max=2000.0)
     """How far (Chebyshev, metres) the escape search looks for the way out of a pocket: twice
     the 30 m deepest trap of the ``traps`` family."""
