@@ -43,6 +43,17 @@ def _stop_signal_handlers_kept() -> Iterator[None]:
     assert not changed, "the test left stop-signal handlers changed: " + "; ".join(changed)
 
 
+@pytest.fixture
+def terminal_sigint() -> Iterator[None]:
+    """SIGINT handled as in a program started from a terminal, for the test's run (and so at
+    its default in any child started meanwhile). A test process started in the background by a
+    shell without job control inherits SIGINT ignored, Python then leaves it ignored, and so
+    does every child across exec: a Ctrl-C the test sends would never arrive."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     # tryfirst: xdist reads the markers in its own hook of the same name, after this one.

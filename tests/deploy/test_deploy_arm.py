@@ -11,7 +11,6 @@ Debian's python3-zmq 24.0.1 and its libzmq has CURVE).
 from __future__ import annotations
 
 import json
-import re
 import shutil
 import subprocess
 import sys
@@ -30,6 +29,7 @@ from deploy_helpers import (
 )
 
 from deploy import keys, rootfs
+from sim.supervisor import ANY_LOOPBACK_PORT, ready_endpoint
 
 pytestmark = [pytest.mark.arm, pytest.mark.slow]
 
@@ -113,7 +113,7 @@ def host_b2(tmp_path: Path) -> Iterator[tuple[str, Service]]:
     config = local_config(
         "b2",
         tmp_path / "b2.toml",
-        bind="tcp://127.0.0.1:0",
+        bind=ANY_LOOPBACK_PORT,
         secret_key=str(key_dir / "b2/b2.key_secret"),
         authorized_dir=str(key_dir / "b2/authorized"),
     )
@@ -126,9 +126,8 @@ def host_b2(tmp_path: Path) -> Iterator[tuple[str, Service]]:
     )
     try:
         wait_for_message(listener, "READY=1", b2, B2_READY_TIMEOUT_S)
-        # B2 binds a port the kernel picks (one probed free beforehand can be taken while B2
-        # starts) and names it in its READY line.
-        (endpoint,) = re.findall(r"READY bind=(\S+)", b2.log())
+        endpoint = ready_endpoint(b2.log())
+        assert endpoint is not None, b2.log()
         yield endpoint, b2
     finally:
         b2.stop()

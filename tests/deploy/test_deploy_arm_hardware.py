@@ -22,6 +22,7 @@ from deploy.stage import DRIVER_WHEELS, DeployError, fetch_driver_wheels
 from sim.hil import PLANT_READY, b1_hil_toml, mission_toml
 from sim.processes import LoggedProcess, python_module
 from sim.scenario import load_scenario
+from sim.supervisor import ANY_LOOPBACK_PORT
 
 # Its own group in the wall-clock pass (tests/conftest.py): the emulated B1 takes one core whole,
 # the other wall-clock tests run one after another on the other.
@@ -69,7 +70,7 @@ def test_b1_with_the_hardware_backend_flies_paper_p2p_on_armv7(
         "sim.plant", "paper-p2p", "--mavlink", "tcp:127.0.0.1:0", "--ping", "udp:127.0.0.1:0",
         "--out", str(tmp_path / "truth"), "--speedup", repr(SPEEDUP),
     )  # fmt: skip
-    b2_argv = [sys.executable, "-m", "avoider_b2", "--bind", "tcp://127.0.0.1:0", "--plaintext"]
+    b2_argv = [sys.executable, "-m", "avoider_b2", "--bind", ANY_LOOPBACK_PORT, "--plaintext"]
     b2 = LoggedProcess(b2_argv, tmp_path / "b2.log")
     plant = LoggedProcess(plant_argv, tmp_path / "plant.log")
     try:

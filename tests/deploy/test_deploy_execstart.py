@@ -35,6 +35,7 @@ from deploy_helpers import (
 
 from deploy import keys
 from protocol.transport import free_tcp_port
+from sim.supervisor import ANY_LOOPBACK_PORT
 
 pytestmark = pytest.mark.slow
 
@@ -119,7 +120,7 @@ def test_b2_execstart_is_supervised(
     WHEN run under a notify socket with WATCHDOG_USEC=1 s
     THEN READY=1 arrives after the warm-up, WATCHDOG=1 keeps coming, SIGSTOP silences it, SIGCONT
     resumes it, and SIGTERM ends it cleanly with nothing left behind."""
-    service = staged_service("b2", tmp_path, staged, notify_listener, bind="tcp://127.0.0.1:0")
+    service = staged_service("b2", tmp_path, staged, notify_listener, bind=ANY_LOOPBACK_PORT)
     check_supervision(service, notify_listener)
     assert any((tmp_path / "cache-auh-b2").rglob("*.nbi")), "numba wrote no cache to its dir"
     assert re.search(r"READY bind=tcp://127\.0\.0\.1:[1-9]\d* security=curve key=", service.log())

@@ -31,15 +31,7 @@ class LiveSil:
 
     def __init__(self, args: list[str], work: Path, timeout_s: float = 600.0) -> None:
         self.out_dir = work / "run"
-        # Started with SIGINT at its default, as from a terminal: a test process started in
-        # the background by a shell without job control has SIGINT ignored, a child inherits
-        # that across exec, and Python then leaves it ignored, so Ctrl-C would never arrive.
-        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-        try:
-            command = sil_command(args, self.out_dir, timeout_s)
-            self.sil = LoggedProcess(command, work / "auh-sil.log")
-        finally:
-            signal.signal(signal.SIGINT, previous)
+        self.sil = LoggedProcess(sil_command(args, self.out_dir, timeout_s), work / "auh-sil.log")
         self.proc = self.sil.proc
 
     def wait_for(self, pattern: str, wait_s: float = WAIT_S) -> re.Match[str]:
@@ -71,8 +63,9 @@ Start = Callable[..., LiveSil]
 
 
 @pytest.fixture
-def live(tmp_path: Path) -> Iterator[Start]:
-    """``live(*args, timeout_s=...)`` starts auh-sil; every one started is stopped at the end."""
+def live(tmp_path: Path, terminal_sigint: None) -> Iterator[Start]:
+    """``live(*args, timeout_s=...)`` starts auh-sil, with SIGINT at its default as from a
+    terminal; every one started is stopped at the end."""
     started: list[LiveSil] = []
 
     def start(*args: str, timeout_s: float = 600.0) -> LiveSil:

@@ -17,6 +17,7 @@ from secrun import LoggedProcess, b1_argv, b1_config, b2_config, start_b2
 from deploy import keys
 from protocol import Hello, Welcome, decode, encode, security
 from protocol.transport import dealer
+from sim.supervisor import ANY_LOOPBACK_PORT
 
 pytestmark = [pytest.mark.security, pytest.mark.slow]
 
@@ -186,7 +187,8 @@ def test_a_refused_b1_is_welcomed_once_b2_restarts_allowing_its_key(
     boards, stranger = key_dir / "boards", key_dir / "stranger"
     refusing = tmp_path / "b2-refusing.toml"
     refusing.write_text(
-        f'bind = "tcp://127.0.0.1:0"\n\n[security]\nsecret_key = "{boards / "b2/b2.key_secret"}"\n'
+        f'bind = "{ANY_LOOPBACK_PORT}"\n\n[security]\n'
+        f'secret_key = "{boards / "b2/b2.key_secret"}"\n'
         f'authorized_dir = "{stranger / "b2/authorized"}"\n'
     )
     b2, bind = start_b2(refusing, tmp_path / "b2-refusing.log")

@@ -193,6 +193,7 @@ def test_a_child_that_ignores_sigterm_is_killed_after_the_grace(tmp_path: Path) 
     assert_gone(sup.b1.pids + sup.b2.pids)
 
 
+@pytest.mark.usefixtures("terminal_sigint")
 def test_ctrl_c_stops_both(tmp_path: Path) -> None:
     """GIVEN a run in progress WHEN SIGINT reaches the orchestrator (Ctrl-C) THEN
     KeyboardInterrupt comes out only after both children are stopped."""
@@ -201,16 +202,10 @@ def test_ctrl_c_stops_both(tmp_path: Path) -> None:
         if name == "b1" and "waypoint=2/3" in line:
             os.kill(os.getpid(), signal.SIGINT)
 
-    # Python's own Ctrl-C handler, as in a program started from a terminal. A test process
-    # started in the background by a shell without job control inherits SIGINT ignored, and
-    # Python then leaves it ignored. The run timeout makes a lost interrupt fail in seconds.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c, timeout_s=60.0)
-        with pytest.raises(KeyboardInterrupt):
-            sup.run()
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    # The run timeout makes a lost interrupt fail in seconds.
+    sup, _ = supervisor(tmp_path, "ok", "forever", on_line=press_ctrl_c, timeout_s=60.0)
+    with pytest.raises(KeyboardInterrupt):
+        sup.run()
     assert not sup.b1.running() and not sup.b2.running()
     assert "b2 stand-in: SIGTERM, closing" in (tmp_path / "b2.log").read_text()
     assert_gone(sup.b1.pids + sup.b2.pids)
