@@ -323,6 +323,22 @@ def sector_centres_deg(sectors: int) -> np.ndarray:
     return np.arange(sectors) * (360.0 / sectors)
 
 
+def sector_outline(values: np.ndarray) -> np.ndarray:
+    """The (theta rad, r) vertices of a polar histogram drawn as one polygon: each sector a flat
+    arc at its value across its width alpha, centred on its bearing (as B2 defines sectors),
+    joined by radial steps. One patch where a bar per sector made up to 360: the bars took
+    half of each figure's drawing time."""
+    sectors = values.shape[0]
+    width = 2.0 * math.pi / sectors
+    centres = np.radians(sector_centres_deg(sectors))
+    vertices = np.empty((2 * sectors, 2))
+    vertices[0::2, 0] = centres - width / 2.0
+    vertices[1::2, 0] = centres + width / 2.0
+    vertices[0::2, 1] = values
+    vertices[1::2, 1] = values
+    return vertices
+
+
 def _polar_axes(figure: Figure, position: int, title: str) -> Any:
     ax = figure.add_subplot(1, 2, position, projection="polar")
     ax.set_theta_zero_location("N")
@@ -331,74 +347,107 @@ def _polar_axes(figure: Figure, position: int, title: str) -> Any:
     return ax
 
 
-def _bearing_marks(ax: Any, record: dict[str, Any], radius: float) -> None:
-    for key, colour, label in (
-        ("target_deg", "tab:green", "target"),
-        ("answer_heading_deg", "tab:red", "desired heading"),
-    ):
-        value = record.get(key)
-        if value is not None:
-            theta = math.radians(float(value))
-            ax.plot([theta, theta], [0.0, radius], color=colour, lw=1.6, label=label)
+_BEARINGS = (
+    ("target_deg", "tab:green", "target"),
+    ("answer_heading_deg", "tab:red", "desired heading"),
+)
+"""The bearings marked on both polar plots: record key, colour, legend label."""
+
+
+class PolarFigure:
+    """Figure 8 for one run's decisions: the primary polar histogram H_k with the stage-2
+    thresholds tau_low and tau_high as circles, and the masked histogram (1 = blocked), both
+    with the target bearing and B2's answer.
+
+    Built once and redrawn for each decision with :meth:`show`: a long mission records hundreds
+    of decisions, and building the polar axes anew took a third of every picture's time.
+    ``params`` (WELCOME's, the same for every decision of a run) give the thresholds."""
+
+    def __init__(self, params: dict[str, Any]) -> None:
+        self.params = dict(params)
+        self.figure = _figure(10.0, 5.2)
+        self.tau_low = self.params.get("tau_low")
+        self.primary_ax = _polar_axes(self.figure, 1, "primary polar histogram")
+        self.masked_ax = _polar_axes(self.figure, 2, "masked polar histogram (1 = blocked)")
+        self.primary = PolygonPatch(
+            np.zeros((2, 2)), closed=True, color="tab:blue", alpha=0.8, lw=0
+        )
+        self.masked = PolygonPatch(
+            np.zeros((2, 2)), closed=True, color="tab:orange", alpha=0.85, lw=0
+        )
+        self.primary_ax.add_patch(self.primary)
+        self.masked_ax.add_patch(self.masked)
+        ring = np.linspace(0.0, 2.0 * math.pi, 361)
+        self.thresholds: list[float] = []
+        for key, style in (("tau_low", ":"), ("tau_high", "--")):
+            if key in self.params:
+                tau = float(self.params[key])
+                self.primary_ax.plot(
+                    ring,
+                    np.full_like(ring, tau),
+                    style,
+                    color="black",
+                    lw=1.0,
+                    label=f"{key} = {tau:g}",
+                )
+                self.thresholds.append(tau)
+        self.marks = {
+            ax: {
+                key: ax.plot([0.0, 0.0], [0.0, 1.0], color=colour, lw=1.6, label=label)[0]
+                for key, colour, label in _BEARINGS
+            }
+            for ax in (self.primary_ax, self.masked_ax)
+        }
+        self.primary_ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.18), fontsize=7)
+        self.masked_ax.set_ylim(0.0, 1.2)
+        self.masked_ax.set_yticks([1.0])
+        self.suptitle = self.figure.suptitle("", fontsize=10)
+        self.figure.subplots_adjust(left=0.05, right=0.97, top=0.82, bottom=0.12, wspace=0.35)
+
+    def show(self, record: dict[str, Any]) -> Figure:
+        """The figure drawn for ``record`` (a ``histograms.jsonl`` line)."""
+        primary = np.asarray(record["primary"], dtype=np.float64)
+        masked = np.asarray(record["masked"], dtype=np.float64)
+        peak = float(primary.max()) if primary.size else 0.0
+        tau_low = self.tau_low
+        # A near obstacle gives H a hundred times the thresholds; on a linear radius the
+        # threshold circles would shrink to a dot, so the radius turns logarithmic above tau_low.
+        log_radius = tau_low is not None and tau_low > 0 and peak > LOG_RADIUS_ABOVE * tau_low
+        ax = self.primary_ax
+        if log_radius:
+            ax.set_rscale("symlog", linthresh=float(tau_low))
+        else:
+            ax.set_rscale("linear")
+        ax.set_title(
+            "primary polar histogram" + (" (log radius above tau_low)" if log_radius else ""),
+            fontsize=10,
+            pad=14,
+        )
+        self.primary.set_xy(sector_outline(primary))
+        self.masked.set_xy(sector_outline(masked))
+        top = max([peak, *self.thresholds])
+        top = top * 1.1 if top > 0 else 1.0
+        ax.set_ylim(0.0, top)
+        for axes, radius in ((self.primary_ax, top), (self.masked_ax, 1.2)):
+            for key, line in self.marks[axes].items():
+                value = record.get(key)
+                line.set_visible(value is not None)
+                if value is not None:
+                    theta = math.radians(float(value))
+                    line.set_data([theta, theta], [0.0, radius])
+        answer = record.get("answer_heading_deg")
+        self.suptitle.set_text(
+            f"decision {record.get('decision', '?')} (seq {record.get('seq', '?')}) at "
+            f"({float(record['x_m']):.1f}, {float(record['y_m']):.1f}) m, heading "
+            f"{float(record['heading_deg']):.1f} deg -> "
+            + ("blocked" if answer is None else f"{float(answer):.1f} deg")
+        )
+        return self.figure
 
 
 def polar_figure(record: dict[str, Any]) -> Figure:
-    """One decision's histograms (Figure 8): the primary polar histogram H_k with the stage-2
-    thresholds tau_low and tau_high as circles, and the masked histogram (1 = blocked), both
-    with the target bearing and B2's answer."""
-    primary = np.asarray(record["primary"], dtype=np.float64)
-    masked = np.asarray(record["masked"], dtype=np.float64)
-    sectors = primary.shape[0]
-    theta = np.radians(sector_centres_deg(sectors))
-    width = 2.0 * math.pi / sectors
-    params = record.get("params", {})
-    figure = _figure(10.0, 5.2)
-    tau_low = params.get("tau_low")
-    peak = float(primary.max()) if primary.size else 0.0
-    # A near obstacle gives H a hundred times the thresholds; on a linear radius the threshold
-    # circles would shrink to a dot, so the radius turns logarithmic above tau_low.
-    log_radius = tau_low is not None and tau_low > 0 and peak > LOG_RADIUS_ABOVE * tau_low
-    title = "primary polar histogram" + (" (log radius above tau_low)" if log_radius else "")
-    ax = _polar_axes(figure, 1, title)
-    if log_radius:
-        ax.set_rscale("symlog", linthresh=float(tau_low))
-    # Only the sectors with something in them get a bar: 360 empty bars cost a second a figure.
-    shown = primary > 0.0
-    ax.bar(theta[shown], primary[shown], width=width, color="tab:blue", alpha=0.8, lw=0)
-    ring = np.linspace(0.0, 2.0 * math.pi, 361)
-    top = float(primary.max()) if primary.size else 0.0
-    for key, style in (("tau_low", ":"), ("tau_high", "--")):
-        if key in params:
-            tau = float(params[key])
-            ax.plot(
-                ring,
-                np.full_like(ring, tau),
-                style,
-                color="black",
-                lw=1.0,
-                label=f"{key} = {tau:g}",
-            )
-            top = max(top, tau)
-    top = top * 1.1 if top > 0 else 1.0
-    _bearing_marks(ax, record, top)
-    ax.set_ylim(0.0, top)
-    ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.18), fontsize=7)
-    ax = _polar_axes(figure, 2, "masked polar histogram (1 = blocked)")
-    shown = masked > 0.0
-    ax.bar(theta[shown], masked[shown], width=width, color="tab:orange", alpha=0.85, lw=0)
-    _bearing_marks(ax, record, 1.2)
-    ax.set_ylim(0.0, 1.2)
-    ax.set_yticks([1.0])
-    answer = record.get("answer_heading_deg")
-    figure.suptitle(
-        f"decision {record.get('decision', '?')} (seq {record.get('seq', '?')}) at "
-        f"({float(record['x_m']):.1f}, {float(record['y_m']):.1f}) m, heading "
-        f"{float(record['heading_deg']):.1f} deg -> "
-        + ("blocked" if answer is None else f"{float(answer):.1f} deg"),
-        fontsize=10,
-    )
-    figure.subplots_adjust(left=0.05, right=0.97, top=0.82, bottom=0.12, wspace=0.35)
-    return figure
+    """One decision's histograms (Figure 8) on a figure of its own: see :class:`PolarFigure`."""
+    return PolarFigure(record.get("params", {})).show(record)
 
 
 def draw_all(
@@ -418,8 +467,12 @@ def draw_all(
         path = out_dir / name
         figure.savefig(path)
         written.append(path)
+    painter: PolarFigure | None = None
     for n, record in enumerate(run.histograms, start=1):
+        params = record.get("params", {})
+        if painter is None or painter.params != params:
+            painter = PolarFigure(params)
         path = out_dir / f"polar_{n}.png"
-        polar_figure(record).savefig(path)
+        painter.show(record).savefig(path)
         written.append(path)
     return written

@@ -546,8 +546,33 @@ def test_the_polar_plot_is_clockwise_from_north_with_both_thresholds() -> None:
     assert radii["tau_low = 100"] == {100.0} and radii["tau_high = 200"] == {200.0}
     answer = next(line for line in masked_ax.get_lines() if line.get_label() == "desired heading")
     assert answer.get_xdata()[0] == pytest.approx(math.radians(267.5))
-    heights = [bar.get_height() for bar in masked_ax.patches if hasattr(bar, "get_height")]
-    assert sum(1 for h in heights if h == 1.0) == 110
+    outline = masked_ax.patches[0].get_xy()[:-1]  # a closed patch repeats its first vertex
+    assert sum(1 for r in outline[:, 1] if r == 1.0) == 2 * 110  # each sector: two vertices
+
+
+def test_a_polar_figure_redrawn_for_the_next_decision_keeps_nothing_of_the_last() -> None:
+    """GIVEN one PolarFigure shown for a decision answered 267.5 deg with 110 sectors blocked
+    WHEN it is shown for a blocked decision with every sector blocked and H at 10,000
+    THEN the answer's line is hidden on both plots, the title says blocked, the outline is the
+    new one (360 sectors at 1), and the radius is log above tau_low, the top at 11,000."""
+    painter = plots.PolarFigure({"tau_low": 100.0, "tau_high": 200.0})
+    first = histogram_record()
+    painter.show(first)
+    second = histogram_record()
+    second.update(decision=2, answer_heading_deg=None, primary=[10_000.0] * 360, masked=[1] * 360)
+    figure = painter.show(second)
+    primary_ax, masked_ax = figure.axes
+    for ax in (primary_ax, masked_ax):
+        answer = next(line for line in ax.get_lines() if line.get_label() == "desired heading")
+        assert not answer.get_visible()
+    assert figure.get_suptitle().endswith("-> blocked")
+    outline = masked_ax.patches[0].get_xy()[:-1]  # a closed patch repeats its first vertex
+    assert sum(1 for r in outline[:, 1] if r == 1.0) == 2 * 360
+    assert primary_ax.get_yscale() == "symlog"
+    assert primary_ax.get_ylim()[1] == pytest.approx(11_000.0)
+    painter.show(first)
+    assert primary_ax.get_yscale() == "linear"
+    assert primary_ax.get_ylim()[1] == pytest.approx(275.0)
 
 
 def test_a_peak_far_above_the_thresholds_gets_a_log_radius() -> None:
