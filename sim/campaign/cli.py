@@ -41,7 +41,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     worlds = parser.add_mutually_exclusive_group(required=True)
     worlds.add_argument("--family", help="random worlds of this family (sim.worlds)")
     worlds.add_argument("--scenarios", help="comma-separated built-in names and scenario files")
-    parser.add_argument("--worlds", type=int, default=1, help="with --family: worlds 1..N")
+    parser.add_argument(
+        "--worlds",
+        default="1",
+        help="with --family: N for worlds 1..N, or the worlds themselves: N-M or a list",
+    )
     parser.add_argument("--seeds", default="1", help="simulator seeds: N, N-M, or a list (1)")
     parser.add_argument("--profile", choices=plan.PROFILES, default="ideal", help="sim profile")
     parser.add_argument("--out", required=True, type=Path, help="the campaign's directory")
@@ -70,12 +74,11 @@ def missions_of(args: argparse.Namespace) -> list[Mission]:
     """The campaign's missions from its command line (a :class:`ConfigError` if it is bad)."""
     seeds = plan.parse_seeds(args.seeds)
     if args.family is not None:
-        if args.worlds < 1:
-            raise ConfigError(f"--worlds: must be at least 1, got {args.worlds}")
+        worlds = plan.parse_worlds(args.worlds)
         known = one.families()
         if not known:
             raise ConfigError("--family: this build has no random worlds (sim.worlds)")
-        return plan.family_missions(args.family, args.worlds, seeds, args.profile, known)
+        return plan.family_missions(args.family, worlds, seeds, args.profile, known)
     names = [n.strip() for n in args.scenarios.split(",") if n.strip()]
     if not names:
         raise ConfigError("--scenarios: no scenario given")

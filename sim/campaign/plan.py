@@ -70,21 +70,42 @@ class Settings:
     b2_config_text: str | None = None
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"1-50"``, ``"3"``, ``"1,4,7-9"`` -> the seeds in the order given, each once. A bad
-    piece is a :class:`ConfigError` naming it."""
-    seeds: list[int] = []
+def parse_numbers(text: str, option: str) -> list[int]:
+    """``"1-50"``, ``"3"``, ``"1,4,7-9"`` -> the numbers in the order given, each once. A bad
+    piece is a :class:`ConfigError` naming ``option`` and the piece."""
+    numbers: list[int] = []
     for piece in text.split(","):
         piece = piece.strip()
         match = re.fullmatch(r"(\d+)(?:-(\d+))?", piece)
         if match is None:
-            raise ConfigError(f"--seeds: {piece!r} is not N or N-M (non-negative integers)")
+            raise ConfigError(f"{option}: {piece!r} is not N or N-M (non-negative integers)")
         low = int(match.group(1))
         high = int(match.group(2)) if match.group(2) is not None else low
         if high < low:
-            raise ConfigError(f"--seeds: {piece!r} runs backwards")
-        seeds += [s for s in range(low, high + 1) if s not in seeds]
-    return seeds
+            raise ConfigError(f"{option}: {piece!r} runs backwards")
+        numbers += [n for n in range(low, high + 1) if n not in numbers]
+    return numbers
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``--seeds``: :func:`parse_numbers`."""
+    return parse_numbers(text, "--seeds")
+
+
+def parse_worlds(text: str) -> list[int]:
+    """``--worlds``: a bare ``N`` is worlds 1..N (a campaign's first N worlds); a range or a
+    list (``"201-300"``, ``"41,79"``) names the worlds themselves, so that worlds no campaign
+    has flown yet can be flown without the ones before them. World seeds start at 1."""
+    text = text.strip()
+    if re.fullmatch(r"\d+", text):
+        count = int(text)
+        if count < 1:
+            raise ConfigError(f"--worlds: must be at least 1, got {count}")
+        return list(range(1, count + 1))
+    worlds = parse_numbers(text, "--worlds")
+    if 0 in worlds:
+        raise ConfigError("--worlds: world seeds start at 1, got 0")
+    return worlds
 
 
 def mission_id(world: str, seed: int) -> str:
@@ -134,14 +155,18 @@ def scenario_missions(names: Sequence[str], seeds: Sequence[int], profile: str) 
 
 
 def family_missions(
-    family: str, worlds: int, seeds: Sequence[int], profile: str, families: Sequence[str]
+    family: str,
+    worlds: Sequence[int],
+    seeds: Sequence[int],
+    profile: str,
+    families: Sequence[str],
 ) -> list[Mission]:
-    """Worlds 1..``worlds`` of ``family``, each with every seed. ``families`` are the known ones
-    (``sim.worlds.FAMILIES``)."""
+    """The worlds ``worlds`` (world seeds, :func:`parse_worlds`) of ``family``, each with every
+    seed. ``families`` are the known ones (``sim.worlds.FAMILIES``)."""
     if family not in families:
         raise ConfigError(f"--family: unknown family {family!r} (known: {', '.join(families)})")
     missions = []
-    for world_seed in range(1, worlds + 1):
+    for world_seed in worlds:
         label = f"{family}-{world_seed:04d}"
         for seed in seeds:
             missions.append(

@@ -36,6 +36,21 @@ def test_seeds_ranges_and_lists() -> None:
         plan.parse_seeds("-1")
 
 
+def test_worlds_are_a_count_from_1_or_the_worlds_themselves() -> None:
+    """GIVEN --worlds texts WHEN parsed THEN a bare N is worlds 1..N, a range or a list names
+    the worlds (so worlds 201-300 fly without 1-200), and 0 or a bad piece is an error naming
+    --worlds."""
+    assert plan.parse_worlds("3") == [1, 2, 3]
+    assert plan.parse_worlds("201-203") == [201, 202, 203]
+    assert plan.parse_worlds("41,79,5-6") == [41, 79, 5, 6]
+    with pytest.raises(ConfigError, match="--worlds: must be at least 1, got 0"):
+        plan.parse_worlds("0")
+    with pytest.raises(ConfigError, match="--worlds: world seeds start at 1, got 0"):
+        plan.parse_worlds("0-2")
+    with pytest.raises(ConfigError, match="--worlds: 'x' is not N or N-M"):
+        plan.parse_worlds("1,x")
+
+
 def test_scenarios_command_line_gives_world_major_missions(tmp_path: Path) -> None:
     """GIVEN --scenarios with two built-ins and a file, --seeds 1-3 WHEN planned THEN 9
     missions, world by world, a built-in by name and the file by its text and stem."""
@@ -91,6 +106,8 @@ def test_family_missions_generate_their_world_into_the_mission_dir(
         _args("--family", "mixed", "--worlds", "3", "--seeds", "1-2", "--out", "o")
     )
     assert [m.id for m in missions] == [f"mixed-{w:04d}-s{s}" for w in (1, 2, 3) for s in (1, 2)]
+    later = cli.missions_of(_args("--family", "mixed", "--worlds", "201-202", "--out", "o"))
+    assert [(m.id, m.world_seed) for m in later] == [("mixed-0201-s1", 201), ("mixed-0202-s1", 202)]
     assert {(m.family, m.world_seed) for m in missions[2:4]} == {("mixed", 2)}
     runner = plan.Runner(RunOptions, run_mission)
     options, family = one.prepare(missions[3], plan.Settings(runner=runner), tmp_path)
