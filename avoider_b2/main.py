@@ -24,6 +24,7 @@ from types import FrameType
 
 from avoider_b2.config import LOG_LEVELS, load_config, with_overrides
 from avoider_b2.service import LOG, Stop, serve, warm_up
+from protocol.messages import PROTOCOL_VERSION, SUPPORTED_VERSIONS
 from protocol.security import KeyFileError, server_curve
 from protocol.tomlconf import ConfigError
 from protocol.version import add_version_argument
@@ -46,7 +47,10 @@ def _configure_logging(level: str) -> None:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auh-b2",
-        description="B2 avoider: certainty grid and VFH+ behind a ZeroMQ ROUTER (protocol v1).",
+        description=(
+            "B2 avoider: certainty grid and VFH+ behind a ZeroMQ ROUTER (protocol "
+            f"v{PROTOCOL_VERSION}; decodes {', '.join(f'v{v}' for v in SUPPORTED_VERSIONS)})."
+        ),
     )
     add_version_argument(parser)
     parser.add_argument(

@@ -88,6 +88,18 @@ def test_b1_help_is_plain_text(capsys) -> None:
     assert "auh-b1: the B1 controller process." in text
 
 
+def test_b2_help_names_the_protocol_version_it_speaks(capsys) -> None:
+    """GIVEN auh-b2 --help THEN it names the version B1 sends and the ones B2 decodes, from the
+    protocol's constants (it said v1 after the protocol had moved on to v3)."""
+    from protocol.messages import PROTOCOL_VERSION, SUPPORTED_VERSIONS
+
+    with pytest.raises(SystemExit):
+        _entry("auh-b2")(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    decoded = ", ".join(f"v{v}" for v in SUPPORTED_VERSIONS)
+    assert f"(protocol v{PROTOCOL_VERSION}; decodes {decoded})" in text
+
+
 def test_b1_check_validates_without_connecting(tmp_path: Path, capsys) -> None:
     """GIVEN B1 with the sim backend, plaintext to a loopback B2 that does not exist
     WHEN it is run with --check (and a telemetry directory)
