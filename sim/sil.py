@@ -47,6 +47,7 @@ from sim.supervisor import (
     EXIT_USAGE,
     READY_MARK,
     START_TIMEOUT_S,
+    Child,
     ChildFailed,
     Interrupted,
     LineHook,
@@ -167,9 +168,15 @@ def b1_command(options: RunOptions, endpoint: str) -> list[str]:
 
 
 def run_mission(
-    options: RunOptions, display: Display | None = None, on_line: LineHook | None = None
+    options: RunOptions,
+    display: Display | None = None,
+    on_line: LineHook | None = None,
+    b2: Child | None = None,
 ) -> dict:
     """Fly one SIL mission and build its report and pictures. Returns the report.
+
+    ``b2``: a B2 that serves mission after mission (:func:`sim.supervisor.serving_b2`, a
+    campaign worker's); without it the mission starts and stops a B2 of its own.
 
     Raises :class:`SilError` (B1 failed, B2 could not be kept up, the timeout) after both
     children are stopped; a config or scenario error is raised before anything starts.
@@ -195,6 +202,7 @@ def run_mission(
         timeout_s=options.timeout_s,
         start_timeout_s=options.start_timeout_s,
         on_line=on_line,
+        b2=b2,
     )
     outcome = supervisor.run()
     if outcome.b1_returncode != 0:

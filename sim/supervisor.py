@@ -114,6 +114,8 @@ class Child:
         self.tail: deque[str] = deque(maxlen=TAIL_LINES)
         self.generation = 0
         self.proc: subprocess.Popen[bytes] | None = None
+        self.ready_line: str | None = None
+        """The READY line of the generation now running; None until it says READY."""
         self._events = events
         self._reader: threading.Thread | None = None
 
@@ -124,10 +126,16 @@ class Child:
     def running(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
 
+    def attach(self, events: queue.Queue[tuple]) -> None:
+        """Send this child's lines to ``events`` from now on: a B2 that serves run after run
+        reports to the supervisor of the run at hand."""
+        self._events = events
+
     def start(self) -> None:
         """Spawn (or respawn) the process; a new generation, so late lines of the previous one
         are told apart. A respawn appends to the same log, and is followed from where it starts."""
         self.generation += 1
+        self.ready_line = None
         offset = self.log_path.stat().st_size if self.log_path.exists() else 0
         self.proc = processes.spawn(
             self.argv,
@@ -203,8 +211,15 @@ class Supervisor:
     READY line names, and a restarted B2 binds that same endpoint again, as a unit with a fixed
     port would on the boards.
 
-    The shell that owns the processes and the wall clock; :meth:`run` always stops both children
-    before it returns or raises.
+    ``b2``: a B2 that serves run after run (a campaign worker's, :func:`serving_b2`), as the B2
+    unit on the board serves one B1 process after another, each in a session of its own. It is
+    used if it is running and has said READY (its READY line is handed to ``on_line`` again, for
+    this run), started if not, and left running when the run ends well; a run that raises stops
+    it too, so that a wedged B2 cannot fail the runs after it. Its lines of this run are copied
+    to this run's ``b2.log``.
+
+    The shell that owns the processes and the wall clock; :meth:`run` always stops B1, and B2
+    unless it serves on, before it returns or raises.
     """
 
     def __init__(
@@ -220,12 +235,20 @@ class Supervisor:
         grace_s: float = GRACE_S,
         max_b2_restarts: int = MAX_B2_RESTARTS,
         on_line: LineHook | None = None,
+        b2: Child | None = None,
     ) -> None:
         self._events: queue.Queue[tuple] = queue.Queue()
         self.b2_command = b2_command
         self.b1_command = b1_command
         self.endpoint = bind
-        self.b2 = Child("b2", b2_command(bind), log_dir / "b2.log", self._events)
+        self.serving = b2 is not None
+        """Whether B2 serves on after this run (``b2`` was given)."""
+        self.log_dir = log_dir
+        if b2 is None:
+            self.b2 = Child("b2", b2_command(bind), log_dir / "b2.log", self._events)
+        else:
+            self.b2 = b2
+            b2.attach(self._events)
         self.b1 = Child("b1", [], log_dir / "b1.log", self._events)
         self.display = display
         self.timeout_s = timeout_s
@@ -241,9 +264,17 @@ class Supervisor:
     def run(self) -> Outcome:
         started = time.monotonic()
         deadline = None if self.timeout_s is None else started + self.timeout_s
+        log_from = _size(self.b2.log_path) if self.serving else 0
+        ended_well = False
         try:
-            self._start_b2()
-            self._wait_b2_ready(deadline)
+            if self.serving and self.b2.running() and self.b2.ready_line is not None:
+                self._b2_serving(self.b2.ready_line)
+            else:
+                if self.b2.running():  # a serving B2 started but never ready: start afresh
+                    self.b2.stop(self.grace_s)
+                self.b2.argv = self.b2_command(self.endpoint)
+                self._start_b2()
+                self._wait_b2_ready(deadline)
             b2_ready_s = time.monotonic() - started
             self.display.message(f"b2 on {self.endpoint}, ready after {b2_ready_s:.1f} s")
             b1_started = time.monotonic()
@@ -252,11 +283,15 @@ class Supervisor:
             self.display.message(f"b1 pid={self.b1.pid}")
             returncode = self._run_b1(deadline)
             wall_s = time.monotonic() - b1_started
+            ended_well = True
         finally:
             with _signals_blocked():
                 self.b1.stop(self.grace_s)
-                self.b2.stop(self.grace_s)
+                if not (self.serving and ended_well):
+                    self.b2.stop(self.grace_s)
                 self._drain()
+                if self.serving:
+                    _copy_from(self.b2.log_path, log_from, self.log_dir / "b2.log")
             self.display.finish()
         return Outcome(
             b1_returncode=returncode,
@@ -268,6 +303,21 @@ class Supervisor:
             b1_tail=list(self.b1.tail),
             last_progress=self.last_progress,
         )
+
+    def owned_pids(self) -> list[int]:
+        """The process groups this run started and should have ended: B1's, and B2's but for a
+        serving B2 that still runs."""
+        live = self.b2.pid if self.serving and self.b2.running() else None
+        return [*self.b1.pids, *(pid for pid in self.b2.pids if pid != live)]
+
+    def _b2_serving(self, ready_line: str) -> None:
+        """A serving B2 that said READY before this run: its endpoint, and its READY line to
+        ``on_line`` as if it had just said it."""
+        self._b2_ready = True
+        self.endpoint = ready_endpoint(ready_line) or self.endpoint
+        self.display.message(f"b2 pid={self.b2.pid} serving on {self.endpoint}")
+        if self.on_line is not None:
+            self.on_line(self, "b2", ready_line)
 
     def _start_b2(self) -> None:
         self._b2_ready = False
@@ -357,6 +407,7 @@ class Supervisor:
             return
         if name == "b2" and generation == self.b2.generation and READY_MARK in line:
             self._b2_ready = True
+            self.b2.ready_line = line
             self.endpoint = ready_endpoint(line) or self.endpoint
         if name == "b1":
             progress = parse_progress(line)
@@ -380,6 +431,26 @@ class Supervisor:
                 return
             if line is None:
                 self._eof.add((name, generation))
+
+
+def serving_b2(log_path: Path) -> Child:
+    """A B2 to hand to one :class:`Supervisor` after another (``b2=``): not started until the
+    first run needs it, logging to ``log_path``; each run copies its own lines out."""
+    return Child("b2", [], log_path, queue.Queue())
+
+
+def _size(path: Path) -> int:
+    return path.stat().st_size if path.exists() else 0
+
+
+def _copy_from(source: Path, offset: int, target: Path) -> None:
+    """The bytes of ``source`` from ``offset`` on, into ``target`` (replaced)."""
+    if not source.exists():
+        target.write_bytes(b"")
+        return
+    with open(source, "rb") as handle:
+        handle.seek(offset)
+        target.write_bytes(handle.read())
 
 
 @contextlib.contextmanager

@@ -11,18 +11,22 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import shutil
 import signal
+import tempfile
 import threading
 import time
 import uuid
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from multiprocessing.util import Finalize
 from pathlib import Path
 from typing import Any, Protocol
 
 from sim.campaign import mission as one
 from sim.campaign.plan import Mission, Settings
 from sim.campaign.results import mission_dir
+from sim.supervisor import GRACE_S, Child, serving_b2
 
 Finished = tuple[Mission, dict[str, Any], dict[str, bytes] | None]
 
@@ -71,8 +75,31 @@ def _pool_worker_init(parent: int) -> None:
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 
+_SERVING_B2: Child | None = None
+"""This pool worker's B2, serving its missions one after another (:func:`_serving_b2`)."""
+
+
+def _serving_b2() -> Child:
+    """The worker's B2, made on its first mission: starting B2 (importing numba and loading
+    its kernels) took 0.7-1.9 s of a paper-case2 mission's 5 s. Each B1 opens a session of its
+    own, so a mission's outcome does not depend on the missions B2 served before it (the
+    Dask executor, which starts a B2 per mission, gives the same rows). It goes with the
+    worker: stopped at the worker's exit, and sent SIGTERM if the worker dies."""
+    global _SERVING_B2
+    if _SERVING_B2 is None:
+        scratch = Path(tempfile.mkdtemp(prefix="auh-campaign-b2-"))
+        _SERVING_B2 = serving_b2(scratch / "b2.log")
+        Finalize(None, _stop_serving, args=(_SERVING_B2, scratch), exitpriority=10)
+    return _SERVING_B2
+
+
+def _stop_serving(b2: Child, scratch: Path) -> None:
+    b2.stop(GRACE_S)
+    shutil.rmtree(scratch, ignore_errors=True)
+
+
 def _pool_task(mission: Mission, settings: Settings, directory: Path) -> dict[str, Any]:
-    return one.fly(mission, settings, directory)
+    return one.fly(mission, settings, directory, b2=_serving_b2())
 
 
 class LocalPool:

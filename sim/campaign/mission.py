@@ -261,7 +261,7 @@ def _leftovers(watch: _Watch) -> list[int]:
     if watch.supervisor is None:
         return []
     left = []
-    for pid in [*watch.supervisor.b1.pids, *watch.supervisor.b2.pids]:
+    for pid in watch.supervisor.owned_pids():
         try:
             os.killpg(pid, 0)
         except ProcessLookupError:
@@ -292,11 +292,13 @@ def prune(mission_dir: Path, keep: str) -> None:
         _tail_file(mission_dir / name, LOG_TAIL_LINES)
 
 
-def fly(mission: Mission, settings: Settings, mission_dir: Path) -> dict[str, Any]:
+def fly(mission: Mission, settings: Settings, mission_dir: Path, b2: Any = None) -> dict[str, Any]:
     """Fly ``mission`` into ``mission_dir`` (emptied first: a half-flown earlier attempt must
     not leak into this one) and return its result: ``row`` (the CSV row), ``report`` (report.json,
     or None) and ``timing`` (seconds: B2's start to READY, B1's start to its first line, the
-    flight, the report and teardown, and the total)."""
+    flight, the report and teardown, and the total). ``b2``: a serving B2
+    (:func:`sim.supervisor.serving_b2`) to fly against, or None for one of the mission's own;
+    a mission's outcome is the same either way, since each B1 opens a session of its own."""
     started = time.monotonic()
     if mission_dir.exists():
         shutil.rmtree(mission_dir)
@@ -308,7 +310,8 @@ def fly(mission: Mission, settings: Settings, mission_dir: Path) -> dict[str, An
     figures: dict[str, Any] = {}
     try:
         options, family = prepare(mission, settings, mission_dir)
-        report = _runner(settings).run(options, _Quiet(), watch)
+        serving = {} if b2 is None else {"b2": b2}
+        report = _runner(settings).run(options, _Quiet(), watch, **serving)
         figures = scored_row(mission, report, mission_dir)
     except RunTimeout as exc:
         status, failure = "timeout", str(exc)

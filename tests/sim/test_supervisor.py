@@ -19,7 +19,7 @@ import psutil
 import pytest
 
 from sim.display import Display, Progress
-from sim.supervisor import EXIT_TIMEOUT, ChildFailed, RunTimeout, Supervisor
+from sim.supervisor import EXIT_TIMEOUT, ChildFailed, RunTimeout, Supervisor, serving_b2
 
 B2_STANDIN = r"""
 import os, signal, socket, subprocess, sys, time
@@ -271,3 +271,57 @@ def test_b1_connects_to_the_port_b2_bound(tmp_path: Path) -> None:
         in (tmp_path / "b1.log").read_text()
     )
     assert f"auh-sil b2 on {bound}, ready after " in out.getvalue()
+
+
+def _serving_run(tmp_path: Path, name: str, serving, b1_mode: str = "ok", **options: object):
+    out, seen = io.StringIO(), []
+    run_dir = tmp_path / name
+    run_dir.mkdir()
+    sup = Supervisor(
+        lambda bind: standin(B2_STANDIN, "ok", None, bind),
+        lambda endpoint: standin(B1_STANDIN, b1_mode, None, endpoint),
+        run_dir,
+        Display(out, tty=False),
+        b2=serving,
+        on_line=lambda _sup, child, line: seen.append((child, line)),
+        **options,  # type: ignore[arg-type]
+    )
+    return sup, sup.run(), seen, run_dir
+
+
+def test_a_serving_b2_serves_the_next_run_without_a_restart(tmp_path: Path) -> None:
+    """GIVEN a serving B2 started by a first run
+    WHEN a second run is supervised with it
+    THEN B2 is the same process, still running after both runs, B1 of the second run connects
+    to the endpoint B2's one READY named, the second run's hook is handed that READY line, each
+    run's b2.log holds only its own lines, and the second run owns no B2 process. Killed
+    between runs, the next run starts it again and it says READY again."""
+    serving = serving_b2(tmp_path / "serving.log")
+    _, outcome1, _, dir1 = _serving_run(tmp_path, "run1", serving)
+    assert outcome1.b1_returncode == 0 and serving.running()
+    pid = serving.pid
+    second, outcome2, seen, dir2 = _serving_run(tmp_path, "run2", serving)
+    assert outcome2.b1_returncode == 0 and serving.running() and serving.pid == pid
+    assert outcome2.b2_restarts == 0 and serving.generation == 1
+    (bound,) = re.findall(r"READY bind=(\S+)", (dir1 / "b2.log").read_text())
+    assert second.endpoint == bound
+    assert f"connect={bound}" in (dir2 / "b1.log").read_text()
+    assert ("b2", serving.ready_line) in seen and bound in str(serving.ready_line)
+    assert (dir2 / "b2.log").read_text() == ""
+    assert pid not in second.owned_pids() and second.owned_pids() == outcome2.b1_pids
+    serving.stop(1.0)
+    _, outcome3, _, dir3 = _serving_run(tmp_path, "run3", serving)
+    assert outcome3.b1_returncode == 0 and serving.generation == 2 and serving.pid != pid
+    assert "READY bind=" in (dir3 / "b2.log").read_text()
+    serving.stop(1.0)
+    assert_gone(outcome1.b1_pids + outcome2.b1_pids + outcome3.b1_pids + serving.pids)
+
+
+def test_a_run_that_times_out_stops_its_serving_b2(tmp_path: Path) -> None:
+    """GIVEN a serving B2 and a B1 that never ends WHEN the run times out THEN B2 is stopped
+    with B1: a wedged B2 must not fail every run after it."""
+    serving = serving_b2(tmp_path / "serving.log")
+    with pytest.raises(RunTimeout):
+        _serving_run(tmp_path, "run1", serving, b1_mode="forever", timeout_s=1.0)
+    assert not serving.running()
+    assert_gone(serving.pids)

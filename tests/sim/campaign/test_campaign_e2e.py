@@ -79,6 +79,11 @@ def _rows(out: Path) -> list[dict[str, str]]:
     ]
 
 
+def _b2_starts(out: Path) -> int:
+    """READY lines over the missions' b2.log: how many times a B2 was started for them."""
+    return sum(log.read_text().count("READY bind=") for log in (out / "missions").glob("*/b2.log"))
+
+
 def _dask(*args: str) -> list[str]:
     return [str(Path(sys.executable).with_name("dask")), *args]
 
@@ -86,7 +91,9 @@ def _dask(*args: str) -> list[str]:
 def test_local_pool_and_dask_cluster_give_the_same_rows(tmp_path: Path) -> None:
     """GIVEN 6 short missions (3 worlds x seeds 1-2) WHEN flown on the local pool and on a Dask
     cluster of two single-thread workers THEN both campaign.csv hold the same 6 rows, wall time
-    aside, every one flown; the cluster's missions came back with their small files only.
+    aside, every one flown, although the pool's B2s each served several missions and the
+    cluster started one per mission; the cluster's missions came back with their small files
+    only.
     Identical rows need lockstep B1 to wait for its session before its first step and to time
     DECIDE on the simulated clock (issue 12, "Determinism under load"): without that, a mission
     starts a step late now and then, and its time and path differ in the last digits."""
@@ -134,6 +141,9 @@ def test_local_pool_and_dask_cluster_give_the_same_rows(tmp_path: Path) -> None:
     assert len(local_rows) == 6
     assert {r["exit_status"] for r in local_rows} == {"ok"}
     assert remote_rows == local_rows
+    # The pool's two workers each keep one B2 serving their missions (at most 2 B2 starts for
+    # the 6); every mission on the cluster starts its own.
+    assert _b2_starts(local) in (1, 2) and _b2_starts(remote) == 6
     kept = sorted(p.name for p in (remote / "missions" / "small-a-s2").iterdir())
     assert "trajectory.csv" not in kept and "truth_track.csv" not in kept
     assert {"report.json", "result.json", "b1.log", "world.toml"} <= set(kept)
