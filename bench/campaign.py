@@ -5,7 +5,8 @@ worlds, and where a mission's time goes.
 Each workload is one real campaign on the local pool (``--jobs``, default the cores) in a
 scratch directory. Missions per core-hour is missions x 3600 / (wall seconds x jobs). The split
 is the mean per mission, measured in the worker (:func:`sim.campaign.mission.fly`): B2's start
-to READY, B1's start to its first log line, the flight, and the report with the teardown.
+to READY (near 0 for the missions after a worker's first: its B2 serves them all), B1's start to
+its first log line, the flight, and the report with the teardown.
 """
 
 from __future__ import annotations

@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import shutil
 import signal
-import tempfile
 import threading
 import time
 import uuid
@@ -78,28 +76,28 @@ def _pool_worker_init(parent: int) -> None:
 _SERVING_B2: Child | None = None
 """This pool worker's B2, serving its missions one after another (:func:`_serving_b2`)."""
 
+SERVING_LOG_DIR = "b2-serving"
+"""Where under a campaign's OUT each pool worker's B2 logs, ``worker-<pid>.log``, whole."""
 
-def _serving_b2() -> Child:
+
+def _serving_b2(out: Path) -> Child:
     """The worker's B2, made on its first mission: starting B2 (importing numba and loading
     its kernels) took 0.7-1.9 s of a paper-case2 mission's 5 s. Each B1 opens a session of its
     own, so a mission's outcome does not depend on the missions B2 served before it (the
-    Dask executor, which starts a B2 per mission, gives the same rows). It goes with the
-    worker: stopped at the worker's exit, and sent SIGTERM if the worker dies."""
+    Dask executor, which starts a B2 per mission, gives the same rows). It logs into the
+    campaign's ``out`` (:data:`SERVING_LOG_DIR`), and goes with the worker: stopped at the
+    worker's exit, and sent SIGTERM if the worker dies."""
     global _SERVING_B2
     if _SERVING_B2 is None:
-        scratch = Path(tempfile.mkdtemp(prefix="auh-campaign-b2-"))
-        _SERVING_B2 = serving_b2(scratch / "b2.log")
-        Finalize(None, _stop_serving, args=(_SERVING_B2, scratch), exitpriority=10)
+        logs = out / SERVING_LOG_DIR
+        logs.mkdir(parents=True, exist_ok=True)
+        _SERVING_B2 = serving_b2(logs / f"worker-{os.getpid()}.log")
+        Finalize(None, _SERVING_B2.stop, args=(GRACE_S,), exitpriority=10)
     return _SERVING_B2
 
 
-def _stop_serving(b2: Child, scratch: Path) -> None:
-    b2.stop(GRACE_S)
-    shutil.rmtree(scratch, ignore_errors=True)
-
-
-def _pool_task(mission: Mission, settings: Settings, directory: Path) -> dict[str, Any]:
-    return one.fly(mission, settings, directory, b2=_serving_b2())
+def _pool_task(mission: Mission, settings: Settings, out: Path) -> dict[str, Any]:
+    return one.fly(mission, settings, mission_dir(out, mission.id), b2=_serving_b2(out))
 
 
 class LocalPool:
@@ -122,7 +120,7 @@ class LocalPool:
         )
         try:
             futures: dict[Future[dict[str, Any]], Mission] = {
-                pool.submit(_pool_task, m, settings, mission_dir(out, m.id)): m for m in missions
+                pool.submit(_pool_task, m, settings, out): m for m in missions
             }
             for future in as_completed(futures):
                 mission = futures[future]
