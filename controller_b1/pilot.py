@@ -304,8 +304,10 @@ class Pilot:
                 if not self._looking:
                     # Surveying moves too (at survey speed), often along the obstacle it saw.
                     # A look hovers, and a guarded answer must not cut it short.
-                    self._guard(bearing_deg(state.x_m, state.y_m, *target), state.t_s)
-                    speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
+                    course = bearing_deg(state.x_m, state.y_m, *target)
+                    self._guard(course, state.t_s)
+                    if self._on_course(aim, course):
+                        speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
                 elif state.speed_mps > LOOK_STOPPED_MPS:
                     # A look hovers: it turns only once the vehicle has stopped, since turning
                     # a coasting hull sends it sideways, towards what it stopped to look past.
@@ -647,6 +649,15 @@ class Pilot:
 
     def _aimed(self, state: VehicleState, aim_deg: float) -> bool:
         return abs(signed_diff_deg(aim_deg, state.heading_deg)) <= self.sweep.aim_tolerance_deg
+
+    def _on_course(self, aim_deg: float, course_deg: float) -> bool:
+        """Whether a moving survey may move along its fan's bearing ``aim_deg``: only within the
+        fan's own half width of the course to the target, the corridor the looks and guarded
+        decisions check. A fan keeps the bearings it began with; once its waypoint was reached
+        and the next lay 100 deg off, the vehicle went on along the old course for 2.2 m at
+        survey speed, towards a wall's corner none of it had looked at, and stopped 0.39 m from
+        it. Off the course the fan is pinged hovering, and the next one starts on the course."""
+        return abs(signed_diff_deg(aim_deg, course_deg)) <= self.sweep.half_width_deg + 1e-9
 
     def _speed(self, state: VehicleState, aim_deg: float, limit: float, near_m: float) -> float:
         """Full speed when aligned, slower with the heading error, zero beyond the turn-in-place

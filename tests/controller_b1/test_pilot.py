@@ -700,3 +700,34 @@ def test_a_moving_survey_looks_at_unseen_water_along_its_course_before_going_on(
         assert len(aims) < 200
     assert aims[0] == 300.0 and aims[-1] == 60.0 and len(aims) == 61
     assert pilot.mode == Mode.CRUISE
+
+
+def test_a_moving_survey_whose_course_turns_away_hovers_through_the_rest_of_its_fan() -> None:
+    """GIVEN a survey moving on at survey speed towards a target due north (its fan +-14 deg
+    round north) WHEN the target becomes one due south-east (the waypoint was reached and the
+    next lies 135 deg off) THEN the fan's bearings are pinged hovering, never moving along the
+    old course; its fan ended with an echo, the next fan is centred on the new course, and moves
+    again. (Going on along the old course took a vehicle 2.2 m towards a corner and 0.39 m
+    from it.)"""
+    pilot = _pilot(MotionConfig(confirm_radius_m=0.0), SweepConfig(danger_half_width_deg=0.0))
+    pilot.observe(Ping(0.0, 0.0, 10.0), _state(), TARGET)
+    assert pilot.mode == Mode.SURVEY
+    first = pilot.command(_state(heading=346.0), TARGET, 100.0)
+    assert first.heading_deg == pytest.approx(346.0) and first.speed_mps > 0.0
+    south_east = (70.0, -70.0)
+    aims: list[float] = []
+    heading = 346.0
+    while True:
+        command = pilot.command(_state(heading=heading), south_east, 99.0)
+        assert command.heading_deg is not None and pilot.mode == Mode.SURVEY
+        heading = command.heading_deg
+        if abs(signed_diff_deg(heading, 135.0)) <= 14.0:
+            break
+        assert command.speed_mps == 0.0, f"moved along {heading} deg"
+        aims.append(heading)
+        # An echo at 10 m on every bearing: the fan saw something, so a new fan follows.
+        pilot.observe(Ping(0.0, heading, 10.0), _state(heading=heading), south_east)
+        assert len(aims) < 100
+    assert aims == pytest.approx([(346.0 + k) % 360.0 for k in range(29)])  # 346..14, hovering
+    moving = pilot.command(_state(heading=121.0), south_east, 99.0)
+    assert moving.heading_deg == pytest.approx(121.0) and moving.speed_mps > 0.0
