@@ -136,7 +136,7 @@ class Child:
         are told apart. A respawn appends to the same log, and is followed from where it starts."""
         self.generation += 1
         self.ready_line = None
-        offset = self.log_path.stat().st_size if self.log_path.exists() else 0
+        offset = _size(self.log_path)
         self.proc = processes.spawn(
             self.argv,
             self.log_path,
@@ -244,8 +244,9 @@ class Supervisor:
         self.serving = b2 is not None
         """Whether B2 serves on after this run (``b2`` was given)."""
         self.log_dir = log_dir
+        # B2's argv is built when it is started (run, or a restart), for the endpoint then.
         if b2 is None:
-            self.b2 = Child("b2", b2_command(bind), log_dir / "b2.log", self._events)
+            self.b2 = Child("b2", [], log_dir / "b2.log", self._events)
         else:
             self.b2 = b2
             b2.attach(self._events)

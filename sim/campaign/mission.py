@@ -33,7 +33,7 @@ from sim.display import Display
 from sim.metrics import boundary_distance, inside_polygon
 from sim.report import BLOCKED_MODE
 from sim.scenario import Scenario, dumps_scenario, load_scenario
-from sim.supervisor import READY_MARK, ChildFailed, RunTimeout, SilError
+from sim.supervisor import READY_MARK, Child, ChildFailed, RunTimeout, SilError
 
 COLUMNS = (
     "mission",
@@ -292,7 +292,9 @@ def prune(mission_dir: Path, keep: str) -> None:
         _tail_file(mission_dir / name, LOG_TAIL_LINES)
 
 
-def fly(mission: Mission, settings: Settings, mission_dir: Path, b2: Any = None) -> dict[str, Any]:
+def fly(
+    mission: Mission, settings: Settings, mission_dir: Path, b2: Child | None = None
+) -> dict[str, Any]:
     """Fly ``mission`` into ``mission_dir`` (emptied first: a half-flown earlier attempt must
     not leak into this one) and return its result: ``row`` (the CSV row), ``report`` (report.json,
     or None) and ``timing`` (seconds: B2's start to READY, B1's start to its first line, the
