@@ -2,7 +2,9 @@
 msgpack, zmq and pyserial, and pymavlink and brping as the pure-Python wheels a hardware release
 ships (``deploy.stage.DRIVER_WHEELS``), run with ``qemu-arm-static`` against a host plant
 (``python -m sim.plant``) and a host ``auh-b2``: B1 flies paper-p2p through the simulated ArduSub
-and Ping1D. The plant runs at 2x (B1 keeps the autopilot's clock): emulated B1 keeps up with it.
+and Ping1D. The plant runs at 4x (B1 keeps the autopilot's clock): emulated B1 keeps up with it,
+using under half a core, and flies the same mission as at 2x (635 against 640 s, no collision) in
+half the time.
 """
 
 from __future__ import annotations
@@ -33,9 +35,10 @@ pytestmark = [
     pytest.mark.xdist_group("armv7-hardware-flight"),
 ]
 
-SPEEDUP = 2.0
+SPEEDUP = 4.0
 FLIGHT_TIMEOUT_S = 480.0
-"""paper-p2p is about 250 s of mission, 125 s at 2x, plus B1's start under emulation."""
+"""paper-p2p through the simulated ArduSub is about 640 s of mission, 160 s at 4x, plus B1's start
+under emulation."""
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,8 @@
-"""Hardware in the loop: ``auh-sil run paper-p2p --hil --speedup 8``, three processes (the plant,
+"""Hardware in the loop: ``auh-sil run paper-p2p --hil --speedup 16``, three processes (the plant,
 B2, and B1 with its hardware backend over MAVLink and ping-protocol), as a user runs it. The
-plant runs eight times faster than real time and B1 keeps its clock, so the 330 s mission takes
-about 45 s (at 4x it is the same mission, to a few decisions, in twice the time); it must fly as
-SIL's paper-p2p does: to the target, no collision, left of the rock and then back right."""
+plant runs sixteen times faster than real time and B1 keeps its clock, so the mission (606 s in
+one run) takes about 40 s; it must fly as SIL's paper-p2p does: to the target, no collision,
+left of the rock and then back right."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from sim import load_scenario, report
 
 pytestmark = [pytest.mark.slow, pytest.mark.wallclock]
 
-SPEEDUP = "8"
+SPEEDUP = "16"
 LEFT_DEG = -5.0
 ABOUT_NORTH_DEG = 15.0
 
