@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from controller_b1.gridruns import Components, Run, row_runs
@@ -356,13 +356,21 @@ class CoverMap:
         near_m: float,
         far_m: float,
         half_width_m: float,
+        confirmed: Callable[[int], bool] | None = None,
     ) -> float | None:
         """How far ahead the nearest cell of the corridor along ``course_deg`` (from ``near_m``
-        to ``far_m`` ahead, ``half_width_m`` either side of the course) lies that no ping has
-        crossed; None when every cell of it has been crossed, or when an echo lies in it (an
-        obstacle there is the avoidance's, not a question of looking). Samples the corridor
-        every half cell; cells off the grid are beyond the fence and do not count."""
-        found = self.unseen_in_corridor(x_m, y_m, course_deg, near_m, far_m, half_width_m)
+        to ``far_m`` ahead, ``half_width_m`` either side of the course) lies that needs a look;
+        None when no cell of it does, or when a confirmed echo lies in it (an obstacle there is
+        the avoidance's, not a question of looking). A cell needs a look when no ping has
+        crossed it, or when it holds an echo that ``confirmed`` (given the cell's index) says is
+        not confirmed: the avoidance acts on confirmed echoes only (B2 blocks no sector on one
+        echo, B1 guards only near confirmed ones), so an echo heard once, beside the course, is
+        an obstacle nothing else will look at again. Without ``confirmed`` every echo counts as
+        confirmed. Samples the corridor every half cell; cells off the grid are beyond the
+        fence and do not count."""
+        found = self.unseen_in_corridor(
+            x_m, y_m, course_deg, near_m, far_m, half_width_m, confirmed
+        )
         return None if found is None else found[0]
 
     def unseen_in_corridor(
@@ -373,10 +381,11 @@ class CoverMap:
         near_m: float,
         far_m: float,
         half_width_m: float,
+        confirmed: Callable[[int], bool] | None = None,
     ) -> tuple[float, float] | None:
         """:meth:`unseen_ahead`, with the widest angle off the course (degrees, seen from
-        ``(x_m, y_m)``) at which an unseen cell of the corridor lies: how wide a look must be to
-        take them all in."""
+        ``(x_m, y_m)``) at which a cell of the corridor that needs a look lies: how wide a look
+        must be to take them all in."""
         step = 0.5 * self.cell_m
         ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
         lateral = [k * step for k in range(-int(half_width_m / step), int(half_width_m / step) + 1)]
@@ -397,11 +406,13 @@ class CoverMap:
                     continue
                 index = i * cols + j
                 if index in echoes:
-                    return None
-                if not free[index]:
-                    if nearest is None:
-                        nearest = d
-                    widest = max(widest, math.degrees(math.atan2(aside, d)))
+                    if confirmed is None or confirmed(index):
+                        return None
+                elif free[index]:
+                    continue
+                if nearest is None:
+                    nearest = d
+                widest = max(widest, math.degrees(math.atan2(aside, d)))
             d += step
         return None if nearest is None else (nearest, widest)
 

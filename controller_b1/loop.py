@@ -458,9 +458,22 @@ class ControlLoop:
             return False
         half_width = self.backend.vehicle.radius_m + sweep.look_corridor_side_m
         unseen = self.revisits.map.unseen_ahead(
-            state.x_m, state.y_m, course, LOOK_CORRIDOR_NEAR_M, far, half_width
+            state.x_m, state.y_m, course, LOOK_CORRIDOR_NEAR_M, far, half_width, self._confirmed
         )
         return unseen is not None or self._forgotten_ahead(state, course, far, half_width)
+
+    def _confirmed(self, index: int) -> bool:
+        """Whether an echo cell of the coverage map holds an echo the mission's echo map has
+        confirmed (:class:`controller_b1.echoes.EchoMap`, the guard's and the waypoints' rule).
+        One that is not needs a look: on an unseen `traps` world the corridor checks let two
+        echoes heard once each, 1500 s apart, off a C's thin arm stand for the arm, and the
+        avoidance, which acts on confirmed echoes only, passed it 0.08 m away and then touched
+        it, on a heading whose look (+-40 deg) had not reached it 1.4 m to the side."""
+        assert self.revisits is not None
+        cmap = self.revisits.map
+        points = cmap.echo_points.get(index) or [cmap.centre_of(index)]
+        confirmed = self.mission.echoes.confirmed
+        return any(confirmed(x, y) for x, y in points)
 
     def _unseen_beside(self, state: VehicleState, desired: float | None) -> bool:
         """Avoiding (along B2's heading) or surveying on (along the course) on an area mission:
@@ -482,6 +495,7 @@ class ControlLoop:
             radius,
             sweep.look_corridor_m,
             radius + sweep.look_corridor_side_m,
+            self._confirmed,
         )
         if found is None:
             return False

@@ -62,6 +62,10 @@ CONFIRM_AIM_DEG = 2.0
 LOOK_STOPPED_MPS = 0.05
 """A look starts turning once the surge speed is below this: at 5 cm/s and slowing, the hull
 drifts a few centimetres while it turns onto the fan's first bearing."""
+LOOK_AGAIN_SLACK_DEG = 15.0
+"""Within a metre of the last look, the corridor ahead calls another only when the fan it wants
+reaches more than this beyond the last look's: the loop widens a look 15 deg beyond the cells it
+must take in, and B2's heading moves a few degrees from one answer to the next."""
 
 
 class Mode(str, Enum):
@@ -159,7 +163,8 @@ class Pilot:
         self._weave_aim_deg: float | None = None
         self._looking = False
         """The survey under way is a look before setting off (hovering), not an echo's."""
-        self._looked_at: tuple[float, float, float] | None = None
+        self._looked_at: tuple[float, float, float, float] | None = None
+        """Where the last look was made from, its course and its half width (degrees)."""
         self._look_hold_deg = 0.0
         """The heading a look holds while the vehicle comes to a stop."""
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
@@ -296,15 +301,15 @@ class Pilot:
             speed = 0.0
             if self.mode == Mode.SURVEY:
                 speed = 0.0
-                if not self._looking and self._should_look_unseen(state):
+                course = bearing_deg(state.x_m, state.y_m, *target)
+                if not self._looking and self._should_look_unseen(state, course):
                     # Moving on, the corridor along the course holds water no ping has crossed
                     # (the fan spans only +-14 deg of it): look first, as avoiding does.
-                    self._start_look(state, bearing_deg(state.x_m, state.y_m, *target))
+                    self._start_look(state, course)
                     return self.command(state, target, near_m)
                 if not self._looking:
                     # Surveying moves too (at survey speed), often along the obstacle it saw.
                     # A look hovers, and a guarded answer must not cut it short.
-                    course = bearing_deg(state.x_m, state.y_m, *target)
                     self._guard(course, state.t_s)
                     if self._on_course(aim, course):
                         speed = self._speed(state, aim, self.motion.survey_speed_mps, near_m)
@@ -325,7 +330,7 @@ class Pilot:
             if travelled >= self.motion.avoid_step_m:
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
-            if self._should_look_unseen(state):
+            if self._should_look_unseen(state, self.desired_deg):
                 # The corridor along B2's heading holds water no ping has crossed: look along
                 # it, then fly it (the loop widens the look to take that water in).
                 self._start_look(state, self.desired_deg)
@@ -347,7 +352,7 @@ class Pilot:
             return Command(speed, self.desired_deg, True)
         course = bearing_deg(state.x_m, state.y_m, *target)
         if self._confirm is None and (
-            self._should_look(state, course) or self._should_look_unseen(state)
+            self._should_look(state, course) or self._should_look_unseen(state, course)
         ):
             self._start_look(state, course)
             return self.command(state, target, near_m)
@@ -374,14 +379,21 @@ class Pilot:
             return abs(signed_diff_deg(course, last[2])) > turn
         return True
 
-    def _should_look_unseen(self, state: VehicleState) -> bool:
-        """Whether to look because the corridor ahead has a cell the beam never crossed: not
-        again within 1 m of the last look, so a cell no ping can reach (a dropout, a shadow)
-        costs one look a metre at most."""
+    def _should_look_unseen(self, state: VehicleState, course: float) -> bool:
+        """Whether to look along ``course`` because the corridor ahead has a cell that needs a
+        look (:attr:`unseen_ahead`): not again within 1 m of the last look, so a cell no ping
+        can reach (a dropout, a shadow) costs one look a metre at most, unless this look must
+        reach beyond the last one's fan. A guarded answer's look (+-40 deg) once stood for the
+        wider one the corridor along its heading wanted, and the vehicle set off on it past a
+        C's arm 50 deg off the heading, 1.4 m away."""
         if not self.unseen_ahead or self.sweep.look_half_width_deg <= 0.0:
             return False
         last = self._looked_at
-        return last is None or distance_m(last[0], last[1], state.x_m, state.y_m) > 1.0
+        if last is None or distance_m(last[0], last[1], state.x_m, state.y_m) > 1.0:
+            return True
+        wanted = max(self.sweep.look_half_width_deg, self.look_half_width_deg)
+        reach = abs(signed_diff_deg(course, last[2])) + wanted
+        return reach > last[3] + LOOK_AGAIN_SLACK_DEG
 
     def _start_look(self, state: VehicleState, course: float) -> None:
         """Hover and ping the look fan round ``course``, from the end nearer the heading."""
@@ -389,7 +401,7 @@ class Pilot:
         bearings = fan(course, half_width, self._look_step_deg)
         if signed_diff_deg(state.heading_deg, course) > 0.0:
             bearings = bearings[::-1]
-        self._looked_at = (state.x_m, state.y_m, course)
+        self._looked_at = (state.x_m, state.y_m, course, half_width)
         self._look_hold_deg = state.heading_deg
         self.mode = Mode.SURVEY
         self._bearings = bearings

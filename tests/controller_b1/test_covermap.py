@@ -182,6 +182,34 @@ def test_the_corridor_ahead_is_unseen_until_the_beam_has_crossed_it() -> None:
     assert weave.unseen_ahead(50.0, 20.0, 20.0, 3.0, 6.0, 1.5) is None
 
 
+def test_an_echo_nothing_confirms_in_the_corridor_calls_a_look_a_confirmed_one_does_not() -> None:
+    """GIVEN the corridor along north from (50, 20) (3 to 6 m ahead, 1.5 m either side) seen
+    over +-30 deg, and one echo heard once 4 m ahead, 1.2 m to the right WHEN the caller's rule
+    says it is not confirmed THEN the corridor needs a look from where the echo lies, as wide as
+    the echo's angle off the course (such echoes alone stood for a C's thin arm, and the
+    avoidance, which acts on confirmed echoes only, passed the arm 0.08 m away); when the rule
+    confirms it, or without a rule, the corridor is the avoidance's (None)."""
+    cmap = CoverMap.for_area(AREA)
+    _pings(cmap, 50.0, 20.0, [2.0 * k for k in range(-15, 16)], 15.0)
+    cmap.mark_echo(51.2, 24.0)
+    echo_cell = cmap.cell_of(51.2, 24.0)
+    asked: list[int] = []
+
+    def unconfirmed(index: int) -> bool:
+        asked.append(index)
+        return False
+
+    assert cmap.unseen_in_corridor(50.0, 20.0, 0.0, 3.0, 6.0, 1.5) is None
+    found = cmap.unseen_in_corridor(50.0, 20.0, 0.0, 3.0, 6.0, 1.5, unconfirmed)
+    assert found is not None and asked and set(asked) == {echo_cell}
+    nearest, widest = found
+    # The echo's cell (0.5 m) holds the samples that call the look.
+    assert 3.5 <= nearest <= 4.0
+    assert math.degrees(math.atan2(1.0, 4.5)) <= widest <= math.degrees(math.atan2(1.5, 3.5))
+    assert cmap.unseen_in_corridor(50.0, 20.0, 0.0, 3.0, 6.0, 1.5, lambda index: True) is None
+    assert cmap.unseen_ahead(50.0, 20.0, 0.0, 3.0, 6.0, 1.5, unconfirmed) == nearest
+
+
 def test_the_corridor_beside_the_hull_reports_how_wide_a_look_must_be() -> None:
     """GIVEN a vehicle at (50, 20) that has pinged every 2 deg over +-30 deg round north WHEN
     its corridor from 1 m ahead (2 m either side) is asked THEN the unseen cells nearest to the

@@ -509,6 +509,48 @@ def test_a_guarded_answer_far_off_the_heading_is_looked_along_before_it_is_flown
     assert pilot.mode == Mode.AVOID and pilot.desired_deg == 80.0
 
 
+def _look_fan(pilot: Pilot, heading: float) -> tuple[list[float], Command]:
+    """The bearings a look pings, hovering at the origin, from the next command on until it
+    ends; and the first command after it."""
+    aims = []
+    while True:
+        command = pilot.command(_state(heading=heading), TARGET, 100.0)
+        if pilot.mode != Mode.SURVEY:
+            return aims, command
+        assert command.speed_mps == 0.0 and command.heading_deg is not None
+        aims.append(round(command.heading_deg, 6))
+        pilot.observe(Ping(0.0, command.heading_deg, None), _state(heading=heading), TARGET)
+        assert len(aims) < 200
+
+
+def test_a_look_is_made_again_from_the_same_place_only_when_it_must_reach_wider() -> None:
+    """GIVEN a guarded answer of 80 deg looked along with the +-40 deg fan, then flown (AVOID)
+    WHEN the loop reports, from the same place, a cell of the corridor along 80 deg that needs
+    a look 64 deg wide THEN the vehicle hovers and pings 16 to 144 deg before moving (the +-40
+    deg look had stood for it, and a vehicle set off past a C's arm 50 deg off its heading, 1.4 m
+    away, that no ping had reached); a report wanting 55 deg, within 15 deg of the last fan, is
+    flown without a look."""
+    pilot = _pilot(
+        MotionConfig(confirm_radius_m=0.0, guard_period_s=0.0),
+        SweepConfig(danger_half_width_deg=0.0),
+    )
+    pilot.guarded = True
+    pilot.command(_state(), TARGET, 100.0)
+    pilot.on_answer(80.0, "avoiding", _state())
+    aims, _ = _look_fan(pilot, 0.0)
+    assert aims == [round(40.0 + 2.0 * k, 6) for k in range(41)]
+    pilot.on_answer(80.0, "avoiding", _state())
+    assert pilot.mode == Mode.AVOID
+    pilot.unseen_ahead, pilot.look_half_width_deg = True, 55.0
+    command = pilot.command(_state(heading=80.0), TARGET, 100.0)
+    assert pilot.mode == Mode.AVOID and command.heading_deg == 80.0 and command.speed_mps > 0.0
+    pilot.unseen_ahead, pilot.look_half_width_deg = True, 64.0
+    aims, command = _look_fan(pilot, 80.0)
+    assert aims == [round(16.0 + 2.0 * k, 6) for k in range(65)]
+    assert pilot.mode == Mode.AVOID and pilot.desired_deg == 80.0
+    assert command.heading_deg == 80.0 and command.speed_mps > 0.0
+
+
 def test_a_guarded_survey_asks_while_it_moves_and_keeps_surveying_on_a_free_answer() -> None:
     """GIVEN a survey (an echo 10 m ahead) beside a confirmed obstacle WHEN it moves on
     THEN it asks B2 while moving at survey speed; "free" keeps the survey, "avoiding" turns
