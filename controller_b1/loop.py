@@ -462,13 +462,26 @@ class ControlLoop:
         )
         return unseen is not None or self._forgotten_ahead(state, course, far, half_width)
 
-    def _confirmed(self, index: int) -> bool:
+    @property
+    def _confirmed(self) -> Callable[[int], bool] | None:
+        """For an exact ray, the rule the corridor checks ask of an echo cell
+        (:meth:`_echo_confirmed`); under a beam of some width None, where every echo cell is
+        the avoidance's."""
+        if self.revisits is None or not self.revisits.geometry.centre_routes:
+            return None
+        return self._echo_confirmed
+
+    def _echo_confirmed(self, index: int) -> bool:
         """Whether an echo cell of the coverage map holds an echo the mission's echo map has
         confirmed (:class:`controller_b1.echoes.EchoMap`, the guard's and the waypoints' rule).
         One that is not needs a look: on an unseen `traps` world the corridor checks let two
         echoes heard once each, 1500 s apart, off a C's thin arm stand for the arm, and the
         avoidance, which acts on confirmed echoes only, passed it 0.08 m away and then touched
-        it, on a heading whose look (+-40 deg) had not reached it 1.4 m to the side."""
+        it, on a heading whose look (+-40 deg) had not reached it 1.4 m to the side. An exact
+        ray meets a thin arm rarely; a cone hears it ping after ping, while its single echoes
+        are mostly spurious returns and arcs placed beside a face: under the realistic cone,
+        looking at each of them cost 39 % more mission time over 30 worlds, and the changed
+        tracks came 0.21 m from an obstacle (1.24 m without)."""
         assert self.revisits is not None
         cmap = self.revisits.map
         points = cmap.echo_points.get(index) or [cmap.centre_of(index)]
