@@ -107,6 +107,14 @@ class ControlLoop:
         self.main_mission = self.mission
         beam = beam_width_deg(backend.sonar)
         self.revisits = Revisits.for_mission(spec, config, backend.vehicle.radius_m, beam)
+        self._corridor_confirmed: Callable[[int], bool] | None = (
+            self._echo_confirmed
+            if self.revisits is not None and self.revisits.geometry.centre_routes
+            else None
+        )
+        """For an exact ray, the rule the corridor checks ask of an echo cell
+        (:meth:`_echo_confirmed`); under a beam of some width None, where every echo cell is
+        the avoidance's."""
         self.phases = Phases(self.mission, self.revisits)
         self.pilot = Pilot(config.motion, config.sweep, beam)
         self._placer = ArcPlacer(beam)
@@ -458,18 +466,15 @@ class ControlLoop:
             return False
         half_width = self.backend.vehicle.radius_m + sweep.look_corridor_side_m
         unseen = self.revisits.map.unseen_ahead(
-            state.x_m, state.y_m, course, LOOK_CORRIDOR_NEAR_M, far, half_width, self._confirmed
+            state.x_m,
+            state.y_m,
+            course,
+            LOOK_CORRIDOR_NEAR_M,
+            far,
+            half_width,
+            self._corridor_confirmed,
         )
         return unseen is not None or self._forgotten_ahead(state, course, far, half_width)
-
-    @property
-    def _confirmed(self) -> Callable[[int], bool] | None:
-        """For an exact ray, the rule the corridor checks ask of an echo cell
-        (:meth:`_echo_confirmed`); under a beam of some width None, where every echo cell is
-        the avoidance's."""
-        if self.revisits is None or not self.revisits.geometry.centre_routes:
-            return None
-        return self._echo_confirmed
 
     def _echo_confirmed(self, index: int) -> bool:
         """Whether an echo cell of the coverage map holds an echo the mission's echo map has
@@ -508,7 +513,7 @@ class ControlLoop:
             radius,
             sweep.look_corridor_m,
             radius + sweep.look_corridor_side_m,
-            self._confirmed,
+            self._corridor_confirmed,
         )
         if found is None:
             return False
