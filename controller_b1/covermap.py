@@ -97,11 +97,16 @@ class CoverMap:
         cols: int,
         rows: int,
         fence_margin_m: float,
+        confirm_blocks: bool = False,
     ) -> None:
         self.area = tuple((float(x), float(y)) for x, y in area_points)
         self.x0_m, self.y0_m, self.cell_m = x0_m, y0_m, cell_m
         self.cols, self.rows = cols, rows
         self.fence_margin_m = fence_margin_m
+        self.confirm_blocks = confirm_blocks
+        """How an echo cell is confirmed (:meth:`confirmed`): False, by its own hits; True, by
+        the hits of a 3 x 3 block, the rule of the mission's echo memory
+        (:class:`controller_b1.echoes.EchoMap`)."""
         self.covered = bytearray(cols * rows)
         """1 where the swath has covered the cell's centre."""
         self.free = bytearray(cols * rows)
@@ -126,11 +131,15 @@ class CoverMap:
         margin_m: float = DEFAULT_MARGIN_M,
         fence_margin_m: float = 0.0,
         max_cells: int = DEFAULT_MAX_CELLS,
+        confirm_blocks: bool = False,
     ) -> CoverMap:
         """A map over the polygon ``area_points`` (world metres, at least 3 points): cells of
         ``cell_m`` (grown if the grid would exceed ``max_cells``) over its bounding box grown by
-        ``margin_m``. ``fence_margin_m`` (<= ``margin_m``): how far past the area's edge planning
-        may go (the geofence's margin, or less). Raises ValueError naming the bad argument."""
+        ``margin_m``, the grid's origin on a multiple of the cell unless it grew (so that its
+        cells are the echo memory's, which are ``floor(x / cell)``). ``fence_margin_m``
+        (<= ``margin_m``): how far past the area's edge planning may go (the geofence's margin,
+        or less). ``confirm_blocks``: see :attr:`confirm_blocks`. Raises ValueError naming the
+        bad argument."""
         points = [(float(p[0]), float(p[1])) for p in area_points]
         if len(points) < 3 or not all(math.isfinite(v) for p in points for v in p):
             raise ValueError(f"area_points: need at least 3 finite points, got {area_points!r}")
@@ -145,15 +154,24 @@ class CoverMap:
         xs, ys = [p[0] for p in points], [p[1] for p in points]
         width = max(xs) - min(xs) + 2.0 * margin_m
         height = max(ys) - min(ys) + 2.0 * margin_m
-        if width * height / (cell_m * cell_m) > max_cells:
+        grown = width * height / (cell_m * cell_m) > max_cells
+        if grown:
             cell_m = math.ceil(100.0 * math.sqrt(width * height / max_cells)) / 100.0
-        cols = max(1, math.ceil(width / cell_m))
-        rows = max(1, math.ceil(height / cell_m))
+
+        def grid(cell: float, snap: bool) -> tuple[float, float, int, int]:
+            x0, y0 = min(xs) - margin_m, min(ys) - margin_m
+            if snap:
+                x0, y0 = math.floor(x0 / cell) * cell, math.floor(y0 / cell) * cell
+            cols = math.ceil((min(xs) - margin_m + width - x0) / cell)
+            rows = math.ceil((min(ys) - margin_m + height - y0) / cell)
+            return x0, y0, max(1, cols), max(1, rows)
+
+        # A grown cell is not the echo memory's: its grid has nothing to line up with.
+        x0, y0, cols, rows = grid(cell_m, snap=not grown)
         while cols * rows > max_cells:
             cell_m += 0.01
-            cols, rows = math.ceil(width / cell_m), math.ceil(height / cell_m)
-        x0, y0 = min(xs) - margin_m, min(ys) - margin_m
-        return cls(points, x0, y0, cell_m, cols, rows, fence_margin_m)
+            x0, y0, cols, rows = grid(cell_m, snap=False)
+        return cls(points, x0, y0, cell_m, cols, rows, fence_margin_m, confirm_blocks)
 
     # -- cells ---------------------------------------------------------------------------
 
@@ -429,8 +447,39 @@ class CoverMap:
         return hit / self.area_cells
 
     def echo_cells(self, min_hits: int = 1) -> list[int]:
-        """The cells with at least ``min_hits`` echoes."""
-        return [index for index, hits in self.echo_hits.items() if hits >= min_hits]
+        """The echo cells :meth:`confirmed` with ``min_hits``."""
+        if not self.confirm_blocks:
+            return [index for index, hits in self.echo_hits.items() if hits >= min_hits]
+        return [index for index in self.echo_hits if self.confirmed(index, min_hits)]
+
+    def confirmed(self, index: int, min_hits: int) -> bool:
+        """Whether echo cell ``index`` is confirmed: it holds ``min_hits`` echoes or more; with
+        :attr:`confirm_blocks`, it holds one and so does a cell of its 3 x 3 block whose own
+        3 x 3 block holds ``min_hits``. That is the echo memory's rule (:meth:`EchoMap.add`,
+        its recheck after a refute), so that what planning keeps clear of is what the mission
+        gives a waypoint up for: by the cell's own hits, on an unseen `traps` world, revisit
+        transits were planned 2 m from a face whose cells the beam had met once each, and the
+        mission gave them up as against an obstacle."""
+        hits = self.echo_hits
+        own = hits.get(index, 0)
+        if own >= min_hits or not self.confirm_blocks:
+            return own >= min_hits
+        if not own:
+            return False
+        for other in self._block(index):
+            if other in hits and sum(hits.get(k, 0) for k in self._block(other)) >= min_hits:
+                return True
+        return False
+
+    def _block(self, index: int) -> list[int]:
+        """The cells of the 3 x 3 block round ``index`` that lie on the grid."""
+        cols = self.cols
+        row, col = divmod(index, cols)
+        return [
+            i * cols + j
+            for i in range(max(0, row - 1), min(self.rows, row + 2))
+            for j in range(max(0, col - 1), min(cols, col + 2))
+        ]
 
     def uncovered_mask(self, min_hits: int = 1, covered: bytearray | None = None) -> bytearray:
         """0/1 mask: in-area cells neither covered (in ``covered``, by default the map's own)

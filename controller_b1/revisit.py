@@ -257,11 +257,18 @@ def cover_map(
     area_points: Sequence[Sequence[float]],
     config: RevisitConfig = DEFAULT_CONFIG,
     fence_margin_m: float = 0.0,
+    confirm_blocks: bool = False,
 ) -> CoverMap:
     """The coverage map of a survey area as ``config`` sizes it (:meth:`CoverMap.for_area`);
-    ``fence_margin_m``: how far past the area's edge revisits may go (at most ``margin_m``)."""
+    ``fence_margin_m``: how far past the area's edge revisits may go (at most ``margin_m``);
+    ``confirm_blocks``: :attr:`CoverMap.confirm_blocks`."""
     return CoverMap.for_area(
-        area_points, config.cell_m, config.margin_m, fence_margin_m, config.max_cells
+        area_points,
+        config.cell_m,
+        config.margin_m,
+        fence_margin_m,
+        config.max_cells,
+        confirm_blocks,
     )
 
 

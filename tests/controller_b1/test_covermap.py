@@ -12,6 +12,7 @@ from collections import deque
 import pytest
 
 from controller_b1.covermap import CoverMap
+from controller_b1.echoes import EchoMap
 from controller_b1.gridruns import Components
 from controller_b1.planar import segment_distance
 
@@ -397,3 +398,43 @@ def test_clearing_keeps_the_positions_off_the_axis_and_counts_one_echo_off_per_p
     crossed = cmap.mark_free_ray(30.3, 10.1, 30.3, 18.1)
     assert cmap.clear_points(30.3, 10.1, 0.0, 1.0, 8.0, tan, crossed) == [(cell, 2)]
     assert cell not in cmap.echo_hits
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.3])
+def test_with_blocks_an_echo_cell_is_confirmed_exactly_when_the_echo_memory_confirms_it(
+    offset: float,
+) -> None:
+    """GIVEN the map with ``confirm_blocks`` (an area whose corner lies off the 0.5 m grid, or on
+    it) and the mission's echo memory (EchoMap) WHEN both hear the same echoes, scattered and
+    in pairs, and lose the same ones to refuting rays THEN after every step the map's confirmed
+    cells are exactly those the memory confirms, single echoes alone in their block are not,
+    and without ``confirm_blocks`` a cell needs two echoes of its own."""
+    area = [(x + offset, y + offset) for x, y in AREA]
+    cmap = CoverMap.for_area(area, confirm_blocks=True)
+    assert cmap.x0_m % cmap.cell_m == 0.0 and cmap.y0_m % cmap.cell_m == 0.0
+    memory = EchoMap(cmap.cell_m, 2)
+    rng = random.Random(3)
+    for step in range(400):
+        if step % 5 == 4:
+            x = rng.uniform(40.0, 60.0)
+            cmap.refute_ray(x, 5.0, 0.0, 1.0, 40.0)
+            memory.refute_ray(x, 5.0, 0.0, 1.0, 40.0)
+        else:
+            x, y = rng.uniform(40.0, 60.0), rng.uniform(20.0, 40.0)
+            if step % 3 == 0:  # a second echo a cell or so away: a repeated return
+                x, y = x + rng.uniform(-0.6, 0.6), y + rng.uniform(-0.6, 0.6)
+            cmap.mark_echo(x, y)
+            memory.add(x, y)
+        mine = sorted(cmap.centre_of(i) for i in cmap.echo_cells(2))
+        assert mine == [pytest.approx(c) for c in memory.confirmed_cells()], f"step {step}"
+    alone = [
+        i
+        for i, hits in cmap.echo_hits.items()
+        if hits == 1 and all(k == i or k not in cmap.echo_hits for k in cmap._block(i))
+    ]
+    assert alone and not any(cmap.confirmed(i, 2) for i in alone)
+    assert len(cmap.echo_cells(2)) > len([h for h in cmap.echo_hits.values() if h >= 2])
+    plain = CoverMap.for_area(area)
+    for x, y in [(50.1, 30.1), (50.6, 30.1), (45.2, 25.2), (45.3, 25.3)]:
+        plain.mark_echo(x, y)
+    assert [plain.centre_of(i) for i in plain.echo_cells(2)] == [(45.25, 25.25)]
