@@ -19,9 +19,12 @@ in the route, as for revisits) is still avoided, and the route is planned again 
 ``replan_s`` as the map learns. The route ends once the target is in sight over safe cells, or
 the target moves to another waypoint.
 
-The safe mask is kept up to date incrementally (one cell's disk cleared when that cell's echo
-is confirmed), so a plan costs one budgeted A* in a window, never a rebuild of the map. Pure:
-times are arguments.
+The safe mask is kept up to date incrementally (a cell's disk cleared when the map confirms
+it, given back when it no longer does), so a plan costs one budgeted A* in a window, never a
+rebuild of the map. For an exact ray it is exactly the mask a revisit plan builds
+(``centres``: r_rs kept at cell centres from each echo position, with the map's own rule for
+which echoes are confirmed), so that :meth:`Detour.enclosed` never shuts a passage the
+revisits route through. Pure: times are arguments.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from dataclasses import dataclass
 from controller_b1.covermap import CoverMap
 from controller_b1.gridpath import (
     clear_border,
+    clear_echo,
     line_clear,
     nearest_set_cell,
     pull_straight,
@@ -83,13 +87,22 @@ class Detour:
         min_hits: int,
         config: DetourConfig,
         fence_inset_m: float = 0.0,
+        centres: bool = False,
     ) -> None:
         self.cmap = cmap
         self.clearance_m = clearance_m
         self.min_hits = min_hits
         self.config = config
+        # For an exact ray the revisit routes keep r_rs at their cells' centres from each
+        # echo's exact position (Geometry.centre_routes). The detour's mask must keep the same
+        # rule: were it stricter, ``enclosed`` would call a passage the revisit plan routes
+        # through closed, and the waypoint beyond it would be given up.
+        self.centres = centres
         self._fence = _fence_mask(cmap, fence_inset_m)
         self.safe = bytearray(self._fence)
+        self._cleared: dict[int, int] = {}
+        """The confirmed cells whose disks are cleared from ``safe``, with how many of their
+        echo positions were (0: the whole cell)."""
         self.plans = 0
         self._anchor: Point | None = None
         self._nearest_m = math.inf
@@ -99,36 +112,90 @@ class Detour:
 
     # -- the map -------------------------------------------------------------------------------
 
-    def on_echo(self, x_m: float, y_m: float, hits: int) -> None:
-        """An echo the coverage map just counted (``hits``: its cell's count now): when it
-        confirms the cell, no point within r_rs of the cell stays safe."""
-        if hits != self.min_hits:
-            return
+    def on_echo(self, x_m: float, y_m: float) -> None:
+        """An echo the coverage map just counted: the cells it confirms (its own, or with
+        :attr:`CoverMap.confirm_blocks` any within two of it) are cleared to r_rs, and so is a
+        position it added to a cell already cleared."""
         cmap = self.cmap
         index = cmap.cell_of(x_m, y_m)
         if index < 0:
             return
-        _clear_disk(cmap, index, self.clearance_m, self.safe)
+        cleared, hits = self._cleared, cmap.echo_hits
+        for k in self._near(index):
+            if k in cleared:
+                if k == index and self.centres:
+                    self._clear_added(k)
+            elif k in hits and cmap.confirmed(k, self.min_hits):
+                self._clear(k)
 
-    def on_refute(self, index: int) -> None:
-        """A cell the coverage map's echoes left (:meth:`CoverMap.refute_ray`,
-        :meth:`CoverMap.clear_points`): when it is no longer confirmed, its disk is safe again,
-        less the disks of the confirmed echoes that reach into it."""
-        cmap = self.cmap
-        if cmap.echo_hits.get(index, 0) >= self.min_hits:
+    def on_refuted(self, cells: list[int]) -> None:
+        """Cells that lost echoes (:meth:`CoverMap.refute_ray`, :meth:`CoverMap.clear_points`):
+        each cleared cell near them that is no longer confirmed gives its disk back, less the
+        disks of the cells still cleared that reach into it."""
+        cmap, cleared = self.cmap, self._cleared
+        lost = {
+            k
+            for c in cells
+            for k in self._near(c)
+            if k in cleared and not cmap.confirmed(k, self.min_hits)
+        }
+        if not lost:
             return
-        fence = self._fence
-        for lo, hi in _disk_spans(cmap, index, self.clearance_m):
-            self.safe[lo:hi] = fence[lo:hi]
-        cols = cmap.cols
+        fence, cols = self._fence, cmap.cols
+        # Both disks reach ceil(r / c) + 1 cells past their own cell.
+        reach = 2 * math.ceil(self.clearance_m / cmap.cell_m) + 2
+        for k in lost:
+            del cleared[k]
+        again: set[int] = set()
+        for k in lost:
+            for lo, hi in _disk_spans(cmap, k, self.clearance_m):
+                self.safe[lo:hi] = fence[lo:hi]
+            row, col = divmod(k, cols)
+            j_lo, j_hi = max(0, col - reach), min(cols, col + reach + 1)
+            for i in range(max(0, row - reach), min(cmap.rows, row + reach + 1)):
+                base = i * cols
+                again.update(j for j in range(base + j_lo, base + j_hi) if j in cleared)
+        for k in again:
+            self._clear(k)
+
+    def _near(self, index: int) -> list[int]:
+        """The cells whose confirmation an echo more or less in ``index`` can change."""
+        if not self.cmap.confirm_blocks:
+            return [index]
+        cols = self.cmap.cols
         row, col = divmod(index, cols)
-        reach = 2 * math.ceil(self.clearance_m / cmap.cell_m) + 1
-        echoes, min_hits = cmap.echo_hits, self.min_hits
-        for i in range(max(0, row - reach), min(cmap.rows, row + reach + 1)):
-            base = i * cols
-            for j in range(max(0, col - reach), min(cols, col + reach + 1)):
-                if echoes.get(base + j, 0) >= min_hits:
-                    _clear_disk(cmap, base + j, self.clearance_m, self.safe)
+        return [
+            i * cols + j
+            for i in range(max(0, row - 2), min(self.cmap.rows, row + 3))
+            for j in range(max(0, col - 2), min(cols, col + 3))
+        ]
+
+    def _clear(self, index: int) -> None:
+        """Clear confirmed cell ``index``'s disk: with ``centres``, the cells whose centre lies
+        within r_rs of one of its echo positions (or of its square, once it keeps none), the
+        rule of :func:`controller_b1.gridpath.echo_dilation`; else every cell within r_rs of
+        its square."""
+        cmap = self.cmap
+        if self.centres:
+            clear_echo(cmap, index, self.clearance_m, self.safe, centres=True)
+        else:
+            _clear_disk(cmap, index, self.clearance_m, self.safe)
+        self._cleared[index] = len(cmap.echo_points.get(index) or ())
+
+    def _clear_added(self, index: int) -> None:
+        """With ``centres``: the positions cleared cell ``index`` gained since it was cleared,
+        or its whole square once it keeps none (more than ``POINTS_PER_CELL``)."""
+        cmap = self.cmap
+        points = cmap.echo_points.get(index) or []
+        done = self._cleared[index]
+        if len(points) == done:
+            return
+        if not points:
+            clear_echo(cmap, index, self.clearance_m, self.safe, centres=True)
+        else:
+            for point in points[done:]:
+                clear_echo(cmap, index, self.clearance_m, self.safe, centres=True, point=point)
+        self._cleared[index] = len(points)
 
     # -- the target ----------------------------------------------------------------------------
 

@@ -49,18 +49,33 @@ def echo_dilation(
     point of a cell left set is then at least ``radius_m`` from every such echo. ``centres``:
     only the cells whose centre does, so that every centre left set keeps ``radius_m`` and any
     point of its cell at least ``radius_m`` less half the cell's diagonal."""
+    for index in cmap.echo_cells(min_hits):
+        clear_echo(cmap, index, radius_m, mask, centres)
+
+
+def clear_echo(
+    cmap: CoverMap,
+    index: int,
+    radius_m: float,
+    mask: bytearray,
+    centres: bool = False,
+    point: Point | None = None,
+) -> None:
+    """Clear in ``mask`` every cell within ``radius_m`` of echo cell ``index`` (the rule of
+    :func:`echo_dilation`, one cell of it): of ``point`` alone when given (a position just
+    added to the cell), else of each of the cell's exact positions, or of its whole square when
+    it keeps none."""
     c = cmap.cell_m
     zeros = bytes(cmap.cols)
     clear = _clear_centres if centres else _clear_box
-    for index in cmap.echo_cells(min_hits):
-        points = cmap.echo_points.get(index) or []
-        if points:
-            boxes = [(px, py, px, py) for px, py in points]
-        else:
-            cx, cy = cmap.centre_of(index)
-            boxes = [(cx - 0.5 * c, cy - 0.5 * c, cx + 0.5 * c, cy + 0.5 * c)]
-        for box in boxes:
-            clear(cmap, box, radius_m, mask, zeros)
+    points = [point] if point is not None else cmap.echo_points.get(index) or []
+    if points:
+        boxes = [(px, py, px, py) for px, py in points]
+    else:
+        cx, cy = cmap.centre_of(index)
+        boxes = [(cx - 0.5 * c, cy - 0.5 * c, cx + 0.5 * c, cy + 0.5 * c)]
+    for box in boxes:
+        clear(cmap, box, radius_m, mask, zeros)
 
 
 def _clear_box(

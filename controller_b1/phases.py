@@ -79,8 +79,14 @@ class Revisits:
             lane_heading_deg=heading,
             centre_routes=beam_width_deg <= 0.0,
         )
+        # For an exact ray, the map confirms an echo by the echo memory's own rule, as the
+        # corridor checks do (ControlLoop._echo_confirmed); under a cone by a cell's own hits,
+        # where single echoes are mostly spurious returns and arcs placed beside a face.
         self.map: CoverMap = cover_map(
-            spec.area_points, config.revisit, fence_margin_m=config.mission.fence_margin_m
+            spec.area_points,
+            config.revisit,
+            fence_margin_m=config.mission.fence_margin_m,
+            confirm_blocks=self.geometry.centre_routes,
         )
         self.detour = (
             Detour(
@@ -89,6 +95,7 @@ class Revisits:
                 config.revisit.echo_min_hits,
                 config.detour,
                 fence_inset_m=config.revisit.route_margin_m,
+                centres=self.geometry.centre_routes,
             )
             if config.detour.enabled
             else None
@@ -126,25 +133,20 @@ class Revisits:
             self.map.mark_free_ray(x_m, y_m, x_m + reach * vx, y_m + reach * vy)
         if ping.range_m is None:
             return
-        detour, hits = self.detour, self.map.echo_hits
-        confirmed = self.config.revisit.echo_min_hits
-        for index in self.map.refute_ray(x_m, y_m, ux, uy, refute_m):
-            if detour is not None and hits.get(index, 0) == confirmed - 1:
-                detour.on_refute(index)
+        refuted = self.map.refute_ray(x_m, y_m, ux, uy, refute_m)
         if self._clear_tan > 0.0:
             clear_to = ping.range_m - self.config.revisit.clear_margin_m
-            for index, before in self.map.clear_points(
-                x_m, y_m, ux, uy, clear_to, self._clear_tan, crossed
-            ):
-                if detour is not None and before >= confirmed > hits.get(index, 0):
-                    detour.on_refute(index)
+            changed = self.map.clear_points(x_m, y_m, ux, uy, clear_to, self._clear_tan, crossed)
+            refuted.extend(index for index, _ in changed)
+        if self.detour is not None and refuted:
+            self.detour.on_refuted(refuted)
 
     def echo(self, x_m: float, y_m: float) -> None:
         """An echo, placed where in its beam it most likely came from
         (:mod:`controller_b1.arcecho`), is an obstacle."""
-        hits = self.map.mark_echo(x_m, y_m)
+        self.map.mark_echo(x_m, y_m)
         if self.detour is not None:
-            self.detour.on_echo(x_m, y_m, hits)
+            self.detour.on_echo(x_m, y_m)
 
     def next_phase(self, done: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
         """When ``done``'s waypoints are all reached or attempted: the revisit phase to fly next

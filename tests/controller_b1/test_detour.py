@@ -5,25 +5,34 @@ from __future__ import annotations
 
 import itertools
 import math
+import random
+
+import pytest
 
 from controller_b1.covermap import CoverMap
 from controller_b1.detour import Detour, DetourConfig
+from controller_b1.gridpath import clearance_mask
+from controller_b1.gridruns import Components
 from controller_b1.revisit import cover_map
 
 AREA = [(0.0, 0.0), (60.0, 0.0), (60.0, 40.0), (0.0, 40.0)]
 R_RS = 3.0
 
 
-def detour_map(**config: float) -> tuple[CoverMap, Detour]:
-    cmap = cover_map(AREA, fence_margin_m=2.0)
-    return cmap, Detour(cmap, R_RS, 2, DetourConfig(**config))  # type: ignore[arg-type]
+def detour_map(
+    centres: bool = False, blocks: bool = False, **config: float
+) -> tuple[CoverMap, Detour]:
+    cmap = cover_map(AREA, fence_margin_m=2.0, confirm_blocks=blocks)
+    detour = Detour(cmap, R_RS, 2, DetourConfig(**config), centres=centres)  # type: ignore[arg-type]
+    return cmap, detour
 
 
 def confirm(cmap: CoverMap, detour: Detour, points: list[tuple[float, float]]) -> None:
     """Each point hit twice, as the coverage map and the detour hear it from the pings."""
     for x, y in points:
         for _ in range(2):
-            detour.on_echo(x, y, cmap.mark_echo(x, y))
+            cmap.mark_echo(x, y)
+            detour.on_echo(x, y)
 
 
 def wall(a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
@@ -59,7 +68,8 @@ def test_a_confirmed_echo_clears_every_cell_within_r_rs_and_no_farther_than_a_ce
 def test_a_single_echo_does_not_touch_the_safe_mask() -> None:
     cmap, detour = detour_map()
     before = bytes(detour.safe)
-    detour.on_echo(30.0, 20.0, cmap.mark_echo(30.0, 20.0))
+    cmap.mark_echo(30.0, 20.0)
+    detour.on_echo(30.0, 20.0)
     assert bytes(detour.safe) == before
 
 
@@ -173,11 +183,63 @@ def test_a_refuted_echo_gives_its_disk_back_less_the_disks_of_echoes_still_confi
     untouched = detour_map()[1].safe
     assert detour.safe != only_second.safe
     for _ in range(2):  # north through the first echo's cell, with an echo 8 m beyond
-        for index in cmap.refute_ray(30.1, 15.0, 0.0, 1.0, 6.0):
-            detour.on_refute(index)
+        detour.on_refuted(cmap.refute_ray(30.1, 15.0, 0.0, 1.0, 6.0))
     assert cmap.echo_hits.get(cmap.cell_of(*first)) is None
     assert detour.safe == only_second.safe
     for _ in range(2):
-        for index in cmap.refute_ray(32.1, 15.0, 0.0, 1.0, 6.0):
-            detour.on_refute(index)
+        detour.on_refuted(cmap.refute_ray(32.1, 15.0, 0.0, 1.0, 6.0))
     assert detour.safe == untouched
+
+
+@pytest.mark.parametrize("blocks", [True, False])
+def test_with_centres_the_mask_is_always_the_revisit_plans_own(blocks: bool) -> None:
+    """GIVEN an exact ray's rule (``centres``: r_rs kept at the cells' centres from each echo's
+    exact position), with echoes confirmed by 3 x 3 blocks (the echo memory's rule) or by
+    their own cell WHEN echoes come one by one (cells heard once, confirmed, given new
+    positions, overflowing to their whole square) and pings refute some THEN after every step
+    the incremental mask is exactly the one a revisit plan builds from the whole map
+    (gridpath.clearance_mask with the same rules)."""
+    cmap, detour = detour_map(centres=True, blocks=blocks)
+    rng = random.Random(7)
+    points = [(rng.uniform(20.0, 40.0), rng.uniform(12.0, 28.0)) for _ in range(40)]
+    # A cell hit at five places: past POINTS_PER_CELL its whole square counts.
+    corners = [(30.02, 20.02), (30.48, 20.02), (30.02, 20.48), (30.48, 20.48), (30.25, 20.25)]
+    points += corners * 2
+    for step in range(300):
+        if step % 7 == 6:
+            x = rng.uniform(20.0, 40.0)
+            detour.on_refuted(cmap.refute_ray(x, 5.0, 0.0, 1.0, 30.0))
+        else:
+            x, y = points[step % len(points)]
+            cmap.mark_echo(x, y)
+            detour.on_echo(x, y)
+        whole = clearance_mask(cmap, R_RS, 2, whole_cells=True, centres=True)
+        assert detour.safe == whole, f"step {step}"
+    assert len(cmap.echo_cells(2)) >= 10
+    assert not cmap.echo_points.get(cmap.cell_of(30.25, 20.25))
+
+
+def test_with_centres_a_passage_the_revisits_route_through_is_not_a_pocket() -> None:
+    """GIVEN an 18 m room walled all round but for a 6.6 m doorway (r_rs = 3 m: 0.6 m to
+    spare) THEN with the revisits' rule (centres) its middle is not a pocket, and the revisit
+    plan's own mask joins it to the vehicle; with whole cell squares the doorway is shut and
+    the middle is called enclosed. With the doorway walled too it is a pocket either way."""
+    room = (
+        wall((20.0, 10.0), (38.0, 10.0))
+        + wall((20.0, 28.0), (38.0, 28.0))
+        + wall((38.0, 10.0), (38.0, 28.0))
+        + wall((20.0, 10.0), (20.0, 16.2))
+        + wall((20.0, 22.8), (20.0, 28.0))
+    )
+    here, middle = (8.0, 19.0), (29.0, 19.0)
+    for centres, shut in ((True, False), (False, True)):
+        cmap, detour = detour_map(centres=centres)
+        confirm(cmap, detour, room)
+        assert detour.enclosed(here, middle) is shut
+    cmap, detour = detour_map(centres=True)
+    confirm(cmap, detour, room)
+    parts = Components(detour.safe, cmap.rows, cmap.cols)
+    labels = {parts.label_at(*divmod(cmap.cell_of(*p), cmap.cols)) for p in (here, middle)}
+    assert len(labels) == 1 and labels != {-1}
+    confirm(cmap, detour, wall((20.0, 16.2), (20.0, 22.8)))
+    assert detour.enclosed(here, middle)
