@@ -501,22 +501,30 @@ class ControlLoop:
         its target. In one case the turns took the vehicle onto a heading no sweep had spanned,
         past a wall's end that lay 50-60 deg off the heading, 1.2-2 m away, and so beyond the
         3 m at which the cruising corridor begins. It passed the wall's end 0.17 m away. A
-        moving survey's +-14 deg fan passed a corner 27 deg off its curving course 0.18 m away."""
+        moving survey's +-14 deg fan passed a corner 27 deg off its curving course 0.18 m away.
+
+        A confirmed echo there that B2's grid has dropped calls the look too
+        (:meth:`_forgotten_ahead`): the corridor checks leave confirmed echoes to the
+        avoidance, and VFH+ cannot avoid what its grid no longer holds. On an unseen `corners`
+        world the vehicle hovered 1.6 m from a triangle's apex it had confirmed 2,400 s
+        before, out of B2's window since; B2 answered a heading 18 deg off it, and the vehicle
+        touched it."""
         if desired is None or self.revisits is None:
             return False
         sweep = self.config.sweep
         radius = self.backend.vehicle.radius_m
+        side = radius + sweep.look_corridor_side_m
         found = self.revisits.map.unseen_in_corridor(
             state.x_m,
             state.y_m,
             desired,
             radius,
             sweep.look_corridor_m,
-            radius + sweep.look_corridor_side_m,
+            side,
             self._corridor_confirmed,
         )
         if found is None:
-            return False
+            return self._forgotten_ahead(state, desired, sweep.look_corridor_m, side)
         widest = found[1] + FORGOTTEN_LOOK_MARGIN_DEG
         self.pilot.look_half_width_deg = min(widest, FORGOTTEN_MAX_OFF_DEG)
         return True

@@ -678,3 +678,39 @@ def test_an_unwelcomed_loop_checks_the_handshake_after_every_hello_and_holds() -
     assert set(rig.backend.vehicle.commands) == {("hold",)}
     assert rig.loop.mission.progress.leg_started_s == pytest.approx(leg_started_s + 3.5)
     assert rig.counters()["steps"] == 35 and rig.counters()["welcome"] == {}
+
+
+def test_a_confirmed_echo_b2_has_dropped_beside_an_avoid_heading_calls_a_look() -> None:
+    """GIVEN an area mission hovering 1.6 m east of a corner it confirmed long ago, the water
+    round it pinged, and B2 answering a heading that passes the corner 0.5 m off (18 deg off
+    its bearing) WHEN B2's grid still holds the corner THEN the corridor check leaves it to
+    VFH+ (no look); WHEN B2's window has dropped it (``EchoMap.forget_within``) THEN a look is
+    called, wide enough to take the corner in, and the corner counts as seen: no second look."""
+    area = ((0.0, 0.0), (60.0, 0.0), (60.0, 60.0), (0.0, 60.0))
+    here, corner = (30.0, 30.0), (28.545, 30.61)  # the corner 1.58 m off, bearing 293 deg
+    answers: dict[bool, tuple[bool, float]] = {}
+    for dropped in (False, True):
+        rig = _rig()
+        rig.backend.mission = MissionSpec("area", area, *here, 0.0, None, 5.0, 0.2)
+        loop = ControlLoop(
+            rig.loop.config, rig.backend, rig.link, Telemetry(None), wall_ns=rig.clock
+        )
+        rig.backend.vehicle.x_m, rig.backend.vehicle.y_m = here
+        assert loop.revisits is not None
+        cmap = loop.revisits.map
+        for bearing in range(0, 360):
+            u = math.radians(bearing)
+            cmap.mark_free_ray(*here, here[0] + 12.0 * math.sin(u), here[1] + 12.0 * math.cos(u))
+        for _ in range(3):
+            loop.mission.note_echo(*corner)
+            loop.revisits.echo(*corner)
+        if dropped:
+            assert loop.mission.echoes.forget_within(20.0, 20.0, 40.0, 40.0) == 1
+        loop.pilot.mode, loop.pilot.desired_deg = Mode.AVOID, 311.5
+        state = rig.backend.vehicle.state()
+        looks = loop._unseen_ahead(state, (30.0, 50.0))
+        answers[dropped] = (looks, loop.pilot.look_half_width_deg)
+        assert not loop._unseen_ahead(state, (30.0, 50.0))
+    assert answers[False][0] is False
+    looks, half_width = answers[True]
+    assert looks and 311.5 - half_width <= 293.0  # the look's fan spans the corner's bearing
