@@ -59,7 +59,8 @@ def survey(seed: int = SEED, scale: int = 1) -> tuple[CoverMap, int]:
     rocks, walls, holes = (n * scale * scale for n in (ROCKS, WALLS, HOLES))
     rng = random.Random(seed)
     area = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)]
-    cmap = CoverMap.for_area(area, fence_margin_m=2.0)
+    # An exact ray's map, as B1 builds it for GEOMETRY's centre routes (Revisits).
+    cmap = CoverMap.for_area(area, fence_margin_m=2.0, confirm_blocks=GEOMETRY.centre_routes)
     breaks: dict[float, list[tuple[float, float]]] = {}
     lane_ys = [4.0 + SPACING_M * k for k in range(int(height / SPACING_M))]
     echoes = 0

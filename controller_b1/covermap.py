@@ -104,6 +104,7 @@ class CoverMap:
         self.cols, self.rows = cols, rows
         self.fence_margin_m = fence_margin_m
         self.confirm_blocks = confirm_blocks
+        self._block_steps = tuple(di * cols + dj for di in (-1, 0, 1) for dj in (-1, 0, 1))
         """How an echo cell is confirmed (:meth:`confirmed`): False, by its own hits; True, by
         the hits of a 3 x 3 block, the rule of the mission's echo memory
         (:class:`controller_b1.echoes.EchoMap`)."""
@@ -450,7 +451,8 @@ class CoverMap:
         """The echo cells :meth:`confirmed` with ``min_hits``."""
         if not self.confirm_blocks:
             return [index for index, hits in self.echo_hits.items() if hits >= min_hits]
-        return [index for index in self.echo_hits if self.confirmed(index, min_hits)]
+        sums: dict[int, int] = {}
+        return [index for index in self.echo_hits if self._block_confirmed(index, min_hits, sums)]
 
     def confirmed(self, index: int, min_hits: int) -> bool:
         """Whether echo cell ``index`` is confirmed: it holds ``min_hits`` echoes or more; with
@@ -460,21 +462,33 @@ class CoverMap:
         gives a waypoint up for: by the cell's own hits, on an unseen `traps` world, revisit
         transits were planned 2 m from a face whose cells the beam had met once each, and the
         mission gave them up as against an obstacle."""
+        if not self.confirm_blocks:
+            return self.echo_hits.get(index, 0) >= min_hits
+        return self._block_confirmed(index, min_hits, {})
+
+    def _block_confirmed(self, index: int, min_hits: int, sums: dict[int, int]) -> bool:
+        """:meth:`confirmed` with ``confirm_blocks``; ``sums`` caches the blocks' hits, for a
+        caller that asks of many cells at once."""
         hits = self.echo_hits
         own = hits.get(index, 0)
-        if own >= min_hits or not self.confirm_blocks:
+        if own >= min_hits or not own:
             return own >= min_hits
-        if not own:
-            return False
         for other in self._block(index):
-            if other in hits and sum(hits.get(k, 0) for k in self._block(other)) >= min_hits:
+            if other not in hits:
+                continue
+            total = sums.get(other)
+            if total is None:
+                total = sums[other] = sum(hits.get(k, 0) for k in self._block(other))
+            if total >= min_hits:
                 return True
         return False
 
-    def _block(self, index: int) -> list[int]:
+    def _block(self, index: int) -> list[int] | tuple[int, ...]:
         """The cells of the 3 x 3 block round ``index`` that lie on the grid."""
         cols = self.cols
         row, col = divmod(index, cols)
+        if 0 < row < self.rows - 1 and 0 < col < cols - 1:
+            return tuple(index + step for step in self._block_steps)
         return [
             i * cols + j
             for i in range(max(0, row - 1), min(self.rows, row + 2))
