@@ -7,9 +7,10 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area, and this subset meets both: its worst clearance is 0.77 m (the gaps world)
-and its lowest coverage 0.999 (the clutter world; the waypoints world, at 0.995 before its lane
-ends came to stop short of obstacles, now covers 1.000). The thresholds below are the goals
+reachable area, and this subset meets both: its worst clearance is 1.15 m (the shapes world;
+0.54 m, the walls world, a release before) and its lowest coverage 0.999 (the clutter world; the
+waypoints world, at 0.995 before its lane ends came to stop short of obstacles, now covers
+1.000). The thresholds below are the goals
 themselves. They used to sit below what the subset flew (0.25 m and 0.95, when the walls world
 passed 0.31 m from an obstacle and the waypoints world covered 0.955): a world's clearance moves by
 tenths of a metre with any change to the paths, and these 8 missions are checked, not tuned on.
@@ -25,8 +26,9 @@ waypoints take 1,838, 3,387 and 3,665 s of mission time against 4,980-8,800 s fo
 and traps (corners and gaps are the two largest worlds). Their thresholds are the realistic goals
 themselves, per mission: 0.3 m, the truth within the fence margin plus 1 m, and 0.98 of the
 reachable area (the goal is the fifth percentile of a campaign; it is not met over 30 `mixed`
-worlds, see the README). These three meet them: 1.20 m at the least (edges), 2.18 m beyond
-the area at the most (clutter), 0.987 covered at the least (waypoints).
+worlds, see the README). These three meet them: 1.38 m at the least (waypoints), 2.19 m
+beyond the area at the most (edges), 0.981 covered at the least (waypoints, 0.0008 over the
+threshold).
 """
 
 from __future__ import annotations
