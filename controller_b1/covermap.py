@@ -104,10 +104,10 @@ class CoverMap:
         self.cols, self.rows = cols, rows
         self.fence_margin_m = fence_margin_m
         self.confirm_blocks = confirm_blocks
-        self._block_steps = tuple(di * cols + dj for di in (-1, 0, 1) for dj in (-1, 0, 1))
         """How an echo cell is confirmed (:meth:`confirmed`): False, by its own hits; True, by
         the hits of a 3 x 3 block, the rule of the mission's echo memory
         (:class:`controller_b1.echoes.EchoMap`)."""
+        self._block_steps = tuple(di * cols + dj for di in (-1, 0, 1) for dj in (-1, 0, 1))
         self.covered = bytearray(cols * rows)
         """1 where the swath has covered the cell's centre."""
         self.free = bytearray(cols * rows)
@@ -159,12 +159,14 @@ class CoverMap:
         if grown:
             cell_m = math.ceil(100.0 * math.sqrt(width * height / max_cells)) / 100.0
 
+        x_lo, y_lo = min(xs) - margin_m, min(ys) - margin_m
+
         def grid(cell: float, snap: bool) -> tuple[float, float, int, int]:
-            x0, y0 = min(xs) - margin_m, min(ys) - margin_m
-            if snap:
-                x0, y0 = math.floor(x0 / cell) * cell, math.floor(y0 / cell) * cell
-            cols = math.ceil((min(xs) - margin_m + width - x0) / cell)
-            rows = math.ceil((min(ys) - margin_m + height - y0) / cell)
+            if not snap:
+                return x_lo, y_lo, max(1, math.ceil(width / cell)), max(1, math.ceil(height / cell))
+            x0, y0 = math.floor(x_lo / cell) * cell, math.floor(y_lo / cell) * cell
+            cols = math.ceil((x_lo + width - x0) / cell)
+            rows = math.ceil((y_lo + height - y0) / cell)
             return x0, y0, max(1, cols), max(1, rows)
 
         # A grown cell is not the echo memory's: its grid has nothing to line up with.
@@ -485,14 +487,20 @@ class CoverMap:
 
     def _block(self, index: int) -> list[int] | tuple[int, ...]:
         """The cells of the 3 x 3 block round ``index`` that lie on the grid."""
+        row, col = divmod(index, self.cols)
+        if 0 < row < self.rows - 1 and 0 < col < self.cols - 1:
+            return tuple(index + step for step in self._block_steps)
+        return self.cells_around(index, 1)
+
+    def cells_around(self, index: int, reach: int) -> list[int]:
+        """The cells within ``reach`` rows and columns of cell ``index`` (itself included)
+        that lie on the grid, row by row."""
         cols = self.cols
         row, col = divmod(index, cols)
-        if 0 < row < self.rows - 1 and 0 < col < cols - 1:
-            return tuple(index + step for step in self._block_steps)
         return [
             i * cols + j
-            for i in range(max(0, row - 1), min(self.rows, row + 2))
-            for j in range(max(0, col - 1), min(cols, col + 2))
+            for i in range(max(0, row - reach), min(self.rows, row + reach + 1))
+            for j in range(max(0, col - reach), min(cols, col + reach + 1))
         ]
 
     def uncovered_mask(self, min_hits: int = 1, covered: bytearray | None = None) -> bytearray:

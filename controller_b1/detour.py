@@ -162,13 +162,8 @@ class Detour:
         """The cells whose confirmation an echo more or less in ``index`` can change."""
         if not self.cmap.confirm_blocks:
             return [index]
-        cols = self.cmap.cols
-        row, col = divmod(index, cols)
-        return [
-            i * cols + j
-            for i in range(max(0, row - 2), min(self.cmap.rows, row + 3))
-            for j in range(max(0, col - 2), min(cols, col + 3))
-        ]
+        # A cell's block rule reads the blocks of its neighbours: two cells either way.
+        return self.cmap.cells_around(index, 2)
 
     def _clear(self, index: int) -> None:
         """Clear confirmed cell ``index``'s disk: with ``centres``, the cells whose centre lies
