@@ -46,6 +46,9 @@ _FLIP = bytes([1, 0]) + bytes(254)
 POINTS_PER_CELL = 4
 """Distinct echo positions kept per cell; more than this and the whole cell counts as the echo
 (conservative: the clearance is then measured from the cell's square)."""
+BLOCK_CELLS = 4
+"""The side of the blocks whose unclear cells the map counts, in cells: 2 m at the 0.5 m cell, so
+that a corridor of a few metres spans a handful of them."""
 
 
 @dataclass(frozen=True)
@@ -116,6 +119,11 @@ class CoverMap:
         """Echoes met per cell, for the cells that have any."""
         self.echo_points: dict[int, list[Point]] = {}
         """Distinct echo positions per cell; an empty list means the whole cell."""
+        self._bcols = (cols + BLOCK_CELLS - 1) // BLOCK_CELLS
+        self._unclear = _block_counts(cols, rows)
+        """Per block of ``BLOCK_CELLS`` x ``BLOCK_CELLS`` cells, how many of its cells are not
+        clear (not known free, or holding an echo): the corridor queries pass over blocks with
+        none at a glance."""
         self.ones_row = b"\x01" * cols
         self._track: Point | None = None
         self.area_runs = _polygon_runs(self.area, x0_m, y0_m, cell_m, cols, rows)
@@ -246,6 +254,8 @@ class CoverMap:
             return 0
         hits = self.echo_hits.get(index, 0) + 1
         self.echo_hits[index] = hits
+        if hits == 1 and self.free[index]:
+            self._unclear[self._block_of(index)] += 1
         points = self.echo_points.setdefault(index, [(x_m, y_m)])
         if hits > 1 and points:
             near = 0.25 * self.cell_m
@@ -255,6 +265,17 @@ class CoverMap:
                 else:
                     points.clear()
         return hits
+
+    def _block_of(self, index: int) -> int:
+        i, j = divmod(index, self.cols)
+        return (i // BLOCK_CELLS) * self._bcols + j // BLOCK_CELLS
+
+    def _forget_echo(self, index: int) -> None:
+        """A cell's last echo is gone."""
+        del self.echo_hits[index]
+        self.echo_points.pop(index, None)
+        if self.free[index]:
+            self._unclear[self._block_of(index)] -= 1
 
     def mark_free_ray(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
         """Mark known free the cells a ping passed through from (x0, y0) to (x1, y1), world
@@ -285,8 +306,12 @@ class CoverMap:
                 if 0 <= i < rows and 0 <= j < cols:
                     cells.add(i * cols + j)
         cells.discard(end)
+        echoes, unclear = self.echo_hits, self._unclear
         for index in cells:
-            free[index] = 1
+            if not free[index]:
+                free[index] = 1
+                if index not in echoes:
+                    unclear[self._block_of(index)] -= 1
         return cells
 
     def clear_points(
@@ -333,8 +358,7 @@ class CoverMap:
                 points[:] = kept
                 echoes[index] = max(len(kept), before - lost)
             else:
-                del echoes[index]
-                del positions[index]
+                self._forget_echo(index)
             changed.append((index, before))
         return changed
 
@@ -363,8 +387,7 @@ class CoverMap:
             if left:
                 echoes[index] = left
             else:
-                del echoes[index]
-                self.echo_points.pop(index, None)
+                self._forget_echo(index)
         return changed
 
     # -- queries ------------------------------------------------------------------------
@@ -410,8 +433,10 @@ class CoverMap:
         step = 0.5 * self.cell_m
         ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
         lateral = [k * step for k in range(-int(half_width_m / step), int(half_width_m / step) + 1)]
+        if self._corridor_clear(x_m, y_m, ux, uy, near_m, far_m, lateral[-1]):
+            return None
         free, echoes = self.free, self.echo_hits
-        # cell_of, inlined: this runs on every cruising step, over some 200 samples.
+        # cell_of, inlined: this runs on every moving step, over some 300 samples.
         c, x0, y0, cols, rows = self.cell_m, self.x0_m, self.y0_m, self.cols, self.rows
         across = [(offset * uy, offset * ux, abs(offset)) for offset in lateral]
         floor = math.floor
@@ -436,6 +461,37 @@ class CoverMap:
                 widest = max(widest, math.degrees(math.atan2(aside, d)))
             d += step
         return None if nearest is None else (nearest, widest)
+
+    def _corridor_clear(
+        self,
+        x_m: float,
+        y_m: float,
+        ux: float,
+        uy: float,
+        near_m: float,
+        far_m: float,
+        side_m: float,
+    ) -> bool:
+        """Whether every cell of the blocks under the corridor's bounding box is clear (known
+        free, no echo): then no sample of :meth:`unseen_in_corridor` needs a look or meets an
+        echo, and it need not take them (it runs on every moving step, over some 300)."""
+        c, x0, y0, b = self.cell_m, self.x0_m, self.y0_m, BLOCK_CELLS
+        xa, xb, ya, yb = x_m + near_m * ux, x_m + far_m * ux, y_m + near_m * uy, y_m + far_m * uy
+        # The corners' box, a millimetre out: the samples lie within it, rounding included.
+        wx, wy = abs(side_m * uy) + 1e-3, abs(side_m * ux) + 1e-3
+        floor = math.floor
+        j0 = max(0, floor((min(xa, xb) - wx - x0) / c))
+        j1 = min(self.cols - 1, floor((max(xa, xb) + wx - x0) / c))
+        i0 = max(0, floor((min(ya, yb) - wy - y0) / c))
+        i1 = min(self.rows - 1, floor((max(ya, yb) + wy - y0) / c))
+        if j0 > j1 or i0 > i1:
+            return True
+        unclear, bcols = self._unclear, self._bcols
+        bj0, bj1 = j0 // b, j1 // b + 1
+        for row in range((i0 // b) * bcols, (i1 // b) * bcols + 1, bcols):
+            if unclear[row + bj0 : row + bj1].strip(b"\x00"):
+                return False
+        return True
 
     def covered_fraction(self) -> float:
         """The share of the area's cells that are covered (0 for an area with no cell)."""
@@ -653,6 +709,17 @@ def stamp_capsule(
         if j_hi >= j_lo:
             base = i * cols
             mask[base + j_lo : base + j_hi + 1] = ones[: j_hi - j_lo + 1]
+
+
+def _block_counts(cols: int, rows: int) -> bytearray:
+    """The cells of each ``BLOCK_CELLS`` block of a ``cols`` x ``rows`` grid, row by row of
+    blocks (those at the far edges are cut short)."""
+    b = BLOCK_CELLS
+    return bytearray(
+        min(b, rows - bi) * min(b, cols - bj)
+        for bi in range(0, rows, b)
+        for bj in range(0, cols, b)
+    )
 
 
 def _polygon_runs(

@@ -172,8 +172,16 @@ class EchoMap:
         return self._cell(x_m, y_m) in self._confirmed
 
     def confirmed_within(self, x_m: float, y_m: float, radius_m: float) -> bool:
-        """Whether a confirmed echo cell's centre lies within ``radius_m`` of the point."""
-        return self.nearest_confirmed_m(x_m, y_m, radius_m) <= radius_m
+        """Whether a confirmed echo cell's centre lies within ``radius_m`` of the point: the
+        guard and the rejoin ask it several times a step, so it stops at the first one."""
+        r2 = radius_m * radius_m
+        for centres in self._blocks_in(
+            x_m - radius_m, y_m - radius_m, x_m + radius_m, y_m + radius_m
+        ):
+            for cx, cy in centres:
+                if (cx - x_m) ** 2 + (cy - y_m) ** 2 <= r2:
+                    return True
+        return False
 
     def nearest_confirmed_m(self, x_m: float, y_m: float, radius_m: float) -> float:
         """The distance to the nearest confirmed echo cell's centre, or inf when none lies

@@ -8,10 +8,11 @@ import itertools
 import math
 import random
 from collections import deque
+from collections.abc import Callable
 
 import pytest
 
-from controller_b1.covermap import CoverMap
+from controller_b1.covermap import BLOCK_CELLS, CoverMap
 from controller_b1.echoes import EchoMap
 from controller_b1.gridruns import Components
 from controller_b1.planar import segment_distance
@@ -438,3 +439,93 @@ def test_with_blocks_an_echo_cell_is_confirmed_exactly_when_the_echo_memory_conf
     for x, y in [(50.1, 30.1), (50.6, 30.1), (45.2, 25.2), (45.3, 25.3)]:
         plain.mark_echo(x, y)
     assert [plain.centre_of(i) for i in plain.echo_cells(2)] == [(45.25, 25.25)]
+
+
+def _scan_every_sample(
+    cmap: CoverMap,
+    x_m: float,
+    y_m: float,
+    course_deg: float,
+    near_m: float,
+    far_m: float,
+    half_width_m: float,
+    confirmed: Callable[[int], bool] | None,
+) -> tuple[float, float] | None:
+    """The corridor rule, sample by sample with no shortcut: every half cell along the course,
+    every half cell across it."""
+    step = 0.5 * cmap.cell_m
+    ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
+    reach = int(half_width_m / step)
+    nearest, widest = None, 0.0
+    d = near_m
+    while d <= far_m + 1e-9:
+        cx, cy = x_m + d * ux, y_m + d * uy
+        for offset in [k * step for k in range(-reach, reach + 1)]:
+            j = math.floor((cx + offset * uy - cmap.x0_m) / cmap.cell_m)
+            i = math.floor((cy - offset * ux - cmap.y0_m) / cmap.cell_m)
+            if not (0 <= i < cmap.rows and 0 <= j < cmap.cols):
+                continue
+            index = i * cmap.cols + j
+            if index in cmap.echo_hits:
+                if confirmed is None or confirmed(index):
+                    return None
+            elif cmap.free[index]:
+                continue
+            nearest = d if nearest is None else nearest
+            widest = max(widest, math.degrees(math.atan2(abs(offset), d)))
+        d += step
+    return None if nearest is None else (nearest, widest)
+
+
+def _unclear_by_block(cmap: CoverMap) -> bytearray:
+    """Per block, the cells that are not known free or hold an echo, counted afresh."""
+    counts = bytearray(len(cmap._unclear))
+    for index in range(cmap.cols * cmap.rows):
+        if not cmap.free[index] or index in cmap.echo_hits:
+            i, j = divmod(index, cmap.cols)
+            counts[(i // BLOCK_CELLS) * cmap._bcols + j // BLOCK_CELLS] += 1
+    return counts
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_corridor_scan_skipping_clear_blocks_answers_as_every_sample_does(seed: int) -> None:
+    """GIVEN a 30 x 20 m area swept by a few hundred random rays, with echoes placed, refuted
+    and cleared by a cone WHEN corridors of every course, length and width are asked, anywhere
+    on and off the grid, with a rule that confirms some echoes, none, or all THEN the map's
+    answer is exactly the sample-by-sample one (it skips blocks with every cell clear, which it
+    counts as the rays and echoes come), and its block counts equal a recount."""
+    rng = random.Random(seed)
+    area = [(0.0, 0.0), (30.0, 0.0), (30.0, 20.0), (0.0, 20.0)]
+    cmap = CoverMap.for_area(area, cell_m=rng.choice([0.5, 0.3]), margin_m=2.0)
+    rules: list[Callable[[int], bool] | None] = [None, lambda i: i % 3 == 0, lambda i: False]
+    answered = 0
+    for ray in range(400):
+        x, y = rng.uniform(-2.0, 32.0), rng.uniform(-2.0, 22.0)
+        bearing = math.radians(rng.uniform(0.0, 360.0))
+        reach = rng.uniform(1.0, 15.0)
+        ux, uy = math.sin(bearing), math.cos(bearing)
+        crossed = cmap.mark_free_ray(x, y, x + reach * ux, y + reach * uy)
+        if rng.random() < 0.3:
+            cmap.mark_echo(x + reach * ux, y + reach * uy)
+        if rng.random() < 0.2:
+            cmap.refute_ray(x, y, ux, uy, reach)
+        if rng.random() < 0.1:
+            cmap.clear_points(x, y, ux, uy, reach, 0.1, crossed)
+        if ray % 4:
+            continue
+        for _ in range(10):
+            args = (
+                rng.uniform(-3.0, 33.0),
+                rng.uniform(-3.0, 23.0),
+                rng.uniform(-360.0, 360.0),
+                rng.uniform(0.5, 3.0),
+                rng.uniform(0.0, 8.0),
+                rng.uniform(0.0, 2.5),
+                rng.choice(rules),
+            )
+            expected = _scan_every_sample(cmap, *args)
+            assert cmap.unseen_in_corridor(*args) == expected, args
+            answered += expected is not None
+    assert cmap._unclear == _unclear_by_block(cmap)
+    # Both answers came up often enough for the comparison to mean something.
+    assert 100 < answered < 900

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 
 import pytest
 
@@ -32,6 +33,30 @@ def test_the_nearest_confirmed_cell_is_found_within_the_radius_only() -> None:
     assert echoes.nearest_confirmed_m(14.0, 0.25, 7.0) == pytest.approx(6.25)
     assert echoes.nearest_confirmed_m(12.0, 0.25, 7.0) == math.inf
     assert not echoes.confirmed_within(12.0, 0.25, 7.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_confirmed_echo_within_the_radius_is_found_exactly_when_the_nearest_lies_within_it(
+    seed: int,
+) -> None:
+    """GIVEN echoes in pairs and alone over a 40 x 40 m patch WHEN points anywhere near it ask
+    for a confirmed echo within radii of 0 to 6 m THEN the answer, which stops at the first one
+    found, is exactly whether the nearest confirmed cell lies within the radius, and both
+    answers come up."""
+    rng = random.Random(seed)
+    echoes = EchoMap(cell_m=0.5, confirm_hits=2)
+    for _ in range(60):
+        x, y = rng.uniform(0.0, 40.0), rng.uniform(0.0, 40.0)
+        echoes.add(x, y)
+        if rng.random() < 0.5:
+            echoes.add(x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3))
+    answers = []
+    for _ in range(3000):
+        x, y, r = rng.uniform(-5.0, 45.0), rng.uniform(-5.0, 45.0), rng.uniform(0.0, 6.0)
+        within = echoes.confirmed_within(x, y, r)
+        assert within == (echoes.nearest_confirmed_m(x, y, r) <= r)
+        answers.append(within)
+    assert 300 < sum(answers) < 2700
 
 
 def test_the_map_is_bounded() -> None:
