@@ -27,6 +27,7 @@ noise) and near the vehicle (a far ray grazing a face crosses cells that hold pa
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 
 def refute_reach_m(range_m: float | None, margin_m: float, limit_m: float) -> float:
@@ -61,6 +62,8 @@ class EchoMap:
         self.forgotten: set[tuple[int, int]] = set()
         """Confirmed cells B2's grid no longer holds (:meth:`forget_within`), until an echo or
         a look (:meth:`mark_seen`) puts them back."""
+        self.looked: set[tuple[int, int]] = set()
+        """Confirmed cells a look has been made for (:meth:`mark_seen`), until their next echo."""
         self.coarse_m = 4.0
         self._blocks = (math.inf, math.inf, -math.inf, -math.inf)
         """The smallest and largest coarse block column and row holding a confirmed echo."""
@@ -79,6 +82,7 @@ class EchoMap:
             return False
         self._hits[cell] = self._hits.get(cell, 0) + 1
         self.forgotten.discard(cell)
+        self.looked.discard(cell)
         if cell in self._confirmed:
             return False
         i, j = cell
@@ -249,25 +253,71 @@ class EchoMap:
         forgotten = self.forgotten
         if not forgotten:
             return []
+        return self._ahead(
+            x_m, y_m, course_deg, far_m, half_width_m, max_off_deg, forgotten.__contains__
+        )
+
+    def passed_ahead(
+        self,
+        x_m: float,
+        y_m: float,
+        course_deg: float,
+        far_m: float,
+        half_width_m: float,
+        max_off_deg: float,
+    ) -> list[tuple[tuple[int, int], float]]:
+        """:meth:`forgotten_ahead`, and the confirmed cells of that corridor no look has been
+        made for (:meth:`mark_seen`) since their last echo. With ``half_width_m`` under r_rs,
+        VFH+ never answers a heading past a cell B2's grid holds, so a heading flown past one is
+        a heading B2 chose without it: its certainty there fell below the mask's level (beams
+        grazing a face take one off at a time, so two echoes some seconds apart in one cell may
+        never reach the level grazing cannot erase), while B1's memory confirms it from two
+        echoes in one 3 x 3 block."""
+        forgotten, looked = self.forgotten, self.looked
+        return self._ahead(
+            x_m,
+            y_m,
+            course_deg,
+            far_m,
+            half_width_m,
+            max_off_deg,
+            lambda cell: cell in forgotten or cell not in looked,
+        )
+
+    def _ahead(
+        self,
+        x_m: float,
+        y_m: float,
+        course_deg: float,
+        far_m: float,
+        half_width_m: float,
+        max_off_deg: float,
+        wanted: Callable[[tuple[int, int]], bool],
+    ) -> list[tuple[tuple[int, int], float]]:
+        """The confirmed cells of the corridor that ``wanted`` keeps, with their angles off it."""
         ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
         reach = math.hypot(far_m, half_width_m)
         tan_off = math.tan(math.radians(min(max_off_deg, 89.0)))
         out: list[tuple[tuple[int, int], float]] = []
         for centres in self._blocks_in(x_m - reach, y_m - reach, x_m + reach, y_m + reach):
             for cx, cy in centres:
-                cell = self._cell(cx, cy)
-                if cell not in forgotten:
-                    continue
                 dx, dy = cx - x_m, cy - y_m
                 along = dx * ux + dy * uy
                 across = abs(dx * uy - dy * ux)
-                if 0.0 < along <= far_m and across <= half_width_m and across <= along * tan_off:
+                if not (0.0 < along <= far_m and across <= half_width_m):
+                    continue
+                if across > along * tan_off:
+                    continue
+                cell = self._cell(cx, cy)
+                if wanted(cell):
                     out.append((cell, math.degrees(math.atan2(across, along))))
         return out
 
     def mark_seen(self, cells: list[tuple[int, int]]) -> None:
-        """Count ``cells`` as looked at: no longer forgotten."""
+        """Count ``cells`` as looked at: no longer forgotten, and looked at until their next
+        echo."""
         self.forgotten.difference_update(cells)
+        self.looked.update(cells)
 
     def confirmed_cells(self) -> list[tuple[float, float]]:
         """The centres of every confirmed cell (for reports and tests)."""

@@ -115,6 +115,12 @@ class ControlLoop:
         """For an exact ray, the rule the corridor checks ask of an echo cell
         (:meth:`_echo_confirmed`); under a beam of some width None, where every echo cell is
         the avoidance's."""
+        self._look_passed = config.sweep.look_passed_echoes and beam == 0.0
+        """Whether a confirmed echo the course passes calls a look (``look_passed_echoes``):
+        for an exact ray only, where B1 and B2 place an echo at the same point. Under a cone B2
+        holds the cells its echoes were placed in, B1 its own arcs' placements, and looking at
+        each confirmed cell the course passed cost a contact and 6 % more mission time on the
+        30 realistic `mixed` worlds (README)."""
         self.phases = Phases(self.mission, self.revisits)
         self.pilot = Pilot(config.motion, config.sweep, beam)
         self._placer = ArcPlacer(beam)
@@ -532,14 +538,18 @@ class ControlLoop:
     def _forgotten_ahead(
         self, state: VehicleState, course: float, far_m: float, half_width_m: float
     ) -> bool:
-        """Whether the corridor ahead holds a confirmed echo B2's grid has dropped (B2's
-        window, :mod:`controller_b1.b2window`, left it behind since its last echo). It is
-        looked at once (the look's fan widens to take it in), then counts as seen, so water
-        where a drifted estimate put an obstacle costs one look, not one a metre."""
+        """Whether the corridor ahead holds a confirmed echo B2's grid has dropped: B2's window
+        (:mod:`controller_b1.b2window`) left it behind since its last echo, or, with
+        ``SweepConfig.look_passed_echoes``, the course passes it closer than r_rs, which VFH+
+        never answers past a cell its grid holds (:meth:`EchoMap.passed_ahead`). It is looked
+        at once (the look's fan widens to take it in), then counts as seen until its next
+        echo, so water where a drifted estimate put an obstacle costs one look, not one a
+        metre."""
         echoes = self.mission.echoes
-        forgotten = echoes.forgotten_ahead(
-            state.x_m, state.y_m, course, far_m, half_width_m, FORGOTTEN_MAX_OFF_DEG
-        )
+        # Escaping, B1 steps along its own path within r_rs, where B2 can only say "blocked".
+        passed = self._look_passed and not self.phases.escaping
+        ahead = echoes.passed_ahead if passed else echoes.forgotten_ahead
+        forgotten = ahead(state.x_m, state.y_m, course, far_m, half_width_m, FORGOTTEN_MAX_OFF_DEG)
         if not forgotten:
             return False
         echoes.mark_seen([cell for cell, _ in forgotten])
@@ -548,7 +558,7 @@ class ControlLoop:
         self.pilot.look_half_width_deg = min(widest, FORGOTTEN_MAX_OFF_DEG)
         log.debug(
             "look +-%.0f deg: %d confirmed echo cells in the corridor ahead are gone from "
-            "B2's grid",
+            "B2's grid or were not looked at since their last echo",
             self.pilot.look_half_width_deg,
             len(forgotten),
         )

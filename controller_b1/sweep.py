@@ -74,6 +74,14 @@ class SweepConfig:
     """How far beyond the vehicle's radius, either side, the corridor above reaches. 1 m: a corner
     1.6 m aside of a curving course, outside a corridor 0.5 m beyond the radius, was passed
     0.41 m away on a revisit transit (the corner was 20 deg off the course at 4.8 m)."""
+    look_passed_echoes: bool = True
+    """Our addition: a confirmed echo of B1's memory in that corridor (or in the one along B2's
+    heading while avoiding) is looked at once since its last echo. The corridor is narrower
+    than r_rs, and VFH+ never answers a heading past a cell its grid holds that close, so B2
+    has lost it: its certainty there fell under the mask's level while B1's memory confirms
+    it by its 3 x 3 block. The look's pings put it back into B2's grid. For an exact ray only
+    (see ``ControlLoop``). False: only the echoes B2's window has dropped are looked at
+    again."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
     lead_after_s: float = field(0.25, min=0.0, max=10.0)

@@ -176,3 +176,35 @@ def test_a_forgotten_confirmed_echo_in_the_corridor_is_listed_until_seen_again()
     assert listed() == []
     echoes.forget_all()
     assert len(echoes.forgotten) == len(echoes.confirmed_cells()) == 4
+
+
+def test_a_confirmed_echo_the_course_passes_is_listed_until_looked_at_and_again_after_an_echo() -> (
+    None
+):
+    """GIVEN a corner confirmed (its cell's centre 1.25 m left of a course due north and 1.25 m
+    ahead), a confirmed echo behind the vehicle and one 3 m aside WHEN the corridor (6 m ahead,
+    2 m aside, up to 80 deg off the course) is asked which confirmed cells it passes THEN the
+    corner alone is listed, 45 deg off the course, though B2's window still holds it; once
+    looked at it is not listed again until a new echo there; a cell looked at that B2's window
+    then drops is listed again, and looked at once more it is not."""
+    echoes = EchoMap(0.5, confirm_hits=2)
+    for x, y in ((-1.4, 1.4), (-1.4, 1.4), (0.0, -3.0), (0.0, -3.1), (3.0, 2.0), (3.1, 2.0)):
+        echoes.add(x, y)
+
+    def passed() -> list[tuple[tuple[int, int], float]]:
+        return echoes.passed_ahead(0.0, 0.0, 0.0, 6.0, 2.0, 80.0)
+
+    found = passed()
+    assert [cell for cell, _ in found] == [(-3, 2)]
+    assert found[0][1] == pytest.approx(45.0)
+    assert echoes.forgotten_ahead(0.0, 0.0, 0.0, 6.0, 2.0, 80.0) == []
+    echoes.mark_seen([(-3, 2)])
+    assert passed() == []
+    echoes.add(-1.3, 1.3)
+    assert [cell for cell, _ in passed()] == [(-3, 2)]
+    echoes.mark_seen([(-3, 2)])
+    assert passed() == []
+    echoes.forget_within(-2.0, 1.0, -1.0, 2.0)
+    assert [cell for cell, _ in passed()] == [(-3, 2)]
+    echoes.mark_seen([(-3, 2)])
+    assert passed() == []
