@@ -7,8 +7,8 @@ same outcomes within the suite's time budget. Each mission must have no contact,
 stay inside the fence and cover its reachable free area.
 
 The navigation goals are a clearance of at least 0.5 m and coverage of at least 0.99 of the
-reachable area, and this subset meets both: its worst clearance is 1.15 m (the shapes world;
-0.54 m, the walls world, a release before) and its lowest coverage 0.999 (the clutter world; the
+reachable area, and this subset meets both: its worst clearance is 1.40 m (the edges world;
+1.15 m, the shapes world, a release before) and its lowest coverage 0.999 (the clutter world; the
 waypoints world, at 0.995 before its lane ends came to stop short of obstacles, now covers
 1.000). The thresholds below are the goals
 themselves. They used to sit below what the subset flew (0.25 m and 0.95, when the walls world
