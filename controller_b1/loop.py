@@ -546,8 +546,13 @@ class ControlLoop:
         echo, so water where a drifted estimate put an obstacle costs one look, not one a
         metre."""
         echoes = self.mission.echoes
-        # Escaping, B1 steps along its own path within r_rs, where B2 can only say "blocked".
-        passed = self._look_passed and not self.phases.escaping
+        # Escaping, B1 steps along its own path within r_rs, where B2 can only say "blocked";
+        # a corridor as wide as r_rs may hold cells VFH+ passes by design.
+        passed = (
+            self._look_passed
+            and not self.phases.escaping
+            and half_width_m < self.mission.clearance_m
+        )
         ahead = echoes.passed_ahead if passed else echoes.forgotten_ahead
         forgotten = ahead(state.x_m, state.y_m, course, far_m, half_width_m, FORGOTTEN_MAX_OFF_DEG)
         if not forgotten:

@@ -80,8 +80,9 @@ class SweepConfig:
     than r_rs, and VFH+ never answers a heading past a cell its grid holds that close, so B2
     has lost it: its certainty there fell under the mask's level while B1's memory confirms
     it by its 3 x 3 block. The look's pings put it back into B2's grid. For an exact ray only
-    (see ``ControlLoop``). False: only the echoes B2's window has dropped are looked at
-    again."""
+    (see ``ControlLoop``), and only while the corridor is narrower than r_rs (the radius plus
+    ``look_corridor_side_m`` under r_r + d_s). False: only the echoes B2's window has dropped
+    are looked at again."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
     lead_after_s: float = field(0.25, min=0.0, max=10.0)

@@ -680,9 +680,12 @@ def test_an_unwelcomed_loop_checks_the_handshake_after_every_hello_and_holds() -
     assert rig.counters()["steps"] == 35 and rig.counters()["welcome"] == {}
 
 
-@pytest.mark.parametrize(("passed_rule", "beam_deg"), [(False, 0.0), (True, 0.0), (True, 10.0)])
+@pytest.mark.parametrize(
+    ("passed_rule", "beam_deg", "side_m"),
+    [(False, 0.0, 1.0), (True, 0.0, 1.0), (True, 10.0, 1.0), (True, 0.0, 2.5)],
+)
 def test_a_confirmed_echo_b2_has_dropped_beside_an_avoid_heading_calls_a_look(
-    passed_rule: bool, beam_deg: float
+    passed_rule: bool, beam_deg: float, side_m: float
 ) -> None:
     """GIVEN an area mission hovering 1.6 m east of a corner it confirmed long ago, the water
     round it pinged, and B2 answering a heading that passes the corner 0.5 m off (18 deg off
@@ -690,8 +693,9 @@ def test_a_confirmed_echo_b2_has_dropped_beside_an_avoid_heading_calls_a_look(
     look is called, wide enough to take the corner in, and the corner counts as seen: no second
     look. WHEN B2's window still holds it THEN, with ``look_passed_echoes`` and an exact ray, a
     look is called all the same (VFH+ never answers a heading 0.5 m past a cell its grid holds,
-    so B2 has lost it); without the rule, or under a 10 deg cone (where the two boards place
-    echoes differently), the corridor check leaves the corner to VFH+ (no look)."""
+    so B2 has lost it); without the rule, under a 10 deg cone (where the two boards place
+    echoes differently), or with a corridor 3.5 m either side (wider than r_rs = 3 m, where
+    VFH+ passes cells by design), the corridor check leaves the corner to VFH+ (no look)."""
     area = ((0.0, 0.0), (60.0, 0.0), (60.0, 60.0), (0.0, 60.0))
     here, corner = (30.0, 30.0), (28.545, 30.61)  # the corner 1.58 m off, bearing 293 deg
     answers: dict[bool, tuple[bool, float]] = {}
@@ -701,7 +705,10 @@ def test_a_confirmed_echo_b2_has_dropped_beside_an_avoid_heading_calls_a_look(
         rig.backend.sonar.beam_width_deg = beam_deg  # type: ignore[attr-defined]
         config = rig.loop.config
         config = dataclasses.replace(
-            config, sweep=dataclasses.replace(config.sweep, look_passed_echoes=passed_rule)
+            config,
+            sweep=dataclasses.replace(
+                config.sweep, look_passed_echoes=passed_rule, look_corridor_side_m=side_m
+            ),
         )
         loop = ControlLoop(config, rig.backend, rig.link, Telemetry(None), wall_ns=rig.clock)
         rig.backend.vehicle.x_m, rig.backend.vehicle.y_m = here
@@ -720,7 +727,7 @@ def test_a_confirmed_echo_b2_has_dropped_beside_an_avoid_heading_calls_a_look(
         looks = loop._unseen_ahead(state, (30.0, 50.0))
         answers[dropped] = (looks, loop.pilot.look_half_width_deg)
         assert not loop._unseen_ahead(state, (30.0, 50.0))
-    passed = passed_rule and beam_deg == 0.0
+    passed = passed_rule and beam_deg == 0.0 and side_m < 2.0
     assert answers[False][0] is passed
     for looks, half_width in [answers[True]] + ([answers[False]] if passed else []):
         assert looks and 311.5 - half_width <= 293.0  # the look's fan spans the corner's bearing
