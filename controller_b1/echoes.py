@@ -27,7 +27,6 @@ noise) and near the vehicle (a far ray grazing a face crosses cells that hold pa
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 
 def refute_reach_m(range_m: float | None, margin_m: float, limit_m: float) -> float:
@@ -245,56 +244,23 @@ class EchoMap:
         far_m: float,
         half_width_m: float,
         max_off_deg: float,
+        passed: bool = False,
     ) -> list[tuple[tuple[int, int], float]]:
         """The forgotten confirmed cells in the corridor ahead along ``course_deg`` (0 to
         ``far_m`` ahead, ``half_width_m`` either side, at most ``max_off_deg`` off the course as
         seen from the point), each with how far off the course it lies, in degrees: what B1
-        remembers there and B2's grid does not, so VFH+ may answer "free" on a line past it."""
-        forgotten = self.forgotten
-        if not forgotten:
-            return []
-        return self._ahead(
-            x_m, y_m, course_deg, far_m, half_width_m, max_off_deg, forgotten.__contains__
-        )
+        remembers there and B2's grid does not, so VFH+ may answer "free" on a line past it.
 
-    def passed_ahead(
-        self,
-        x_m: float,
-        y_m: float,
-        course_deg: float,
-        far_m: float,
-        half_width_m: float,
-        max_off_deg: float,
-    ) -> list[tuple[tuple[int, int], float]]:
-        """:meth:`forgotten_ahead`, and the confirmed cells of that corridor no look has been
-        made for (:meth:`mark_seen`) since their last echo. With ``half_width_m`` under r_rs,
-        VFH+ never answers a heading past a cell B2's grid holds, so a heading flown past one is
-        a heading B2 chose without it: its certainty there fell below the mask's level (beams
-        grazing a face take one off at a time, so two echoes some seconds apart in one cell may
-        never reach the level grazing cannot erase), while B1's memory confirms it from two
-        echoes in one 3 x 3 block."""
+        ``passed``: also the confirmed cells of the corridor no look has been made for
+        (:meth:`mark_seen`) since their last echo. With ``half_width_m`` under r_rs, VFH+ never
+        answers a heading past a cell B2's grid holds, so a heading flown past one is a heading
+        B2 chose without it: its certainty there fell below the mask's level (beams grazing a
+        face take one off at a time, so two echoes some seconds apart in one cell may never
+        reach the level grazing cannot erase), while B1's memory confirms it from two echoes in
+        one 3 x 3 block."""
         forgotten, looked = self.forgotten, self.looked
-        return self._ahead(
-            x_m,
-            y_m,
-            course_deg,
-            far_m,
-            half_width_m,
-            max_off_deg,
-            lambda cell: cell in forgotten or cell not in looked,
-        )
-
-    def _ahead(
-        self,
-        x_m: float,
-        y_m: float,
-        course_deg: float,
-        far_m: float,
-        half_width_m: float,
-        max_off_deg: float,
-        wanted: Callable[[tuple[int, int]], bool],
-    ) -> list[tuple[tuple[int, int], float]]:
-        """The confirmed cells of the corridor that ``wanted`` keeps, with their angles off it."""
+        if not (forgotten or passed):
+            return []
         ux, uy = math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))
         reach = math.hypot(far_m, half_width_m)
         tan_off = math.tan(math.radians(min(max_off_deg, 89.0)))
@@ -309,7 +275,7 @@ class EchoMap:
                 if across > along * tan_off:
                     continue
                 cell = self._cell(cx, cy)
-                if wanted(cell):
+                if cell in forgotten or (passed and cell not in looked):
                     out.append((cell, math.degrees(math.atan2(across, along))))
         return out
 

@@ -541,10 +541,10 @@ class ControlLoop:
         """Whether the corridor ahead holds a confirmed echo B2's grid has dropped: B2's window
         (:mod:`controller_b1.b2window`) left it behind since its last echo, or, with
         ``SweepConfig.look_passed_echoes``, the course passes it closer than r_rs, which VFH+
-        never answers past a cell its grid holds (:meth:`EchoMap.passed_ahead`). It is looked
-        at once (the look's fan widens to take it in), then counts as seen until its next
-        echo, so water where a drifted estimate put an obstacle costs one look, not one a
-        metre."""
+        never answers past a cell its grid holds (:meth:`EchoMap.forgotten_ahead` with
+        ``passed``). It is looked at once (the look's fan widens to take it in), then counts
+        as seen until its next echo, so water where a drifted estimate put an obstacle costs
+        one look, not one a metre."""
         echoes = self.mission.echoes
         # Escaping, B1 steps along its own path within r_rs, where B2 can only say "blocked";
         # a corridor as wide as r_rs may hold cells VFH+ passes by design.
@@ -553,8 +553,9 @@ class ControlLoop:
             and not self.phases.escaping
             and half_width_m < self.mission.clearance_m
         )
-        ahead = echoes.passed_ahead if passed else echoes.forgotten_ahead
-        forgotten = ahead(state.x_m, state.y_m, course, far_m, half_width_m, FORGOTTEN_MAX_OFF_DEG)
+        forgotten = echoes.forgotten_ahead(
+            state.x_m, state.y_m, course, far_m, half_width_m, FORGOTTEN_MAX_OFF_DEG, passed
+        )
         if not forgotten:
             return False
         echoes.mark_seen([cell for cell, _ in forgotten])

@@ -192,7 +192,7 @@ def test_a_confirmed_echo_the_course_passes_is_listed_until_looked_at_and_again_
         echoes.add(x, y)
 
     def passed() -> list[tuple[tuple[int, int], float]]:
-        return echoes.passed_ahead(0.0, 0.0, 0.0, 6.0, 2.0, 80.0)
+        return echoes.forgotten_ahead(0.0, 0.0, 0.0, 6.0, 2.0, 80.0, passed=True)
 
     found = passed()
     assert [cell for cell, _ in found] == [(-3, 2)]
