@@ -79,8 +79,10 @@ class B2Service:
         # Imported here, not at module level, so that a config error is reported before numba
         # is loaded.
         from avoider_b2.avoider import Avoider, Refused
+        from avoider_b2.wire import ranges_ok
 
         self._avoider = Avoider
+        self._ranges_ok = ranges_ok
         self._refused = Refused
         self.config = config
         self.sessions = SessionTable(config.max_sessions, config.session_idle_s)
@@ -103,7 +105,7 @@ class B2Service:
             text = f"frame: expected one frame per message, got {len(frames)}"
             return encode(Error(self._next_seq(), stamp_ns, None, "bad_frame", text))
         try:
-            version, message = decode_versioned(frames[0])
+            version, message = decode_versioned(frames[0], ranges_ok=self._ranges_ok)
         except ProtocolError as exc:
             self.refusals.warning(
                 now_s, "client=%s %s: %s", _hex_id(routing_id), exc.code, exc.message

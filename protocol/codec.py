@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import array
 import sys
+from collections.abc import Callable
 from dataclasses import MISSING, fields
 from typing import Any
 
@@ -175,6 +176,13 @@ _RANGES_ARRAY_KEYS = _KNOWN[(2, Ranges)]
 _RANGES_FAN_KEYS = _KNOWN[(3, Ranges)] - {"bearings_deg"}
 
 
+RangesCheck = Callable[[array.array, float], bool]
+"""A faster test of a RANGES frame's ranges (float32, against its ``max_range_m``) than the
+codec's own, for a decoder that can afford one: B2 passes a compiled loop. It may return True
+only when every range is valid. On False the codec's own check runs and names the fault, so a
+check that is too strict costs time, never a different answer."""
+
+
 def _float32_array(data: bytes) -> array.array:
     out = array.array("f")
     out.frombytes(data)
@@ -183,7 +191,9 @@ def _float32_array(data: bytes) -> array.array:
     return out
 
 
-def _fast_decide(raw: dict[Any, Any], version: int) -> Message | None:
+def _fast_decide(
+    raw: dict[Any, Any], version: int, ranges_ok: RangesCheck | None = None
+) -> Message | None:
     keys = raw.keys()
     if keys != _DECIDE_KEYS and keys != _DECIDE_KEYS_H:
         return None
@@ -214,7 +224,9 @@ def _fast_decide(raw: dict[Any, Any], version: int) -> Message | None:
     return Decide(seq, stamp, x, y, heading, tx, ty, speed, histograms)
 
 
-def _fast_ranges(raw: dict[Any, Any], version: int) -> Message | None:
+def _fast_ranges(
+    raw: dict[Any, Any], version: int, ranges_ok: RangesCheck | None = None
+) -> Message | None:
     keys = raw.keys()
     fan = keys == _RANGES_FAN_KEYS and version >= 3
     if not fan and keys != _RANGES_ARRAY_KEYS:
@@ -259,7 +271,8 @@ def _fast_ranges(raw: dict[Any, Any], version: int) -> Message | None:
     try:
         if not fan:
             _check_bearings(bearings)
-        _check_ranges(ranges, max_range)
+        if ranges_ok is None or not ranges_ok(ranges, max_range):
+            _check_ranges(ranges, max_range)
     except _FieldError:
         return None
     if fan:
@@ -270,7 +283,9 @@ def _fast_ranges(raw: dict[Any, Any], version: int) -> Message | None:
 _HEADING_KEYS = frozenset(_COMMON) | {"answers", "heading_deg", "mode", "compute_us"}
 
 
-def _fast_heading(raw: dict[Any, Any], version: int) -> Message | None:
+def _fast_heading(
+    raw: dict[Any, Any], version: int, ranges_ok: RangesCheck | None = None
+) -> Message | None:
     if raw.keys() != _HEADING_KEYS:
         return None  # with histograms: the generic path
     seq, stamp, answers = raw["seq"], raw["stamp_ns"], raw["answers"]
@@ -301,20 +316,21 @@ _NO_BEARINGS = array.array("f")
 
 _FAST = {"DECIDE": _fast_decide, "RANGES": _fast_ranges, "HEADING": _fast_heading}
 """Straight-line checks of the messages read at the control rate (DECIDE and RANGES by B2,
-HEADING by B1). Each returns the
+HEADING by B1). Each takes the map, its version and the decoder's :data:`RangesCheck` (which
+only RANGES uses), and returns the
 message only for a frame that the generic checks would accept and turn into the same message,
 and None for anything else (which the generic checks then name): a frame that is not exactly
 of the common shape (an int where a float is usual, an unknown or missing field) takes the
 generic path, never a different answer."""
 
 
-def _validate(raw: dict[Any, Any]) -> tuple[int, Message]:
+def _validate(raw: dict[Any, Any], ranges_ok: RangesCheck | None = None) -> tuple[int, Message]:
     """Turn a decoded msgpack map into (its version, the message), or raise ProtocolError
-    naming the field."""
+    naming the field. ``ranges_ok``: see :data:`RangesCheck`."""
     version, name = raw.get("v"), raw.get("t")
     fast = _FAST.get(name) if type(name) is str else None
     if fast is not None and type(version) is int and version in SUPPORTED_VERSIONS:
-        message = fast(raw, version)
+        message = fast(raw, version, ranges_ok)
         if message is not None:
             return version, message
     return _validate_fully(raw)
@@ -396,9 +412,12 @@ def encode(message: Message, *, validate: bool = True, version: int = PROTOCOL_V
     return frame
 
 
-def decode_versioned(frame: bytes | bytearray | memoryview) -> tuple[int, Message]:
+def decode_versioned(
+    frame: bytes | bytearray | memoryview, *, ranges_ok: RangesCheck | None = None
+) -> tuple[int, Message]:
     """Decode and validate one frame: (its protocol version, the message). Raises
-    ProtocolError, and nothing else, on any bad frame."""
+    ProtocolError, and nothing else, on any bad frame. ``ranges_ok`` speeds up the check of a
+    RANGES' ranges without changing its outcome (:data:`RangesCheck`)."""
     if not isinstance(frame, (bytes, bytearray, memoryview)):
         raise ProtocolError(f"frame: expected bytes, got {type(frame).__name__}")
     size = len(frame)
@@ -422,7 +441,7 @@ def decode_versioned(frame: bytes | bytearray | memoryview) -> tuple[int, Messag
     if not isinstance(raw, dict):
         raise ProtocolError(f"frame: expected a msgpack map, got {type(raw).__name__}")
     try:
-        return _validate(raw)
+        return _validate(raw, ranges_ok)
     except ProtocolError:
         raise
     except Exception as exc:  # a bug here must still surface as a ProtocolError to the caller
