@@ -404,7 +404,7 @@ def spot_passes(
                 for a, b, _ in _safe_stretches(cmap, grids, label, along, across, t, span):
                     swept = [p[0] for p in near if _within(p, a, b, t, reach2)]
                     if len(swept) > best[0]:
-                        best = (len(swept), max(a, min(swept)), min(b, max(swept)), t)
+                        best = (len(swept), *_cut(a, b, min(swept), max(swept), c), t)
             t += c
         count, a, b, t = best
         if count < least:
@@ -412,6 +412,22 @@ def spot_passes(
         out.append(Pass(to_world((a, t), along, across), to_world((b, t), along, across)))
         left = [p for p in left if not _within(p, a, b, t, reach2)]
     return out
+
+
+def _cut(a: float, b: float, lo: float, hi: float, cell_m: float) -> tuple[float, float]:
+    """The part of the safe stretch s in [a, b] abreast of the missed cells it sweeps, which lie
+    between s = ``lo`` and ``hi``: a cell long at least, and never beyond the stretch. Cells the
+    swath reaches past one end (all of them, in a pocket beside the stretch's end) are swept
+    from that end: the pass must not start or end off the stretch, in water it did not find
+    safe, from where no route leads on."""
+    start = min(max(a, lo), b)
+    end = max(min(b, hi), a)
+    if end - start < cell_m:
+        if start >= b:
+            start = max(a, b - cell_m)
+        if end <= a:
+            end = min(b, a + cell_m)
+    return start, end
 
 
 def _within(p: Point, a: float, b: float, t: float, reach2: float) -> bool:

@@ -495,3 +495,42 @@ def test_pockets_beside_a_wall_no_strip_line_can_fly_get_spot_passes(monkeypatch
     assert NARROW in [u.reason for u in plan.unreachable]
     fly(cmap, start, plan.waypoints)
     assert left_pinged(cmap) >= 10.0
+
+
+def test_a_spot_pass_for_a_pocket_beside_a_stretchs_end_stays_on_the_stretch() -> None:
+    """GIVEN a U-shaped obstacle 11 m deep opening east, whose inside (6 m wide, within r_rs
+    of its walls) was pinged but never swept, and a hole west of it, planned from the
+    north-east corner WHEN the spot passes sweep the pocket from the water east of its mouth
+    THEN every pass starts and ends on a safe cell, so the routes between them lead round the
+    obstacle: the path keeps the route clearance from every echo. (A pass cut to the pocket's
+    cells, all beyond its stretch's end, once ended inside the mouth, where no route starts,
+    and the plan flew straight across the obstacle to the hole.)"""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    lanes(cmap, {20.0: (18.0, 32.0)})
+    for index in range(cmap.cols * cmap.rows):
+        x, y = cmap.centre_of(index)
+        if 38.0 <= x <= 49.0 and 14.5 <= y <= 20.5:
+            cmap.covered[index] = 0
+    echoes = wall(cmap, (38.0, 14.5), (49.0, 14.5))
+    echoes += wall(cmap, (38.0, 20.5), (49.0, 20.5))
+    echoes += wall(cmap, (38.0, 14.5), (38.0, 20.5))
+    for k in range(21):
+        y = 15.0 + 0.25 * k
+        cmap.mark_free_ray(60.0, y, 38.4, y)
+    start = (100.0, 60.0)
+    config = RevisitConfig()
+    plan = plan_revisits(cmap, start, GEOMETRY, config)
+    clearance = GEOMETRY.clearance_m + config.route_margin_m - config.centre_slack_m
+    safe = clearance_mask(
+        cmap,
+        clearance,
+        config.echo_min_hits,
+        fence_inset_m=config.route_margin_m,
+        whole_cells=True,
+        centres=True,
+    )
+    ends = [wp for wp in plan.waypoints if wp.kind != TRANSIT]
+    assert ends and all(safe[cmap.cell_of(wp.x_m, wp.y_m)] for wp in ends)
+    assert any(wp.x_m > 49.0 and 14.5 < wp.y_m < 20.5 for wp in ends)  # the pocket's pass
+    assert any(wp.x_m < 32.0 for wp in ends)  # and the hole's
+    assert path_clearance(start, plan.waypoints, echoes) >= ROUTE_CLEARANCE_M
