@@ -416,17 +416,15 @@ def spot_passes(
 
 def _cut(a: float, b: float, lo: float, hi: float, cell_m: float) -> tuple[float, float]:
     """The part of the safe stretch s in [a, b] abreast of the missed cells it sweeps, which lie
-    between s = ``lo`` and ``hi``: a cell long at least, and never beyond the stretch. Cells the
-    swath reaches past one end (all of them, in a pocket beside the stretch's end) are swept
-    from that end: the pass must not start or end off the stretch, in water it did not find
-    safe, from where no route leads on."""
-    start = min(max(a, lo), b)
-    end = max(min(b, hi), a)
-    if end - start < cell_m:
-        if start >= b:
-            start = max(a, b - cell_m)
-        if end <= a:
-            end = min(b, a + cell_m)
+    between s = ``lo`` and ``hi``, never beyond the stretch: the pass must not start or end off
+    it, in water it did not find safe, from where no route leads on. Cells the swath reaches
+    only past one end (a pocket beside the stretch's end) are swept from that end, by the
+    stretch's last cell."""
+    start, end = max(a, lo), min(b, hi)
+    if start >= b:
+        return max(a, b - cell_m), b
+    if end <= a:
+        return a, min(b, a + cell_m)
     return start, end
 
 
