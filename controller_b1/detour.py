@@ -230,6 +230,12 @@ class Detour:
         """Whether the current target is a planned route's corner."""
         return self._engaged
 
+    @property
+    def routing(self) -> bool:
+        """Whether the last target was a route's corner. Engaged with no route left (the
+        target in sight over safe cells), the target is the lane's own."""
+        return self._engaged and bool(self._route)
+
     def target(self, t_s: float, here: Point, goal: Point) -> Point:
         """Where to ask B2 for a heading towards: ``goal`` (the lane target) while the vehicle
         makes headway, else the planned route's next corner."""

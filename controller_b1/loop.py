@@ -417,6 +417,7 @@ class ControlLoop:
             if reply is not None:
                 decisions.answered(reply, state)
                 self._escape_blocked(reply, state)
+                self._pass_blocked(reply, state)
                 return
             if self.config.realtime or self.stop.is_set() or decisions.pending is None:
                 return
@@ -443,6 +444,25 @@ class ControlLoop:
             heading = self.phases.escape_heading(state.x_m, state.y_m, 0.5)
             if heading is not None:
                 self.pilot.on_answer(heading, "avoiding", state)
+
+    def _pass_blocked(self, reply: Heading, state: VehicleState) -> None:
+        """B2 found no way towards the leg's own target: where an obstacle sits on the leg
+        just ahead, the target jumps past it (:meth:`Mission.pass_obstacle`), and the planned
+        detour leads round it."""
+        if reply.heading_deg is not None or self.phases.escaping:
+            return
+        detour = self._detour
+        if detour is not None and detour.routing:
+            return  # the target is a route's corner, not a point on the leg
+        past = self.mission.pass_obstacle(state.t_s, state.x_m, state.y_m)
+        if past is not None:
+            log.info(
+                "%sno way along the leg at t_s=%.1f: its target jumps past the obstacle on it, "
+                "%.1f m along",
+                self.phases.prefix,
+                state.t_s,
+                past,
+            )
 
     def _near_obstacle(self, state: VehicleState) -> bool:
         """Guarded motion (:mod:`controller_b1.pilot`): moving within ``guard_radius_m``."""

@@ -135,6 +135,9 @@ class Mission:
         self._short_end: tuple[float, float] | None = None
         """Where the current leg ends instead of its waypoint, which lies against an obstacle
         (:meth:`shorten_current`)."""
+        self._past_m = 0.0
+        """How far along the current leg the guidance target lies at least: beyond an obstacle
+        on the leg that B2 found no way past (:meth:`pass_obstacle`)."""
 
     @property
     def done(self) -> bool:
@@ -151,8 +154,10 @@ class Mission:
         current = self.current
         if current is None:
             return 0.0
-        length = distance_m(*self.progress.leg_from, *current)
-        return self.config.leg_time_factor * length / self.cruise_speed_mps + (
+        return self._budget_s(distance_m(*self.progress.leg_from, *current))
+
+    def _budget_s(self, length_m: float) -> float:
+        return self.config.leg_time_factor * length_m / self.cruise_speed_mps + (
             self.config.leg_time_slack_s
         )
 
@@ -226,6 +231,7 @@ class Mission:
         index = old.index
         self._blocked_since_s = None
         self._short_end = None
+        self._past_m = 0.0
         # After an attempted waypoint the next leg starts from where the vehicle is, so the
         # vehicle does not first fly back towards the waypoint it could not reach.
         leg_from = self.waypoints[index] if reached or position is None else position
@@ -245,6 +251,7 @@ class Mission:
         if not 0 <= progress.index <= len(self.waypoints):
             raise ValueError(f"progress.index: {progress.index} outside 0..{len(self.waypoints)}")
         self.progress = progress
+        self._past_m = 0.0
 
     def cross_track_m(self, x_m: float, y_m: float) -> float:
         """The signed distance from the current leg's line, positive to its left (metres)."""
@@ -288,7 +295,7 @@ class Mission:
         if length < 1e-9:
             return current
         along = ((x_m - ax) * dx + (y_m - ay) * dy) / length
-        ahead = min(length, max(0.0, along) + self.config.lookahead_m)
+        ahead = max(min(length, max(0.0, along) + self.config.lookahead_m), self._past_m)
         ahead = self._first_clear(ax, ay, dx / length, dy / length, ahead, length)
         if ahead >= length:
             return current
@@ -313,6 +320,53 @@ class Mission:
         ):
             ahead += step
         return min(ahead, length)
+
+    def pass_obstacle(self, t_s: float, x_m: float, y_m: float) -> float | None:
+        """B2 has found no way towards the guidance target. Where a confirmed obstacle sits on
+        the leg within reach ahead (its clearance ring within ``lookahead_m`` + ``clearance_m``
+        of the vehicle's projection) and the leg is clear again beyond it, the target jumps
+        there for the rest of the leg; returns how far along the leg, metres, else None.
+
+        Rejoin (:meth:`_first_clear`) jumps only once the look-ahead point itself is within
+        the clearance of an echo. A lane that runs into a cup (an obstacle open towards the
+        vehicle) keeps its look-ahead point clear inside the cup, where VFH+ rightly finds
+        every direction blocked (each leads into the ring r_rs inside the cup's wall) but
+        answers the point itself while the line to it is clear. The vehicle then shuttled
+        between the two answers without a break, so neither ``blocked_attempt_s`` nor the
+        planned detour's stall ever fired: 600 s lost per waypoint, on both lanes that ran into
+        it. Jumping past the cup makes the target one that the detour plans round.
+
+        The way round is the leg's detour, not time it wasted in the cup: the leg's clock is
+        set back so that at least the budget of the rest of it, from the vehicle, is left
+        (once per obstacle, since the jump only ever moves on along the leg)."""
+        current = self.current
+        if current is None:
+            return None
+        ax, ay = self.progress.leg_from
+        dx, dy = current[0] - ax, current[1] - ay
+        length = math.hypot(dx, dy)
+        if length < 1e-9:
+            return None
+        ux, uy = dx / length, dy / length
+        projection = max(0.0, (x_m - ax) * ux + (y_m - ay) * uy)
+        # Reach counts from the vehicle, never from an earlier jump: a second blocked answer
+        # must not jump past the next obstacle too, tens of metres on.
+        reach = min(length, projection + self.config.lookahead_m + self.clearance_m)
+        along = max(projection, self._past_m)
+        step = 0.5
+        while not self.echoes.confirmed_within(ax + ux * along, ay + uy * along, self.clearance_m):
+            along += step
+            if along > reach:
+                return None
+        past = self._first_clear(ax, ay, ux, uy, along, length)
+        if past >= length:
+            return None  # against the waypoint itself: shorten_current's case
+        self._past_m = past
+        rest_s = self._budget_s(distance_m(x_m, y_m, *current))
+        left_s = self.leg_budget_s() - (t_s - self.progress.leg_started_s)
+        if left_s < rest_s:
+            self.pause(rest_s - left_s)
+        return past
 
     def note_echo(self, x_m: float, y_m: float) -> bool:
         """Remember an obstacle point the sounder found (world metres). True when it confirms

@@ -92,7 +92,7 @@ def test_a_stalled_detour_is_planned_round_the_wall_at_r_rs() -> None:
     # VFH+ led it 6 m farther away (18.4 m from the goal): the detour is planned.
     here = (24.0, 6.0)
     corner = detour.target(1.0, here, goal)
-    assert detour.engaged
+    assert detour.engaged and detour.routing
     assert corner != goal
     # The wall's near end is at y = 8: the route passes below it, not above (y = 36, 3 m from
     # the top fence band), and each leg keeps r_rs from every echo.
@@ -124,7 +124,8 @@ def test_no_route_leaves_vfh_alone() -> None:
     goal = (39.0, 21.0)
     detour.target(0.0, (20.0, 21.0), goal)
     assert detour.target(1.0, (20.0, 4.0), goal) == goal
-    assert detour.engaged and detour.plans == 1
+    # Engaged, but the target is the lane's own: B1 may move that target on.
+    assert detour.engaged and not detour.routing and detour.plans == 1
 
 
 def test_a_new_target_starts_afresh() -> None:

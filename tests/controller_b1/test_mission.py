@@ -168,6 +168,73 @@ def test_the_guidance_target_jumps_past_an_obstacle_on_the_lane() -> None:
     assert mission.guidance_target(0.0, 20.0) == pytest.approx((0.0, 24.0))  # past it: normal
 
 
+def _cup_top_on_the_lane(*waypoints: tuple[float, float]) -> Mission:
+    """A lane north along x = 0 and a confirmed obstacle across it at y = 10.2."""
+    mission = Mission(waypoints, (0.0, 0.0), 0.8, MissionConfig(), clearance_m=3.0)
+    for x in (-0.4, 0.0, 0.4):
+        mission.note_echo(x, 10.2)
+        mission.note_echo(x, 10.3)
+    return mission
+
+
+def test_a_target_that_b2_finds_no_way_to_jumps_past_the_obstacle_and_stays_there() -> None:
+    """GIVEN a confirmed obstacle across the lane at y = 10.2, r_rs = 3 m, and the vehicle at
+    y = 3, whose look-ahead point y = 7 is still 3.2 m clear of it WHEN B2 finds no way THEN
+    the target jumps to the first lane point r_rs clear beyond the obstacle, and stays there
+    when the vehicle backs away south (the shuttle it breaks)."""
+    mission = _cup_top_on_the_lane((0.0, 40.0))
+    assert mission.guidance_target(0.0, 3.0) == pytest.approx((0.0, 7.0))
+    past = mission.pass_obstacle(10.0, 0.0, 3.0)
+    assert past is not None and 13.3 <= past <= 14.0
+    for y in (3.0, 0.5):
+        x, target_y = mission.guidance_target(0.0, y)
+        assert x == pytest.approx(0.0) and target_y == pytest.approx(past)
+    assert mission.guidance_target(0.0, 20.0) == pytest.approx((0.0, 24.0))  # past it: normal
+
+
+def test_a_second_blocked_answer_does_not_jump_past_the_next_obstacle_too() -> None:
+    """GIVEN a second obstacle on the lane at y = 20, 17 m beyond the vehicle WHEN B2 answers
+    blocked again after the jump THEN the target stays beyond the first: the next one is out
+    of reach (look-ahead plus r_rs from the vehicle, not from the jump)."""
+    mission = _cup_top_on_the_lane((0.0, 40.0))
+    for x in (-0.4, 0.0, 0.4):
+        mission.note_echo(x, 20.0)
+        mission.note_echo(x, 20.1)
+    past = mission.pass_obstacle(10.0, 0.0, 3.0)
+    assert past is not None and past < 17.0
+    assert mission.pass_obstacle(20.0, 0.0, 3.0) is None
+    assert mission.guidance_target(0.0, 3.0)[1] == pytest.approx(past)
+
+
+def test_the_jump_leaves_the_rest_of_the_leg_its_budget() -> None:
+    """GIVEN a 40 m leg (budget 4 x 40 / 0.8 + 240 = 440 s) 400 s old WHEN the target jumps
+    past the obstacle with the vehicle 37 m from the waypoint THEN the leg has the 425 s the
+    rest of it is worth, not the 40 s that the time in the cup left."""
+    mission = _cup_top_on_the_lane((0.0, 40.0))
+    assert mission.pass_obstacle(400.0, 0.0, 3.0) is not None
+    assert mission.update(824.0, -6.0, 10.0) is None
+    assert mission.update(826.0, -6.0, 10.0) == "attempted"
+
+
+def test_no_jump_without_an_obstacle_in_reach_or_with_one_against_the_waypoint() -> None:
+    """GIVEN the same obstacle WHEN the vehicle is at y = 0, 10.2 m short of it (beyond the
+    look-ahead plus r_rs), or the waypoint lies at y = 12, within the obstacle's clearance
+    THEN there is nothing to jump to and the target stays the pure-pursuit point."""
+    far = _cup_top_on_the_lane((0.0, 40.0))
+    assert far.pass_obstacle(10.0, 0.0, 0.0) is None
+    assert far.guidance_target(0.0, 0.0) == pytest.approx((0.0, 4.0))
+    short = _cup_top_on_the_lane((0.0, 12.0))
+    assert short.pass_obstacle(10.0, 0.0, 3.0) is None
+    assert short.guidance_target(0.0, 3.0) == pytest.approx((0.0, 7.0))
+
+
+def test_a_new_leg_forgets_the_jump() -> None:
+    mission = _cup_top_on_the_lane((0.0, 40.0), (10.0, 40.0))
+    assert mission.pass_obstacle(10.0, 0.0, 3.0) is not None
+    assert mission.update(1.0, 0.0, 40.0) == "reached"
+    assert mission.guidance_target(2.0, 40.0) == pytest.approx((6.0, 40.0))
+
+
 def _fly_lane_in_a_cross_current(gain: float) -> float:
     """A point vehicle at 0.8 m/s heading for the guidance target, set east by 0.1 m/s, along a
     lane north: its cross-track error after 300 m."""
