@@ -31,6 +31,10 @@ from controller_b1.echoes import EchoMap
 from controller_b1.geo import distance_m
 from protocol.tomlconf import field
 
+LANE_STEP_M = 0.5
+"""How finely B1 walks along a leg to find where it is clear of confirmed obstacles (rejoin,
+a move past an obstacle, a shortened leg end): the echo memory's cell."""
+
 
 @dataclass(frozen=True)
 class MissionConfig:
@@ -253,16 +257,25 @@ class Mission:
         self.progress = progress
         self._past_m = 0.0
 
-    def cross_track_m(self, x_m: float, y_m: float) -> float:
-        """The signed distance from the current leg's line, positive to its left (metres)."""
+    def _leg(self) -> tuple[float, float, float, float, float] | None:
+        """The current leg as its start, its vector to the current target and its length
+        (``ax, ay, dx, dy, length``); None when no leg is left or it has no length."""
         current = self.current
         if current is None:
-            return 0.0
+            return None
         ax, ay = self.progress.leg_from
         dx, dy = current[0] - ax, current[1] - ay
         length = math.hypot(dx, dy)
         if length < 1e-9:
+            return None
+        return ax, ay, dx, dy, length
+
+    def cross_track_m(self, x_m: float, y_m: float) -> float:
+        """The signed distance from the current leg's line, positive to its left (metres)."""
+        leg = self._leg()
+        if leg is None:
             return 0.0
+        ax, ay, dx, dy, length = leg
         return (dx * (y_m - ay) - dy * (x_m - ax)) / length
 
     def track(self, t_s: float, x_m: float, y_m: float, on_lane: bool) -> None:
@@ -313,12 +326,11 @@ class Mission:
         target jumps past it to where the lane can be flown again, instead of staying on the
         obstacle's face, where VFH+ can never take the vehicle and would wander round it for
         a way in (or cut across the lanes to one)."""
-        step = 0.5
         clearance = self.clearance_m
         while ahead < length and self.echoes.confirmed_within(
             ax + ux * ahead, ay + uy * ahead, clearance
         ):
-            ahead += step
+            ahead += LANE_STEP_M
         return min(ahead, length)
 
     def pass_obstacle(self, t_s: float, x_m: float, y_m: float) -> float | None:
@@ -339,23 +351,18 @@ class Mission:
         The way round is the leg's detour, not time it wasted in the cup: the leg's clock is
         set back so that at least the budget of the rest of it, from the vehicle, is left
         (once per obstacle, since the jump only ever moves on along the leg)."""
-        current = self.current
-        if current is None:
+        current, leg = self.current, self._leg()
+        if current is None or leg is None:
             return None
-        ax, ay = self.progress.leg_from
-        dx, dy = current[0] - ax, current[1] - ay
-        length = math.hypot(dx, dy)
-        if length < 1e-9:
-            return None
+        ax, ay, dx, dy, length = leg
         ux, uy = dx / length, dy / length
         projection = max(0.0, (x_m - ax) * ux + (y_m - ay) * uy)
         # Reach counts from the vehicle, never from an earlier jump: a second blocked answer
         # must not jump past the next obstacle too, tens of metres on.
         reach = min(length, projection + self.config.lookahead_m + self.clearance_m)
         along = max(projection, self._past_m)
-        step = 0.5
         while not self.echoes.confirmed_within(ax + ux * along, ay + uy * along, self.clearance_m):
-            along += step
+            along += LANE_STEP_M
             if along > reach:
                 return None
         past = self._first_clear(ax, ay, ux, uy, along, length)
@@ -418,14 +425,13 @@ class Mission:
             return None
         ux, uy = dx / length, dy / length
         here = (x_m - ax) * ux + (y_m - ay) * uy + self.config.capture_radius_m
-        step = 0.5
-        along = ((current[0] - ax) * ux + (current[1] - ay) * uy) - step
+        along = ((current[0] - ax) * ux + (current[1] - ay) * uy) - LANE_STEP_M
         while along > here:
             px, py = ax + ux * along, ay + uy * along
             if not self.echoes.confirmed_within(px, py, self.clearance_m):
                 self._short_end = (px, py)
                 return length - along
-            along -= step
+            along -= LANE_STEP_M
         return None
 
     def current_unreachable(self) -> bool:
