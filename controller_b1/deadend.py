@@ -7,8 +7,15 @@ Pure and standard library only (it runs on B1). World metres.
 from every confirmed echo (or, if there is no such way, r_r: where its disk fits) to the nearest
 ``safe`` cell (r_rs from every echo) whose safe component holds a goal; then A* over the safe
 cells to the goal of that component nearest (in a straight line) where it got out; both pulled
-straight (:mod:`.gridpath`). Goals are the caller's (the remaining plan's next waypoints) or, if
-it gives none, the representative points of the map's uncovered regions.
+straight (:mod:`.gridpath`). Goals are the caller's (where the interrupted leg goes on past the
+obstacle, then the remaining plan's next waypoints) or, if it gives none, the representative
+points of the map's uncovered regions.
+
+**Which goal.** The caller's goals are taken in its order: the first one in the safe component
+the backing out reached. The nearest as the crow flies skipped what lay between: on a lane that
+ran under a C's arm, the way out led to the far end of the next lane, 57 m off, past the rest
+of both lanes and through the C's unseen back wall. Without goals of the caller's, the nearest
+region to the way out is the one (no order is better than the transit's length).
 
 **Trapped** means the first part, the backing out below the safe clearance, is longer than r_rs
 plus a cell: a vehicle beside a wall in open water needs at most that to step away from it,
@@ -67,9 +74,10 @@ def find_escape(
     goals: Sequence[Sequence[float]] = (),
     config: RevisitConfig = DEFAULT_CONFIG,
 ) -> Escape | None:
-    """The way out from ``pose`` (x, y) to the nearest of ``goals`` (or of the uncovered regions'
-    points if ``goals`` is empty), within ``config.dead_end_window_m`` of the pose; None if no
-    goal is reachable that way. Raises ValueError naming a bad argument."""
+    """The way out from ``pose`` (x, y) to the first of ``goals`` it can reach (or to the
+    nearest of the uncovered regions' points if ``goals`` is empty), within
+    ``config.dead_end_window_m`` of the pose; None if no goal is reachable that way. Raises
+    ValueError naming a bad argument."""
     geometry.check()
     start = (float(pose[0]), float(pose[1]))
     if not all(math.isfinite(v) for v in start):
@@ -105,10 +113,8 @@ def find_escape(
     backing = pull_straight(cmap, body, start, centres) if centres else []
     exit_point = backing[-1] if backing else start
     label = _label(parts, cmap, cells[-1])
-    goal = min(
-        (p for p, (lab, _) in targets.items() if lab == label),
-        key=lambda p: math.dist(exit_point, p),
-    )
+    reached = [p for p, (lab, _) in targets.items() if lab == label]
+    goal = reached[0] if goals else min(reached, key=lambda p: math.dist(exit_point, p))
     # The way out ends where the goal is reached from: the goal itself when it is safe, else its
     # nearest safe cell. An escape is flown inside r_rs by design (B1 steps on its own where VFH+
     # says "blocked"), so it must not lead on towards a goal that lies against an obstacle; once

@@ -295,9 +295,10 @@ class Mission:
         limit = self.config.lane_integral_limit_m
         self.lane_offset_m = max(-limit, min(limit, self.lane_offset_m + gain * rate * dt))
 
-    def guidance_target(self, x_m: float, y_m: float) -> tuple[float, float]:
+    def guidance_target(self, x_m: float, y_m: float, steer: bool = True) -> tuple[float, float]:
         """The pure-pursuit point: ``lookahead_m`` beyond the vehicle's projection on the leg,
-        clipped to the leg's end (the waypoint itself)."""
+        clipped to the leg's end (the waypoint itself). ``steer``: offset by ILOS's integral;
+        without it, the point on the leg itself (where the leg goes on, for an escape)."""
         current = self.current
         if current is None:
             return (x_m, y_m)
@@ -315,7 +316,7 @@ class Mission:
         # ILOS: aim to the right of the leg by the integral's offset when it has pushed the
         # vehicle left (and vice versa), which cancels the steady set of the current.
         nx, ny = -dy / length, dx / length
-        offset = -self.lane_offset_m
+        offset = -self.lane_offset_m if steer else 0.0
         return (ax + dx * ahead / length + nx * offset, ay + dy * ahead / length + ny * offset)
 
     def _first_clear(

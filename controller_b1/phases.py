@@ -185,7 +185,13 @@ class Revisits:
         transit phase (None when the vehicle is not trapped or there is no way out)."""
         if stuck.done:
             return None
-        goals = stuck.waypoints[stuck.progress.index : stuck.progress.index + 3]
+        # First where the stuck leg goes on past the obstacle (its guidance target on the leg,
+        # which rejoin moves beyond confirmed echoes), then its next waypoints: the way out
+        # rejoins the leg it left, never a far waypoint across unswept lanes.
+        goals = (
+            stuck.guidance_target(x_m, y_m, steer=False),
+            *stuck.waypoints[stuck.progress.index : stuck.progress.index + 3],
+        )
         found = find_escape(self.map, (x_m, y_m), self.geometry, goals, self.config.revisit)
         # A way out of a wide pocket is taken too: a vehicle that VFH+ has let inside r_rs of
         # obstacles on two sides gets "blocked" in every direction, trapped or not.
@@ -197,6 +203,9 @@ class Revisits:
             len(found.waypoints),
             found.length_m,
             found.backing_m,
+        )
+        log.info(
+            "escape waypoints: %s", " ".join(f"({w.x_m:.2f},{w.y_m:.2f})" for w in found.waypoints)
         )
         waypoints = tuple((w.x_m, w.y_m) for w in found.waypoints)
         # The way out runs closer than r_rs by design (r_r + d_s / 2 while backing out): its

@@ -258,6 +258,17 @@ def test_ilos_cancels_a_steady_cross_current_that_pure_pursuit_leaves() -> None:
     assert abs(_fly_lane_in_a_cross_current(1.0)) < 0.02
 
 
+def test_the_guidance_target_without_steering_lies_on_the_leg() -> None:
+    """GIVEN ILOS's integral pushing the target right of a lane north WHEN asked without
+    steering (an escape's goal) THEN the point lies on the leg itself, as far along."""
+    mission = Mission(((0.0, 100.0),), (0.0, 0.0), 0.8, MissionConfig())
+    mission.track(0.0, -1.0, 10.0, on_lane=True)
+    mission.track(10.0, -1.0, 10.0, on_lane=True)
+    steered = mission.guidance_target(-1.0, 10.0)
+    assert steered[0] > 0.0
+    assert mission.guidance_target(-1.0, 10.0, steer=False) == (0.0, steered[1])
+
+
 def test_the_lane_integral_holds_while_avoiding_and_restarts_on_a_new_leg() -> None:
     mission = Mission(((0.0, 100.0), (8.0, 100.0)), (0.0, 0.0), 0.8, MissionConfig())
     mission.track(0.0, -1.0, 10.0, on_lane=True)

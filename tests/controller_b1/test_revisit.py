@@ -318,6 +318,23 @@ def test_the_dead_end_detector_finds_the_exit_of_a_narrow_u_trap(
     assert all(wp.kind == TRANSIT for wp in out)
 
 
+def test_the_escape_leads_to_the_first_goal_it_can_reach_not_the_nearest() -> None:
+    """GIVEN the vehicle deep in a 5 m U open to the west, and two goals: first the point beyond
+    the closed end where its leg goes on (80, 30), then a waypoint west of the mouth (20, 30),
+    far nearer the way out WHEN asked for the way out THEN it leads to the first: the escape
+    rejoins the leg it left. The nearest goal skipped the rest of the leg; given alone, the
+    west one is led to."""
+    cmap = CoverMap.for_area(AREA, fence_margin_m=2.0)
+    u_trap(cmap, 5.0)
+    ordered = find_escape(cmap, (57.0, 30.0), GEOMETRY, goals=[(80.0, 30.0), (20.0, 30.0)])
+    assert ordered is not None and ordered.trapped
+    assert ordered.goal == (80.0, 30.0)
+    last = ordered.waypoints[-1]
+    assert (last.x_m, last.y_m) == (80.0, 30.0)
+    alone = find_escape(cmap, (57.0, 30.0), GEOMETRY, goals=[(20.0, 30.0)])
+    assert alone is not None and alone.goal == (20.0, 30.0)
+
+
 def test_an_escape_towards_a_goal_against_a_wall_ends_r_rs_clear_of_it() -> None:
     """GIVEN the vehicle deep in a 5 m U-trap and the next waypoint 1 m outside its closed end
     (against the wall) WHEN asked for the way out THEN it leads to that goal but ends at the
