@@ -31,6 +31,10 @@ from controller_b1.revisit import Geometry, RevisitPlan, cover_map, plan_revisit
 
 log = logging.getLogger("auh-b1")
 
+ESCAPE_REPLANS = 3
+"""How often one escape is planned again when its way turns out to cross an obstacle
+(:meth:`Phases.note_answer`) before it is given up and the interrupted mission resumes."""
+
 
 def plan_waypoints(spec: MissionSpec, config: B1Config) -> tuple[coverage.Waypoint, ...]:
     """The waypoints of the mission: boustrophedon lanes over the area, or a straight leg."""
@@ -279,6 +283,7 @@ class Phases:
         self._suspended: tuple[Mission, float] | None = None
         self._blocked_runs = 0
         self._escaped: set[tuple[int, int]] = set()
+        self._replans = 0
 
     def on_done(self, x_m: float, y_m: float, t_s: float) -> bool:
         """The active mission is done: resume the one an escape interrupted, or start the next
@@ -301,7 +306,11 @@ class Phases:
 
     def note_answer(self, blocked: bool, x_m: float, y_m: float, t_s: float) -> None:
         """After each answer of B2's: a second "blocked" in a row is a dead end, and the way out
-        (:meth:`Revisits.escape`) is flown first when there is one."""
+        (:meth:`Revisits.escape`) is flown first when there is one. While one is flown, a way
+        that crosses an obstacle is planned again (:meth:`_replan_escape`)."""
+        if self.escaping and self._escape_crosses_obstacle(x_m, y_m):
+            self._replan_escape(x_m, y_m, t_s)
+            return
         if not blocked:
             self._blocked_runs = 0
             return
@@ -322,6 +331,53 @@ class Phases:
             self._escaped.add(key)
             self._suspended = (stuck, t_s)
             self.active = escape
+            self._replans = 0
+
+    def _escape_crosses_obstacle(self, x_m: float, y_m: float) -> bool:
+        """Whether the straight way from the pose to the escape's current waypoint crosses a
+        confirmed echo (within half the hull's radius of it: a face across the way, not a
+        wall the backing out passes at r_r by design).
+
+        An escape is planned over unknown water as if it were free, as revisits are. Once
+        the sonar finds a wall across it, flying on is a livelock: B2 answers "blocked", B1
+        steps towards the waypoint behind the wall, the ping ahead is in danger range and the
+        vehicle sweeps again, for as long as the leg's budget lasts. Hovering through it, a
+        vehicle whose station keeping restarts with each step was set 4.7 m sideways in 180 s
+        onto a C's arm that no fan towards the waypoint looked at."""
+        current = self.active.current
+        if current is None or self.revisits is None:
+            return False
+        radius = 0.5 * self.revisits.geometry.radius_m
+        echoes = self.active.echoes
+        length = math.dist((x_m, y_m), current)
+        steps = max(1, math.ceil(length / radius))
+        for k in range(steps + 1):
+            f = k / steps
+            if echoes.confirmed_within(
+                x_m + f * (current[0] - x_m), y_m + f * (current[1] - y_m), radius
+            ):
+                return True
+        return False
+
+    def _replan_escape(self, x_m: float, y_m: float, t_s: float) -> None:
+        """The escape's way crosses an obstacle: plan it again on what the map knows now, at
+        most :data:`ESCAPE_REPLANS` times; then (or when there is no way) give it up, and the
+        interrupted mission resumes under its own rules (a second dead end before the same
+        waypoint attempts it)."""
+        assert self._suspended is not None and self.revisits is not None
+        stuck, since_s = self._suspended
+        escape = None
+        if self._replans < ESCAPE_REPLANS:
+            self._replans += 1
+            escape = self.revisits.escape(stuck, x_m, y_m, t_s)
+        if escape is not None:
+            log.info("escape replanned at t_s=%.1f: its way crossed an obstacle", t_s)
+            self.active = escape
+            return
+        log.info("escape given up at t_s=%.1f: its way crosses an obstacle", t_s)
+        self._suspended = None
+        stuck.pause(t_s - since_s)
+        self.active = stuck
 
     @property
     def prefix(self) -> str:

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from controller_b1.config import B1Config
 from controller_b1.drivers import MissionSpec, Ping
+from controller_b1.echoes import EchoMap
 from controller_b1.mission import Mission, MissionConfig
-from controller_b1.phases import Revisits
+from controller_b1.phases import ESCAPE_REPLANS, Phases, Revisits
 from controller_b1.revisit import RevisitConfig
 
 AREA = ((0.0, 0.0), (40.0, 0.0), (40.0, 40.0), (0.0, 40.0))
@@ -116,3 +117,72 @@ def test_routes_keep_r_rs_at_cell_centres_for_a_ray_and_at_whole_cells_under_a_c
         assert revisits is not None
         centres[beam] = revisits.geometry.centre_routes
     assert centres == {0.0: True, 10.0: False}
+
+
+def _escaping(revisits: Revisits) -> tuple[Phases, Mission]:
+    """The lane north from (20, 5) to (20, 35), stuck at (20, 10): two blocked answers in a row
+    start an escape (over open water, so it leads straight on along the leg)."""
+    main = Mission(((20.0, 35.0),), (20.0, 5.0), 0.8, MissionConfig(), clearance_m=3.0)
+    phases = Phases(main, revisits)
+    phases.note_answer(True, 20.0, 10.0, 100.0)
+    phases.note_answer(True, 20.0, 10.0, 100.5)
+    assert phases.escaping and phases.active is not main
+    return phases, main
+
+
+def _wall(revisits: Revisits, echoes: EchoMap, xs: range, y: float) -> None:
+    """A confirmed wall along y, in the coverage map and in the missions' echo memory."""
+    for k in xs:
+        x = k * 0.25
+        for _ in range(2):
+            revisits.echo(x, y)
+            echoes.add(x, y)
+
+
+def test_an_escape_whose_way_crosses_a_wall_is_planned_again_round_it() -> None:
+    """GIVEN an escape under way along the leg WHEN a wall across it (x 10-28 at y = 12) is
+    confirmed THEN the next answer plans it again: the new way's first leg passes the wall's
+    end, and the escape goes on (the leg it left is still suspended)."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    phases, main = _escaping(revisits)
+    first = phases.active
+    _wall(revisits, first.echoes, range(40, 113), 12.0)
+    phases.note_answer(False, 20.0, 10.0, 101.0)
+    assert phases.escaping and phases.active is not first and phases.active is not main
+    current = phases.active.current
+    assert current is not None and (current[0] > 28.0 + 1.0 or current[1] < 12.0)
+    phases.note_answer(False, 20.0, 10.0, 101.5)
+    assert phases.active.current == current  # the new way crosses nothing: not planned again
+
+
+def test_an_escape_with_no_way_round_the_wall_is_given_up_and_the_leg_resumes() -> None:
+    """GIVEN an escape under way WHEN a wall across the whole area at y = 12 is confirmed THEN
+    the next answer gives it up (no way is left to plan): the suspended leg is flown again. The
+    wall runs on 1 m beyond the fence (2 m out), so no gap is left at either end."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    phases, main = _escaping(revisits)
+    _wall(revisits, phases.active.echoes, range(-12, 173), 12.0)
+    phases.note_answer(False, 20.0, 10.0, 101.0)
+    assert not phases.escaping and phases.active is main
+
+
+def test_an_escape_planned_again_into_the_same_wall_is_given_up_after_its_replans() -> None:
+    """GIVEN a wall across the escape's way that only the echo memory holds (the coverage map
+    does not, so each plan leads straight through it again) WHEN answers keep coming THEN the
+    escape is planned again ESCAPE_REPLANS times, and on the next answer given up."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    phases, main = _escaping(revisits)
+    echoes = phases.active.echoes
+    for k in range(40, 113):
+        echoes.add(k * 0.25, 12.0)
+        echoes.add(k * 0.25, 12.0)
+    planned = [phases.active]
+    for k in range(ESCAPE_REPLANS):
+        phases.note_answer(False, 20.0, 10.0, 101.0 + k)
+        assert phases.escaping and phases.active not in planned
+        planned.append(phases.active)
+    phases.note_answer(False, 20.0, 10.0, 110.0)
+    assert not phases.escaping and phases.active is main
