@@ -46,6 +46,7 @@ Two rules hold across the moving modes:
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from enum import Enum
@@ -55,6 +56,8 @@ from controller_b1.geo import bearing_deg, distance_m, signed_diff_deg, wrap_deg
 from controller_b1.sounding import echo_point
 from controller_b1.sweep import SweepConfig, classify, fan, full_circle, sweep_bearings
 from protocol.tomlconf import field
+
+log = logging.getLogger("auh-b1")
 
 CONFIRM_AIM_DEG = 2.0
 """Avoiding, the confirming ping waits until the heading is this near the echo's bearing: at the
@@ -66,6 +69,10 @@ LOOK_AGAIN_SLACK_DEG = 15.0
 """Within a metre of the last look, the corridor ahead calls another only when the fan it wants
 reaches more than this beyond the last look's: the loop widens a look 15 deg beyond the cells it
 must take in, and B2's heading moves a few degrees from one answer to the next."""
+
+DRIFT_BEARING_M = 0.05
+"""The least move from ``Pilot._drift_from`` whose bearing a ping is compared with: below it
+the bearing is the estimate's noise."""
 
 
 class Mode(str, Enum):
@@ -189,6 +196,13 @@ class Pilot:
         self._aim_started_s = 0.0
         self._lead = 0
         self._approached = False
+        self.drift_looks = 0
+        """How many sweeps looked along the drift (``SweepConfig.drift_look_m``)."""
+        self._drift_from: tuple[float, float] | None = None
+        """Where the estimate was when a ping last looked the way it has moved since (see
+        ``SweepConfig.drift_look_m``)."""
+        self._at = (0.0, 0.0)
+        """The estimate at the last :meth:`command` or :meth:`observe`."""
 
     # --- mode changes -----------------------------------------------------------------------
 
@@ -213,13 +227,56 @@ class Pilot:
             self.episode += 1
             self.episode_decisions = 0
         self.mode = mode
-        self._bearings = bearings
+        self._bearings = bearings + self._drift_fan(bearings)
         self._index = 0
         self.decision_wanted = False
         self._looking = False
         # The sweep's own pings, and B2's decision on them, judge what is there now.
         self._confirm = None
         self._look_then_avoid = False
+
+    def _drift_deg(self) -> float | None:
+        """The bearing the estimate has moved along since a ping last looked that way, once
+        that is ``drift_look_m`` or more (else None)."""
+        start, limit = self._drift_from, self.sweep.drift_look_m
+        if start is None or limit <= 0.0:
+            return None
+        x, y = self._at
+        if distance_m(*start, x, y) < limit:
+            return None
+        return bearing_deg(*start, x, y)
+
+    def _drift_fan(self, bearings: tuple[float, ...]) -> tuple[float, ...]:
+        """A sweep's extra fan along the drift (:meth:`_drift_deg`), unless one of its own
+        bearings already looks that way. The danger fan's width: the drift's corridor, as
+        wide as the hull, is taken in 1 m aside from 1 m out."""
+        drift = self._drift_deg()
+        if drift is None:
+            return ()
+        tolerance = self.sweep.half_width_deg
+        if any(abs(signed_diff_deg(b, drift)) <= tolerance for b in bearings):
+            return ()
+        self.drift_looks += 1
+        assert self._drift_from is not None
+        log.info(
+            "drift look: the estimate moved %.1f m towards %.0f deg since a ping looked that way",
+            distance_m(*self._drift_from, *self._at),
+            drift,
+        )
+        return fan(drift, self.sweep.danger_half_width_deg, self._step_deg)
+
+    def _note_drift(self, ping: Ping, state: VehicleState) -> None:
+        """After each ping: it looked the way the vehicle has moved since ``_drift_from`` (within
+        ``half_width_deg``), or the vehicle has not moved (a bearing needs 5 cm), and the drift
+        starts again from here."""
+        here = (state.x_m, state.y_m)
+        start = self._drift_from
+        if start is None or distance_m(*start, *here) < DRIFT_BEARING_M:
+            self._drift_from = start or here
+            return
+        moved = bearing_deg(*start, *here)
+        if abs(signed_diff_deg(ping.bearing_deg, moved)) <= self.sweep.half_width_deg:
+            self._drift_from = here
 
     def _sweep_bearings(
         self, heading_deg: float, course_deg: float, echo_deg: float | None = None
@@ -292,6 +349,9 @@ class Pilot:
     def command(self, state: VehicleState, target: tuple[float, float], near_m: float) -> Command:
         """The command for this step. ``near_m``: distance to the current waypoint (for braking
         into it)."""
+        self._at = (state.x_m, state.y_m)
+        if self._drift_from is None:
+            self._drift_from = self._at
         if self.mode in (Mode.HOLD, Mode.DONE):
             return Command(0.0, None, False)
         if self.mode in (Mode.SWEEP, Mode.BLOCKED, Mode.SURVEY):
@@ -503,6 +563,8 @@ class Pilot:
         at least r_rs from it (see "danger is judged along the leg")."""
         if ping is None or self.mode in (Mode.HOLD, Mode.DONE):
             return
+        self._at = (state.x_m, state.y_m)
+        self._note_drift(ping, state)
         kind = classify(ping.range_m, self.sweep)
         if kind == "danger" and beyond_leg and (self.mode != Mode.AVOID or self._answer_free):
             # (Avoiding on B2's own heading, the vehicle is off the straight line to the

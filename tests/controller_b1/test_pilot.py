@@ -773,3 +773,51 @@ def test_a_moving_survey_whose_course_turns_away_hovers_through_the_rest_of_its_
     assert aims == pytest.approx([(346.0 + k) % 360.0 for k in range(29)])  # 346..14, hovering
     moving = pilot.command(_state(heading=121.0), south_east, 99.0)
     assert moving.heading_deg == pytest.approx(121.0) and moving.speed_mps > 0.0
+
+
+def _sweep_after_moving(dx: float, dy: float, ping_deg: float = 0.0) -> list[float]:
+    """The bearings of the danger sweep a pilot makes after its estimate moved from the origin
+    to (dx, dy) in ten steps, each with a ping at ``ping_deg`` that met nothing."""
+    pilot = _pilot(PAPER_MOTION, SweepConfig(look_half_width_deg=0.0))
+    here = _state()
+    pilot.command(here, TARGET, 100.0)
+    for k in range(1, 11):
+        here = _state(dx * k / 10, dy * k / 10)
+        pilot.command(here, TARGET, 100.0)
+        pilot.observe(Ping(0.0, ping_deg, None), here, TARGET)
+    pilot.observe(Ping(0.0, 0.0, 4.0), here, TARGET)
+    assert pilot.mode == Mode.SWEEP
+    aims = []
+    while not pilot.decision_wanted:
+        command = pilot.command(here, TARGET, 100.0)
+        assert command.heading_deg is not None
+        aimed = VehicleState(0.0, here.x_m, here.y_m, command.heading_deg, 0.0, 0.0)
+        assert pilot.command(aimed, TARGET, 100.0).ping
+        pilot.observe(Ping(0.0, command.heading_deg, 12.0), aimed, TARGET)
+        aims.append(round(command.heading_deg, 6))
+        assert len(aims) < 1000
+    return aims
+
+
+def test_a_sweep_after_a_drift_no_ping_looked_along_also_looks_the_way_it_went() -> None:
+    """GIVEN a vehicle set 1.2 m east while its pings looked north WHEN a danger echo calls a
+    sweep THEN after the fan of +-45 deg round north it pings +-45 deg round east (the drift),
+    91 bearings more; set 0.8 m (under ``drift_look_m``), or set north the way it pinged, or
+    with the drift look off, the sweep is the fan round north alone."""
+    north = [round((k - 45.0) % 360.0, 6) for k in range(91)]
+    east = [round(45.0 + k, 6) for k in range(91)]
+    assert _sweep_after_moving(1.2, 0.0) == north + east
+    assert _sweep_after_moving(0.8, 0.0) == north
+    assert _sweep_after_moving(0.0, 1.2) == north
+    assert _sweep_after_moving(1.2, 0.0, ping_deg=80.0) == north  # 10 deg off the drift
+
+
+def test_the_drift_look_is_off_at_zero() -> None:
+    pilot = _pilot(PAPER_MOTION, SweepConfig(look_half_width_deg=0.0, drift_look_m=0.0))
+    pilot.command(_state(), TARGET, 100.0)
+    for k in range(1, 11):
+        here = _state(0.2 * k, 0.0)
+        pilot.command(here, TARGET, 100.0)
+        pilot.observe(Ping(0.0, 0.0, None), here, TARGET)
+    pilot.observe(Ping(0.0, 0.0, 4.0), here, TARGET)
+    assert _complete_sweep(pilot) == 91
