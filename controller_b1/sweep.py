@@ -83,12 +83,15 @@ class SweepConfig:
     (see ``ControlLoop``), and only while the corridor is narrower than r_rs (the radius plus
     ``look_corridor_side_m`` under r_r + d_s). False: only the echoes B2's window has dropped
     are looked at again."""
-    drift_look_m: float = field(1.0, min=0.0, max=50.0)
-    """Our addition: once B1's estimate has moved this far from where it was when a ping last
-    looked the way it has moved (within ``half_width_deg``), the next danger-range sweep also
-    pings a fan of ``danger_half_width_deg`` round that way. Under way the vehicle moves where
-    it pings; hovering, a current the station keeping does not quite cancel sets it sideways,
-    and the fans look where it wants to go. 0: off (still water, the paper's, never drifts)."""
+    drift_look_m: float = field(0.0, min=0.0, max=50.0)
+    """Our addition, off by default (0): once B1's estimate has moved this far from where it was
+    when a ping last looked the way it has moved (within ``half_width_deg``), the next
+    danger-range sweep also pings a fan of ``danger_half_width_deg`` round that way. Under way
+    the vehicle moves where it pings; hovering, a current the station keeping does not quite
+    cancel sets it sideways, and the fans look where it wants to go. 1 m was flown on the
+    realistic campaigns: better on ``traps``, but on ``mixed`` a flight it changed later met a
+    corner that stale cells of the coverage map, placed from an estimate 12 m off since, called
+    seen (README, "Look along the drift"). Still water never sets a hovering vehicle."""
     aim_tolerance_deg: float = field(0.5, min=0.01, max=10.0)
     """Our choice: the heading error below which the vehicle counts as pointing at a bearing."""
     lead_after_s: float = field(0.25, min=0.0, max=10.0)

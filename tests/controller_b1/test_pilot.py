@@ -778,7 +778,7 @@ def test_a_moving_survey_whose_course_turns_away_hovers_through_the_rest_of_its_
 def _sweep_after_moving(dx: float, dy: float, ping_deg: float = 0.0) -> list[float]:
     """The bearings of the danger sweep a pilot makes after its estimate moved from the origin
     to (dx, dy) in ten steps, each with a ping at ``ping_deg`` that met nothing."""
-    pilot = _pilot(PAPER_MOTION, SweepConfig(look_half_width_deg=0.0))
+    pilot = _pilot(PAPER_MOTION, SweepConfig(look_half_width_deg=0.0, drift_look_m=1.0))
     here = _state()
     pilot.command(here, TARGET, 100.0)
     for k in range(1, 11):
@@ -800,10 +800,10 @@ def _sweep_after_moving(dx: float, dy: float, ping_deg: float = 0.0) -> list[flo
 
 
 def test_a_sweep_after_a_drift_no_ping_looked_along_also_looks_the_way_it_went() -> None:
-    """GIVEN a vehicle set 1.2 m east while its pings looked north WHEN a danger echo calls a
-    sweep THEN after the fan of +-45 deg round north it pings +-45 deg round east (the drift),
-    91 bearings more; set 0.8 m (under ``drift_look_m``), or set north the way it pinged, or
-    with the drift look off, the sweep is the fan round north alone."""
+    """GIVEN a vehicle set 1.2 m east while its pings looked north, and ``drift_look_m`` 1 m
+    WHEN a danger echo calls a sweep THEN after the fan of +-45 deg round north it pings +-45
+    deg round east (the drift), 91 bearings more; set 0.8 m, or set north the way it pinged, or
+    with pings 10 deg off the drift, the sweep is the fan round north alone."""
     north = [round((k - 45.0) % 360.0, 6) for k in range(91)]
     east = [round(45.0 + k, 6) for k in range(91)]
     assert _sweep_after_moving(1.2, 0.0) == north + east
@@ -812,8 +812,9 @@ def test_a_sweep_after_a_drift_no_ping_looked_along_also_looks_the_way_it_went()
     assert _sweep_after_moving(1.2, 0.0, ping_deg=80.0) == north  # 10 deg off the drift
 
 
-def test_the_drift_look_is_off_at_zero() -> None:
-    pilot = _pilot(PAPER_MOTION, SweepConfig(look_half_width_deg=0.0, drift_look_m=0.0))
+def test_the_drift_look_is_off_by_default() -> None:
+    """The same drift of 2 m east with the default config: the sweep is the fan round north."""
+    pilot = _pilot(PAPER_MOTION, SweepConfig(look_half_width_deg=0.0))
     pilot.command(_state(), TARGET, 100.0)
     for k in range(1, 11):
         here = _state(0.2 * k, 0.0)
