@@ -108,6 +108,7 @@ class Revisits:
         self.rounds = 0
         self.plans: list[RevisitPlan] = []
         self.escapes = 0
+        self.replans = 0
 
     @classmethod
     def for_mission(
@@ -183,10 +184,14 @@ class Revisits:
         passes = tuple(w.kind == coverage.TRANSIT for w in plan.waypoints)
         return self._phase(done, waypoints, passes, done.clearance_m, x_m, y_m, t_s)
 
-    def escape(self, stuck: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
+    def escape(
+        self, stuck: Mission, x_m: float, y_m: float, t_s: float, replan: bool = False
+    ) -> Mission | None:
         """A dead end (the pilot found no way twice running): the way out of a pocket whose
         exits are all narrower than 2 r_rs, towards ``stuck``'s next waypoints, as a short
-        transit phase (None when the vehicle is not trapped or there is no way out)."""
+        transit phase (None when the vehicle is not trapped or there is no way out).
+        ``replan``: the way of the escape under way crossed an obstacle, and this plans it
+        again (counted in ``replans``, not ``escapes``)."""
         if stuck.done:
             return None
         # First where the stuck leg goes on past the obstacle (its guidance target on the leg,
@@ -201,9 +206,15 @@ class Revisits:
         # obstacles on two sides gets "blocked" in every direction, trapped or not.
         if found is None or not found.waypoints:
             return None
-        self.escapes += 1
+        if replan:
+            self.replans += 1
+        else:
+            self.escapes += 1
         log.info(
-            "dead end: escaping over %d waypoints, %.0f m (%.0f m backing out)",
+            "%s: escaping over %d waypoints, %.0f m (%.0f m backing out)",
+            f"escape replanned at t_s={t_s:.1f}, its way crossed an obstacle"
+            if replan
+            else "dead end",
             len(found.waypoints),
             found.length_m,
             found.backing_m,
@@ -260,6 +271,7 @@ class Revisits:
         return {
             "rounds": self.rounds,
             "escapes": self.escapes,
+            "escape_replans": self.replans,
             "waypoints": sum(len(p.waypoints) for p in self.plans),
             "reached": sum(len(m.progress.reached) for m in phases),
             "attempted": sum(len(m.progress.attempted) for m in phases),
@@ -369,9 +381,8 @@ class Phases:
         escape = None
         if self._replans < ESCAPE_REPLANS:
             self._replans += 1
-            escape = self.revisits.escape(stuck, x_m, y_m, t_s)
+            escape = self.revisits.escape(stuck, x_m, y_m, t_s, replan=True)
         if escape is not None:
-            log.info("escape replanned at t_s=%.1f: its way crossed an obstacle", t_s)
             self.active = escape
             return
         log.info("escape given up at t_s=%.1f: its way crosses an obstacle", t_s)

@@ -154,6 +154,8 @@ def test_an_escape_whose_way_crosses_a_wall_is_planned_again_round_it() -> None:
     assert current is not None and (current[0] > 28.0 + 1.0 or current[1] < 12.0)
     phases.note_answer(False, 20.0, 10.0, 101.5)
     assert phases.active.current == current  # the new way crosses nothing: not planned again
+    summary = revisits.summary([])
+    assert (summary["escapes"], summary["escape_replans"]) == (1, 1)
 
 
 def test_an_escape_with_no_way_round_the_wall_is_given_up_and_the_leg_resumes() -> None:
