@@ -196,8 +196,6 @@ class Pilot:
         self._aim_started_s = 0.0
         self._lead = 0
         self._approached = False
-        self.drift_looks = 0
-        """How many sweeps looked along the drift (``SweepConfig.drift_look_m``)."""
         self._drift_from: tuple[float, float] | None = None
         """Where the estimate was when a ping last looked the way it has moved since (see
         ``SweepConfig.drift_look_m``)."""
@@ -235,32 +233,24 @@ class Pilot:
         self._confirm = None
         self._look_then_avoid = False
 
-    def _drift_deg(self) -> float | None:
-        """The bearing the estimate has moved along since a ping last looked that way, once
-        that is ``drift_look_m`` or more (else None)."""
+    def _drift_fan(self, bearings: tuple[float, ...]) -> tuple[float, ...]:
+        """A sweep's extra fan along the drift: the way the estimate has moved since a ping last
+        looked that way, once that is ``drift_look_m`` or more, unless one of the sweep's own
+        bearings already looks that way. The danger fan's width: the drift's corridor, as wide
+        as the hull, is taken in 1 m aside from 1 m out."""
         start, limit = self._drift_from, self.sweep.drift_look_m
         if start is None or limit <= 0.0:
-            return None
-        x, y = self._at
-        if distance_m(*start, x, y) < limit:
-            return None
-        return bearing_deg(*start, x, y)
-
-    def _drift_fan(self, bearings: tuple[float, ...]) -> tuple[float, ...]:
-        """A sweep's extra fan along the drift (:meth:`_drift_deg`), unless one of its own
-        bearings already looks that way. The danger fan's width: the drift's corridor, as
-        wide as the hull, is taken in 1 m aside from 1 m out."""
-        drift = self._drift_deg()
-        if drift is None:
             return ()
+        moved = distance_m(*start, *self._at)
+        if moved < limit:
+            return ()
+        drift = bearing_deg(*start, *self._at)
         tolerance = self.sweep.half_width_deg
         if any(abs(signed_diff_deg(b, drift)) <= tolerance for b in bearings):
             return ()
-        self.drift_looks += 1
-        assert self._drift_from is not None
         log.info(
             "drift look: the estimate moved %.1f m towards %.0f deg since a ping looked that way",
-            distance_m(*self._drift_from, *self._at),
+            moved,
             drift,
         )
         return fan(drift, self.sweep.danger_half_width_deg, self._step_deg)
@@ -268,7 +258,9 @@ class Pilot:
     def _note_drift(self, ping: Ping, state: VehicleState) -> None:
         """After each ping: it looked the way the vehicle has moved since ``_drift_from`` (within
         ``half_width_deg``), or the vehicle has not moved (a bearing needs 5 cm), and the drift
-        starts again from here."""
+        starts again from here. Nothing to keep with the drift look off."""
+        if self.sweep.drift_look_m <= 0.0:
+            return
         here = (state.x_m, state.y_m)
         start = self._drift_from
         if start is None or distance_m(*start, *here) < DRIFT_BEARING_M:
