@@ -85,6 +85,7 @@ class Avoider:
             certainty_max=params.certainty_max,
             confirmed_certainty=params.confirmed_certainty,
             beam_width_deg=beam_width_deg,
+            cone_clear_tol_m=params.cone_clear_tol_m if params.cone_clearing else None,
         )
         self.work = Workspace(params.window_cells, params.sectors)
         self.fence: Fence | None = None

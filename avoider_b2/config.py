@@ -127,6 +127,22 @@ class GridConfig:
         "seafloor does not move, and grazing beams must not erase the tip of a corner, while "
         "a single spurious echo (3) still fades within a sweep.",
     )
+    cone_clearing: bool = field(
+        True,
+        doc="Under a beam of non-zero width (B1's HELLO), every cell of the beam's cone nearer "
+        "than its echo less cone_clear_tol_m goes down by free_decrement, once per ping, not "
+        "only the cells on its axis: the sounder answers with the nearest return anywhere in "
+        "its cone, so the sector before the echo is water (Moravec and Elfes' sonar model). "
+        "False: the axis only. A thin beam (width 0, the paper's) is one ray either way.",
+    )
+    cone_clear_tol_m: float = field(
+        0.5,
+        min=0.0,
+        max=5.0,
+        doc="How far short of the echo the cone's clearing stops, in metres. 0.5 m, one cell: "
+        "the cells a ray crosses just before the range hold parts as far as the echo, and the "
+        "range itself is noisy (0.05 m in the realistic profile).",
+    )
 
     def __post_init__(self) -> None:
         if self.confirmed_certainty > self.certainty_max:

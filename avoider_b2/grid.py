@@ -52,6 +52,18 @@ DEG2RAD = math.pi / 180.0
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _lower(
+    grid: np.ndarray, si: int, sj: int, decrement: int, marks: np.ndarray, stamp: int
+) -> None:
+    if stamp > 0:
+        if marks[si, sj] == stamp:
+            return
+        marks[si, sj] = stamp
+    value = int(grid[si, sj]) - decrement
+    grid[si, sj] = value if value > 0 else 0
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _walk(
     grid: np.ndarray,
     start_i: int,
@@ -65,12 +77,16 @@ def _walk(
     length: float,
     through_end: bool,
     decrement: int,
+    marks: np.ndarray,
+    stamp: int,
 ) -> tuple[int, int]:
     """Walk one beam from (``ux``, ``uy``) along (``sx``, ``sy``) for ``length`` (grid-relative
     cell units; the start cell is (``start_i``, ``start_j``), stored at [``start_si``,
     ``start_sj``]), decrementing every cell it leaves before ``length`` (and the last one too when
     ``through_end``). Returns the grid-relative cell holding the end point, or (-1, -1) when the
-    beam leaves the grid first.
+    beam leaves the grid first. With ``stamp`` > 0 a cell whose ``marks`` entry already holds
+    ``stamp`` is left alone and every cell lowered is marked: the rays of one cone lower each
+    cell once (``stamp`` 0: no marks, the thin beam's walk).
 
     Amanatides and Woo's traversal. The parameter t at which the beam crosses each cell boundary
     is computed afresh as (boundary - start) * (1 / direction) instead of being accumulated, so
@@ -100,8 +116,7 @@ def _walk(
         while True:
             last = tx > length and ty > length
             if decrement > 0 and (through_end or not last):
-                value = int(grid[si, sj]) - decrement
-                grid[si, sj] = value if value > 0 else 0
+                _lower(grid, si, sj, decrement, marks, stamp)
             if last:
                 return i, j
             if tx <= ty:
@@ -127,8 +142,7 @@ def _walk(
     while 0 <= i < n and 0 <= j < n:
         last = tx > length and ty > length
         if decrement > 0 and (through_end or not last):
-            value = int(grid[si, sj]) - decrement
-            grid[si, sj] = value if value > 0 else 0
+            _lower(grid, si, sj, decrement, marks, stamp)
         if last:
             return i, j
         cross_x = tx <= ty
@@ -213,6 +227,47 @@ def _raise_arc(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _clear_cone(
+    grid: np.ndarray,
+    start_i: int,
+    start_j: int,
+    start_si: int,
+    start_sj: int,
+    ux: float,
+    uy: float,
+    bearing_deg: float,
+    half_width_deg: float,
+    length: float,
+    through_end: bool,
+    decrement: int,
+    marks: np.ndarray,
+    stamp: int,
+) -> None:
+    """Lower the cells of the beam's cone nearer than ``length`` (cell units), once each: rays
+    from the vehicle across the cone, at most half a cell apart at ``length``, each walked as
+    :func:`_walk` walks the axis, skipping the cells ``marks`` holds ``stamp`` for.
+
+    The sounder answers with the nearest return anywhere in its beam, so every cell of the cone
+    nearer than the echo is water, not only those on the axis (Moravec and Elfes' sonar model:
+    the arc is where the echo may be, the sector before it is empty). The arc of a wall seen
+    obliquely lies partly in the water before it; lowered by the axis alone, those cells
+    outlived the pings that showed them clear and closed an 8.7 m passage between a corner and a
+    post to VFH+."""
+    if length <= 0.0:
+        return
+    half = half_width_deg * DEG2RAD
+    rays = math.ceil(2.0 * half * length / 0.5) + 1
+    theta0 = bearing_deg * DEG2RAD - half
+    dtheta = 2.0 * half / (rays - 1) if rays > 1 else 0.0
+    for k in range(rays):
+        theta = theta0 + k * dtheta
+        _walk(
+            grid, start_i, start_j, start_si, start_sj, ux, uy, math.sin(theta), math.cos(theta),
+            length, through_end, decrement, marks, stamp,
+        )  # fmt: skip
+
+
+@numba.njit(cache=True, error_model="numpy")
 def fuse_pings(
     grid: np.ndarray,
     ox: int,
@@ -234,6 +289,8 @@ def fuse_pings(
     half_width_deg: float,
     marks: np.ndarray,
     stamp: int,
+    clear_marks: np.ndarray,
+    cone_clear_tol_m: float,
 ) -> int:
     """Fuse one message's pings into the certainty grid (stage 1's input; see the module docs).
 
@@ -247,7 +304,10 @@ def fuse_pings(
     ``half_width_deg`` is half the sounder's beam width: 0 raises the one cell where the beam's
     ray ends (the paper's model); more raises every cell on the beam's arc at the echo's range
     (:func:`_raise_arc`; ``marks`` is its int64[n, n] workspace and ``stamp`` the first unused
-    stamp, one per ping). The cells the ray crosses before its echo go down either way.
+    stamp, one per ping). The cells the ray crosses before its echo go down either way; under
+    a wide beam with ``cone_clear_tol_m`` >= 0 so do the cells the rest of its cone crosses
+    nearer than the echo less that tolerance, once each (:func:`_clear_cone`; ``clear_marks``
+    is its workspace, stamped like ``marks``).
 
     ``trig`` (float64[>= pings, 3]: bearing, sin, cos) remembers each ping slot's direction: a
     sweep pattern repeats from message to message, so the sine and cosine are reused when the
@@ -276,12 +336,22 @@ def fuse_pings(
             trig[p, 2] = math.cos(theta)
         sx = trig[p, 1]
         sy = trig[p, 2]
-        if r > max_range_m:
-            _walk(grid, i0, j0, si0, sj0, ux, uy, sx, sy, max_cells, True, decrement)
-            continue
-        i, j = _walk(grid, i0, j0, si0, sj0, ux, uy, sx, sy, r / cell_m, False, decrement)
-        ends[p, 0] = i  # -1: an echo whose ray's end lies outside the grid
-        ends[p, 1] = j
+        cone = half_width_deg > 0.0 and cone_clear_tol_m >= 0.0 and decrement > 0
+        mark = stamp + p if cone else 0
+        echo = r <= max_range_m
+        length = r / cell_m if echo else max_cells
+        i, j = _walk(
+            grid, i0, j0, si0, sj0, ux, uy, sx, sy, length, not echo, decrement, clear_marks, mark
+        )
+        if cone:
+            clear = (r - cone_clear_tol_m) / cell_m if echo else max_cells
+            _clear_cone(
+                grid, i0, j0, si0, sj0, ux, uy, bearing, half_width_deg, clear, not echo,
+                decrement, clear_marks, mark,
+            )  # fmt: skip
+        if echo:
+            ends[p, 0] = i  # -1: an echo whose ray's end lies outside the grid
+            ends[p, 1] = j
     landed = 0
     for p in range(pings):
         i = ends[p, 0]
@@ -392,6 +462,7 @@ class CertaintyGrid:
         certainty_max: int = 15,
         confirmed_certainty: int = 0,
         beam_width_deg: float = 0.0,
+        cone_clear_tol_m: float | None = None,
     ) -> None:
         if not 0.0 <= beam_width_deg <= 90.0:
             raise ValueError(f"beam_width_deg: must be in [0, 90], got {beam_width_deg}")
@@ -421,6 +492,14 @@ class CertaintyGrid:
         # marks are never cleared.
         self._marks = np.zeros((self.cells, self.cells), np.int64)
         self._stamp = 1
+        # Under a wide beam, its cone nearer than the echo less this is lowered (_clear_cone);
+        # None: only the axis, as for a thin beam.
+        if cone_clear_tol_m is not None and not 0.0 <= cone_clear_tol_m <= 15.0:
+            raise ValueError(
+                f"cone_clear_tol_m: must be in [0, 15] or None, got {cone_clear_tol_m}"
+            )
+        self.cone_clear_tol_m = cone_clear_tol_m
+        self._clear_marks = np.zeros((self.cells, self.cells), np.int64)
         # Under a beam of non-zero width, the cells where some echo most likely came from
         # (place_echoes): only they are held at the confirmed level (see fuse).
         self.placed = np.zeros((self.cells, self.cells), np.uint8)
@@ -505,6 +584,8 @@ class CertaintyGrid:
                 0.5 * self.beam_width_deg,
                 self._marks,
                 stamp,
+                self._clear_marks,
+                -1.0 if self.cone_clear_tol_m is None else self.cone_clear_tol_m,
             )
         )
         if held is not None:

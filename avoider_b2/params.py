@@ -55,6 +55,8 @@ class VfhParams:
     free_decrement: int = _GRID.free_decrement
     certainty_max: int = _GRID.certainty_max
     confirmed_certainty: int = _GRID.confirmed_certainty
+    cone_clearing: bool = _GRID.cone_clearing
+    cone_clear_tol_m: float = _GRID.cone_clear_tol_m
     magnitude_a: float = _VFH.magnitude_a
     mask_certainty: int = _VFH.mask_certainty
     s_max: int = _VFH.s_max
@@ -127,6 +129,8 @@ class VfhParams:
             free_decrement=grid.free_decrement,
             certainty_max=grid.certainty_max,
             confirmed_certainty=grid.confirmed_certainty,
+            cone_clearing=grid.cone_clearing,
+            cone_clear_tol_m=grid.cone_clear_tol_m,
             magnitude_a=vfh.magnitude_a,
             mask_certainty=vfh.mask_certainty,
             s_max=vfh.s_max,

@@ -4,6 +4,7 @@ paper's), and B1's HELLO carries the width to B2."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import msgpack
@@ -80,10 +81,11 @@ def test_a_wide_beam_raises_every_cell_of_its_arc_once() -> None:
     assert len(raised) >= 6  # 8 m x 20 deg is 2.8 m of arc: six cells and more
 
 
-def test_a_wide_beam_still_clears_only_along_its_ray() -> None:
-    """GIVEN a cell 3 m north-east at 10 deg holding two echoes WHEN a 20 deg beam due north
-    echoes at 8 m THEN that cell, inside the beam's cone but off its ray, keeps its certainty:
-    the beam lowers only the cells its ray crosses, as a thin beam does."""
+def test_without_cone_clearing_a_wide_beam_clears_only_along_its_ray() -> None:
+    """GIVEN a grid without cone clearing (its default) and a cell 3 m north-east at 10 deg
+    holding two echoes WHEN a 20 deg beam due north echoes at 8 m THEN that cell, inside the
+    beam's cone but off its ray, keeps its certainty: the beam lowers only the cells its ray
+    crosses, as a thin beam does."""
     grid = CertaintyGrid(beam_width_deg=0.0)
     _ping(grid, 10.0, 3.0, times=2)
     ((cell, value),) = _raised(grid).items()
@@ -92,6 +94,95 @@ def test_a_wide_beam_still_clears_only_along_its_ray() -> None:
     wide.certainty[:] = grid.certainty  # the same start, whatever the arc raised
     _ping(wide, 0.0, 8.0)
     assert _raised(wide)[cell] == value == 6
+
+
+def _polar_cell(range_m: float, bearing_deg: float) -> tuple[int, int]:
+    a = math.radians(bearing_deg)
+    return _cell(X_M + range_m * math.sin(a), Y_M + range_m * math.cos(a))
+
+
+def test_cone_clearing_lowers_the_cone_before_the_echo_once_per_ping() -> None:
+    """GIVEN a grid with cone clearing 1.5 m short of the echo, and cells holding 9 (three
+    echoes, nothing confirmed) 3 m out at 5 deg, 7 m out at 6 deg (all of it beyond 6.5 m) and
+    5 m out at 20 deg WHEN one 20 deg beam due north echoes at 8 m THEN the first, inside the
+    cone and nearer than 6.5 m, drops by exactly one decrement (to 8, though many of the cone's
+    rays cross it); the second, within 1.5 m of the echo, and the third, outside the cone,
+    keep 9."""
+    grid = CertaintyGrid(beam_width_deg=20.0, cone_clear_tol_m=1.5)
+    grid.recentre(X_M, Y_M)
+    near, by_echo, outside = _polar_cell(3.0, 5.0), _polar_cell(7.0, 6.0), _polar_cell(5.0, 20.0)
+    assert (near, by_echo, outside) == ((1, 6), (1, 14), (3, 9))
+    n = grid.cells
+    for i, j in (near, by_echo, outside):
+        grid.certainty[i % n, j % n] = 9
+    _ping(grid, 0.0, 8.0)
+    raised = _raised(grid)
+    assert (raised[near], raised[by_echo], raised[outside]) == (8, 9, 9)
+
+
+def test_cone_clearing_leaves_a_thin_beam_as_the_paper_has_it() -> None:
+    """GIVEN the same random cells WHEN one thin beam (width 0) is fused with and without cone
+    clearing THEN both grids are identical: the clearing is for a cone, a ray is one ray."""
+    rng = np.random.default_rng(7)
+    grids = [CertaintyGrid(cone_clear_tol_m=0.5), CertaintyGrid()]
+    start = np.where(rng.random((128, 128)) < 0.3, rng.integers(0, 16, (128, 128)), 0)
+    for grid in grids:
+        grid.recentre(X_M, Y_M)
+        grid.certainty[:] = start
+        bearings = rng.uniform(0.0, 360.0, 40).astype(np.float32)
+        ranges = rng.uniform(0.5, 16.0, 40).astype(np.float32)
+        grid.fuse(X_M, Y_M, bearings, ranges, 15.0)
+        rng = np.random.default_rng(7)
+        rng.random((128, 128)), rng.integers(0, 16, (128, 128))
+    assert np.array_equal(grids[0].certainty, grids[1].certainty)
+
+
+def _corridor_cone_range(x_m: float, bearing_deg: float, half_deg: float) -> float:
+    """The nearest return anywhere in a cone from (``x_m``, 0) between the walls y = -4.75 m
+    and y = 6.25 m (a corridor 11 m wide, its east end at x = 20 m): each wall's nearest point
+    in the cone is along the cone's direction nearest the wall's normal."""
+    best = 16.0
+    for k in range(-20, 21):
+        a = math.radians(bearing_deg + half_deg * k / 20)
+        dx, dy = math.sin(a), math.cos(a)
+        for wall_y in (-4.75, 6.25):
+            if dy * wall_y > 1e-9:
+                t = wall_y / dy
+                if x_m + t * dx <= 20.0 and t < best:
+                    best = t
+    return best
+
+
+def _corridor_water(clearing: bool, depth_m: float) -> int:
+    """Cells holding anything more than ``depth_m`` in front of either wall (x = -2-14 m) after
+    Table 1's vehicle, under a 10 deg beam, pinged whole-circle fans at 5 deg (half the beam,
+    as B1 pings its fans) from x = 0, 2, 4 and 6 m along the corridor's axis."""
+    config = dataclasses.replace(
+        B2Config(), grid=dataclasses.replace(B2Config().grid, cone_clearing=clearing)
+    )
+    hello = Hello(0, 0, "test-b1", 1.0, 2.0, 15.0, 360, 30.0, beam_width_deg=10.0)
+    avoider = Avoider.from_hello(hello, config)
+    bearings = [5.0 * k for k in range(72)]
+    for seq, x_m in enumerate((0.0, 2.0, 4.0, 6.0)):
+        ranges = [_corridor_cone_range(x_m, b, 5.0) for b in bearings]
+        avoider.fuse(
+            Ranges(seq + 1, 0, x_m, 0.0, 90.0, 15.0, float32_array(bearings), float32_array(ranges))
+        )
+    return sum(
+        -4.75 + depth_m < y < 6.25 - depth_m and -2.0 <= x <= 14.0
+        for x, y, _ in avoider.grid.occupied()
+    )
+
+
+def test_an_oblique_wall_s_arcs_fade_from_the_water_once_the_cone_is_cleared() -> None:
+    """GIVEN sweeps along an 11 m corridor under a 10 deg beam, whose oblique pings raise
+    their arcs up to metres in front of the walls WHEN the cone before each echo is cleared
+    THEN nothing is left 1.5 m or more in front of a face (5 cells with the axis alone) and
+    under half as many cells 1 m or more (4 against 15): the water the vehicle's centre needs
+    to pass 3 m (r_rs) from both faces stays open."""
+    assert _corridor_water(False, 1.5) >= 3
+    assert _corridor_water(True, 1.5) == 0
+    assert 2 * _corridor_water(True, 1.0) < _corridor_water(False, 1.0)
 
 
 def test_under_a_wide_beam_only_cells_an_axis_met_are_held_at_the_confirmed_level() -> None:
