@@ -227,44 +227,88 @@ def _raise_arc(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _inside_cone(
+    x: float, y: float, ux: float, uy: float, sx: float, sy: float, cos2: float, reach2: float
+) -> bool:
+    """Whether the point (``x``, ``y``) lies in the cone from (``ux``, ``uy``) along (``sx``,
+    ``sy``) of half-angle acos(sqrt(``cos2``)), within sqrt(``reach2``) (cell units)."""
+    vx = x - ux
+    vy = y - uy
+    d2 = vx * vx + vy * vy
+    if d2 > reach2:
+        return False
+    dot = vx * sx + vy * sy
+    return dot >= 0.0 and dot * dot >= d2 * cos2
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _clear_cone(
     grid: np.ndarray,
-    start_i: int,
-    start_j: int,
-    start_si: int,
-    start_sj: int,
+    oxm: int,
+    oym: int,
     ux: float,
     uy: float,
     bearing_deg: float,
     half_width_deg: float,
     length: float,
-    through_end: bool,
     decrement: int,
     marks: np.ndarray,
     stamp: int,
 ) -> None:
-    """Lower the cells of the beam's cone nearer than ``length`` (cell units), once each: rays
-    from the vehicle across the cone, at most half a cell apart at ``length``, each walked as
-    :func:`_walk` walks the axis, skipping the cells ``marks`` holds ``stamp`` for.
+    """Lower every cell lying wholly inside the beam's cone nearer than ``length`` (cell units)
+    by ``decrement``, skipping the cells ``marks`` holds ``stamp`` for (the axis lowered them).
 
-    The sounder answers with the nearest return anywhere in its beam, so every cell of the cone
-    nearer than the echo is water, not only those on the axis (Moravec and Elfes' sonar model:
-    the arc is where the echo may be, the sector before it is empty). The arc of a wall seen
-    obliquely lies partly in the water before it; lowered by the axis alone, those cells
-    outlived the pings that showed them clear and closed an 8.7 m passage between a corner and a
-    post to VFH+."""
+    The sounder answers with the nearest return anywhere in its beam, so the cone before the
+    echo is water, not only its axis (Moravec and Elfes' sonar model: the arc is where the echo
+    may be, the sector before it is empty). The arc of a wall seen obliquely lies partly in the
+    water before it; lowered by the axis alone, those cells outlived the pings that showed them
+    clear and closed an 8.7 m passage between a corner and a post to VFH+. Only whole cells:
+    a cell the cone's edge cuts may hold an obstacle beside the cone, such as a thin wall's
+    tip that beams pass by (the cone is convex, so a cell is inside when its four corners
+    are)."""
     if length <= 0.0:
         return
+    n = grid.shape[0]
     half = half_width_deg * DEG2RAD
-    rays = math.ceil(2.0 * half * length / 0.5) + 1
-    theta0 = bearing_deg * DEG2RAD - half
-    dtheta = 2.0 * half / (rays - 1) if rays > 1 else 0.0
-    for k in range(rays):
-        theta = theta0 + k * dtheta
-        _walk(
-            grid, start_i, start_j, start_si, start_sj, ux, uy, math.sin(theta), math.cos(theta),
-            length, through_end, decrement, marks, stamp,
-        )  # fmt: skip
+    theta = bearing_deg * DEG2RAD
+    sx = math.sin(theta)
+    sy = math.cos(theta)
+    cos_half = math.cos(half)
+    cos2 = cos_half * cos_half
+    reach2 = length * length
+    # The box of the apex, both edges' ends and the axis's end, grown by the arc's bulge.
+    lo_x = min(ux, ux + length * sx)
+    hi_x = max(ux, ux + length * sx)
+    lo_y = min(uy, uy + length * sy)
+    hi_y = max(uy, uy + length * sy)
+    for side in (-1.0, 1.0):
+        ex = ux + length * math.sin(theta + side * half)
+        ey = uy + length * math.cos(theta + side * half)
+        lo_x = min(lo_x, ex)
+        hi_x = max(hi_x, ex)
+        lo_y = min(lo_y, ey)
+        hi_y = max(hi_y, ey)
+    bulge = length * (1.0 - cos_half) + 1.0
+    i_lo = max(0, math.floor(lo_x - bulge))
+    i_hi = min(n - 1, math.floor(hi_x + bulge))
+    j_lo = max(0, math.floor(lo_y - bulge))
+    j_hi = min(n - 1, math.floor(hi_y + bulge))
+    for i in range(i_lo, i_hi + 1):
+        for j in range(j_lo, j_hi + 1):
+            if not (
+                _inside_cone(i, j, ux, uy, sx, sy, cos2, reach2)
+                and _inside_cone(i + 1, j, ux, uy, sx, sy, cos2, reach2)
+                and _inside_cone(i, j + 1, ux, uy, sx, sy, cos2, reach2)
+                and _inside_cone(i + 1, j + 1, ux, uy, sx, sy, cos2, reach2)
+            ):
+                continue
+            si = oxm + i
+            if si >= n:
+                si -= n
+            sj = oym + j
+            if sj >= n:
+                sj -= n
+            _lower(grid, si, sj, decrement, marks, stamp)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -305,9 +349,9 @@ def fuse_pings(
     ray ends (the paper's model); more raises every cell on the beam's arc at the echo's range
     (:func:`_raise_arc`; ``marks`` is its int64[n, n] workspace and ``stamp`` the first unused
     stamp, one per ping). The cells the ray crosses before its echo go down either way; under
-    a wide beam with ``cone_clear_tol_m`` >= 0 so do the cells the rest of its cone crosses
-    nearer than the echo less that tolerance, once each (:func:`_clear_cone`; ``clear_marks``
-    is its workspace, stamped like ``marks``).
+    a wide beam with ``cone_clear_tol_m`` >= 0 so do the cells wholly inside its cone nearer
+    than the echo less that tolerance, once each (:func:`_clear_cone`; ``clear_marks`` is its
+    workspace, stamped like ``marks``).
 
     ``trig`` (float64[>= pings, 3]: bearing, sin, cos) remembers each ping slot's direction: a
     sweep pattern repeats from message to message, so the sine and cosine are reused when the
@@ -346,9 +390,8 @@ def fuse_pings(
         if cone:
             clear = (r - cone_clear_tol_m) / cell_m if echo else max_cells
             _clear_cone(
-                grid, i0, j0, si0, sj0, ux, uy, bearing, half_width_deg, clear, not echo,
-                decrement, clear_marks, mark,
-            )  # fmt: skip
+                grid, oxm, oym, ux, uy, bearing, half_width_deg, clear, decrement, clear_marks, mark
+            )
         if echo:
             ends[p, 0] = i  # -1: an echo whose ray's end lies outside the grid
             ends[p, 1] = j

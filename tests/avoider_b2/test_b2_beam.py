@@ -101,23 +101,23 @@ def _polar_cell(range_m: float, bearing_deg: float) -> tuple[int, int]:
     return _cell(X_M + range_m * math.sin(a), Y_M + range_m * math.cos(a))
 
 
-def test_cone_clearing_lowers_the_cone_before_the_echo_once_per_ping() -> None:
+def test_cone_clearing_lowers_the_cells_wholly_in_the_cone_before_the_echo() -> None:
     """GIVEN a grid with cone clearing 1.5 m short of the echo, and cells holding 9 (three
-    echoes, nothing confirmed) 3 m out at 5 deg, 7 m out at 6 deg (all of it beyond 6.5 m) and
-    5 m out at 20 deg WHEN one 20 deg beam due north echoes at 8 m THEN the first, inside the
-    cone and nearer than 6.5 m, drops by exactly one decrement (to 8, though many of the cone's
-    rays cross it); the second, within 1.5 m of the echo, and the third, outside the cone,
-    keep 9."""
+    echoes, nothing confirmed): 5 m out at 3 deg (wholly inside a 20 deg cone, off its axis),
+    5 m out at 10 deg (the cone's edge cuts it), 7 m out at 6 deg (part of it beyond 6.5 m)
+    and 5 m out at 20 deg (outside) WHEN one 20 deg beam due north echoes at 8 m THEN the
+    first drops by exactly one decrement, to 8; the others keep 9: a cell the edge cuts may
+    hold an obstacle beside the cone, and one within the tolerance may hold the echo."""
     grid = CertaintyGrid(beam_width_deg=20.0, cone_clear_tol_m=1.5)
     grid.recentre(X_M, Y_M)
-    near, by_echo, outside = _polar_cell(3.0, 5.0), _polar_cell(7.0, 6.0), _polar_cell(5.0, 20.0)
-    assert (near, by_echo, outside) == ((1, 6), (1, 14), (3, 9))
+    cells = [_polar_cell(*where) for where in ((5.0, 3.0), (5.0, 10.0), (7.0, 6.0), (5.0, 20.0))]
+    assert cells == [(1, 10), (2, 10), (1, 14), (3, 9)]
     n = grid.cells
-    for i, j in (near, by_echo, outside):
+    for i, j in cells:
         grid.certainty[i % n, j % n] = 9
     _ping(grid, 0.0, 8.0)
     raised = _raised(grid)
-    assert (raised[near], raised[by_echo], raised[outside]) == (8, 9, 9)
+    assert [raised[cell] for cell in cells] == [8, 9, 9, 9]
 
 
 def test_cone_clearing_leaves_a_thin_beam_as_the_paper_has_it() -> None:
@@ -176,13 +176,12 @@ def _corridor_water(clearing: bool, depth_m: float) -> int:
 
 def test_an_oblique_wall_s_arcs_fade_from_the_water_once_the_cone_is_cleared() -> None:
     """GIVEN sweeps along an 11 m corridor under a 10 deg beam, whose oblique pings raise
-    their arcs up to metres in front of the walls WHEN the cone before each echo is cleared
-    THEN nothing is left 1.5 m or more in front of a face (5 cells with the axis alone) and
-    under half as many cells 1 m or more (4 against 15): the water the vehicle's centre needs
-    to pass 3 m (r_rs) from both faces stays open."""
-    assert _corridor_water(False, 1.5) >= 3
-    assert _corridor_water(True, 1.5) == 0
-    assert 2 * _corridor_water(True, 1.0) < _corridor_water(False, 1.0)
+    their arcs up to metres in front of the walls WHEN the cells wholly inside each cone before
+    its echo are cleared THEN at most one cell is left 1.5 m or more in front of a face (5 with
+    the axis alone) and a third fewer 1 m or more (10 against 15): the water the vehicle's
+    centre needs to pass 3 m (r_rs) from both faces stays open."""
+    assert _corridor_water(True, 1.5) <= 1 and _corridor_water(False, 1.5) >= 4
+    assert 3 * _corridor_water(True, 1.0) <= 2 * _corridor_water(False, 1.0)
 
 
 def test_under_a_wide_beam_only_cells_an_axis_met_are_held_at_the_confirmed_level() -> None:
