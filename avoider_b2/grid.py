@@ -13,7 +13,9 @@ Updates (Borenstein and Koren's HIMM rule, as VFH+ uses it), per RANGES message:
   non-zero width (``beam_width_deg``, from B1's HELLO), every cell on the beam's arc at the
   echo's range does, once (Moravec and Elfes' sonar model: the echo came from somewhere on that
   arc);
-* every cell a beam crosses before its echo goes down by ``free_decrement``, to 0;
+* every cell a beam crosses before its echo goes down by ``free_decrement``, to 0; under a wide
+  beam (with ``cone_clear_tol_m``) so does every cell wholly inside its cone nearer than the echo
+  less that tolerance, once (the cone before the nearest return is water);
 * a no-echo beam (range ``max_range_m + 1``) goes down along its whole ``max_range_m``;
 * an unknown range (65535) is skipped.
 
