@@ -129,11 +129,13 @@ class GridConfig:
     )
     cone_clearing: bool = field(
         True,
-        doc="Under a beam of non-zero width (B1's HELLO), every cell of the beam's cone nearer "
-        "than its echo less cone_clear_tol_m goes down by free_decrement, once per ping, not "
-        "only the cells on its axis: the sounder answers with the nearest return anywhere in "
-        "its cone, so the sector before the echo is water (Moravec and Elfes' sonar model). "
-        "False: the axis only. A thin beam (width 0, the paper's) is one ray either way.",
+        doc="Under a beam of non-zero width (B1's HELLO), every cell lying wholly inside the "
+        "beam's cone nearer than its echo less cone_clear_tol_m goes down by free_decrement, "
+        "once per ping, not only the cells on its axis: the sounder answers with the nearest "
+        "return anywhere in its cone, so the sector before the echo is water (Moravec and "
+        "Elfes' sonar model). A cell the cone's edge cuts may hold an obstacle beside the cone "
+        "and is left alone. False: the axis only. A thin beam (width 0, the paper's) is one ray "
+        "either way.",
     )
     cone_clear_tol_m: float = field(
         0.5,

@@ -87,8 +87,9 @@ def _walk(
     ``start_sj``]), decrementing every cell it leaves before ``length`` (and the last one too when
     ``through_end``). Returns the grid-relative cell holding the end point, or (-1, -1) when the
     beam leaves the grid first. With ``stamp`` > 0 a cell whose ``marks`` entry already holds
-    ``stamp`` is left alone and every cell lowered is marked: the rays of one cone lower each
-    cell once (``stamp`` 0: no marks, the thin beam's walk).
+    ``stamp`` is left alone and every cell lowered is marked, so that the cone's clearing
+    (:func:`_clear_cone`) does not lower the axis's cells a second time (``stamp`` 0: no marks,
+    the thin beam's walk).
 
     Amanatides and Woo's traversal. The parameter t at which the beam crosses each cell boundary
     is computed afresh as (boundary - start) * (1 / direction) instead of being accumulated, so
