@@ -13,11 +13,16 @@ every call is timed on its own with ``perf_counter_ns`` and the figures are near
 percentiles. The numba total is :func:`avoider_b2.vfh.decide_kernel`, called as B2's session
 calls it; the reference total is :func:`avoider_b2.reference.decide_window`. The service time is
 the socket-free path of one request cycle through :class:`avoider_b2.Avoider`: decode RANGES,
-fuse, decode DECIDE, decide, encode HEADING.
+fuse, decode DECIDE, decide, encode HEADING. The ping fusion is what B1's control loop sends
+B2 while flying: RANGES of one ping each, at seeded random bearings and ranges from one pose,
+fused one by one into a session whose HELLO gives the beam width (0, the paper's ray; 10 deg,
+the realistic profile's; 25 deg, the Ping2's), with the cone's clearing (``grid.cone_clearing``)
+on and off.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -53,7 +58,7 @@ from bench.payload import (
 from bench.table import render
 from controller_b1.geo import bearing_deg as target_bearing_deg
 from controller_b1.sweep import SweepConfig, sweep_bearings
-from protocol import decode, encode
+from protocol import Ranges, decode, encode, float32_array
 
 STAGES = ("stage1", "stage2", "stage3", "stage4")
 CASE_KEYS = ("numba_p50_us", "numba_p99_us", "reference_p50_us", "speedup")
@@ -346,6 +351,56 @@ def service_time(repeats: int) -> dict[str, object]:
     }
 
 
+PING_FUSION_CASES = ((0.0, True), (10.0, False), (10.0, True), (25.0, False), (25.0, True))
+"""(beam width deg, cone clearing) of the ping fusion figures."""
+
+
+def ping_fusion(repeats: int) -> list[dict[str, object]]:
+    """Per (beam width, cone clearing): the time to fuse a one-ping RANGES, ``repeats`` pings
+    at random bearings and ranges (seeded; a fifth of them no echo) from the origin."""
+    rng = np.random.default_rng(2024)
+    bearings = rng.uniform(0.0, 360.0, repeats)
+    ranges = rng.uniform(0.5, MAX_RANGE_M * 1.2, repeats)
+    out: list[dict[str, object]] = []
+    for width_deg, clearing in PING_FUSION_CASES:
+        base = B2Config()
+        config = dataclasses.replace(
+            base, grid=dataclasses.replace(base.grid, cone_clearing=clearing)
+        )
+        session = dataclasses.replace(hello(0, 0), beam_width_deg=width_deg)
+        avoider = Avoider.from_hello(session, config)
+        messages = [
+            Ranges(
+                k,
+                0,
+                0.0,
+                0.0,
+                0.0,
+                MAX_RANGE_M,
+                float32_array([bearings[k]]),
+                float32_array([min(ranges[k], MAX_RANGE_M + 1.0)]),
+            )
+            for k in range(repeats)
+        ]
+        for message in messages[:20]:
+            avoider.fuse(message)
+        samples = []
+        for message in messages:
+            start = time.perf_counter_ns()
+            avoider.fuse(message)
+            samples.append(time.perf_counter_ns() - start)
+        figures = stats.latency_stats(samples)
+        out.append(
+            {
+                "beam_width_deg": width_deg,
+                "cone_clearing": clearing,
+                "p50_us": float(figures["p50_us"]),
+                "p99_us": float(figures["p99_us"]),
+            }
+        )
+    return out
+
+
 def run(repeats: int = 2000, reference_repeats: int | None = None) -> dict:
     """The ``auh-bench vfh`` JSON."""
     slow_repeats = reference_repeats if reference_repeats is not None else max(20, repeats // 10)
@@ -353,6 +408,7 @@ def run(repeats: int = 2000, reference_repeats: int | None = None) -> dict:
         "cases": {name: measure_case(case, repeats, slow_repeats) for name, case in cases().items()}
     }
     result.update(service_time(repeats))
+    result["ping_fusion"] = ping_fusion(repeats)
     result["repeats"] = {"numba": repeats, "reference": slow_repeats}
     result["context"] = context.capture()
     return result
@@ -421,6 +477,15 @@ def report(result: dict) -> str:
             f"(decode {parts['decode']:.1f}, fuse {parts['fuse']:.1f}, "
             f"decide {parts['decide']:.1f}, encode {parts['encode']:.1f}); "
             f"through B2's frame handler p50 {result['service_handle_p50_us']:.1f} us",
+            "",
+            render(
+                ["one-ping RANGES fused", "beam deg", "cone clearing", "p50 us", "p99 us"],
+                [
+                    ["", f["beam_width_deg"], f["cone_clearing"], f["p50_us"], f["p99_us"]]
+                    for f in result["ping_fusion"]
+                ],
+                digits=1,
+            ),
             "",
             render(["goal", "measured", "limit", "met"], goal_rows, digits=2),
             f"machine: {ctx['cpu_model']}, {ctx['cpu_count']} CPUs, Python {ctx['python']}, "

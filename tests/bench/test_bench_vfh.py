@@ -35,7 +35,8 @@ def test_vfh_command_reports_every_case_with_agreeing_implementations(tmp_path: 
     WHEN run with --json
     THEN each of the three cases has the promised figures with p50 <= p99 and a positive
     speedup, numba and the reference chose the same heading from the same primary histogram,
-    every stage is timed, and the service time and its parts are there."""
+    every stage is timed, the service time and its parts are there, and the one-ping fusion
+    is timed for the ray and for 10 and 25 deg beams with the cone's clearing on and off."""
     out = tmp_path / "vfh.json"
     assert bench.main(["vfh", "--repeats", "100", "--json", str(out)]) == 0
     result = json.loads(out.read_text())
@@ -52,3 +53,12 @@ def test_vfh_command_reports_every_case_with_agreeing_implementations(tmp_path: 
     assert result["service_p50_us"] > 0.0
     assert set(result["service_parts_p50_us"]) == {"decode", "fuse", "decide", "encode"}
     assert result["repeats"] == {"numba": 100, "reference": 20}
+    fusion = result["ping_fusion"]
+    assert [(f["beam_width_deg"], f["cone_clearing"]) for f in fusion] == [
+        (0.0, True),
+        (10.0, False),
+        (10.0, True),
+        (25.0, False),
+        (25.0, True),
+    ]
+    assert all(0.0 < f["p50_us"] <= f["p99_us"] for f in fusion)
