@@ -370,6 +370,7 @@ def fuse_pings(
     j0 = math.floor(uy)
     si0 = (oxm + i0) % n
     sj0 = (oym + j0) % n
+    cone = half_width_deg > 0.0 and cone_clear_tol_m >= 0.0 and decrement > 0
     for p in range(pings):
         r = ranges_m[p]
         ends[p, 0] = -2  # not an echo
@@ -383,7 +384,6 @@ def fuse_pings(
             trig[p, 2] = math.cos(theta)
         sx = trig[p, 1]
         sy = trig[p, 2]
-        cone = half_width_deg > 0.0 and cone_clear_tol_m >= 0.0 and decrement > 0
         mark = stamp + p if cone else 0
         echo = r <= max_range_m
         length = r / cell_m if echo else max_cells

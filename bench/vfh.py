@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -355,41 +355,46 @@ PING_FUSION_CASES = ((0.0, True), (10.0, False), (10.0, True), (25.0, False), (2
 """(beam width deg, cone clearing) of the ping fusion figures."""
 
 
-def ping_fusion(repeats: int) -> list[dict[str, object]]:
+def _fuse_each(avoider: Avoider, feed: Iterator[Ranges]) -> Callable[[], object]:
+    """A call that fuses the next message of ``feed`` into ``avoider``."""
+    return lambda: avoider.fuse(next(feed))
+
+
+def ping_fusion(repeats: int, warmup: int = 20) -> list[dict[str, object]]:
     """Per (beam width, cone clearing): the time to fuse a one-ping RANGES, ``repeats`` pings
-    at random bearings and ranges (seeded; a fifth of them no echo) from the origin."""
+    after ``warmup`` untimed ones, at random bearings and ranges (seeded; about a sixth of them
+    no echo) from the origin."""
     rng = np.random.default_rng(2024)
-    bearings = rng.uniform(0.0, 360.0, repeats)
-    ranges = rng.uniform(0.5, MAX_RANGE_M * 1.2, repeats)
+    count = warmup + repeats
+    messages = [
+        Ranges(
+            k,
+            0,
+            0.0,
+            0.0,
+            0.0,
+            MAX_RANGE_M,
+            float32_array([bearing]),
+            float32_array([min(range_m, MAX_RANGE_M + 1.0)]),
+        )
+        for k, (bearing, range_m) in enumerate(
+            zip(
+                rng.uniform(0.0, 360.0, count),
+                rng.uniform(0.5, MAX_RANGE_M * 1.2, count),
+                strict=True,
+            )
+        )
+    ]
+    base = B2Config()
     out: list[dict[str, object]] = []
     for width_deg, clearing in PING_FUSION_CASES:
-        base = B2Config()
         config = dataclasses.replace(
             base, grid=dataclasses.replace(base.grid, cone_clearing=clearing)
         )
         session = dataclasses.replace(hello(0, 0), beam_width_deg=width_deg)
         avoider = Avoider.from_hello(session, config)
-        messages = [
-            Ranges(
-                k,
-                0,
-                0.0,
-                0.0,
-                0.0,
-                MAX_RANGE_M,
-                float32_array([bearings[k]]),
-                float32_array([min(ranges[k], MAX_RANGE_M + 1.0)]),
-            )
-            for k in range(repeats)
-        ]
-        for message in messages[:20]:
-            avoider.fuse(message)
-        samples = []
-        for message in messages:
-            start = time.perf_counter_ns()
-            avoider.fuse(message)
-            samples.append(time.perf_counter_ns() - start)
-        figures = stats.latency_stats(samples)
+        fuse_next = _fuse_each(avoider, iter(messages))
+        figures = stats.latency_stats(time_calls(fuse_next, repeats, warmup=warmup))
         out.append(
             {
                 "beam_width_deg": width_deg,
