@@ -119,6 +119,8 @@ class CoverMap:
         """Echoes met per cell, for the cells that have any."""
         self.echo_points: dict[int, list[Point]] = {}
         """Distinct echo positions per cell; an empty list means the whole cell."""
+        self.stalls: list[Point] = []
+        """Where revisit legs ran out of time short of their ends (:meth:`mark_stall`)."""
         self._bcols = (cols + BLOCK_CELLS - 1) // BLOCK_CELLS
         self._unclear = _block_counts(cols, rows)
         """Per block of ``BLOCK_CELLS`` x ``BLOCK_CELLS`` cells, how many of its cells are not
@@ -245,6 +247,11 @@ class CoverMap:
     def break_track(self) -> None:
         """Forget the last tracked point (after a jump of the navigation estimate, say)."""
         self._track = None
+
+    def mark_stall(self, x_m: float, y_m: float) -> None:
+        """A leg to (x, y) ran out of time before the vehicle got there: revisit plans route
+        no more through it (:class:`controller_b1.revisit.RevisitConfig` ``stall_radius_m``)."""
+        self.stalls.append((float(x_m), float(y_m)))
 
     def mark_echo(self, x_m: float, y_m: float) -> int:
         """Record an echo at (x_m, y_m), world metres; returns the cell's hit count (0 off the

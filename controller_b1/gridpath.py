@@ -173,6 +173,11 @@ def clearance_mask(
     return mask
 
 
+def clear_disk(cmap: CoverMap, mask: bytearray, x_m: float, y_m: float, radius_m: float) -> None:
+    """Clear in ``mask`` the cells whose centres lie within ``radius_m`` of (x, y)."""
+    _clear_centres(cmap, (x_m, y_m, x_m, y_m), radius_m, mask, bytes(cmap.cols))
+
+
 def clear_border(mask: bytearray, cols: int, rows: int) -> None:
     """Clear the outermost cells of a ``cols`` x ``rows`` mask, so that a search over it needs
     no bounds checks."""

@@ -143,6 +143,8 @@ class ControlLoop:
         self._mode_logged: Mode | None = None
         self._started = False
         self._enclosed_checked_s = -float("inf")
+        self._given_up: list[tuple[Mission, int]] = []
+        """Waypoints given up since the last step's check, with their missions."""
         self.b2_window: B2Window | None = None
         """B2's grid window as B2 moves it (:mod:`controller_b1.b2window`), for the session
         ``_b2_welcome`` opened: which remembered obstacles B2 has dropped."""
@@ -272,6 +274,19 @@ class ControlLoop:
             self._log_status(state, force=True)
             self._skip_unreachable(state)
         self._skip_enclosed(state)
+        stalled = self.mission.stalled_at if event == "attempted" else None
+        if stalled is not None:
+            self._given_up.append((self.mission, self.mission.progress.index - 1))
+        if self._given_up:
+            # After the skips above (one obstacle can take several waypoints at once), so the
+            # round is planned again once, on everything they found.
+            given_up = [i for m, i in self._given_up if m is self.mission]
+            self._given_up = []
+            if given_up and self.phases.on_given_up(
+                state.x_m, state.y_m, state.t_s, given_up, stalled
+            ):
+                self.mission = self.phases.active
+                self._log_status(state, force=True)
         if self.mission.done and self.pilot.mode != Mode.DONE:
             if self.phases.on_done(state.x_m, state.y_m, state.t_s):
                 self.mission = self.phases.active
@@ -385,6 +400,7 @@ class ControlLoop:
         log.info(
             "%swaypoint %d %s: attempted", self.phases.prefix, self.mission.progress.index, why
         )
+        self._given_up.append((self.mission, self.mission.progress.index))
         self.mission.attempt_current(state.t_s, state.x_m, state.y_m, rejoin=True)
         self._save_record(state)
         self._log_status(state, force=True)

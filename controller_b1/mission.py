@@ -139,6 +139,10 @@ class Mission:
         self._short_end: tuple[float, float] | None = None
         """Where the current leg ends instead of its waypoint, which lies against an obstacle
         (:meth:`shorten_current`)."""
+        self.stalled_at: tuple[float, float] | None = None
+        """Where the last leg was to end, if its waypoint was attempted because the leg ran
+        out of time (its budget, or ``blocked_attempt_s``) rather than for an obstacle found
+        there: a place the vehicle could not get to."""
         self._past_m = 0.0
         """How far along the current leg the guidance target lies at least: beyond an obstacle
         on the leg that B2 found no way past (:meth:`pass_obstacle`)."""
@@ -184,6 +188,7 @@ class Mission:
             return "reached"
         if t_s - self.progress.leg_started_s > self.leg_budget_s() or self._blocked_out(t_s):
             self._advance(t_s, reached=False, position=(x_m, y_m))
+            self.stalled_at = current
             return "attempted"
         return None
 
@@ -236,6 +241,7 @@ class Mission:
         self._blocked_since_s = None
         self._short_end = None
         self._past_m = 0.0
+        self.stalled_at = None
         # After an attempted waypoint the next leg starts from where the vehicle is, so the
         # vehicle does not first fly back towards the waypoint it could not reach.
         leg_from = self.waypoints[index] if reached or position is None else position

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from typing import Any
 
 from controller_b1 import coverage
@@ -109,6 +110,9 @@ class Revisits:
         self.plans: list[RevisitPlan] = []
         self.escapes = 0
         self.replans = 0
+        self.replanned = 0
+        """Rounds planned again (:meth:`replan`), all rounds together."""
+        self._round_replans = 0
 
     @classmethod
     def for_mission(
@@ -160,29 +164,67 @@ class Revisits:
         if self.rounds >= self.config.revisit.max_rounds:
             return None
         self.rounds += 1
-        plan = plan_revisits(self.map, (x_m, y_m), self.geometry, self.config.revisit)
+        self._round_replans = 0
+        plan = self._plan(x_m, y_m, t_s, f"revisit round {self.rounds}")
         self.plans.append(plan)
+        return self._phase_of(plan, done, x_m, y_m, t_s)
+
+    def replan(self, round_: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
+        """The round under way gave a waypoint up (inside or against an obstacle, in a pocket
+        echoes close off, or its leg out of time): the rest of the round planned again from the
+        map as it is now, at most ``revisit.max_replans`` times a round (counted in
+        ``round_replans``). None when the budget is spent or the new plan is empty (the vehicle
+        may stand within r_rs of the obstacle it found, off every safe cell): the round then
+        flies on as planned.
+
+        A plan treats water no ping has crossed as free, so it can lay passes and transits
+        through the inside of an obstacle whose far faces were never seen. Once the vehicle
+        finds one, the rest of the plan still runs through it: on realistic ``mixed`` 3, 22 of
+        a round's 24 waypoints given up lay within r_rs of an obstacle, and the vehicle spent
+        the round's hours on the transits between them."""
+        if self._round_replans >= self.config.revisit.max_replans:
+            return None
+        self._round_replans += 1
+        plan = self._plan(
+            x_m, y_m, t_s, f"revisit round {self.rounds} planned again ({self._round_replans})"
+        )
+        if not plan.waypoints:
+            return None
+        self.replanned += 1
+        self.plans.append(plan)
+        return self._phase_of(plan, round_, x_m, y_m, t_s)
+
+    def _plan(self, x_m: float, y_m: float, t_s: float, label: str) -> RevisitPlan:
+        """The revisits planned on the map from the pose, logged under ``label``."""
+        plan = plan_revisits(self.map, (x_m, y_m), self.geometry, self.config.revisit)
         log.info(
-            "revisit round %d: %d regions, %d waypoints, %.0f m of passes, %.0f m of transit, "
+            "%s at t_s=%.1f: %d regions, %d waypoints, %.0f m of passes, %.0f m of transit, "
             "%d unreachable",
-            self.rounds,
+            label,
+            t_s,
             len(plan.regions),
             len(plan.waypoints),
             plan.passes_m,
             plan.transit_m,
             len(plan.unreachable),
         )
+        if log.isEnabledFor(logging.DEBUG):
+            log.debug(
+                "%s waypoints: %s",
+                label,
+                " ".join(f"{w.kind}({w.x_m:.2f},{w.y_m:.2f})" for w in plan.waypoints),
+            )
+        return plan
+
+    def _phase_of(
+        self, plan: RevisitPlan, after: Mission, x_m: float, y_m: float, t_s: float
+    ) -> Mission | None:
+        """The phase that flies ``plan`` with ``after``'s echo memory; None if it is empty."""
         if not plan.waypoints:
             return None
         waypoints = tuple((w.x_m, w.y_m) for w in plan.waypoints)
-        if log.isEnabledFor(logging.DEBUG):
-            log.debug(
-                "revisit round %d waypoints: %s",
-                self.rounds,
-                " ".join(f"{w.kind}({w.x_m:.2f},{w.y_m:.2f})" for w in plan.waypoints),
-            )
         passes = tuple(w.kind == coverage.TRANSIT for w in plan.waypoints)
-        return self._phase(done, waypoints, passes, done.clearance_m, x_m, y_m, t_s)
+        return self._phase(after, waypoints, passes, after.clearance_m, x_m, y_m, t_s)
 
     def escape(
         self, stuck: Mission, x_m: float, y_m: float, t_s: float, replan: bool = False
@@ -272,6 +314,7 @@ class Revisits:
             "rounds": self.rounds,
             "escapes": self.escapes,
             "escape_replans": self.replans,
+            "round_replans": self.replanned,
             "waypoints": sum(len(p.waypoints) for p in self.plans),
             "reached": sum(len(m.progress.reached) for m in phases),
             "attempted": sum(len(m.progress.attempted) for m in phases),
@@ -296,6 +339,7 @@ class Phases:
         self._blocked_runs = 0
         self._escaped: set[tuple[int, int]] = set()
         self._replans = 0
+        self._foreseen: frozenset[int] = frozenset()
 
     def on_done(self, x_m: float, y_m: float, t_s: float) -> bool:
         """The active mission is done: resume the one an escape interrupted, or start the next
@@ -312,9 +356,57 @@ class Phases:
         phase = self.revisits.next_phase(self.active, x_m, y_m, t_s)
         if phase is None:
             return False
+        self._fly_round(phase)
+        return True
+
+    def on_given_up(
+        self,
+        x_m: float,
+        y_m: float,
+        t_s: float,
+        indices: Sequence[int],
+        stalled_at: tuple[float, float] | None = None,
+    ) -> bool:
+        """The active mission gave the waypoints ``indices`` up this step (``stalled_at``: where
+        the last one's leg was to end, if it ran out of time; None: all were given up for an
+        obstacle). In a revisit round with waypoints left, the stall is kept out of later plans
+        (:meth:`CoverMap.mark_stall`) and the rest of the round is planned again
+        (:meth:`Revisits.replan`) and flown instead. Not for waypoints that already lay within
+        r_rs of a confirmed echo in the round's echo memory when the round was planned: the
+        plan (on the coverage map, which confirms an echo by its own rule) is then no worse
+        for them, and planning again from the same map would give them up again at once.
+        Returns whether the active mission changed."""
+        active = self.active
+        if (
+            self.revisits is None
+            or self.escaping
+            or not self.rounds
+            or active is not self.rounds[-1]
+        ):
+            return False
+        if stalled_at is not None:
+            self.revisits.map.mark_stall(*stalled_at)
+        elif all(i in self._foreseen for i in indices):
+            return False
+        if active.done:
+            return False
+        phase = self.revisits.replan(active, x_m, y_m, t_s)
+        if phase is None:
+            return False
+        self._fly_round(phase)
+        return True
+
+    def _fly_round(self, phase: Mission) -> None:
+        """Make a revisit round's phase the active mission, noting which of its waypoints its
+        echo memory already puts within r_rs of an obstacle (:meth:`on_given_up`)."""
         self.active = phase
         self.rounds.append(phase)
-        return True
+        echoes = phase.echoes
+        self._foreseen = frozenset(
+            i
+            for i, (x, y) in enumerate(phase.waypoints)
+            if echoes.confirmed_within(x, y, phase.clearance_m)
+        )
 
     def note_answer(self, blocked: bool, x_m: float, y_m: float, t_s: float) -> None:
         """After each answer of B2's: a second "blocked" in a row is a dead end, and the way out

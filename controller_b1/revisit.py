@@ -48,6 +48,7 @@ from controller_b1.coverage.plan import LANE_END, LANE_START, TRANSIT, Waypoint
 from controller_b1.covermap import CoverMap, Region, stamp_capsule
 from controller_b1.gridpath import (
     Router,
+    clear_disk,
     clearance_mask,
     echo_cell_mask,
     line_clear,
@@ -88,6 +89,24 @@ class RevisitConfig:
     max_rounds: int = field(2, min=0, max=10)
     """Revisit phases after the lanes: the second flies what the first could not finish (an
     obstacle found on a pass); what is left after the last is reported. 0: no revisits."""
+    max_replans: int = field(16, min=0, max=100)
+    """Times a round is planned again, from the map as it is then, after it gave a waypoint up
+    (inside or against an obstacle, in a pocket echoes close off, or its leg out of time,
+    which ``stall_radius_m`` then keeps later plans out of): a plan treats
+    water no ping has crossed as free, so its passes and transits can run through the inside
+    of an obstacle it has not seen all round, and once the vehicle finds one the rest of the
+    old plan still does. Bounded, since each plan costs B1 up to 0.5 s (300 x 200 m) and a
+    vehicle finding one obstacle after another could plan every step. 16: over realistic
+    ``mixed`` 1-30, 16 instead of 4 gave the same coverage in 4.4 % less time, and no mission
+    planned a round again more than 13 times. 0: a round flies as planned."""
+    stall_radius_m: float = field(1.0, min=0.0, max=10.0)
+    """Around the end of a revisit leg that ran out of time (its waypoint attempted over the
+    leg's budget or ``mission.blocked_attempt_s``), the cells later plans of the mission keep
+    out of, metres: the hull's radius r_r. Such a leg mostly ends in a passage the plan found
+    r_rs clear and VFH+ in B2 does not fly (a face its grid holds in the water, the fence's
+    stop line); planned through it again, each of the transit's waypoints behind it took its
+    own budget, and on realistic ``mixed`` 3 nine of them took 2,800 s in all. 0: plans route
+    through it as before."""
     min_region_m2: float = field(10.0, min=0.0)
     """Smallest uncovered region worth a revisit: about a 3 x 3 m patch, under which the transit
     costs more path than the area is worth."""
@@ -226,6 +245,8 @@ class _Grids:
             whole_cells=True,
             centres=centres,
         )
+        for x, y in cmap.stalls:
+            clear_disk(cmap, self.safe, x, y, config.stall_radius_m)
         self.safe_parts = Components(self.safe, cmap.rows, cmap.cols)
         self._raw: dict[bool, Components] = {}
 

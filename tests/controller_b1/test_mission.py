@@ -31,6 +31,10 @@ def test_a_leg_over_its_budget_is_attempted_and_the_mission_goes_on() -> None:
     assert mission.progress.attempted == (0,)
     # The next leg starts where the vehicle gave up, not at the unreached waypoint.
     assert mission.progress.leg_from == (0.0, 2.0)
+    # Where the leg was to end is kept as a stall, until the next leg ends.
+    assert mission.stalled_at == (0.0, 10.0)
+    assert mission.update(budget + 1.0, 10.0, 10.0) == "reached"
+    assert mission.stalled_at is None
 
 
 def test_the_guidance_target_runs_ahead_on_the_leg_and_stops_at_its_end() -> None:
@@ -105,6 +109,7 @@ def test_a_lane_whose_end_lies_against_an_obstacle_is_flown_up_to_r_rs_short_of_
     assert mission.update(10.0, 0.0, 7.6) == "attempted"
     assert mission.progress.attempted == (0,)
     assert mission.progress.leg_from == (0.0, 10.0)
+    assert mission.stalled_at is None  # given up for the rock, not for the time
     assert mission.current == (10.0, 10.0)
     # From (0, 7.6) the target runs along y = 10, past the rock (r_rs from it), not to (10, 10).
     assert mission.guidance_target(0.0, 7.6) == pytest.approx((4.0, 10.0))

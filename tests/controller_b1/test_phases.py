@@ -1,4 +1,5 @@
-"""controller_b1.phases: revisit rounds planned from B1's coverage map, and when they stop."""
+"""controller_b1.phases: revisit rounds planned from B1's coverage map, planned again when they
+give a waypoint up, and when they stop."""
 
 from __future__ import annotations
 
@@ -188,3 +189,93 @@ def test_an_escape_planned_again_into_the_same_wall_is_given_up_after_its_replan
         planned.append(phases.active)
     phases.note_answer(False, 20.0, 10.0, 110.0)
     assert not phases.escaping and phases.active is main
+
+
+def _round_one(config: B1Config) -> tuple[Phases, Revisits]:
+    """The western lanes flown (x 0-16 swept) and the lanes done: round 1 heads east."""
+    revisits = Revisits.for_mission(SPEC, config, radius_m=1.0)
+    assert revisits is not None
+    _fly(revisits, [4.0, 12.0])
+    phases = Phases(_done_mission(), revisits)
+    assert phases.on_done(12.0, 40.0, 100.0)
+    assert any(x > 30.0 for x, _ in phases.active.waypoints)
+    return phases, revisits
+
+
+def test_a_round_that_gives_a_waypoint_up_is_planned_again_on_what_it_found() -> None:
+    """GIVEN round 1 planned over the unswept east (x 16-40) WHEN a wall is found at x = 28
+    from beyond the fence to beyond the fence, and the round gives a waypoint up for it THEN
+    the rest of the round is planned again from the pose: every new waypoint lies west of the
+    wall by r_rs, the east of it is reported (only outside the fence), the new phase flies with
+    the round's echo memory, and it is still round 1 (one replan counted)."""
+    phases, revisits = _round_one(B1Config())
+    first = phases.active
+    _wall_x(revisits, first.echoes, 28.0)
+    first.attempt_current(150.0, 20.0, 10.0)
+    assert phases.on_given_up(20.0, 10.0, 150.0, [0])
+    again = phases.active
+    assert again is not first and again.echoes is first.echoes
+    assert again.waypoints and all(x <= 28.0 - 3.0 for x, _ in again.waypoints)
+    summary = revisits.summary(phases.rounds)
+    assert (summary["rounds"], summary["round_replans"]) == (1, 1)
+    assert {item["reason"] for item in summary["unreachable"]} == {"fence"}
+
+
+def test_a_waypoint_the_echo_memory_already_rejected_when_planned_plans_nothing_again() -> None:
+    """GIVEN round 1 planned while its echo memory already held an obstacle 1 m from one of its
+    waypoints (the coverage map, which confirms by its own rule, does not) WHEN the round gives
+    that waypoint up THEN it is not planned again (the map has learned nothing: the same plan
+    would come back and give it up at once); WHEN it gives another one up THEN it is."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    _fly(revisits, [4.0, 12.0])
+    done = _done_mission()
+    planned = revisits.next_phase(done, 12.0, 40.0, 100.0)
+    assert planned is not None and len(planned.waypoints) > 3
+    bad = 2
+    x, y = planned.waypoints[bad]
+    done.echoes.add(x + 1.0, y)
+    done.echoes.add(x + 1.0, y)  # the memory's second hit confirms it; the map has none
+    phases = Phases(done, revisits)
+    assert phases.on_done(12.0, 40.0, 100.0)
+    assert phases.active.waypoints == planned.waypoints
+    assert not phases.on_given_up(12.0, 40.0, 110.0, [bad])
+    assert phases.on_given_up(12.0, 40.0, 120.0, [bad + 1])
+
+
+def _wall_x(revisits: Revisits, echoes: EchoMap, x: float) -> None:
+    """A confirmed wall along x (north-south), from y = -3 to 43, beyond the 2 m fence."""
+    for k in range(-12, 173):
+        y = k * 0.25
+        for _ in range(2):
+            revisits.echo(x, y)
+            echoes.add(x, y)
+
+
+def test_replans_stop_at_the_budget_and_a_stall_is_kept_out_of_later_plans() -> None:
+    """GIVEN revisit.max_replans = 1 WHEN round 1 gives a waypoint up twice THEN only the first
+    plans it again; a leg that ran out of time marks its end as a stall on the map (which later
+    plans keep out of) even with the budget spent."""
+    config = B1Config(revisit=RevisitConfig(max_replans=1))
+    phases, revisits = _round_one(config)
+    assert phases.on_given_up(20.0, 10.0, 150.0, [0])
+    again = phases.active
+    assert not phases.on_given_up(20.0, 10.0, 160.0, [0], (30.0, 20.0))
+    assert phases.active is again
+    assert revisits.map.stalls == [(30.0, 20.0)]
+    assert revisits.summary(phases.rounds)["round_replans"] == 1
+
+
+def test_the_lanes_and_an_escape_are_not_planned_again() -> None:
+    """GIVEN the main lanes flying, then an escape under way WHEN a waypoint is given up THEN
+    nothing is planned again: replans are for revisit rounds."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    main = Mission(((20.0, 35.0),), (20.0, 5.0), 0.8, MissionConfig(), clearance_m=3.0)
+    phases = Phases(main, revisits)
+    assert not phases.on_given_up(20.0, 10.0, 50.0, [0], (20.0, 35.0))
+    assert revisits.map.stalls == []
+    phases, _ = _escaping(revisits)
+    escape = phases.active
+    assert not phases.on_given_up(20.0, 10.0, 101.0, [0])
+    assert phases.active is escape
