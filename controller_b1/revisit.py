@@ -97,8 +97,9 @@ class RevisitConfig:
     of an obstacle it has not seen all round, and once the vehicle finds one the rest of the
     old plan still does. Bounded, since each plan costs B1 up to 0.5 s (300 x 200 m) and a
     vehicle finding one obstacle after another could plan every step. 16: over realistic
-    ``mixed`` 1-30, 16 instead of 4 gave the same coverage in 4.4 % less time, and no mission
-    planned a round again more than 13 times. 0: a round flies as planned."""
+    ``mixed`` 1-30, 16 instead of 4 gave the same lowest, p5 and median coverage (one mission
+    rose, 0.982 -> 0.988) in 4.4 % less time, and no mission planned a round again more than
+    13 times (on ``corners`` 1-30 one used all 16). 0: a round flies as planned."""
     stall_radius_m: float = field(1.0, min=0.0, max=10.0)
     """Around the end of a revisit leg that ran out of time (its waypoint attempted over the
     leg's budget or ``mission.blocked_attempt_s``), the cells later plans of the mission keep
