@@ -28,7 +28,7 @@ from controller_b1.detour import Detour
 from controller_b1.drivers import MissionSpec, Ping
 from controller_b1.geo import bearing_deg, bearing_vector
 from controller_b1.mission import Mission
-from controller_b1.revisit import Geometry, RevisitPlan, cover_map, plan_revisits
+from controller_b1.revisit import NARROW, Geometry, RevisitPlan, cover_map, plan_revisits
 
 log = logging.getLogger("auh-b1")
 
@@ -185,10 +185,17 @@ class Revisits:
         if self._round_replans >= self.config.revisit.max_replans:
             return None
         self._round_replans += 1
-        plan = self._plan(
-            x_m, y_m, t_s, f"revisit round {self.rounds} planned again ({self._round_replans})"
-        )
+        label = f"revisit round {self.rounds} planned again ({self._round_replans})"
+        plan = self._plan(x_m, y_m, t_s, label)
         if not plan.waypoints:
+            return None
+        # A plan from where a waypoint was given up (often beside the obstacle it found) can
+        # call a region narrow that the old plan, flown on, reaches under VFH+: its throats a
+        # little over 2 r_rs wide, closed on the map by the echoes met since (ideal ``corners``
+        # 33 fell 0.993 -> 0.906, realistic ``corners`` 20 0.912 -> 0.705). So the new plan is
+        # flown only if it leaves no more water narrow than the old one did.
+        if _narrow_m2(plan) > _narrow_m2(self.plans[-1]) + self.config.revisit.min_region_m2:
+            log.info("%s: leaves more water narrow than the plan flown, which flies on", label)
             return None
         self.replanned += 1
         self.plans.append(plan)
@@ -323,6 +330,12 @@ class Revisits:
             "map_covered_fraction": round(self.map.covered_fraction(), 4),
             "unreachable": unreachable,
         }
+
+
+def _narrow_m2(plan: RevisitPlan) -> float:
+    """What a plan leaves unreached behind passages narrower than 2 r_rs on the map, m^2: the
+    water VFH+ may still fly into, unlike a region with no way in at all inside the fence."""
+    return sum(u.region.area_m2 for u in plan.unreachable if u.reason == NARROW)
 
 
 class Phases:

@@ -89,25 +89,27 @@ class RevisitConfig:
     max_rounds: int = field(2, min=0, max=10)
     """Revisit phases after the lanes: the second flies what the first could not finish (an
     obstacle found on a pass); what is left after the last is reported. 0: no revisits."""
-    max_replans: int = field(16, min=0, max=100)
+    max_replans: int = field(0, min=0, max=100)
     """Times a round is planned again, from the map as it is then, after it gave a waypoint up
     (inside or against an obstacle, in a pocket echoes close off, or its leg out of time,
-    which ``stall_radius_m`` then keeps later plans out of): a plan treats
-    water no ping has crossed as free, so its passes and transits can run through the inside
-    of an obstacle it has not seen all round, and once the vehicle finds one the rest of the
-    old plan still does. Bounded, since each plan costs B1 up to 0.5 s (300 x 200 m) and a
-    vehicle finding one obstacle after another could plan every step. 16: over realistic
-    ``mixed`` 1-30, 16 instead of 4 gave the same lowest, p5 and median coverage (one mission
-    rose, 0.982 -> 0.988) in 4.4 % less time, and no mission planned a round again more than
-    13 times (on ``corners`` 1-30 one used all 16). 0: a round flies as planned."""
-    stall_radius_m: float = field(1.0, min=0.0, max=10.0)
+    which ``stall_radius_m`` then keeps later plans out of). A plan treats water no ping has
+    crossed as free, so its passes and transits can run through the inside of an obstacle it
+    has not seen all round, and once the vehicle finds one the rest of the old plan still
+    does. A new plan that leaves more water ``narrow`` than the old one is not flown. Bounded,
+    since each plan costs B1 up to 0.5 s (300 x 200 m). 0 by default, a round flies as
+    planned: 16 (with ``stall_radius_m`` 1) cut realistic ``mixed``, ``traps`` and
+    ``corners`` 1-30's summed time by 5-12 % and took missions under 0.98 from 6 to 4 on
+    ``mixed``, but before the ``narrow`` rule it took ideal ``corners`` 6, 30 and 33 under
+    0.99 and realistic ``corners`` 20 0.912 -> 0.705, and the rule has not been flown on the
+    400 ideal worlds (README, "Revisits")."""
+    stall_radius_m: float = field(0.0, min=0.0, max=10.0)
     """Around the end of a revisit leg that ran out of time (its waypoint attempted over the
     leg's budget or ``mission.blocked_attempt_s``), the cells later plans of the mission keep
-    out of, metres: the hull's radius r_r. Such a leg mostly ends in a passage the plan found
-    r_rs clear and VFH+ in B2 does not fly (a face its grid holds in the water, the fence's
-    stop line); planned through it again, each of the transit's waypoints behind it took its
-    own budget, and on realistic ``mixed`` 3 nine of them took 2,800 s in all. 0: plans route
-    through it as before."""
+    out of, metres (r_r, 1 m, with ``max_replans``). Such a leg mostly ends in a passage the
+    plan found r_rs clear and VFH+ in B2 does not fly (a face its grid holds in the water, the
+    fence's stop line); planned through it again, each of the transit's waypoints behind it
+    took its own budget, and on realistic ``mixed`` 3 nine of them took 2,800 s in all. 0 by
+    default: plans route through it as before."""
     min_region_m2: float = field(10.0, min=0.0)
     """Smallest uncovered region worth a revisit: about a 3 x 3 m patch, under which the transit
     costs more path than the area is worth."""

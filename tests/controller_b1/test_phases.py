@@ -191,6 +191,10 @@ def test_an_escape_planned_again_into_the_same_wall_is_given_up_after_its_replan
     assert not phases.escaping and phases.active is main
 
 
+REPLANS_ON = B1Config(revisit=RevisitConfig(max_replans=16, stall_radius_m=1.0))
+"""Replans and stalls on (both off by default)."""
+
+
 def _round_one(config: B1Config) -> tuple[Phases, Revisits]:
     """The western lanes flown (x 0-16 swept) and the lanes done: round 1 heads east."""
     revisits = Revisits.for_mission(SPEC, config, radius_m=1.0)
@@ -207,8 +211,12 @@ def test_a_round_that_gives_a_waypoint_up_is_planned_again_on_what_it_found() ->
     from beyond the fence to beyond the fence, and the round gives a waypoint up for it THEN
     the rest of the round is planned again from the pose: every new waypoint lies west of the
     wall by r_rs, the east of it is reported (only outside the fence), the new phase flies with
-    the round's echo memory, and it is still round 1 (one replan counted)."""
+    the round's echo memory, and it is still round 1 (one replan counted). With the defaults
+    (replans off) the round flies on as planned."""
     phases, revisits = _round_one(B1Config())
+    _wall_x(revisits, phases.active.echoes, 28.0)
+    assert not phases.on_given_up(20.0, 10.0, 150.0, [0])
+    phases, revisits = _round_one(REPLANS_ON)
     first = phases.active
     _wall_x(revisits, first.echoes, 28.0)
     first.attempt_current(150.0, 20.0, 10.0)
@@ -226,7 +234,7 @@ def test_a_waypoint_the_echo_memory_already_rejected_when_planned_plans_nothing_
     waypoints (the coverage map, which confirms by its own rule, does not) WHEN the round gives
     that waypoint up THEN it is not planned again (the map has learned nothing: the same plan
     would come back and give it up at once); WHEN it gives another one up THEN it is."""
-    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    revisits = Revisits.for_mission(SPEC, REPLANS_ON, radius_m=1.0)
     assert revisits is not None
     _fly(revisits, [4.0, 12.0])
     done = _done_mission()
@@ -243,10 +251,29 @@ def test_a_waypoint_the_echo_memory_already_rejected_when_planned_plans_nothing_
     assert phases.on_given_up(12.0, 40.0, 120.0, [bad + 1])
 
 
-def _wall_x(revisits: Revisits, echoes: EchoMap, x: float) -> None:
-    """A confirmed wall along x (north-south), from y = -3 to 43, beyond the 2 m fence."""
+def test_a_replan_that_would_leave_more_water_narrow_is_not_flown() -> None:
+    """GIVEN round 1 planned over the unswept east WHEN a wall is found at x = 28 with a 4 m gap
+    at y 18-22 (narrower than 2 r_rs: the map calls the east narrow, but VFH+ may still fly
+    the old plan through) and the round gives a waypoint up THEN the new plan, which leaves
+    the east narrow, is not flown: the old one flies on (with no gap at all, the test above,
+    the east is reachable only outside the fence and the new plan is flown)."""
+    phases, revisits = _round_one(REPLANS_ON)
+    first = phases.active
+    _wall_x(revisits, first.echoes, 28.0, gap=(18.0, 22.0))
+    assert not phases.on_given_up(20.0, 10.0, 150.0, [0])
+    assert phases.active is first
+    assert revisits.summary(phases.rounds)["round_replans"] == 0
+
+
+def _wall_x(
+    revisits: Revisits, echoes: EchoMap, x: float, gap: tuple[float, float] = (0.0, 0.0)
+) -> None:
+    """A confirmed wall along x (north-south), from y = -3 to 43, beyond the 2 m fence, open
+    over ``gap`` (y from, to)."""
     for k in range(-12, 173):
         y = k * 0.25
+        if gap[0] < y < gap[1]:
+            continue
         for _ in range(2):
             revisits.echo(x, y)
             echoes.add(x, y)
@@ -256,7 +283,7 @@ def test_replans_stop_at_the_budget_and_a_stall_is_kept_out_of_later_plans() -> 
     """GIVEN revisit.max_replans = 1 WHEN round 1 gives a waypoint up twice THEN only the first
     plans it again; a leg that ran out of time marks its end as a stall on the map (which later
     plans keep out of) even with the budget spent."""
-    config = B1Config(revisit=RevisitConfig(max_replans=1))
+    config = B1Config(revisit=RevisitConfig(max_replans=1, stall_radius_m=1.0))
     phases, revisits = _round_one(config)
     assert phases.on_given_up(20.0, 10.0, 150.0, [0])
     again = phases.active
@@ -269,7 +296,7 @@ def test_replans_stop_at_the_budget_and_a_stall_is_kept_out_of_later_plans() -> 
 def test_the_lanes_and_an_escape_are_not_planned_again() -> None:
     """GIVEN the main lanes flying, then an escape under way WHEN a waypoint is given up THEN
     nothing is planned again: replans are for revisit rounds."""
-    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    revisits = Revisits.for_mission(SPEC, REPLANS_ON, radius_m=1.0)
     assert revisits is not None
     main = Mission(((20.0, 35.0),), (20.0, 5.0), 0.8, MissionConfig(), clearance_m=3.0)
     phases = Phases(main, revisits)

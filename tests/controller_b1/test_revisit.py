@@ -213,21 +213,22 @@ def test_a_passage_a_little_wider_than_twice_r_rs_is_flown_through() -> None:
 
 def test_a_stall_in_a_gap_closes_it_to_later_plans_and_one_in_open_water_is_passed_by() -> None:
     """GIVEN the 8 m gap the vehicle flies through (test above) WHEN a leg ran out of time
-    ending in the gap (a stall at its middle) THEN the next plan keeps r_r clear of it: the
-    half behind is reported narrow, no waypoint lies east of the wall, and with
-    ``stall_radius_m`` 0 the plan goes through as before; GIVEN a 20 m gap THEN a stall at its
-    middle still leaves the half behind revisited, over a path at least r_r less half a
-    cell's diagonal from the stall."""
+    ending in the gap (a stall at its middle) THEN with ``stall_radius_m`` r_r the next plan
+    keeps r_r clear of it: the half behind is reported narrow, no waypoint lies east of the
+    wall, and with ``stall_radius_m`` 0 (the default) the plan goes through as before; GIVEN
+    a 20 m gap THEN a stall at its middle still leaves the half behind revisited, over a path
+    at least r_r less half a cell's diagonal from the stall."""
+    stalls = RevisitConfig(stall_radius_m=GEOMETRY.radius_m)
     cmap, _ = divided(8.0)
     cmap.mark_stall(50.0, 30.0)
-    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, stalls)
     assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
     assert all(wp.x_m < 50.0 for wp in plan.waypoints)
-    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, RevisitConfig(stall_radius_m=0.0))
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)  # the default: 0
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
     cmap, _ = divided(20.0)
     cmap.mark_stall(50.0, 30.0)
-    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, stalls)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
     stall_m = path_clearance((10.0, 30.0), plan.waypoints, [(50.0, 30.0)])
     assert stall_m >= GEOMETRY.radius_m - HALF_DIAGONAL_M
