@@ -135,6 +135,11 @@ def test_no_line_within_the_timeout_is_an_error_naming_what_was_waited_for(
     log = tmp_path / "child.log"
     child = processes.spawn(python("import time; print('warming up'); time.sleep(600)"), log)
     try:
+        # The child's line first, so that the 0.3 s below is all waiting for READY: on a loaded
+        # host the interpreter alone can take longer than that to start.
+        deadline = time.monotonic() + 60.0
+        while "warming up" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.05)
         with pytest.raises(
             processes.ChildError, match=r"^no READY bind within 0.3 s:\nwarming up$"
         ):
