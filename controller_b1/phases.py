@@ -110,9 +110,10 @@ class Revisits:
         self.plans: list[RevisitPlan] = []
         self.escapes = 0
         self.replans = 0
-        self.replanned = 0
-        """Rounds planned again (:meth:`replan`), all rounds together."""
-        self._round_replans = 0
+        self.round_replans = 0
+        """Rounds planned again (:meth:`replan`), all rounds together; ``replans`` counts the
+        escapes planned again."""
+        self._this_round_replans = 0
 
     @classmethod
     def for_mission(
@@ -164,7 +165,7 @@ class Revisits:
         if self.rounds >= self.config.revisit.max_rounds:
             return None
         self.rounds += 1
-        self._round_replans = 0
+        self._this_round_replans = 0
         plan = self._plan(x_m, y_m, t_s, f"revisit round {self.rounds}")
         self.plans.append(plan)
         return self._phase_of(plan, done, x_m, y_m, t_s)
@@ -182,10 +183,10 @@ class Revisits:
         finds one, the rest of the plan still runs through it: on realistic ``mixed`` 3, 22 of
         a round's 24 waypoints given up lay within r_rs of an obstacle, and the vehicle spent
         the round's hours on the transits between them."""
-        if self._round_replans >= self.config.revisit.max_replans:
+        if self._this_round_replans >= self.config.revisit.max_replans:
             return None
-        self._round_replans += 1
-        label = f"revisit round {self.rounds} planned again ({self._round_replans})"
+        self._this_round_replans += 1
+        label = f"revisit round {self.rounds} planned again ({self._this_round_replans})"
         plan = self._plan(x_m, y_m, t_s, label)
         if not plan.waypoints:
             return None
@@ -197,7 +198,7 @@ class Revisits:
         if _narrow_m2(plan) > _narrow_m2(self.plans[-1]) + self.config.revisit.min_region_m2:
             log.info("%s: leaves more water narrow than the plan flown, which flies on", label)
             return None
-        self.replanned += 1
+        self.round_replans += 1
         self.plans.append(plan)
         return self._phase_of(plan, round_, x_m, y_m, t_s)
 
@@ -321,7 +322,7 @@ class Revisits:
             "rounds": self.rounds,
             "escapes": self.escapes,
             "escape_replans": self.replans,
-            "round_replans": self.replanned,
+            "round_replans": self.round_replans,
             "waypoints": sum(len(p.waypoints) for p in self.plans),
             "reached": sum(len(m.progress.reached) for m in phases),
             "attempted": sum(len(m.progress.attempted) for m in phases),

@@ -100,8 +100,8 @@ class RevisitConfig:
     planned: 16 (with ``stall_radius_m`` 1) cut realistic ``mixed``, ``traps`` and
     ``corners`` 1-30's summed time by 5-12 % and took missions under 0.98 from 6 to 4 on
     ``mixed``, but before the ``narrow`` rule it took ideal ``corners`` 6, 30 and 33 under
-    0.99 and realistic ``corners`` 20 0.912 -> 0.705, and the rule has not been flown on the
-    400 ideal worlds (README, "Revisits")."""
+    0.99 and realistic ``corners`` 20 0.912 -> 0.705, and with it ideal ``corners`` 6 and 33
+    stay under 0.99 and realistic ``corners`` p5 falls 0.912 -> 0.903 (README, "Revisits")."""
     stall_radius_m: float = field(0.0, min=0.0, max=10.0)
     """Around the end of a revisit leg that ran out of time (its waypoint attempted over the
     leg's budget or ``mission.blocked_attempt_s``), the cells later plans of the mission keep
