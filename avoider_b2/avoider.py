@@ -167,9 +167,12 @@ class Avoider:
 
         Mode ``free`` when the chosen direction is the target bearing itself, ``avoiding`` when
         VFH+ picked another candidate, ``blocked`` (no heading) when there is none.
-        ``compute_us`` is the time of the compiled stages 1-4.
+        ``compute_us`` is the time of the compiled stages 1-4. A DECIDE that sets
+        ``safety_distance_m`` (v4) is decided with r_rs = r_r + that value; raises
+        :class:`Refused` when it is above the session's d_s.
         """
         p = self.params
+        r_rs_m = self.decision_r_rs_m(decide)
         heading = float(decide.heading_deg)
         target = target_deg(decide)
         turn_cells = turning_radius_m(decide.speed_mps, self.max_yaw_rate_dps) / p.cell_m
@@ -196,7 +199,9 @@ class Avoider:
             p.window_cells,
             px,
             py,
-            *self._static,
+            *self._static[:3],
+            r_rs_m / p.cell_m,
+            *self._static[4:],
             heading,
             target,
             self.previous_deg,
@@ -217,11 +222,11 @@ class Avoider:
         fence_blocked = None
         if self.fence is not None:
             best, count, fence_blocked = self._within_fence(
-                decide, reach_m, heading, target, best, count
+                decide, reach_m, r_rs_m, heading, target, best, count
             )
         chosen = math.nan if best < 0 else float(w.candidates[best])
         if chosen != target and self._target_in_reach(
-            decide, reach_m, target, active, fence_blocked
+            decide, reach_m, r_rs_m, target, active, fence_blocked
         ):
             chosen = target
         compute_us = (time.perf_counter_ns() - start_ns) / 1000.0
@@ -253,10 +258,25 @@ class Avoider:
             masked=masked,
         )
 
+    def decision_r_rs_m(self, decide: Decide) -> float:
+        """r_rs for this decision: the session's, or r_r plus the DECIDE's own
+        ``safety_distance_m`` (v4), which may only lower d_s. Raises :class:`Refused` above it."""
+        p = self.params
+        wanted = decide.safety_distance_m
+        if wanted is None:
+            return p.r_rs_m
+        if wanted > p.safety_distance_m:
+            raise Refused(
+                f"DECIDE.safety_distance_m: {wanted:g} m is more than this session's "
+                f"{p.safety_distance_m:g} m (HELLO.safety_distance_m); a DECIDE may only lower it"
+            )
+        return p.robot_radius_m + wanted
+
     def _target_in_reach(
         self,
         decide: Decide,
         reach_m: float,
+        r_rs_m: float,
         target: float,
         active: int,
         fence_blocked: np.ndarray | None,
@@ -271,9 +291,10 @@ class Avoider:
         vehicle circled it until its time ran out. The target is where B1 stops or turns (a
         waypoint, the look-ahead point on a lane), so cells beyond it do not matter; cells
         beside the line do, and every occupied cell counts, however weak, so this never goes
-        where VFH+ would not keep r_rs. ``reach_m``: the target's distance."""
+        where VFH+ would not keep r_rs. ``reach_m``: the target's distance; ``r_rs_m``: this
+        decision's r_rs."""
         p, w = self.params, self.work
-        if reach_m <= 0.0 or reach_m + p.r_rs_m > p.window_radius_cells * p.cell_m:
+        if reach_m <= 0.0 or reach_m + r_rs_m > p.window_radius_cells * p.cell_m:
             return False
         sector = round(target / (360.0 / p.sectors)) % p.sectors
         if not w.masked[sector]:
@@ -287,12 +308,19 @@ class Avoider:
                 active,
                 (decide.target_x_m - decide.x_m) / p.cell_m,
                 (decide.target_y_m - decide.y_m) / p.cell_m,
-                p.r_rs_m / p.cell_m,
+                r_rs_m / p.cell_m,
             )
         )
 
     def _within_fence(
-        self, decide: Decide, reach_m: float, heading: float, target: float, best: int, count: int
+        self,
+        decide: Decide,
+        reach_m: float,
+        r_rs_m: float,
+        heading: float,
+        target: float,
+        best: int,
+        count: int,
     ) -> tuple[int, int, np.ndarray | None]:
         """Stage 3's H^M with the directions that lead out of the fence blocked, and stage 4
         again on it: (chosen index or -1, candidate count, the fence's blocked sectors or None).
@@ -302,7 +330,7 @@ class Avoider:
         at its target, so a lane end on the area's edge is not refused for the fence beyond."""
         assert self.fence is not None
         p, w = self.params, self.work
-        lookahead_m = max(p.cell_m, min(p.r_rs_m, reach_m))
+        lookahead_m = max(p.cell_m, min(r_rs_m, reach_m))
         outward = self.fence.outward(decide.x_m, decide.y_m, lookahead_m, p.sectors)
         if outward is None:
             return best, count, None

@@ -1,5 +1,5 @@
-"""The B2 avoider service: a ROUTER loop that speaks protocol v3, and v2 to a v2 client (the
-command line is :mod:`avoider_b2.main`).
+"""The B2 avoider service: a ROUTER loop that speaks protocol v4, and v2 or v3 to a client that
+does (the command line is :mod:`avoider_b2.main`).
 
 * The link is CURVE by default (:mod:`protocol.security`): B2's ZAP handler lets through only
   the B1 public keys in ``security.authorized_dir`` and logs each refused key; a refused client
@@ -116,7 +116,7 @@ class B2Service:
             reply = self._serve(routing_id, message, now_s, stamp_ns)
             if reply is None:
                 return None
-            # A reply speaks the request's version: v2 and v3 replies are the same but for v.
+            # A reply speaks the request's version: v2, v3 and v4 replies are the same but for v.
             # A HEADING is built from the kernels' output alone (a sector's direction, a mode,
             # a time), so it is not validated again here; B1 validates every frame it decodes.
             return encode(reply, version=version, validate=not isinstance(reply, Heading))
@@ -183,7 +183,11 @@ class B2Service:
             if isinstance(message, Ranges):
                 session.avoider.fuse(message)
                 return None
-            heading = session.avoider.decide(message, seq=self._next_seq(), stamp_ns=stamp_ns)
+            try:
+                heading = session.avoider.decide(message, seq=self._next_seq(), stamp_ns=stamp_ns)
+            except self._refused as exc:
+                self.refusals.warning(now_s, "client=%s DECIDE refused: %s", client, exc)
+                return Error(self._next_seq(), stamp_ns, message.seq, "refused", str(exc))
             if LOG.isEnabledFor(logging.DEBUG):
                 LOG.debug(
                     "client=%s DECIDE seq=%d heading=%s mode=%s compute_us=%.1f",

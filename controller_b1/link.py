@@ -178,6 +178,7 @@ class Link(Protocol):
         target: tuple[float, float],
         speed_mps: float,
         histograms: bool = False,
+        safety_distance_m: float | None = None,
     ) -> tuple[int, int]: ...
 
     def heartbeat(self) -> bool: ...
@@ -367,8 +368,10 @@ class B2Link:
         target: tuple[float, float],
         speed_mps: float,
         histograms: bool = False,
+        safety_distance_m: float | None = None,
     ) -> tuple[int, int]:
-        """Ask for a heading. Returns (seq, sent_ns) for the failsafe."""
+        """Ask for a heading (with ``safety_distance_m``: at that d_s, for this decision alone).
+        Returns (seq, sent_ns) for the failsafe."""
         seq = self._next_seq()
         sent_ns = self._clock_ns()
         self._send(
@@ -382,6 +385,7 @@ class B2Link:
                 target[1],
                 max(0.0, speed_mps),
                 histograms,
+                safety_distance_m,
             )
         )
         return seq, sent_ns

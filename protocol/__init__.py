@@ -1,5 +1,5 @@
-"""The B1-B2 wire contract, protocol v3 (v2 is still read): typed messages, validated msgpack
-frames, ZeroMQ sockets.
+"""The B1-B2 wire contract, protocol v4 (v3 and v2 are still read): typed messages, validated
+msgpack frames, ZeroMQ sockets.
 
 Pure standard library plus ``msgpack`` and ``pyzmq``: both boards import it, and B1 (ARMv7,
 Debian armhf) has nothing else. See :mod:`protocol.messages` for the conventions.

@@ -1,5 +1,5 @@
-"""Encode and decode protocol frames (v3, and v2 which it extends): one msgpack map per ZeroMQ
-frame.
+"""Encode and decode protocol frames (v4, and the v3 and v2 it extends): one msgpack map per
+ZeroMQ frame.
 
 ``decode`` validates every field and raises :class:`ProtocolError` (and nothing else) naming the
 field at fault; it always does, whoever sent the frame. ``encode`` runs the same validation on
@@ -100,6 +100,7 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
         "target_y_m": _coordinate,
         "speed_mps": _non_negative,
         "histograms": _flag,
+        "safety_distance_m": _non_negative,
     },
     Heading: {
         "answers": _uint32,
@@ -114,11 +115,22 @@ _SCHEMAS: dict[type, dict[str, _Check]] = {
     Error: {"answers": _optional(_uint32), "code": _code, "message": _text},
 }
 
-_V3_ONLY: dict[type, frozenset[str]] = {
-    Hello: frozenset({"beam_width_deg"}),
-    Ranges: frozenset({"bearing_start_deg", "bearing_step_deg"}),
+_ADDED_IN: dict[int, dict[type, frozenset[str]]] = {
+    3: {
+        Hello: frozenset({"beam_width_deg"}),
+        Ranges: frozenset({"bearing_start_deg", "bearing_step_deg"}),
+    },
+    4: {Decide: frozenset({"safety_distance_m"})},
 }
-"""The fields version 3 added; a v2 frame that carries one is refused as an unknown field."""
+"""The fields each version added; an older frame that carries one is refused as an unknown
+field."""
+
+
+def _added_after(version: int, cls: type) -> frozenset[str]:
+    """The fields of ``cls`` that versions after ``version`` added."""
+    later = (added.get(cls, frozenset()) for v, added in _ADDED_IN.items() if v > version)
+    return frozenset().union(*later)
+
 
 _BY_NAME: dict[str, type] = {name: cls for cls, name in TYPE_NAMES.items()}
 _OPTIONAL: dict[type, frozenset[str]] = {
@@ -133,8 +145,7 @@ _CHECKS: dict[type, tuple[tuple[str, _Check], ...]] = {
     for cls, schema in _SCHEMAS.items()
 }
 _KNOWN: dict[tuple[int, type], frozenset[str]] = {
-    (version, cls): frozenset(_COMMON)
-    | (frozenset(schema) - (_V3_ONLY.get(cls, frozenset()) if version == 2 else frozenset()))
+    (version, cls): frozenset(_COMMON) | (frozenset(schema) - _added_after(version, cls))
     for version in SUPPORTED_VERSIONS
     for cls, schema in _SCHEMAS.items()
 }
@@ -144,6 +155,12 @@ _KNOWN: dict[tuple[int, type], frozenset[str]] = {
 
 
 # --- public API -----------------------------------------------------------------------------------
+
+
+def _spoken(versions: tuple[int, ...]) -> str:
+    """``2, 3 and 4``."""
+    names = [str(v) for v in versions]
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
 
 
 def _version(raw: dict[Any, Any], seq: int | None) -> int:
@@ -158,8 +175,7 @@ def _version(raw: dict[Any, Any], seq: int | None) -> int:
         )
     if version not in SUPPORTED_VERSIONS:
         raise ProtocolError(
-            f"v: protocol version {version}, this side speaks "
-            f"{' and '.join(str(v) for v in SUPPORTED_VERSIONS)}",
+            f"v: protocol version {version}, this side speaks {_spoken(SUPPORTED_VERSIONS)}",
             code="bad_version",
             seq=seq,
             field="v",
@@ -170,7 +186,10 @@ def _version(raw: dict[Any, Any], seq: int | None) -> int:
 _U32 = 2**32
 _U64 = 2**64
 _INF = float("inf")
-_DECIDE_KEYS = frozenset(_COMMON) | frozenset(_SCHEMAS[Decide]) - {"histograms"}
+_DECIDE_KEYS = frozenset(_COMMON) | frozenset(_SCHEMAS[Decide]) - {
+    "histograms",
+    "safety_distance_m",
+}
 _DECIDE_KEYS_H = _DECIDE_KEYS | {"histograms"}
 _RANGES_ARRAY_KEYS = _KNOWN[(2, Ranges)]
 _RANGES_FAN_KEYS = _KNOWN[(3, Ranges)] - {"bearings_deg"}

@@ -30,7 +30,7 @@ _MAX_PARAMS = 64
 
 
 class ProtocolError(ValueError):
-    """A frame that is not valid protocol (v3, or the v2 it extends).
+    """A frame that is not valid protocol (v4, or the v3 and v2 it extends).
 
     ``code`` is the ERROR code to answer with, ``seq`` the offending frame's seq when it could be
     read (so the reply can name it), ``field`` the dotted field name at fault.

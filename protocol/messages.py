@@ -1,4 +1,4 @@
-"""Wire messages of protocol v3 between B1 (controller) and B2 (avoider).
+"""Wire messages of protocol v4 between B1 (controller) and B2 (avoider).
 
 Conventions, the same on the wire, in the cores and in files:
 
@@ -14,8 +14,16 @@ Conventions, the same on the wire, in the cores and in files:
 Every message is a frozen dataclass; :mod:`protocol.codec` turns them into one msgpack map per
 ZeroMQ frame and back, validating every field.
 
-Version 3 adds two optional fields to version 2 (which added the geofence to version 1) and
-changes nothing else, so a v2 frame is still read (and answered in v2):
+Version 4 adds one optional field to version 3, and version 3 two to version 2 (which added the
+geofence to version 1). Neither changes anything else, so v2 and v3 frames are still read (and
+answered in their own version):
+
+* DECIDE may carry ``safety_distance_m`` (v4): the safety distance d_s for this decision alone,
+  at most the session's (HELLO's). B1 lowers it on a leg its map shows threading a passage only
+  a little wider than 2 r_rs, which VFH+ at the session's d_s cannot fly (B2 answers ERROR
+  ``refused`` to a value above the session's).
+
+Version 3:
 
 * RANGES may give evenly spaced bearings as ``bearing_start_deg`` and ``bearing_step_deg``
   instead of the ``bearings_deg`` array (one ping, or a fan of pings 1 deg apart, is then two
@@ -30,9 +38,9 @@ import array
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 """The version this side sends (and, for a reply, the version of the request it answers)."""
-SUPPORTED_VERSIONS = (2, 3)
+SUPPORTED_VERSIONS = (2, 3, 4)
 """The versions this side reads."""
 MAX_FRAME_BYTES = 64 * 1024
 SEQ_MODULO = 2**32
@@ -140,6 +148,8 @@ class Decide:
     """B1 -> B2: ask for a safe desired heading towards the target waypoint from this pose.
 
     ``histograms`` asks B2 to add the stage outputs to the HEADING (for plots and logs).
+    ``safety_distance_m`` (v4), when set, is d_s for this decision instead of the session's;
+    it may only lower it (module docstring).
     """
 
     seq: int
@@ -151,6 +161,7 @@ class Decide:
     target_y_m: float
     speed_mps: float
     histograms: bool = False
+    safety_distance_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -197,7 +208,7 @@ ERROR_CODES = (
     "bad_frame",  # not a protocol frame: not msgpack, too large, wrong field types or values
     "bad_version",  # a protocol version this side does not speak
     "no_session",  # RANGES/DECIDE before a successful HELLO
-    "refused",  # HELLO with parameters B2 will not work with
+    "refused",  # HELLO (or DECIDE) with parameters B2 will not work with
     "unexpected",  # a well-formed message this side does not take (e.g. HEADING sent to B2)
     "internal",  # a fault inside B2 while serving a valid request; B2 keeps serving
 )

@@ -43,6 +43,7 @@ def seed_messages() -> list[Message]:
         Ranges(9, 1, 0.0, 0.0, 0.0, 15.0, float32_array(), float32_array()),
         payload.decide(10, 1),
         Decide(11, 1, 3.0, 4.0, 359.5, 0.0, 0.0, 0.0, True),
+        Decide(11, 1, 3.0, 4.0, 359.5, 0.0, 0.0, 0.8, safety_distance_m=1.25),
         Heartbeat(12, 1),
         Error(13, 1, 4, "bad_frame", "from a client"),
         Error(14, 1, None, "internal", ""),
@@ -55,19 +56,21 @@ def seed_messages() -> list[Message]:
 
 
 def seed_maps() -> list[dict[str, Any]]:
-    """The seed messages as the msgpack maps that go on the wire (protocol v3)."""
+    """The seed messages as the msgpack maps that go on the wire (protocol v4)."""
     return [msgpack.unpackb(encode(m), raw=False) for m in seed_messages()]
 
 
-V3_FIELDS = frozenset({"beam_width_deg", "bearing_start_deg", "bearing_step_deg"})
-"""The fields protocol v3 added: a seed with one has no v2 twin."""
+LATER_FIELDS = frozenset(
+    {"beam_width_deg", "bearing_start_deg", "bearing_step_deg", "safety_distance_m"}
+)
+"""The fields protocol v3 and v4 added: a seed with one has no v2 twin."""
 
 
 def fuzz_seeds() -> list[dict[str, Any]]:
     """What the campaign mutates: the seed maps, and each again as protocol v2 where v2 has
     its fields (B2 still reads v2, and answers it in v2)."""
     maps = seed_maps()
-    return maps + [{**raw, "v": 2} for raw in maps if not V3_FIELDS & raw.keys()]
+    return maps + [{**raw, "v": 2} for raw in maps if not LATER_FIELDS & raw.keys()]
 
 
 _HUGE_INTS = (2**32, 2**32 - 1, 2**63 - 1, 2**64 - 1, -1, -(2**31), -(2**63), 0)

@@ -52,7 +52,8 @@ NO_REPLY = Expect(())
 def expect(parts: tuple[bytes, ...], has_session: bool) -> Expect:
     """B2's reply to ``parts`` from a client that has (or has not) a session, by the protocol:
     a bad frame -> ERROR with the decoder's code and message answering its seq when readable;
-    HELLO -> WELCOME or ERROR refused; DECIDE -> HEADING and RANGES -> nothing (both ERROR
+    HELLO -> WELCOME or ERROR refused; DECIDE -> HEADING (or ERROR refused, with its own
+    ``safety_distance_m``) and RANGES -> nothing (both ERROR
     no_session without a session); HEARTBEAT -> HEARTBEAT; ERROR -> nothing; B2's own types ->
     ERROR unexpected."""
     if len(parts) != 1:
@@ -65,6 +66,9 @@ def expect(parts: tuple[bytes, ...], has_session: bool) -> Expect:
     if isinstance(message, Hello):
         return Expect(("WELCOME", "ERROR"), message.seq, version=v)
     if isinstance(message, Decide):
+        if has_session and message.safety_distance_m is not None:
+            # Refused when above the session's d_s, which a fuzzed HELLO may have set to anything.
+            return Expect(("HEADING", "ERROR"), message.seq, "refused", internal_ok=True, version=v)
         if has_session:
             return Expect(("HEADING",), message.seq, internal_ok=True, version=v)
         return Expect(("ERROR",), message.seq, "no_session", version=v)

@@ -6,6 +6,7 @@ its grid and runs VFH+ stages 1-4 with the default config.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 import struct
@@ -128,6 +129,28 @@ def test_a_gap_wide_enough_is_taken_through_its_centre() -> None:
     assert heading.mode == "avoiding"
     assert heading.heading_deg == 0.0
     assert heading.heading_deg == (run[0] + (len(run) - 1) / 2.0) % 360.0
+
+
+def test_a_decide_that_lowers_the_safety_distance_is_flown_through_a_gap_the_session_blocks() -> (
+    None
+):
+    """GIVEN r_rs = 1 + 2 m (2 r_rs = 6 m) and two walls 10 m ahead leaving a 5.8 m gap
+    WHEN B2 decides towards the gap at the session's d_s THEN every sector through the gap is
+    blocked; WHEN the DECIDE asks for d_s 1.25 m (v4; 2 (r_r + 1.25) = 4.5 m) THEN the heading
+    goes through the gap, and the next DECIDE without it is blocked there again."""
+    walls = [Segment(-15.0, 10.0, -2.5, 10.0), Segment(2.5, 10.0, 15.0, 10.0)]
+    gap_deg = math.degrees(math.atan2(2.5, 10.0))
+    avoider = Avoider.from_hello(hello(safety_m=2.0))
+    avoider.fuse(sweep(0.0, 0.0, walls))
+    session = avoider.decide(decide(0.0, 0.0, 0.0, 60.0))
+    assert _blocked(session.masked) >= {k % 360 for k in range(-3, 4)}
+    assert session.heading_deg is None or abs(wrap180(session.heading_deg)) > gap_deg
+    lowered = avoider.decide(
+        dataclasses.replace(decide(0.0, 0.0, 0.0, 60.0), safety_distance_m=1.25)
+    )
+    assert lowered.heading_deg is not None and abs(wrap180(lowered.heading_deg)) < gap_deg
+    again = avoider.decide(decide(0.0, 0.0, 0.0, 60.0))
+    assert again.heading_deg == session.heading_deg
 
 
 def test_a_wide_opening_yields_its_borders_moved_s_max_over_2_inwards() -> None:

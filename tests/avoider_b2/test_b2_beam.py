@@ -318,7 +318,7 @@ def test_the_arc_blocks_a_sector_beside_the_ray_that_a_thin_beam_leaves_free() -
 
 @pytest.mark.parametrize(("width", "expected"), [(10.0, 10.0), (None, 0.0)])
 def test_the_hello_brings_the_width_to_the_session(width: float | None, expected: float) -> None:
-    """GIVEN B2's frame handler WHEN a v3 HELLO says 10 deg, or a v2 HELLO says nothing THEN the
+    """GIVEN B2's frame handler WHEN a v4 HELLO says 10 deg, or a v2 HELLO says nothing THEN the
     WELCOME, in the HELLO's own version, reports the width the session's grid uses: 10, and 0
     (one ray)."""
     service = B2Service(B2Config())
@@ -332,7 +332,7 @@ def test_the_hello_brings_the_width_to_the_session(width: float | None, expected
     reply = service.handle(b"b1", [frame], 0.0, 0)
     assert reply is not None
     version, welcome = decode_versioned(reply)
-    assert version == (2 if width is None else 3)
+    assert version == (2 if width is None else 4)
     assert isinstance(welcome, Welcome) and welcome.params["beam_width_deg"] == expected
     session = service.sessions.get(b"b1", 0.0)
     assert session is not None and session.avoider.grid.beam_width_deg == expected

@@ -5,6 +5,8 @@ No sockets here; the real process over TCP is in test_b2_process.py.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import msgpack
 import pytest
 from b2_world import Circle, decide, hello, sweep
@@ -88,6 +90,22 @@ def test_an_impossible_hello_is_refused() -> None:
     assert len(service.sessions) == 0
 
 
+def test_a_decide_asking_for_more_than_the_sessions_safety_distance_is_refused() -> None:
+    """GIVEN a session with d_s 5 m WHEN a v4 DECIDE (seq 9) asks for d_s 6 m THEN ERROR refused
+    answers seq 9 and says why; the next DECIDE, asking for 1 m, gets its HEADING."""
+    service = B2Service(B2Config())
+    _ask(service, ALICE, hello())
+    error = _ask(service, ALICE, replace(decide(0.0, 0.0, 0.0, 60.0, seq=9), safety_distance_m=6.0))
+    assert isinstance(error, Error) and (error.code, error.answers) == ("refused", 9)
+    assert error.message == (
+        "DECIDE.safety_distance_m: 6 m is more than this session's 5 m "
+        "(HELLO.safety_distance_m); a DECIDE may only lower it"
+    )
+    lower = replace(decide(0.0, 0.0, 0.0, 60.0, seq=10), safety_distance_m=1.0)
+    heading = _ask(service, ALICE, lower)
+    assert isinstance(heading, Heading) and heading.answers == 10
+
+
 @pytest.mark.parametrize(
     ("frames", "code", "answers", "message"),
     [
@@ -102,7 +120,7 @@ def test_an_impossible_hello_is_refused() -> None:
             [msgpack.packb({"v": 1, "t": "HELLO", "seq": 6, "stamp_ns": 0})],
             "bad_version",
             6,
-            "v: protocol version 1, this side speaks 2 and 3",
+            "v: protocol version 1, this side speaks 2, 3 and 4",
         ),
         ([b"one", b"two"], "bad_frame", None, "frame: expected one frame per message, got 2"),
     ],

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import msgpack
 
 from bench import payload
@@ -74,15 +76,27 @@ def test_error_frames_give_their_code_and_text_and_welcome_opens_a_session() -> 
     assert not oracle.opens_session(b"\xc1")
 
 
-def test_a_v2_request_must_be_answered_in_v2_and_an_unreadable_one_in_v3() -> None:
+def test_a_v2_request_must_be_answered_in_v2_and_an_unreadable_one_in_v4() -> None:
     """GIVEN a valid v2 DECIDE and a frame of version 1 WHEN the oracle is asked THEN the HEADING
-    must say v 2 (a v3 one is named), and the ERROR bad_version v 3, the version B2 sends."""
+    must say v 2 (a v4 one is named), and the ERROR bad_version v 4, the version B2 sends."""
     v2_decide = msgpack.packb({**msgpack.unpackb(encode(payload.decide(5, 0))), "v": 2})
     wanted = oracle.expect((v2_decide,), True)
     assert wanted.version == 2
     heading = Heading(1, 0, 5, 10.0, "avoiding", 1.0)
     assert oracle.check_reply(wanted, encode(heading, version=2)) is None
-    assert oracle.check_reply(wanted, encode(heading)) == "HEADING in protocol v3, expected v2"
+    assert oracle.check_reply(wanted, encode(heading)) == "HEADING in protocol v4, expected v2"
     v1 = msgpack.packb({**msgpack.unpackb(encode(payload.decide(6, 0))), "v": 1})
     refusal = oracle.expect((v1,), True)
-    assert (refusal.code, refusal.version) == ("bad_version", 3)
+    assert (refusal.code, refusal.version) == ("bad_version", 4)
+
+
+def test_a_decide_with_its_own_safety_distance_may_be_refused_but_nothing_else() -> None:
+    """GIVEN a v4 DECIDE seq 5 with its own d_s, from a client with a session (whose HELLO the
+    fuzzer may have given any d_s) THEN a HEADING answering 5 or ERROR refused answering 5
+    passes, and ERROR bad_frame is named."""
+    lowered = dataclasses.replace(payload.decide(5, 0), safety_distance_m=1.25)
+    wanted = oracle.expect((encode(lowered),), True)
+    assert oracle.check_reply(wanted, encode(Heading(1, 0, 5, 10.0, "avoiding", 1.0))) is None
+    assert oracle.check_reply(wanted, encode(Error(1, 0, 5, "refused", "above d_s"))) is None
+    wrong = oracle.check_reply(wanted, encode(Error(1, 0, 5, "bad_frame", "no")))
+    assert wrong == "ERROR code bad_frame, expected refused: no"

@@ -51,6 +51,7 @@ EXAMPLES = [
     _ranges(),
     Decide(3, 12, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8),
     Decide(4, 13, 1.0, 2.0, 90.0, 5.0, 6.0, 0.0, histograms=True),
+    Decide(5, 14, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8, safety_distance_m=1.25),
     Heading(5, 14, 4, 267.5, "avoiding", 12.5),
     Heading(6, 15, 4, None, "blocked", 3.0),
     Heading(7, 16, 4, 0.0, "free", 1.0, float32_array([0.0, 2.5]), b"\x00\x01", b"\x01\x01"),
@@ -111,7 +112,7 @@ _DROP = object()
         (b"\x93\x01\x02", "frame: not msgpack (ValueError)"),
         (msgpack.packb([1, 2]), "frame: expected a msgpack map, got list"),
         (b"\x00" * (64 * 1024 + 1), "frame: 65537 bytes, over the 65536-byte limit"),
-        (_frame(v=1), "v: protocol version 1, this side speaks 2 and 3"),
+        (_frame(v=1), "v: protocol version 1, this side speaks 2, 3 and 4"),
         (_frame(v=_DROP), "v: missing"),
         (_frame(v="1"), "v: expected an integer protocol version, got '1'"),
         (_frame(t="STEER"), "t: unknown message type 'STEER'"),
@@ -464,6 +465,27 @@ def test_hello_carries_the_beam_width_and_v2_means_one_ray() -> None:
     with pytest.raises(ProtocolError) as caught:
         decode(msgpack.packb(raw))
     assert str(caught.value) == "HELLO.beam_width_deg: expected degrees in [0, 90], got 91.0"
+
+
+def test_a_decide_may_carry_its_own_safety_distance_from_v4_on() -> None:
+    """GIVEN a v4 DECIDE with d_s 1.25 m THEN it reads back with it, and one without reads back
+    None (the session's); a v3 DECIDE may not carry it, and it must be a finite number >= 0."""
+    decide = Decide(5, 14, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8, safety_distance_m=1.25)
+    assert protocol.decode_versioned(encode(decide)) == (4, decide)
+    assert decode(encode(Decide(5, 14, 1.0, 2.0, 90.0, 5.0, 6.0, 0.8))).safety_distance_m is None  # type: ignore[union-attr]
+    raw = msgpack.unpackb(encode(decide))
+    for value, message in (
+        (-0.5, "DECIDE.safety_distance_m: expected a number >= 0, got -0.5"),
+        (math.inf, "DECIDE.safety_distance_m: expected a finite number, got inf"),
+        ("1", "DECIDE.safety_distance_m: expected a finite number, got '1'"),
+    ):
+        with pytest.raises(ProtocolError) as caught:
+            decode(msgpack.packb({**raw, "safety_distance_m": value}))
+        assert str(caught.value) == message and caught.value.seq == 5
+    with pytest.raises(ProtocolError, match=r"^DECIDE: unknown field 'safety_distance_m'$"):
+        decode(msgpack.packb({**raw, "v": 3}))
+    with pytest.raises(ProtocolError, match=r"^DECIDE: unknown field 'safety_distance_m'$"):
+        encode(decide, version=3)
 
 
 def test_v2_frames_still_decode_and_a_reply_can_be_v2() -> None:
