@@ -100,9 +100,16 @@ class Decisions:
         self._asked: Asked | None = None
         self._last_decide_ns = 0
 
-    def ask(self, state: VehicleState, target: tuple[float, float]) -> bool:
+    def ask(
+        self,
+        state: VehicleState,
+        target: tuple[float, float],
+        safety_distance_m: float | None = None,
+    ) -> bool:
         """Send a DECIDE unless one is in flight (while holding, no more often than the retry
-        period); without a session, hold instead. Returns whether a DECIDE is in flight."""
+        period); without a session, hold instead. ``safety_distance_m``: d_s for this decision
+        (a leg that threads a passage), None for the session's. Returns whether a DECIDE is in
+        flight."""
         now = self.wall_ns()
         retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
         if self.pending is None and (
@@ -116,8 +123,16 @@ class Decisions:
                 return False
             histograms = self.pilot.episode_decisions < self.config.histogram_decisions
             seq, sent_ns = self.link.decide(
-                state.x_m, state.y_m, self.pilot.travel_deg, target, state.speed_mps, histograms
+                state.x_m,
+                state.y_m,
+                self.pilot.travel_deg,
+                target,
+                state.speed_mps,
+                histograms,
+                safety_distance_m,
             )
+            if safety_distance_m is not None:
+                log.debug("decision seq=%d asked at d_s=%.2f m (a passage)", seq, safety_distance_m)
             self.pending = Pending(seq, sent_ns, self.backend_s())
             self._asked = Asked(state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
             self._last_decide_ns = now

@@ -201,6 +201,33 @@ class EchoMap:
                     found = True
         return math.sqrt(best2) if found else math.inf
 
+    def nearest_confirmed_to_segment_m(
+        self, a: tuple[float, float], b: tuple[float, float], radius_m: float
+    ) -> float:
+        """The distance from the segment a-b to the nearest confirmed echo cell's centre, or inf
+        when none lies within ``radius_m`` of it. One look at the coarse blocks round the
+        segment's box, so a leg costs what its faces cost, not a query per step along it."""
+        (ax, ay), (bx, by) = a, b
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        best2 = radius_m * radius_m
+        found = False
+        blocks = self._blocks_in(
+            min(ax, bx) - radius_m,
+            min(ay, by) - radius_m,
+            max(ax, bx) + radius_m,
+            max(ay, by) + radius_m,
+        )
+        for centres in blocks:
+            for cx, cy in centres:
+                f = 0.0 if length2 <= 0.0 else ((cx - ax) * dx + (cy - ay) * dy) / length2
+                f = 0.0 if f < 0.0 else 1.0 if f > 1.0 else f
+                d2 = (cx - ax - f * dx) ** 2 + (cy - ay - f * dy) ** 2
+                if d2 <= best2:
+                    best2 = d2
+                    found = True
+        return math.sqrt(best2) if found else math.inf
+
     def _blocks_in(
         self, x0_m: float, y0_m: float, x1_m: float, y1_m: float
     ) -> list[list[tuple[float, float]]]:

@@ -410,7 +410,7 @@ class ControlLoop:
         the deadline (in lockstep: the stall limit, or until the connection drops); in real time,
         only what is already here (the vehicle hovers meanwhile)."""
         decisions = self.decisions
-        if not decisions.ask(state, target):
+        if not decisions.ask(state, target, self.phases.leg_safety_m(state.x_m, state.y_m)):
             return
         self._b2_moved(state)
         disconnects = self.link.counters.disconnects

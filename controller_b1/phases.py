@@ -232,7 +232,23 @@ class Revisits:
             return None
         waypoints = tuple((w.x_m, w.y_m) for w in plan.waypoints)
         passes = tuple(w.kind == coverage.TRANSIT for w in plan.waypoints)
-        return self._phase(after, waypoints, passes, after.clearance_m, x_m, y_m, t_s)
+        clearance = after.clearance_m
+        passage = self.passage_safety_m
+        if passage is not None:
+            clearance = min(clearance, self.geometry.radius_m + passage)
+        return self._phase(after, waypoints, passes, clearance, x_m, y_m, t_s)
+
+    @property
+    def passage_safety_m(self) -> float | None:
+        """d_s on a leg that threads a passage (``revisit.passage_safety_m``), or None when it
+        is off (0, or no lower than the session's d_s) or the sounder has a beam width: under a
+        cone B1's map holds a face where in the beam its echo most likely came from, on an
+        estimate that drifts, so a leg it finds clear by r_r plus that d_s is not one that
+        keeps it from the truth (realistic ``mixed`` 2 passed a face at 0.28 m)."""
+        passage = self.config.revisit.passage_safety_m
+        if not self.geometry.centre_routes or passage <= 0.0 or passage >= self.geometry.safety_m:
+            return None
+        return passage
 
     def escape(
         self, stuck: Mission, x_m: float, y_m: float, t_s: float, replan: bool = False
@@ -496,6 +512,26 @@ class Phases:
         stuck.pause(t_s - since_s)
         self.active = stuck
 
+    def leg_safety_m(self, x_m: float, y_m: float) -> float | None:
+        """The safety distance for a DECIDE from (x, y) on the active mission's current leg:
+        ``revisit.passage_safety_m`` on a revisit round's leg that threads a passage (the line
+        to its waypoint keeps r_r plus that from every confirmed echo but not r_rs), else None
+        (the session's d_s). Lanes and escapes always keep the session's."""
+        revisits = self.revisits
+        if revisits is None or self.escaping or not self.rounds:
+            return None
+        passage = revisits.passage_safety_m
+        current = self.active.current
+        if passage is None or current is None or self.active is not self.rounds[-1]:
+            return None
+        geometry = revisits.geometry
+        nearest = self.active.echoes.nearest_confirmed_to_segment_m(
+            (x_m, y_m), current, geometry.clearance_m
+        )
+        if geometry.radius_m + passage <= nearest < geometry.clearance_m:
+            return passage
+        return None
+
     @property
     def prefix(self) -> str:
         """What log lines about the active mission's waypoints start with: nothing for the
@@ -512,9 +548,12 @@ class Phases:
     def escape_heading(self, x_m: float, y_m: float, margin_m: float) -> float | None:
         """While escaping, where VFH+ answers "blocked" (the vehicle is inside r_rs of what B2's
         grid holds): the bearing to the escape path's guidance target, if a step of
-        ``margin_m`` along it keeps r_r + ``margin_m`` from every confirmed echo (the path was
-        planned on them with r_r + d_s / 2); else None. B1 then steps along its own path, one
-        avoid step at a time, pinging ahead as always, until VFH+ can answer again."""
+        ``margin_m`` along it keeps r_r + ``margin_m`` from every point of every confirmed
+        echo cell (the path was planned on them with r_r + d_s / 2); else None. B1 then steps
+        along its own path, one avoid step at a time, pinging ahead as always, until VFH+ can
+        answer again. The face may lie anywhere in an echo cell: measured from the cells'
+        centres, a step kept 1.5 m from them passed a rectangle's corner at 0.48 m (ideal
+        ``mixed`` 68, with the passages' d_s), so the test adds half the cell's diagonal."""
         if not self.escaping or self.revisits is None:
             return None
         geometry = self.revisits.geometry
@@ -523,7 +562,8 @@ class Phases:
         heading = bearing_deg(x_m, y_m, tx, ty)
         ux, uy = bearing_vector(heading)
         ax, ay = x_m + margin_m * ux, y_m + margin_m * uy
-        if echoes.confirmed_within(ax, ay, geometry.radius_m + margin_m):
+        half_diagonal = echoes.cell_m * math.sqrt(0.5)
+        if echoes.confirmed_within(ax, ay, geometry.radius_m + margin_m + half_diagonal):
             return None
         return heading
 

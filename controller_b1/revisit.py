@@ -141,17 +141,27 @@ class RevisitConfig:
     coverage metric calls reachable (2 r_rs wide). 1 m, over 30 ``mixed`` ideal worlds: median
     path 1.73 -> 1.59 times the ideal, mission time -25 %, worst fence excursion 1.81 -> 1.05 m,
     but lowest reachable coverage 0.893 -> 0.861 and a contact on one world (README)."""
-    centre_slack_m: float = field(0.0, min=0.0, max=1.0)
+    centre_slack_m: float = field(0.2, min=0.0, max=1.0)
     """For an exact ray (``Geometry.centre_routes``): how much nearer than r_rs (plus
     ``route_margin_m``) the centres of a route's cells may come to a confirmed echo. The
     coverage metric calls a passage reachable from 2 r_rs wide, but the centres of 0.5 m cells
     fall anywhere across it: in one just over 2 r_rs wide, no chain of centres may keep r_rs
-    from both sides, and what lies behind it is reported narrow. 0 by default: 0.2 m raised two
-    of the five ideal ``corners`` worlds still under 0.99 to the goal, but over ``corners``
-    1-30 it took two missions under it (0.998 -> 0.962, 0.999 -> 0.984), for one raised over
-    it. Planned through passages VFH+ in B2 does not fly, the revisits gave up more of their
-    waypoints (45 -> 62 and 30 -> 66 on those two), as with ``route_margin_m`` the other way
-    (README)."""
+    from both sides, and what lies behind it is reported narrow. Alone it was not enough:
+    planned through passages VFH+ in B2 does not fly at the session's d_s, the revisits gave
+    up more of their waypoints (ideal ``corners`` 100 fell 0.998 -> 0.936 and flew 87,106 s
+    instead of 6,579 s); with ``passage_safety_m`` the legs through them are decided at a
+    lower d_s, and ideal ``corners`` 1-100 left no mission under 0.99 for 4 (README)."""
+    passage_safety_m: float = field(1.25, min=0.0, max=100.0)
+    """For an exact ray (``Geometry.centre_routes``, as ``centre_slack_m``): the safety distance
+    d_s VFH+ in B2 keeps on a revisit leg that threads a passage: one
+    whose straight line from the pose to its waypoint keeps r_r plus this from every confirmed
+    echo but not r_rs. Sent on that leg's DECIDEs (protocol v4), and a round's waypoint is given
+    up as against an obstacle only within r_r plus this of one. B2 grows every obstacle cell
+    by r_rs on a grid of 0.5 m cells, so a passage a little wider than 2 r_rs, which the
+    coverage metric calls reachable, is one VFH+ at the session's d_s flies only from within a
+    few tenths of a metre of its middle. 1.25 m (of the 2 m d_s) leaves a 6.2 m passage, which
+    B2's cells narrow to about 5.7 m, 1.2 m of play for the centre. 0 (or d_s and more): every
+    leg keeps d_s."""
     dead_end_window_m: float = field(60.0, min=1.0, max=2000.0)
     """How far (Chebyshev, metres) the escape search looks for the way out of a pocket: twice
     the 30 m deepest trap of the ``traps`` family."""

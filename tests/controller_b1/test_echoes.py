@@ -59,6 +59,40 @@ def test_a_confirmed_echo_within_the_radius_is_found_exactly_when_the_nearest_li
     assert 300 < sum(answers) < 2700
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_a_segments_nearest_confirmed_echo_is_the_nearest_of_points_along_it(seed: int) -> None:
+    """GIVEN echoes in pairs and alone over a 40 x 40 m patch WHEN segments anywhere near it
+    ask for the nearest confirmed echo within 0-6 m THEN the answer is the smallest distance
+    from points 1 cm apart along the segment (to a cell's centre, within the radius; inf when
+    none), and both answers come up."""
+    rng = random.Random(seed)
+    echoes = EchoMap(cell_m=0.5, confirm_hits=2)
+    for _ in range(60):
+        x, y = rng.uniform(0.0, 40.0), rng.uniform(0.0, 40.0)
+        echoes.add(x, y)
+        if rng.random() < 0.5:
+            echoes.add(x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3))
+    found = 0
+    for _ in range(150):
+        a = (rng.uniform(-5.0, 45.0), rng.uniform(-5.0, 45.0))
+        b = (a[0] + rng.uniform(-8.0, 8.0), a[1] + rng.uniform(-8.0, 8.0))
+        radius = rng.uniform(0.0, 6.0)
+        steps = math.ceil(math.dist(a, b) / 0.01)
+        sampled = min(
+            echoes.nearest_confirmed_m(
+                a[0] + k / steps * (b[0] - a[0]), a[1] + k / steps * (b[1] - a[1]), radius
+            )
+            for k in range(steps + 1)
+        )
+        nearest = echoes.nearest_confirmed_to_segment_m(a, b, radius)
+        if sampled == math.inf:
+            assert nearest == math.inf
+        else:
+            found += 1
+            assert sampled - 0.01 <= nearest <= sampled + 1e-9
+    assert 20 < found < 130
+
+
 def test_the_map_is_bounded() -> None:
     echoes = EchoMap(cell_m=0.5, confirm_hits=1, max_cells=3)
     for k in range(10):

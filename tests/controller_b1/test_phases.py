@@ -3,6 +3,8 @@ give a waypoint up, and when they stop."""
 
 from __future__ import annotations
 
+import math
+
 from controller_b1.config import B1Config
 from controller_b1.drivers import MissionSpec, Ping
 from controller_b1.echoes import EchoMap
@@ -191,6 +193,26 @@ def test_an_escape_planned_again_into_the_same_wall_is_given_up_after_its_replan
     assert not phases.escaping and phases.active is main
 
 
+def test_an_escape_steps_on_its_own_only_clear_of_every_point_of_an_echo_cell() -> None:
+    """GIVEN an escape under way north along x = 20 from (20, 10) WHEN B2 says "blocked" and a
+    confirmed echo cell's centre lies 1.7 m beside the point of a 0.5 m step (r_r + 0.5 m = 1.5
+    m from its centre, but within that of a corner of the 0.5 m cell) THEN B1 does not step; with
+    the cell's centre 2.26 m away it steps north."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    phases, _ = _escaping(revisits)
+    assert phases.escape_heading(20.0, 10.0, 0.5) == 0.0
+    echoes = phases.active.echoes
+    for _ in range(2):
+        echoes.add(21.75, 10.25)  # the cell (21.5-22, 10-10.5): centre 1.70 m from (20, 10.5)
+    assert phases.escape_heading(20.0, 10.0, 0.5) is None
+    phases, _ = _escaping(revisits)
+    echoes = phases.active.echoes
+    for _ in range(2):
+        echoes.add(22.25, 10.75)  # the cell (22-22.5, 10.5-11): centre 2.26 m away
+    assert phases.escape_heading(20.0, 10.0, 0.5) == 0.0
+
+
 REPLANS_ON = B1Config(revisit=RevisitConfig(max_replans=16, stall_radius_m=1.0))
 """Replans and stalls on (both off by default)."""
 
@@ -306,3 +328,62 @@ def test_the_lanes_and_an_escape_are_not_planned_again() -> None:
     escape = phases.active
     assert not phases.on_given_up(20.0, 10.0, 101.0, [0])
     assert phases.active is escape
+
+
+PASSAGE_ON = B1Config(revisit=RevisitConfig(passage_safety_m=1.25))
+"""Legs that thread a passage decided at d_s 1.25 m (the default)."""
+
+
+def _echo_beside(
+    echoes: EchoMap, a: tuple[float, float], b: tuple[float, float], off: float
+) -> None:
+    """A confirmed echo ``off`` metres to the left of the middle of the segment a-b."""
+    mx, my = (a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0
+    length = math.dist(a, b)
+    nx, ny = -(b[1] - a[1]) / length, (b[0] - a[0]) / length
+    for _ in range(2):
+        echoes.add(mx + off * nx, my + off * ny)
+
+
+def test_a_rounds_leg_that_threads_a_passage_is_decided_at_the_passage_safety_distance() -> None:
+    """GIVEN revisit.passage_safety_m = 1.25 (r_r 1 m, d_s 2 m) and round 1 under way WHEN a
+    confirmed echo lies 2.6 m beside the leg to the current waypoint (within r_rs = 3 m, not
+    within r_r + 1.25 = 2.25 m) THEN the leg's DECIDEs ask for d_s 1.25 m, and the round gives
+    a waypoint up only within 2.25 m of an echo; with nothing near the leg, with the echo
+    1.8 m beside it (the leg runs into what VFH+ must go round), with passage_safety_m = 0,
+    under a 10 deg cone, and on the lanes, the session's d_s (None)."""
+    revisits = Revisits.for_mission(SPEC, PASSAGE_ON, radius_m=1.0)
+    assert revisits is not None
+    _fly(revisits, [4.0, 12.0])
+    main = _done_mission()
+    phases = Phases(main, revisits)
+    assert phases.leg_safety_m(12.0, 40.0) is None  # the lanes
+    assert phases.on_done(12.0, 40.0, 100.0)
+    round_1 = phases.active
+    assert round_1.clearance_m == 2.25
+    here = (12.0, 40.0)
+    target = round_1.current
+    assert target is not None and math.dist(here, target) > 2.0
+    assert phases.leg_safety_m(*here) is None  # nothing near the leg
+    _echo_beside(round_1.echoes, here, target, 2.6)
+    assert phases.leg_safety_m(*here) == 1.25
+    _echo_beside(round_1.echoes, here, target, 1.8)
+    assert phases.leg_safety_m(*here) is None
+    phases, revisits = _round_one(B1Config(revisit=RevisitConfig(passage_safety_m=0.0)))
+    round_1 = phases.active
+    assert round_1.clearance_m == 3.0
+    target = round_1.current
+    assert target is not None
+    _echo_beside(round_1.echoes, here, target, 2.6)
+    assert phases.leg_safety_m(*here) is None
+    cone = Revisits.for_mission(SPEC, PASSAGE_ON, radius_m=1.0, beam_width_deg=10.0)
+    assert cone is not None
+    _fly(cone, [4.0, 12.0])
+    phases = Phases(_done_mission(), cone)
+    assert phases.on_done(12.0, 40.0, 100.0)
+    round_1 = phases.active
+    assert round_1.clearance_m == 3.0
+    target = round_1.current
+    assert target is not None
+    _echo_beside(round_1.echoes, here, target, 2.6)
+    assert phases.leg_safety_m(*here) is None

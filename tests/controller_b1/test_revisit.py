@@ -236,19 +236,20 @@ def test_a_stall_in_a_gap_closes_it_to_later_plans_and_one_in_open_water_is_pass
 
 def test_a_passage_just_over_twice_r_rs_is_flown_through_with_a_centre_slack() -> None:
     """GIVEN a 6.2 m gap (0.1 m to spare either side of 2 r_rs), where every cell centre in
-    the gap's column lies 2.86 m from a wall's end WHEN planned with a 0.2 m centre slack THEN
-    the half behind it is revisited through the gap, every leg at least r_rs less the slack and
-    half a cell's diagonal from every echo; with the default (no slack) it is reported narrow,
+    the gap's column lies 2.86 m from a wall's end WHEN planned with a 0.2 m centre slack (the
+    default) THEN the half behind it is revisited through the gap, every leg at least r_rs less
+    the slack and half a cell's diagonal from every echo; with no slack it is reported narrow,
     and under a cone (whole-cell routes) it is narrow whatever the slack."""
     cmap, echoes = divided(6.2)
-    assert SLACK_M == 0.0
+    assert SLACK_M == 0.2
     slack = dataclasses.replace(RevisitConfig(), centre_slack_m=0.2)
     plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, slack)
     assert [r.area_m2 > 1000.0 for r in plan.regions] == [True]
     assert not [u for u in plan.unreachable if u.region.area_m2 > 1000.0]
     clearance = path_clearance((10.0, 30.0), plan.waypoints, echoes)
     assert R_RS - 0.2 - HALF_DIAGONAL_M <= clearance < R_RS
-    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY)
+    no_slack = dataclasses.replace(RevisitConfig(), centre_slack_m=0.0)
+    plan = plan_revisits(cmap, (10.0, 30.0), GEOMETRY, no_slack)
     assert [u.reason for u in plan.unreachable if u.region.area_m2 > 1000.0] == [NARROW]
     cone = dataclasses.replace(GEOMETRY, centre_routes=False)
     plan = plan_revisits(cmap, (10.0, 30.0), cone, slack)
