@@ -96,14 +96,13 @@ class Avoider:
         self.last_target_deg = math.nan
         # decide_kernel's constant arguments, in its order, as the exact types it was
         # compiled for (a Python int where it takes a float would compile a second version).
-        self._static = (
+        # r_rs in cells comes between the two: a DECIDE may set its own (protocol v4).
+        self._window_and_magnitude = (
             float(params.window_radius_cells),
             float(params.magnitude_a),
             float(params.magnitude_b),
-            float(params.r_rs_m / params.cell_m),
-            float(params.tau_low),
-            float(params.tau_high),
         )
+        self._thresholds = (float(params.tau_low), float(params.tau_high))
         self._masking = (
             float(params.mask_certainty),
             int(params.s_max),
@@ -192,6 +191,8 @@ class Avoider:
                 (decide.x_m, decide.y_m),
                 reach_m + p.r_rs_m,
             )
+        radius_cells, magnitude_a, magnitude_b = self._window_and_magnitude
+        tau_low, tau_high = self._thresholds
         best, count, active, right, left = decide_kernel(
             certainty,
             i0,
@@ -199,9 +200,12 @@ class Avoider:
             p.window_cells,
             px,
             py,
-            *self._static[:3],
-            r_rs_m / p.cell_m,
-            *self._static[4:],
+            radius_cells,
+            magnitude_a,
+            magnitude_b,
+            float(r_rs_m / p.cell_m),
+            tau_low,
+            tau_high,
             heading,
             target,
             self.previous_deg,
