@@ -111,10 +111,7 @@ class Decisions:
         (a leg that threads a passage), None for the session's. Returns whether a DECIDE is in
         flight."""
         now = self.wall_ns()
-        retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
-        if self.pending is None and (
-            self.pilot.mode != Mode.HOLD or now - self._last_decide_ns >= retry_ns
-        ):
+        if self._due(now):
             if not self.link.welcomed:
                 if self.pilot.mode != Mode.HOLD:
                     self.stats.holds += 1
@@ -137,6 +134,17 @@ class Decisions:
             self._asked = Asked(state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
             self._last_decide_ns = now
         return self.pending is not None
+
+    def due(self) -> bool:
+        """Whether :meth:`ask` would send a DECIDE now (none in flight; while holding, the retry
+        period passed), so what only a DECIDE carries need be worked out only then."""
+        return self._due(self.wall_ns())
+
+    def _due(self, now_ns: int) -> bool:
+        retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
+        return self.pending is None and (
+            self.pilot.mode != Mode.HOLD or now_ns - self._last_decide_ns >= retry_ns
+        )
 
     def accept(self, reply: Heading, now_ns: int) -> bool:
         """The failsafe's rule: a HEADING that answers the DECIDE in flight, within the deadline."""
