@@ -104,14 +104,17 @@ class Decisions:
         self,
         state: VehicleState,
         target: tuple[float, float],
-        safety_distance_m: float | None = None,
+        safety_distance_m: Callable[[], float | None] = lambda: None,
     ) -> bool:
         """Send a DECIDE unless one is in flight (while holding, no more often than the retry
         period); without a session, hold instead. ``safety_distance_m``: d_s for this decision
-        (a leg that threads a passage), None for the session's. Returns whether a DECIDE is in
-        flight."""
+        (a leg that threads a passage), None for the session's; asked only for a DECIDE that
+        goes out, since it looks along the whole leg. Returns whether a DECIDE is in flight."""
         now = self.wall_ns()
-        if self._due(now):
+        retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
+        if self.pending is None and (
+            self.pilot.mode != Mode.HOLD or now - self._last_decide_ns >= retry_ns
+        ):
             if not self.link.welcomed:
                 if self.pilot.mode != Mode.HOLD:
                     self.stats.holds += 1
@@ -119,6 +122,7 @@ class Decisions:
                     self.pilot.on_hold("no session with B2")
                 return False
             histograms = self.pilot.episode_decisions < self.config.histogram_decisions
+            safety = safety_distance_m()
             seq, sent_ns = self.link.decide(
                 state.x_m,
                 state.y_m,
@@ -126,25 +130,14 @@ class Decisions:
                 target,
                 state.speed_mps,
                 histograms,
-                safety_distance_m,
+                safety,
             )
-            if safety_distance_m is not None:
-                log.debug("decision seq=%d asked at d_s=%.2f m (a passage)", seq, safety_distance_m)
+            if safety is not None:
+                log.debug("decision seq=%d asked at d_s=%.2f m (a passage)", seq, safety)
             self.pending = Pending(seq, sent_ns, self.backend_s())
             self._asked = Asked(state.t_s, (state.x_m, state.y_m, self.pilot.travel_deg), target)
             self._last_decide_ns = now
         return self.pending is not None
-
-    def due(self) -> bool:
-        """Whether :meth:`ask` would send a DECIDE now (none in flight; while holding, the retry
-        period passed), so what only a DECIDE carries need be worked out only then."""
-        return self._due(self.wall_ns())
-
-    def _due(self, now_ns: int) -> bool:
-        retry_ns = int(self.config.failsafe.retry_period_s * 1e9)
-        return self.pending is None and (
-            self.pilot.mode != Mode.HOLD or now_ns - self._last_decide_ns >= retry_ns
-        )
 
     def accept(self, reply: Heading, now_ns: int) -> bool:
         """The failsafe's rule: a HEADING that answers the DECIDE in flight, within the deadline."""

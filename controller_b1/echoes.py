@@ -188,25 +188,16 @@ class EchoMap:
 
     def nearest_confirmed_m(self, x_m: float, y_m: float, radius_m: float) -> float:
         """The distance to the nearest confirmed echo cell's centre, or inf when none lies
-        within ``radius_m``. Only the coarse blocks the disc touches are searched, so the cost
-        follows the obstacle face near the point, not the map's size."""
-        best2 = radius_m * radius_m
-        found = False
-        blocks = self._blocks_in(x_m - radius_m, y_m - radius_m, x_m + radius_m, y_m + radius_m)
-        for centres in blocks:
-            for cx, cy in centres:
-                d2 = (cx - x_m) ** 2 + (cy - y_m) ** 2
-                if d2 <= best2:
-                    best2 = d2
-                    found = True
-        return math.sqrt(best2) if found else math.inf
+        within ``radius_m``: :meth:`nearest_confirmed_to_segment_m` of the point alone."""
+        return self.nearest_confirmed_to_segment_m((x_m, y_m), (x_m, y_m), radius_m)
 
     def nearest_confirmed_to_segment_m(
         self, a: tuple[float, float], b: tuple[float, float], radius_m: float
     ) -> float:
         """The distance from the segment a-b to the nearest confirmed echo cell's centre, or inf
-        when none lies within ``radius_m`` of it. One look at the coarse blocks round the
-        segment's box, so a leg costs what its faces cost, not a query per step along it."""
+        when none lies within ``radius_m`` of it. Only the coarse blocks round the segment's box
+        are searched, once, so the cost follows the obstacle faces near the segment, not the
+        map's size nor a query per step along it."""
         (ax, ay), (bx, by) = a, b
         dx, dy = bx - ax, by - ay
         length2 = dx * dx + dy * dy

@@ -410,10 +410,7 @@ class ControlLoop:
         the deadline (in lockstep: the stall limit, or until the connection drops); in real time,
         only what is already here (the vehicle hovers meanwhile)."""
         decisions = self.decisions
-        # The leg's own d_s looks along the whole leg on the echo memory: only for a DECIDE
-        # that goes out.
-        safety = self.phases.leg_safety_m(state.x_m, state.y_m) if decisions.due() else None
-        if not decisions.ask(state, target, safety):
+        if not decisions.ask(state, target, lambda: self.phases.leg_safety_m(state.x_m, state.y_m)):
             return
         self._b2_moved(state)
         disconnects = self.link.counters.disconnects

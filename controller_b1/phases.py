@@ -518,11 +518,12 @@ class Phases:
         to its waypoint keeps r_r plus that from every confirmed echo but not r_rs), else None
         (the session's d_s). Lanes and escapes always keep the session's."""
         revisits = self.revisits
-        if revisits is None or self.escaping or not self.rounds:
+        # An escape or the lanes are never the last round.
+        if revisits is None or not self.rounds or self.active is not self.rounds[-1]:
             return None
         passage = revisits.passage_safety_m
         current = self.active.current
-        if passage is None or current is None or self.active is not self.rounds[-1]:
+        if passage is None or current is None:
             return None
         geometry = revisits.geometry
         nearest = self.active.echoes.nearest_confirmed_to_segment_m(

@@ -35,6 +35,18 @@ def test_the_nearest_confirmed_cell_is_found_within_the_radius_only() -> None:
     assert not echoes.confirmed_within(12.0, 0.25, 7.0)
 
 
+def _pairs_and_singles(rng: random.Random) -> EchoMap:
+    """60 echoes over a 40 x 40 m patch, half of them with a second one within 0.3 m (which
+    confirms it)."""
+    echoes = EchoMap(cell_m=0.5, confirm_hits=2)
+    for _ in range(60):
+        x, y = rng.uniform(0.0, 40.0), rng.uniform(0.0, 40.0)
+        echoes.add(x, y)
+        if rng.random() < 0.5:
+            echoes.add(x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3))
+    return echoes
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_a_confirmed_echo_within_the_radius_is_found_exactly_when_the_nearest_lies_within_it(
     seed: int,
@@ -44,12 +56,7 @@ def test_a_confirmed_echo_within_the_radius_is_found_exactly_when_the_nearest_li
     found, is exactly whether the nearest confirmed cell lies within the radius, and both
     answers come up."""
     rng = random.Random(seed)
-    echoes = EchoMap(cell_m=0.5, confirm_hits=2)
-    for _ in range(60):
-        x, y = rng.uniform(0.0, 40.0), rng.uniform(0.0, 40.0)
-        echoes.add(x, y)
-        if rng.random() < 0.5:
-            echoes.add(x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3))
+    echoes = _pairs_and_singles(rng)
     answers = []
     for _ in range(3000):
         x, y, r = rng.uniform(-5.0, 45.0), rng.uniform(-5.0, 45.0), rng.uniform(0.0, 6.0)
@@ -66,12 +73,7 @@ def test_a_segments_nearest_confirmed_echo_is_the_nearest_of_points_along_it(see
     from points 1 cm apart along the segment (to a cell's centre, within the radius; inf when
     none), and both answers come up."""
     rng = random.Random(seed)
-    echoes = EchoMap(cell_m=0.5, confirm_hits=2)
-    for _ in range(60):
-        x, y = rng.uniform(0.0, 40.0), rng.uniform(0.0, 40.0)
-        echoes.add(x, y)
-        if rng.random() < 0.5:
-            echoes.add(x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3))
+    echoes = _pairs_and_singles(rng)
     found = 0
     for _ in range(150):
         a = (rng.uniform(-5.0, 45.0), rng.uniform(-5.0, 45.0))

@@ -217,9 +217,9 @@ REPLANS_ON = B1Config(revisit=RevisitConfig(max_replans=16, stall_radius_m=1.0))
 """Replans and stalls on (both off by default)."""
 
 
-def _round_one(config: B1Config) -> tuple[Phases, Revisits]:
+def _round_one(config: B1Config, beam_width_deg: float = 0.0) -> tuple[Phases, Revisits]:
     """The western lanes flown (x 0-16 swept) and the lanes done: round 1 heads east."""
-    revisits = Revisits.for_mission(SPEC, config, radius_m=1.0)
+    revisits = Revisits.for_mission(SPEC, config, radius_m=1.0, beam_width_deg=beam_width_deg)
     assert revisits is not None
     _fly(revisits, [4.0, 12.0])
     phases = Phases(_done_mission(), revisits)
@@ -369,21 +369,12 @@ def test_a_rounds_leg_that_threads_a_passage_is_decided_at_the_passage_safety_di
     assert phases.leg_safety_m(*here) == 1.25
     _echo_beside(round_1.echoes, here, target, 1.8)
     assert phases.leg_safety_m(*here) is None
-    phases, revisits = _round_one(B1Config(revisit=RevisitConfig(passage_safety_m=0.0)))
-    round_1 = phases.active
-    assert round_1.clearance_m == 3.0
-    target = round_1.current
-    assert target is not None
-    _echo_beside(round_1.echoes, here, target, 2.6)
-    assert phases.leg_safety_m(*here) is None
-    cone = Revisits.for_mission(SPEC, PASSAGE_ON, radius_m=1.0, beam_width_deg=10.0)
-    assert cone is not None
-    _fly(cone, [4.0, 12.0])
-    phases = Phases(_done_mission(), cone)
-    assert phases.on_done(12.0, 40.0, 100.0)
-    round_1 = phases.active
-    assert round_1.clearance_m == 3.0
-    target = round_1.current
-    assert target is not None
-    _echo_beside(round_1.echoes, here, target, 2.6)
-    assert phases.leg_safety_m(*here) is None
+    off = B1Config(revisit=RevisitConfig(passage_safety_m=0.0))
+    for config, beam_deg in ((off, 0.0), (PASSAGE_ON, 10.0)):
+        phases, _ = _round_one(config, beam_deg)
+        round_1 = phases.active
+        assert round_1.clearance_m == 3.0
+        target = round_1.current
+        assert target is not None
+        _echo_beside(round_1.echoes, here, target, 2.6)
+        assert phases.leg_safety_m(*here) is None
