@@ -16,7 +16,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 from controller_b1 import coverage
 from controller_b1.config import B1Config
@@ -31,6 +31,16 @@ from controller_b1.mission import Mission
 from controller_b1.revisit import NARROW, Geometry, RevisitPlan, cover_map, plan_revisits
 
 log = logging.getLogger("auh-b1")
+
+
+class EscapeStep(NamedTuple):
+    """B1's own step on an escape where B2 answers "blocked" (:meth:`Phases.escape_heading`)."""
+
+    heading_deg: float
+    reach_m: float
+    """Only an echo nearer than this, ahead, is danger to the step: the step's end keeps
+    ``reach_m`` less its length from every confirmed echo cell's centre."""
+
 
 ESCAPE_REPLANS = 3
 """How often one escape is planned again when its way turns out to cross an obstacle
@@ -546,11 +556,12 @@ class Phases:
         """Whether the active mission is an escape from a dead end."""
         return self._suspended is not None
 
-    def escape_heading(self, x_m: float, y_m: float, margin_m: float) -> float | None:
+    def escape_heading(self, x_m: float, y_m: float, margin_m: float) -> EscapeStep | None:
         """While escaping, where VFH+ answers "blocked" (the vehicle is inside r_rs of what B2's
-        grid holds): the bearing to the escape path's guidance target, if a step of
+        grid holds): a step on the bearing to the escape path's guidance target, if a step of
         ``margin_m`` along it keeps r_r + ``margin_m`` from every point of every confirmed
-        echo cell (the path was planned on them with r_r + d_s / 2); else None. B1 then steps
+        echo cell (the path was planned on them with r_r + d_s / 2); else the way back out of
+        that margin (:meth:`_back_away_deg`), or None. B1 then steps
         along its own path, one avoid step at a time, pinging ahead as always, until VFH+ can
         answer again. The face may lie anywhere in an echo cell: measured from the cells'
         centres, a step kept 1.5 m from them passed a rectangle's corner at 0.48 m (ideal
@@ -563,10 +574,48 @@ class Phases:
         heading = bearing_deg(x_m, y_m, tx, ty)
         ux, uy = bearing_vector(heading)
         ax, ay = x_m + margin_m * ux, y_m + margin_m * uy
-        half_diagonal = echoes.cell_m * math.sqrt(0.5)
-        if echoes.confirmed_within(ax, ay, geometry.radius_m + margin_m + half_diagonal):
+        keep = geometry.radius_m + margin_m + echoes.cell_m * math.sqrt(0.5)
+        if not echoes.confirmed_within(ax, ay, keep):
+            return EscapeStep(heading, keep + margin_m)
+        back = self._back_away_deg(x_m, y_m, margin_m, keep)
+        return None if back is None else EscapeStep(back, keep + margin_m)
+
+    def _back_away_deg(
+        self, x_m: float, y_m: float, margin_m: float, keep_m: float
+    ) -> float | None:
+        """The step along the escape would end within ``keep_m`` of a confirmed echo cell: the
+        bearing straight away from the cells within ``keep_m + margin_m`` of the vehicle (each
+        pushing the harder the nearer it lies), if a step of ``margin_m`` along it ends farther
+        from the nearest of them than the vehicle is now, and the fence lies more than
+        ``keep_m + margin_m`` away along it; else None.
+
+        Only refusing steps leaves a vehicle that is already inside that margin where it is:
+        B2 answers "blocked" there (it lies within r_rs), every step towards the escape's path
+        is refused, and each escape waypoint runs out of time in turn. Ideal ``mixed`` 68
+        hovered 7,300 s that way, 0.82 m from a triangle's apex that its escape steps had
+        approached before any echo confirmed it. ArduPilot's avoidance backs away to restore
+        its margin (``AVOID_BACKUP_SPD``) for the same reason."""
+        echoes = self.active.echoes
+        reach = keep_m + margin_m
+        vx = vy = 0.0
+        for cx, cy in echoes.confirmed_near(x_m, y_m, reach):
+            dx, dy = x_m - cx, y_m - cy
+            d = math.hypot(dx, dy)
+            if d > 0.0:
+                push = (reach - d) / d
+                vx, vy = vx + push * dx, vy + push * dy
+        norm = math.hypot(vx, vy)
+        if norm <= 1e-9:
+            return None  # nothing near, or surrounded evenly: no way is away
+        ux, uy = vx / norm, vy / norm
+        bx, by = x_m + margin_m * ux, y_m + margin_m * uy
+        if echoes.nearest_confirmed_m(bx, by, reach) <= echoes.nearest_confirmed_m(x_m, y_m, reach):
             return None
-        return heading
+        assert self.revisits is not None
+        # The pilot may fly the step on until the next answer: the fence is kept that far on.
+        if not self.revisits.map.in_fence(x_m + reach * ux, y_m + reach * uy):
+            return None
+        return bearing_deg(x_m, y_m, bx, by)
 
     def summary(self) -> dict[str, Any] | None:
         return None if self.revisits is None else self.revisits.summary(self.rounds)

@@ -176,6 +176,9 @@ class Pilot:
         """The heading a look holds while the vehicle comes to a stop."""
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
+        self._own_reach_m: float | None = None
+        """The avoid step under way is B1's own (:meth:`step_on_own`): only an echo nearer than
+        this is danger to it."""
         self._hold_reason = "waiting for B2"
         self.guarded = False
         """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
@@ -304,6 +307,7 @@ class Pilot:
     def on_answer(self, heading_deg: float | None, b2_mode: str, state: VehicleState) -> None:
         """B2's fresh answer to the latest DECIDE (``b2_mode``: the HEADING's free, avoiding or
         blocked, not a pilot mode)."""
+        self._own_reach_m = None
         self.decision_wanted = False
         self.episode_decisions += 1
         if heading_deg is None:
@@ -335,6 +339,17 @@ class Pilot:
         self.desired_deg = heading_deg
         self._answer_free = b2_mode == "free"
         self._avoid_from = (state.x_m, state.y_m)
+
+    def step_on_own(self, heading_deg: float, state: VehicleState, reach_m: float) -> None:
+        """B2 answered "blocked" and B1 steps on its own path instead (an escape inside r_rs,
+        :meth:`controller_b1.phases.Phases.escape_heading`, which has checked the step against
+        every confirmed echo): an avoid step on ``heading_deg`` in which only an echo within
+        ``reach_m`` is danger. The vehicle lies within r_rs of an obstacle by then, so the ping
+        ahead often meets one inside the danger range; each such ping restarted a sweep whose
+        decision was "blocked" again, and the vehicle moved millimetres a minute towards an
+        escape waypoint 0.85 m off (ideal ``mixed`` 68: 1,600 s)."""
+        self.on_answer(heading_deg, "avoiding", state)
+        self._own_reach_m = reach_m
 
     # --- per step ----------------------------------------------------------------------------
 
@@ -558,6 +573,11 @@ class Pilot:
         self._at = (state.x_m, state.y_m)
         self._note_drift(ping, state)
         kind = classify(ping.range_m, self.sweep)
+        own = self._own_reach_m
+        if kind == "danger" and self.mode == Mode.AVOID and own is not None:
+            assert ping.range_m is not None  # (danger is an echo)
+            if ping.range_m >= own:
+                kind = "detected"
         if kind == "danger" and beyond_leg and (self.mode != Mode.AVOID or self._answer_free):
             # (Avoiding on B2's own heading, the vehicle is off the straight line to the
             # waypoint, and the echo keeps its meaning.)

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from controller_b1.config import B1Config
 from controller_b1.drivers import MissionSpec, Ping
 from controller_b1.echoes import EchoMap
 from controller_b1.mission import Mission, MissionConfig
-from controller_b1.phases import ESCAPE_REPLANS, Phases, Revisits
+from controller_b1.phases import ESCAPE_REPLANS, EscapeStep, Phases, Revisits
 from controller_b1.revisit import RevisitConfig
 
 AREA = ((0.0, 0.0), (40.0, 0.0), (40.0, 40.0), (0.0, 40.0))
@@ -196,21 +198,76 @@ def test_an_escape_planned_again_into_the_same_wall_is_given_up_after_its_replan
 def test_an_escape_steps_on_its_own_only_clear_of_every_point_of_an_echo_cell() -> None:
     """GIVEN an escape under way north along x = 20 from (20, 10) WHEN B2 says "blocked" and a
     confirmed echo cell's centre lies 1.7 m beside the point of a 0.5 m step (r_r + 0.5 m = 1.5
-    m from its centre, but within that of a corner of the 0.5 m cell) THEN B1 does not step; with
-    the cell's centre 2.26 m away it steps north."""
+    m from its centre, but within that of a corner of the 0.5 m cell) THEN B1 does not step
+    north; with the cell's centre 2.26 m away it steps north, and only an echo within 2.35 m
+    ahead (the step's margin and one step more) is danger to the step."""
     revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
     assert revisits is not None
     phases, _ = _escaping(revisits)
-    assert phases.escape_heading(20.0, 10.0, 0.5) == 0.0
+    assert phases.escape_heading(20.0, 10.0, 0.5) == EscapeStep(0.0, pytest.approx(2.354, abs=1e-3))
     echoes = phases.active.echoes
     for _ in range(2):
         echoes.add(21.75, 10.25)  # the cell (21.5-22, 10-10.5): centre 1.70 m from (20, 10.5)
-    assert phases.escape_heading(20.0, 10.0, 0.5) is None
+    step = phases.escape_heading(20.0, 10.0, 0.5)
+    assert step is not None and step.heading_deg != 0.0
     phases, _ = _escaping(revisits)
     echoes = phases.active.echoes
     for _ in range(2):
         echoes.add(22.25, 10.75)  # the cell (22-22.5, 10.5-11): centre 2.26 m away
-    assert phases.escape_heading(20.0, 10.0, 0.5) == 0.0
+    step = phases.escape_heading(20.0, 10.0, 0.5)
+    assert step is not None and step.heading_deg == 0.0
+
+
+def _away_gain_m(echoes: EchoMap, x: float, y: float, heading_deg: float) -> float:
+    """How much farther from the nearest confirmed cell a 0.5 m step on the heading ends."""
+    rad = math.radians(heading_deg)
+    bx, by = x + 0.5 * math.sin(rad), y + 0.5 * math.cos(rad)
+    return echoes.nearest_confirmed_m(bx, by, 10.0) - echoes.nearest_confirmed_m(x, y, 10.0)
+
+
+def test_an_escape_inside_its_margin_backs_away_from_the_echoes_it_is_nearest() -> None:
+    """GIVEN an escape north from (20, 10) WHEN confirmed cells 1.2 and 1.6 m east and
+    north-east of the vehicle refuse the step north THEN B1 steps away from them: west of
+    south-west, and the step ends farther from the nearest cell than the vehicle stands."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    phases, _ = _escaping(revisits)
+    echoes = phases.active.echoes
+    for x, y in ((21.25, 10.25), (21.25, 11.25)):  # centres (21.25, 10.25) and (21.25, 11.25)
+        for _ in range(2):
+            echoes.add(x, y)
+    step = phases.escape_heading(20.0, 10.0, 0.5)
+    assert step is not None
+    assert 225.0 < step.heading_deg < 270.0
+    assert _away_gain_m(echoes, 20.0, 10.0, step.heading_deg) > 0.3
+
+
+def test_an_escape_inside_its_margin_does_not_back_away_between_two_faces_or_out_of_the_fence() -> (
+    None
+):
+    """GIVEN an escape north from (20, 10) WHEN confirmed cells lie 1.25 m east and 1.25 m west
+    of the vehicle (no way is away from both) THEN B1 does not step; GIVEN a vehicle 1.2 m
+    inside the fence's line (the area's west edge, 2 m margin) with a cell 1.05 m east of it
+    THEN the step away, which the pilot may fly on beyond the fence, is not taken either."""
+    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
+    assert revisits is not None
+    phases, _ = _escaping(revisits)
+    echoes = phases.active.echoes
+    for x in (18.75, 21.25):
+        for _ in range(2):
+            echoes.add(x, 10.25)
+    assert phases.escape_heading(20.0, 10.25, 0.5) is None
+    phases, _ = _escaping(revisits)
+    echoes = phases.active.echoes
+    for _ in range(2):
+        echoes.add(0.45, 10.25)
+    assert phases.escape_heading(-0.8, 10.25, 0.5) is None
+    phases, _ = _escaping(revisits)
+    echoes = phases.active.echoes
+    for _ in range(2):
+        echoes.add(2.25, 10.25)  # the same geometry 3 m inside the fence's line backs away
+    step = phases.escape_heading(1.0, 10.25, 0.5)
+    assert step is not None and 180.0 < step.heading_deg < 360.0
 
 
 REPLANS_ON = B1Config(revisit=RevisitConfig(max_replans=16, stall_radius_m=1.0))

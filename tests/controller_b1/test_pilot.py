@@ -326,6 +326,40 @@ def test_avoiding_pings_on_every_step_and_acts_only_on_echoes_along_its_heading(
     assert pilot.mode == Mode.SWEEP
 
 
+def _stepping_on_own(pilot: Pilot) -> None:
+    """Blocked, then B1's own step north (an escape's, reach 2.35 m), turned onto it."""
+    pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
+    pilot.observe(Ping(0.1, 0.0, 4.0), _state(), TARGET)
+    _complete_sweep(pilot)
+    pilot.on_answer(None, "blocked", _state())
+    _complete_sweep(pilot)
+    pilot.step_on_own(0.0, _state(), 2.35)
+    assert pilot.mode == Mode.AVOID
+    command = pilot.command(_state(), TARGET, 100.0)
+    assert command.ping and command.speed_mps > 0.0 and command.heading_deg == 0.0
+
+
+def test_b1s_own_step_treats_only_an_echo_within_its_reach_as_danger() -> None:
+    """GIVEN B1 stepping north on its own (B2 answered "blocked") WHEN the ping ahead meets an
+    echo 4.3 m off twice (inside the 5 m danger range, beyond the step's 2.35 m) THEN the step
+    goes on; an echo 2.0 m ahead, twice, sweeps; and once B2 answers with a heading of its own
+    the 4.3 m echo is danger again."""
+    pilot = _pilot(MotionConfig())
+    _stepping_on_own(pilot)
+    for t in (0.0, 0.1):
+        pilot.observe(Ping(t, 0.0, 4.3), _state(), TARGET)
+        assert pilot.mode == Mode.AVOID
+    for t in (0.2, 0.3):
+        pilot.observe(Ping(t, 0.0, 2.0), _state(), TARGET)
+    assert pilot.mode == Mode.SWEEP
+    pilot = _pilot(MotionConfig())
+    _stepping_on_own(pilot)
+    pilot.on_answer(0.0, "avoiding", _state())
+    for t in (0.0, 0.1):
+        pilot.observe(Ping(t, 0.0, 4.3), _state(), TARGET)
+    assert pilot.mode == Mode.SWEEP
+
+
 def test_blocked_hovers_and_sweeps_the_whole_circle_before_asking_again() -> None:
     pilot = _pilot()
     pilot.observe(Ping(0.0, 0.0, 4.0), _state(), TARGET)
