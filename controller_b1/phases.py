@@ -118,6 +118,8 @@ class Revisits:
         """Planned detours over the same map (:mod:`controller_b1.detour`)."""
         self.rounds = 0
         self.plans: list[RevisitPlan] = []
+        self.started_s: list[float] = []
+        """When each round that had waypoints set off (backend seconds)."""
         self.escapes = 0
         self.replans = 0
         self.round_replans = 0
@@ -178,7 +180,10 @@ class Revisits:
         self._this_round_replans = 0
         plan = self._plan(x_m, y_m, t_s, f"revisit round {self.rounds}")
         self.plans.append(plan)
-        return self._phase_of(plan, done, x_m, y_m, t_s)
+        phase = self._phase_of(plan, done, x_m, y_m, t_s)
+        if phase is not None:
+            self.started_s.append(t_s)
+        return phase
 
     def replan(self, round_: Mission, x_m: float, y_m: float, t_s: float) -> Mission | None:
         """The round under way gave a waypoint up (inside or against an obstacle, in a pocket
@@ -346,6 +351,7 @@ class Revisits:
         )
         return {
             "rounds": self.rounds,
+            "started_s": [round(t, 2) for t in self.started_s],
             "escapes": self.escapes,
             "escape_replans": self.replans,
             "round_replans": self.round_replans,

@@ -248,6 +248,8 @@ class RunRecord:
     truth_xy_m: np.ndarray | None = None
     """The true path, (n, 2) metres from ``truth_track.csv``, read only when B1 flew on a
     navigation estimate (elsewhere ``trajectory.csv`` is the truth itself)."""
+    truth_t_s: np.ndarray | None = None
+    """The sim seconds of ``truth_xy_m``'s rows, read with it."""
 
     @property
     def nav_error(self) -> bool:
@@ -257,16 +259,16 @@ class RunRecord:
         return build(NavConfig, dict(self.sim.get("nav", {})), "sim.json", "nav").enabled
 
 
-def read_truth_xy(path: Path) -> np.ndarray:
-    """The (x, y) columns of ``truth_track.csv`` as an (n, 2) array, naming the file if bad.
-    numpy's C reader takes a well-formed file (a track has a row per physics step, a few
+def read_truth_track(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The times (n,) and the (x, y) columns (n, 2) of ``truth_track.csv``, naming the file if
+    bad. numpy's C reader takes a well-formed file (a track has a row per physics step, a few
     hundred thousand in a long mission); anything else goes through
     :func:`sim.backend.read_track`, which says what is wrong."""
     if not path.exists():
         raise ReportError(f"{path}: missing")
-    fast = _fast_track_xy(path)
+    fast = _fast_track_txy(path)
     if fast is not None:
-        return fast
+        return fast[:, 0], fast[:, 1:]
     try:
         track = read_track(path)
     except ValueError as exc:
@@ -274,10 +276,10 @@ def read_truth_xy(path: Path) -> np.ndarray:
         raise ReportError(
             message if message.startswith(str(path)) else f"{path}: {message}"
         ) from None
-    return np.column_stack([track["x_m"], track["y_m"]])
+    return np.asarray(track["t_s"], dtype=np.float64), np.column_stack([track["x_m"], track["y_m"]])
 
 
-def _fast_track_xy(path: Path) -> np.ndarray | None:
+def _fast_track_txy(path: Path) -> np.ndarray | None:
     width = len(TRACK_COLUMNS)
     try:
         with open(path, encoding="utf-8") as handle:
@@ -285,11 +287,11 @@ def _fast_track_xy(path: Path) -> np.ndarray | None:
                 return None
             if any(line.count(",") != width - 1 for line in handle):
                 return None
-        columns = (TRACK_COLUMNS.index("x_m"), TRACK_COLUMNS.index("y_m"))
-        xy = np.loadtxt(path, delimiter=",", skiprows=1, usecols=columns, ndmin=2, comments=None)
+        columns = tuple(TRACK_COLUMNS.index(name) for name in ("t_s", "x_m", "y_m"))
+        txy = np.loadtxt(path, delimiter=",", skiprows=1, usecols=columns, ndmin=2, comments=None)
     except (OSError, UnicodeDecodeError, ValueError):
         return None
-    return xy if len(xy) and np.isfinite(xy).all() else None
+    return txy if len(txy) and np.isfinite(txy).all() else None
 
 
 def load_run(out_dir: Path) -> RunRecord:
@@ -304,5 +306,6 @@ def load_run(out_dir: Path) -> RunRecord:
         sim=read_json(sim_path) if sim_path.exists() else None,
     )
     if record.nav_error:
-        return dataclasses.replace(record, truth_xy_m=read_truth_xy(out_dir / "truth_track.csv"))
+        t_s, xy_m = read_truth_track(out_dir / "truth_track.csv")
+        return dataclasses.replace(record, truth_xy_m=xy_m, truth_t_s=t_s)
     return record

@@ -300,6 +300,24 @@ def true_path(run: RunRecord) -> np.ndarray:
     return travelled_path(run) if run.truth_xy_m is None else run.truth_xy_m
 
 
+def true_path_times_s(run: RunRecord) -> np.ndarray:
+    """The sim seconds of :func:`true_path`'s rows (the start's row at t = 0)."""
+    if run.truth_t_s is not None:
+        return run.truth_t_s
+    return np.concatenate([np.zeros(1), run.trajectory.t_s])
+
+
+def revisit_path_length_m(path: np.ndarray, times_s: np.ndarray, mission: dict[str, Any]) -> float:
+    """The length of ``path`` from when B1's first revisit round set off (``mission.json``'s
+    ``revisits.started_s``) to the end: what the revisits, their transits and their escapes
+    flew. 0 for a mission whose lanes left nothing to revisit, or that has no revisits."""
+    started = (mission.get("revisits") or {}).get("started_s") or []
+    if not started:
+        return 0.0
+    first = int(np.searchsorted(times_s, float(started[0]), side="left"))
+    return metrics.path_length_m(path[first:])
+
+
 def effective_scenario(run: RunRecord, scenario: Scenario) -> Scenario:
     """The scenario with the ``[vehicle]``, ``[sonar]`` and ``[nav]`` the simulator really flew
     (``sim.json``: its profile and overrides), or as given for a run without ``sim.json``."""
@@ -337,7 +355,9 @@ def score(
     :func:`sim.metrics.coverage` with the scenario's world, swath w and vehicle radius, over
     :func:`travelled_path`. The path length is that polyline's; the planned length, the mission
     time (sim seconds), the decisions and the attempted waypoints are B1's; collisions and
-    clearance are the simulator's truth; ``wall_s`` (B1's wall seconds from its start to its
+    clearance are the simulator's truth; ``revisit_path_length_m`` is the part of the path flown
+    from the first revisit round on (:func:`revisit_path_length_m`); ``wall_s`` (B1's wall
+    seconds from its start to its
     exit) and ``b2_restarts`` are the orchestrator's.
     ``obstacle_passes`` gives, per obstacle, the side of its first pass (:func:`first_passes`).
 
@@ -380,6 +400,7 @@ def score(
         "covered_m2": covered.covered_m2,
         "free_m2": covered.free_m2,
         "path_length_m": metrics.path_length_m(path),
+        "revisit_path_length_m": revisit_path_length_m(path, true_path_times_s(run), mission),
         "planned_length_m": float(mission["planned_length_m"]),
         "mission_time_s": float(mission["mission_time_s"]),
         "wall_s": float(wall_s),

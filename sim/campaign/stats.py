@@ -88,13 +88,18 @@ def summarize(
         "coverage_reachable": coverage_percentiles(_present(flown, "coverage_reachable")),
         "margin_unreachable_m2": margin_cost(_present(flown, "margin_unreachable_m2")),
         "blocked": blocked_hovers(_present(flown, "longest_blocked_s")),
+        "path_over_ideal": path_shares(flown),
         "throughput": dict(throughput) if throughput is not None else None,
     }
 
 
 def _present(rows: Sequence[Mapping[str, Any]], key: str) -> list[float]:
     """The rows' values of ``key`` where they have one (older rows may not)."""
-    return [float(r[key]) for r in rows if r.get(key) not in (None, "")]
+    return [float(r[key]) for r in rows if _has(r, key)]
+
+
+def _has(row: Mapping[str, Any], key: str) -> bool:
+    return row.get(key) not in (None, "")
 
 
 def margin_cost(values: Sequence[float]) -> dict[str, float | int | None]:
@@ -105,6 +110,31 @@ def margin_cost(values: Sequence[float]) -> dict[str, float | int | None]:
         "missions_with_cost": sum(1 for v in ordered if v > 0.0),
         "max": ordered[-1] if ordered else None,
         "p50": nearest_rank(ordered, 0.50) if ordered else None,
+    }
+
+
+def path_shares(rows: Sequence[Mapping[str, Any]]) -> dict[str, float | None]:
+    """The medians (nearest rank) over the flown missions of the path, the plan, the path flown
+    before the first revisit round (the lanes with their detours and escapes) and the path
+    from it on, each over the mission's ideal length (free area / w_t): where the path the goal
+    counts goes. Rows without the split (older campaigns) count only in ``path``."""
+    ideal = [
+        (r, float(r["ideal_length_m"]))
+        for r in rows
+        if _has(r, "ideal_length_m") and _has(r, "path_length_m") and float(r["ideal_length_m"]) > 0
+    ]
+    split = [(r, i) for r, i in ideal if _has(r, "revisit_path_m") and _has(r, "planned_length_m")]
+
+    def p50(values: list[float]) -> float | None:
+        return nearest_rank(sorted(values), 0.50) if values else None
+
+    return {
+        "path": p50([float(r["path_length_m"]) / i for r, i in ideal]),
+        "planned": p50([float(r["planned_length_m"]) / i for r, i in split]),
+        "lanes": p50(
+            [(float(r["path_length_m"]) - float(r["revisit_path_m"])) / i for r, i in split]
+        ),
+        "revisits": p50([float(r["revisit_path_m"]) / i for r, i in split]),
     }
 
 

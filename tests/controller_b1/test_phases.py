@@ -42,6 +42,7 @@ def test_the_half_left_unswept_is_revisited_and_nothing_once_all_is_swept() -> N
     assert revisits.next_phase(phase, 36.0, 40.0, 200.0) is None
     summary = revisits.summary([phase])
     assert summary["rounds"] == 2 and summary["map_covered_fraction"] > 0.99
+    assert summary["started_s"] == [100.0]  # the second round had nothing to fly
 
 
 def test_echoes_make_a_region_behind_a_narrow_gap_unreachable() -> None:

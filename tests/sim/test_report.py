@@ -349,6 +349,35 @@ def test_with_navigation_error_coverage_is_scored_on_the_truth(tmp_path: Path) -
     assert not {"coverage_fraction_nav", "path_length_m_nav", "profile"} & set(plain)
 
 
+def _revisits_from(out_dir: Path, started_s: list[float] | None) -> None:
+    """mission.json as B1 writes it when its revisit rounds set off at ``started_s`` (None: an
+    older B1, with no ``revisits``)."""
+    mission = json.loads((out_dir / "mission.json").read_text())
+    mission.pop("revisits", None)
+    if started_s is not None:
+        mission["revisits"] = {"rounds": len(started_s), "started_s": started_s}
+    (out_dir / "mission.json").write_text(json.dumps(mission))
+
+
+def test_the_revisit_path_is_what_was_flown_from_the_first_round_on(tmp_path: Path) -> None:
+    """GIVEN the 66 m lawnmower, logged 0.5 m every 0.5 s, WHEN B1's first revisit round set
+    off at 33 s (its second at 40 s) THEN the revisit path is the 33 m flown from then on; with
+    no round, or from a B1 that did not say, it is 0; and with navigation error on, it is the
+    truth's own from 2 s on (its track's row 20 of a row every 0.1 s, 0.5 m apart)."""
+    waypoints, path = lawnmower()
+    write_run(tmp_path, path, waypoints)
+    for started, expected in (([33.0, 40.0], 33.0), ([], 0.0), (None, 0.0)):
+        _revisits_from(tmp_path, started)
+        built, _ = report.score(report.load_run(tmp_path), small(), wall_s=0.0, b2_restarts=0)
+        assert built["revisit_path_length_m"] == pytest.approx(expected)
+    half = path[path[:, 0] <= 6.0]  # the truth: the first two lanes, a row every 0.1 s
+    write_sim(tmp_path, half, drift_fraction=0.003)
+    _revisits_from(tmp_path, [2.0])
+    built, _ = report.score(report.load_run(tmp_path), small(), wall_s=0.0, b2_restarts=0)
+    assert built["revisit_path_length_m"] == pytest.approx(0.5 * (len(half) - 21))
+    assert 0.0 < built["revisit_path_length_m"] < built["path_length_m"]
+
+
 def test_the_report_uses_the_settings_the_simulator_flew(tmp_path: Path) -> None:
     """GIVEN a run whose sim.json says the vehicle's radius was 3 m (an override), not the
     scenario's 1 m

@@ -140,3 +140,22 @@ def test_summary_counts_the_missions_held_blocked_for_as_long_as_a_waypoint_is_w
         "missions_over_long_s": 2,
         "long_s": 600.0,
     }
+
+
+def test_summary_splits_the_path_over_the_ideal_into_the_lanes_and_the_revisits() -> None:
+    """GIVEN three flown missions with an ideal length of 100 m, paths of 130, 150 and 200 m of
+    which 0, 20 and 60 m came from the first revisit round on, plans of 120, 125 and 130 m, a
+    row from before the split (path 400 m), a row with no ideal length and a failure WHEN
+    summarised THEN the medians over the ideal are: path 1.5 of the four, and of the three
+    with the split, plan 1.25, lanes 1.3 and revisits 0.2."""
+    split = ("ideal_length_m", "path_length_m", "revisit_path_m", "planned_length_m")
+    rows = [
+        {**_row("a"), **dict(zip(split, (100.0, 130.0, 0.0, 120.0), strict=True))},
+        {**_row("b"), **dict(zip(split, (100.0, 150.0, 20.0, 125.0), strict=True))},
+        {**_row("c"), **dict(zip(split, (100.0, 200.0, 60.0, 130.0), strict=True))},
+        {**_row("d"), "ideal_length_m": 100.0, "path_length_m": 400.0},
+        {**_row("e"), "path_length_m": 90.0},
+        {**_row("f", status="failed"), "ideal_length_m": 100.0, "path_length_m": 1.0},
+    ]
+    shares = summarize(rows)["path_over_ideal"]
+    assert shares == pytest.approx({"path": 1.5, "planned": 1.25, "lanes": 1.3, "revisits": 0.2})
