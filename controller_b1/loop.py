@@ -462,8 +462,7 @@ class ControlLoop:
         if reply.heading_deg is None and self.phases.escaping:
             step = self.phases.escape_heading(state.x_m, state.y_m, ESCAPE_STEP_MARGIN_M)
             if step is not None:
-                heading, reach = step
-                self.pilot.step_on_own(heading, state, reach)
+                self.pilot.step_on_own(step.heading_deg, state, step.reach_m, step.length_m)
 
     def _pass_blocked(self, reply: Heading, state: VehicleState) -> None:
         """B2 found no way towards the leg's own target: where an obstacle sits on the leg

@@ -40,7 +40,13 @@ class EscapeStep(NamedTuple):
     reach_m: float
     """Only an echo nearer than this, ahead, is danger to the step: the step's end keeps
     ``reach_m`` less its length from every confirmed echo cell's centre."""
+    length_m: float
+    """How far the step goes: as far as it was checked."""
 
+
+BACK_AWAY_BEARINGS = 36
+"""The bearings a backing-away step is chosen from (:meth:`Phases._back_away_deg`): every
+10 deg."""
 
 ESCAPE_REPLANS = 3
 """How often one escape is planned again when its way turns out to cross an obstacle
@@ -582,46 +588,48 @@ class Phases:
         ax, ay = x_m + margin_m * ux, y_m + margin_m * uy
         keep = geometry.radius_m + margin_m + echoes.cell_m * math.sqrt(0.5)
         if not echoes.confirmed_within(ax, ay, keep):
-            return EscapeStep(heading, keep + margin_m)
-        back = self._back_away_deg(x_m, y_m, margin_m, keep)
-        return None if back is None else EscapeStep(back, keep + margin_m)
+            return EscapeStep(heading, keep + margin_m, margin_m)
+        back = self._back_away_deg(x_m, y_m, heading, margin_m, keep)
+        return None if back is None else EscapeStep(back, keep + margin_m, margin_m)
 
     def _back_away_deg(
-        self, x_m: float, y_m: float, margin_m: float, keep_m: float
+        self, x_m: float, y_m: float, heading_deg: float, margin_m: float, keep_m: float
     ) -> float | None:
-        """The step along the escape would end within ``keep_m`` of a confirmed echo cell: the
-        bearing straight away from the cells within ``keep_m + margin_m`` of the vehicle (each
-        pushing the harder the nearer it lies), if a step of ``margin_m`` along it ends farther
-        from the nearest of them than the vehicle is now, and the fence lies more than
-        ``keep_m + margin_m`` away along it; else None.
+        """The step along the escape (``heading_deg``) would end within ``keep_m`` of a
+        confirmed echo cell: the bearing, of :data:`BACK_AWAY_BEARINGS` round the circle, whose
+        step of ``margin_m`` ends farthest from every confirmed cell, if that is farther than
+        the vehicle is now and the fence lies more than ``keep_m + margin_m`` away along it;
+        ties go to the bearing nearest ``heading_deg``. Else None.
 
         Only refusing steps leaves a vehicle that is already inside that margin where it is:
         B2 answers "blocked" there (it lies within r_rs), every step towards the escape's path
         is refused, and each escape waypoint runs out of time in turn. Ideal ``mixed`` 68
         hovered 7,300 s that way, 0.82 m from a triangle's apex that its escape steps had
         approached before any echo confirmed it. ArduPilot's avoidance backs away to restore
-        its margin (``AVOID_BACKUP_SPD``) for the same reason."""
+        its margin (``AVOID_BACKUP_SPD``) for the same reason. The step is chosen by the
+        clearance it ends at, not by a push away from the nearest cells: between two faces
+        4.5 m apart such a push pointed at the farther one (ideal ``corners`` 33)."""
         echoes = self.active.echoes
         reach = keep_m + margin_m
-        vx = vy = 0.0
-        for cx, cy in echoes.confirmed_near(x_m, y_m, reach):
-            dx, dy = x_m - cx, y_m - cy
-            d = math.hypot(dx, dy)
-            if d > 0.0:
-                push = (reach - d) / d
-                vx, vy = vx + push * dx, vy + push * dy
-        norm = math.hypot(vx, vy)
-        if norm <= 1e-9:
-            return None  # nothing near, or surrounded evenly: no way is away
-        ux, uy = vx / norm, vy / norm
-        bx, by = x_m + margin_m * ux, y_m + margin_m * uy
-        if echoes.nearest_confirmed_m(bx, by, reach) <= echoes.nearest_confirmed_m(x_m, y_m, reach):
-            return None
+        around = reach + margin_m
+        now = echoes.nearest_confirmed_m(x_m, y_m, around)
+        best: tuple[float, float, float] | None = None  # (clearance, -offset, bearing)
         assert self.revisits is not None
-        # The pilot may fly the step on until the next answer: the fence is kept that far on.
-        if not self.revisits.map.in_fence(x_m + reach * ux, y_m + reach * uy):
-            return None
-        return bearing_deg(x_m, y_m, bx, by)
+        fence = self.revisits.map
+        for k in range(BACK_AWAY_BEARINGS):
+            bearing = 360.0 * k / BACK_AWAY_BEARINGS
+            ux, uy = bearing_vector(bearing)
+            # The pilot may fly the step on until the next answer: the fence is kept that far.
+            if not fence.in_fence(x_m + reach * ux, y_m + reach * uy):
+                continue
+            after = echoes.nearest_confirmed_m(x_m + margin_m * ux, y_m + margin_m * uy, around)
+            offset = abs(((bearing - heading_deg + 180.0) % 360.0) - 180.0)
+            candidate = (min(after, around), -offset, bearing)
+            if best is None or candidate > best:
+                best = candidate
+        if best is None or best[0] <= min(now, around):
+            return None  # no step ends farther from the echoes: between faces, or the fence
+        return best[2]
 
     def summary(self) -> dict[str, Any] | None:
         return None if self.revisits is None else self.revisits.summary(self.rounds)

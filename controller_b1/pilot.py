@@ -179,6 +179,8 @@ class Pilot:
         self._own_reach_m: float | None = None
         """The avoid step under way is B1's own (:meth:`step_on_own`): only an echo nearer than
         this is danger to it."""
+        self._own_step_m = 0.0
+        """The length of B1's own step under way (its checked length)."""
         self._hold_reason = "waiting for B2"
         self.guarded = False
         """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
@@ -340,16 +342,21 @@ class Pilot:
         self._answer_free = b2_mode == "free"
         self._avoid_from = (state.x_m, state.y_m)
 
-    def step_on_own(self, heading_deg: float, state: VehicleState, reach_m: float) -> None:
+    def step_on_own(
+        self, heading_deg: float, state: VehicleState, reach_m: float, length_m: float
+    ) -> None:
         """B2 answered "blocked" and B1 steps on its own path instead (an escape inside r_rs,
-        :meth:`controller_b1.phases.Phases.escape_heading`, which has checked the step against
-        every confirmed echo): an avoid step on ``heading_deg`` in which only an echo within
-        ``reach_m`` is danger. The vehicle lies within r_rs of an obstacle by then, so the ping
-        ahead often meets one inside the danger range; each such ping restarted a sweep whose
-        decision was "blocked" again, and the vehicle moved millimetres a minute towards an
-        escape waypoint 0.85 m off (ideal ``mixed`` 68: 1,600 s)."""
+        :meth:`controller_b1.phases.Phases.escape_heading`, which has checked ``length_m`` of
+        the step against every confirmed echo): an avoid step of ``length_m`` (not
+        ``avoid_step_m``) on ``heading_deg`` in which only an echo within ``reach_m`` is danger.
+        The vehicle lies within r_rs of an obstacle by then, so the ping ahead often meets one
+        inside the danger range; each such ping restarted a sweep whose decision was "blocked"
+        again, and the vehicle moved millimetres a minute towards an escape waypoint 0.85 m off
+        (ideal ``mixed`` 68: 1,600 s). Flown for the whole 2 m of an avoid step, a step checked
+        for its first 0.5 m passed a corner at 0.71 m (ideal ``corners`` 33)."""
         self.on_answer(heading_deg, "avoiding", state)
         self._own_reach_m = reach_m
+        self._own_step_m = length_m
 
     # --- per step ----------------------------------------------------------------------------
 
@@ -394,7 +401,8 @@ class Pilot:
         if self.mode == Mode.AVOID:
             assert self.desired_deg is not None
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
-            if travelled >= self.motion.avoid_step_m:
+            own = self._own_reach_m is not None
+            if travelled >= (self._own_step_m if own else self.motion.avoid_step_m):
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
             if self._should_look_unseen(state, self.desired_deg):

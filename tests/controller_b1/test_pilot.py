@@ -333,7 +333,7 @@ def _stepping_on_own(pilot: Pilot) -> None:
     _complete_sweep(pilot)
     pilot.on_answer(None, "blocked", _state())
     _complete_sweep(pilot)
-    pilot.step_on_own(0.0, _state(), 2.35)
+    pilot.step_on_own(0.0, _state(), 2.35, 0.5)
     assert pilot.mode == Mode.AVOID
     command = pilot.command(_state(), TARGET, 100.0)
     assert command.ping and command.speed_mps > 0.0 and command.heading_deg == 0.0
@@ -357,6 +357,17 @@ def test_b1s_own_step_treats_only_an_echo_within_its_reach_as_danger() -> None:
     pilot.on_answer(0.0, "avoiding", _state())
     for t in (0.0, 0.1):
         pilot.observe(Ping(t, 0.0, 4.3), _state(), TARGET)
+    assert pilot.mode == Mode.SWEEP
+
+
+def test_b1s_own_step_goes_only_as_far_as_it_was_checked() -> None:
+    """GIVEN B1 stepping north on its own, checked for 0.5 m WHEN the vehicle has gone 0.4 m
+    THEN it still steps; at 0.55 m it sweeps again (a step of B2's goes on to 2 m)."""
+    pilot = _pilot(MotionConfig())
+    _stepping_on_own(pilot)
+    assert pilot.command(_state(y=0.4), TARGET, 100.0).speed_mps > 0.0
+    assert pilot.mode == Mode.AVOID
+    pilot.command(_state(y=0.55), TARGET, 100.0)
     assert pilot.mode == Mode.SWEEP
 
 
