@@ -206,14 +206,6 @@ class CoverMap:
         i, j = divmod(index, self.cols)
         return any(s <= j < e for s, e in self.area_runs[i])
 
-    def in_fence(self, x_m: float, y_m: float) -> bool:
-        """True if the cell holding the point lies within the fence (:attr:`fence_runs`)."""
-        index = self.cell_of(x_m, y_m)
-        if index < 0:
-            return False
-        i, j = divmod(index, self.cols)
-        return any(s <= j < e for s, e in self.fence_runs[i])
-
     def memory_bytes(self) -> int:
         """The bytes held by the per-cell layers (the runs and echo dicts are small)."""
         return len(self.covered) + len(self.free)

@@ -186,19 +186,6 @@ class EchoMap:
                     return True
         return False
 
-    def confirmed_near(self, x_m: float, y_m: float, radius_m: float) -> list[tuple[float, float]]:
-        """The centres of the confirmed echo cells within ``radius_m`` of the point, in no
-        particular order."""
-        r2 = radius_m * radius_m
-        return [
-            (cx, cy)
-            for centres in self._blocks_in(
-                x_m - radius_m, y_m - radius_m, x_m + radius_m, y_m + radius_m
-            )
-            for cx, cy in centres
-            if (cx - x_m) ** 2 + (cy - y_m) ** 2 <= r2
-        ]
-
     def nearest_confirmed_m(self, x_m: float, y_m: float, radius_m: float) -> float:
         """The distance to the nearest confirmed echo cell's centre, or inf when none lies
         within ``radius_m``: :meth:`nearest_confirmed_to_segment_m` of the point alone."""

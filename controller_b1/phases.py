@@ -44,10 +44,6 @@ class EscapeStep(NamedTuple):
     """How far the step goes: as far as it was checked."""
 
 
-BACK_AWAY_BEARINGS = 36
-"""The bearings a backing-away step is chosen from (:meth:`Phases._back_away_deg`): every
-10 deg."""
-
 ESCAPE_REPLANS = 3
 """How often one escape is planned again when its way turns out to cross an obstacle
 (:meth:`Phases.note_answer`) before it is given up and the interrupted mission resumes."""
@@ -572,12 +568,18 @@ class Phases:
         """While escaping, where VFH+ answers "blocked" (the vehicle is inside r_rs of what B2's
         grid holds): a step on the bearing to the escape path's guidance target, if a step of
         ``margin_m`` along it keeps r_r + ``margin_m`` from every point of every confirmed
-        echo cell (the path was planned on them with r_r + d_s / 2); else the way back out of
-        that margin (:meth:`_back_away_deg`), or None. B1 then steps
+        echo cell (the path was planned on them with r_r + d_s / 2); else None. B1 then steps
         along its own path, one avoid step at a time, pinging ahead as always, until VFH+ can
         answer again. The face may lie anywhere in an echo cell: measured from the cells'
         centres, a step kept 1.5 m from them passed a rectangle's corner at 0.48 m (ideal
-        ``mixed`` 68, with the passages' d_s), so the test adds half the cell's diagonal."""
+        ``mixed`` 68, with the passages' d_s), so the test adds half the cell's diagonal.
+
+        A vehicle already nearer than that stays where it is until the escape's legs run out
+        of time. Stepping it back out along the bearing that gains the most clearance (as
+        ArduPilot's avoidance backs away, ``AVOID_BACKUP_SPD``) ended a 7,300 s hover on ideal
+        ``mixed`` 68, but on ``traps`` 360, never flown before, it led the vehicle into a 3.9 m
+        gap between two C's arms where no step gained, and it hovered 73,000 s there (coverage
+        0.986, for 0.999 without it); so it is not done."""
         if not self.escaping or self.revisits is None:
             return None
         geometry = self.revisits.geometry
@@ -587,49 +589,9 @@ class Phases:
         ux, uy = bearing_vector(heading)
         ax, ay = x_m + margin_m * ux, y_m + margin_m * uy
         keep = geometry.radius_m + margin_m + echoes.cell_m * math.sqrt(0.5)
-        if not echoes.confirmed_within(ax, ay, keep):
-            return EscapeStep(heading, keep + margin_m, margin_m)
-        back = self._back_away_deg(x_m, y_m, heading, margin_m, keep)
-        return None if back is None else EscapeStep(back, keep + margin_m, margin_m)
-
-    def _back_away_deg(
-        self, x_m: float, y_m: float, heading_deg: float, margin_m: float, keep_m: float
-    ) -> float | None:
-        """The step along the escape (``heading_deg``) would end within ``keep_m`` of a
-        confirmed echo cell: the bearing, of :data:`BACK_AWAY_BEARINGS` round the circle, whose
-        step of ``margin_m`` ends farthest from every confirmed cell, if that is farther than
-        the vehicle is now and the fence lies more than ``keep_m + margin_m`` away along it;
-        ties go to the bearing nearest ``heading_deg``. Else None.
-
-        Only refusing steps leaves a vehicle that is already inside that margin where it is:
-        B2 answers "blocked" there (it lies within r_rs), every step towards the escape's path
-        is refused, and each escape waypoint runs out of time in turn. Ideal ``mixed`` 68
-        hovered 7,300 s that way, 0.82 m from a triangle's apex that its escape steps had
-        approached before any echo confirmed it. ArduPilot's avoidance backs away to restore
-        its margin (``AVOID_BACKUP_SPD``) for the same reason. The step is chosen by the
-        clearance it ends at, not by a push away from the nearest cells: between two faces
-        4.5 m apart such a push pointed at the farther one (ideal ``corners`` 33)."""
-        echoes = self.active.echoes
-        reach = keep_m + margin_m
-        around = reach + margin_m
-        now = echoes.nearest_confirmed_m(x_m, y_m, around)
-        best: tuple[float, float, float] | None = None  # (clearance, -offset, bearing)
-        assert self.revisits is not None
-        fence = self.revisits.map
-        for k in range(BACK_AWAY_BEARINGS):
-            bearing = 360.0 * k / BACK_AWAY_BEARINGS
-            ux, uy = bearing_vector(bearing)
-            # The pilot may fly the step on until the next answer: the fence is kept that far.
-            if not fence.in_fence(x_m + reach * ux, y_m + reach * uy):
-                continue
-            after = echoes.nearest_confirmed_m(x_m + margin_m * ux, y_m + margin_m * uy, around)
-            offset = abs(((bearing - heading_deg + 180.0) % 360.0) - 180.0)
-            candidate = (min(after, around), -offset, bearing)
-            if best is None or candidate > best:
-                best = candidate
-        if best is None or best[0] <= min(now, around):
-            return None  # no step ends farther from the echoes: between faces, or the fence
-        return best[2]
+        if echoes.confirmed_within(ax, ay, keep):
+            return None
+        return EscapeStep(heading, keep + margin_m, margin_m)
 
     def summary(self) -> dict[str, Any] | None:
         return None if self.revisits is None else self.revisits.summary(self.rounds)

@@ -211,87 +211,13 @@ def test_an_escape_steps_on_its_own_only_clear_of_every_point_of_an_echo_cell() 
     echoes = phases.active.echoes
     for _ in range(2):
         echoes.add(21.75, 10.25)  # the cell (21.5-22, 10-10.5): centre 1.70 m from (20, 10.5)
-    step = phases.escape_heading(20.0, 10.0, 0.5)
-    assert step is not None and step.heading_deg != 0.0
+    assert phases.escape_heading(20.0, 10.0, 0.5) is None
     phases, _ = _escaping(revisits)
     echoes = phases.active.echoes
     for _ in range(2):
         echoes.add(22.25, 10.75)  # the cell (22-22.5, 10.5-11): centre 2.26 m away
     step = phases.escape_heading(20.0, 10.0, 0.5)
     assert step is not None and step.heading_deg == 0.0
-
-
-def _away_gain_m(echoes: EchoMap, x: float, y: float, heading_deg: float) -> float:
-    """How much farther from the nearest confirmed cell a 0.5 m step on the heading ends."""
-    rad = math.radians(heading_deg)
-    bx, by = x + 0.5 * math.sin(rad), y + 0.5 * math.cos(rad)
-    return echoes.nearest_confirmed_m(bx, by, 10.0) - echoes.nearest_confirmed_m(x, y, 10.0)
-
-
-def test_an_escape_inside_its_margin_backs_away_from_the_echoes_it_is_nearest() -> None:
-    """GIVEN an escape north from (20, 10) WHEN confirmed cells 1.2 and 1.6 m east and
-    north-east of the vehicle refuse the step north THEN B1 steps away from them: west of
-    south-west, and the step ends farther from the nearest cell than the vehicle stands."""
-    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
-    assert revisits is not None
-    phases, _ = _escaping(revisits)
-    echoes = phases.active.echoes
-    for x, y in ((21.25, 10.25), (21.25, 11.25)):  # centres (21.25, 10.25) and (21.25, 11.25)
-        for _ in range(2):
-            echoes.add(x, y)
-    step = phases.escape_heading(20.0, 10.0, 0.5)
-    assert step is not None
-    assert 225.0 < step.heading_deg < 270.0
-    assert _away_gain_m(echoes, 20.0, 10.0, step.heading_deg) > 0.3
-
-
-def _face(echoes: EchoMap, x: float) -> None:
-    """A confirmed face along x = ``x`` from y = 5 to 15 (a cell every 0.5 m)."""
-    for k in range(21):
-        for _ in range(2):
-            echoes.add(x, 5.25 + 0.5 * k)
-
-
-def test_an_escape_inside_its_margin_does_not_back_away_between_two_faces_or_out_of_the_fence() -> (
-    None
-):
-    """GIVEN an escape north WHEN confirmed faces run 1.25 m east and 1.25 m west of the vehicle
-    (no step ends farther from both) THEN B1 does not step; GIVEN a vehicle 0.05 m inside the
-    fence's line (the area's west edge, 2 m margin) with a face 1.7 m east of it THEN no step is
-    taken either (every step away, which the pilot may fly on, crosses the fence); with the
-    face 1.25 m east of a vehicle 3 m inside the fence's line it backs away west."""
-    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
-    assert revisits is not None
-    phases, _ = _escaping(revisits)
-    echoes = phases.active.echoes
-    for x in (18.75, 21.25):
-        _face(echoes, x)
-    assert phases.escape_heading(20.0, 10.25, 0.5) is None
-    phases, _ = _escaping(revisits)
-    echoes = phases.active.echoes
-    _face(echoes, -0.3)  # cell centres at x = -0.25
-    assert phases.escape_heading(-1.95, 10.25, 0.5) is None
-    phases, _ = _escaping(revisits)
-    echoes = phases.active.echoes
-    _face(echoes, 2.25)
-    step = phases.escape_heading(1.0, 10.25, 0.5)
-    assert step is not None and step.heading_deg == 270.0
-
-
-def test_an_escape_backs_away_towards_the_middle_between_two_faces() -> None:
-    """GIVEN an escape north from (19.6, 10.25) WHEN confirmed faces run 1.35 m west and 1.65
-    m east of it (cell centres 3 m apart) THEN B1 steps on north but towards the middle, 1.5 m
-    from each: its step ends nearer the middle, and farther from the nearer face."""
-    revisits = Revisits.for_mission(SPEC, B1Config(), radius_m=1.0)
-    assert revisits is not None
-    phases, _ = _escaping(revisits)
-    echoes = phases.active.echoes
-    _face(echoes, 18.25)
-    _face(echoes, 21.25)
-    step = phases.escape_heading(19.6, 10.25, 0.5)
-    assert step is not None and (step.heading_deg < 90.0 or step.heading_deg > 270.0)
-    end_x = 19.6 + 0.5 * math.sin(math.radians(step.heading_deg))
-    assert abs(end_x - 19.75) < 0.15 and end_x - 18.25 > 1.35
 
 
 REPLANS_ON = B1Config(revisit=RevisitConfig(max_replans=16, stall_radius_m=1.0))
