@@ -50,9 +50,6 @@ from protocol.sdnotify import Notifier
 log = logging.getLogger("auh-b1")
 
 
-ESCAPE_STEP_MARGIN_M = 0.5
-"""B1's own escape step (:meth:`controller_b1.phases.Phases.escape_heading`): how far ahead it
-is checked, and its margin over r_r."""
 FORGOTTEN_MAX_OFF_DEG = 90.0
 """How far off the course a confirmed echo B2 may have forgotten is still looked at: the front
 half, all the vehicle can steer into."""
@@ -460,7 +457,7 @@ class ControlLoop:
         self.phases.note_answer(reply.heading_deg is None, state.x_m, state.y_m, state.t_s)
         self.mission = self.phases.active
         if reply.heading_deg is None and self.phases.escaping:
-            step = self.phases.escape_heading(state.x_m, state.y_m, ESCAPE_STEP_MARGIN_M)
+            step = self.phases.escape_heading(state.x_m, state.y_m)
             if step is not None:
                 self.pilot.step_on_own(step.heading_deg, state, step.reach_m, step.length_m)
 

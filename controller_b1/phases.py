@@ -44,6 +44,10 @@ class EscapeStep(NamedTuple):
     """How far the step goes: as far as it was checked."""
 
 
+ESCAPE_STEP_M = 0.5
+"""B1's own escape step (:meth:`Phases.escape_heading`): how far it goes, as far as it is
+checked, and its margin over r_r."""
+
 ESCAPE_REPLANS = 3
 """How often one escape is planned again when its way turns out to cross an obstacle
 (:meth:`Phases.note_answer`) before it is given up and the interrupted mission resumes."""
@@ -564,7 +568,9 @@ class Phases:
         """Whether the active mission is an escape from a dead end."""
         return self._suspended is not None
 
-    def escape_heading(self, x_m: float, y_m: float, margin_m: float) -> EscapeStep | None:
+    def escape_heading(
+        self, x_m: float, y_m: float, margin_m: float = ESCAPE_STEP_M
+    ) -> EscapeStep | None:
         """While escaping, where VFH+ answers "blocked" (the vehicle is inside r_rs of what B2's
         grid holds): a step on the bearing to the escape path's guidance target, if a step of
         ``margin_m`` along it keeps r_r + ``margin_m`` from every point of every confirmed

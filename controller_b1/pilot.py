@@ -176,11 +176,9 @@ class Pilot:
         """The heading a look holds while the vehicle comes to a stop."""
         self._avoid_from: tuple[float, float] = (0.0, 0.0)
         self._answer_free = False
-        self._own_reach_m: float | None = None
-        """The avoid step under way is B1's own (:meth:`step_on_own`): only an echo nearer than
-        this is danger to it."""
-        self._own_step_m = 0.0
-        """The length of B1's own step under way (its checked length)."""
+        self._own_step: tuple[float, float] | None = None
+        """The avoid step under way is B1's own (:meth:`step_on_own`): its reach (only an echo
+        nearer than this is danger to it) and its checked length, metres; None for B2's."""
         self._hold_reason = "waiting for B2"
         self.guarded = False
         """Set by the loop every step: a confirmed obstacle is near (see the module docstring)."""
@@ -309,7 +307,7 @@ class Pilot:
     def on_answer(self, heading_deg: float | None, b2_mode: str, state: VehicleState) -> None:
         """B2's fresh answer to the latest DECIDE (``b2_mode``: the HEADING's free, avoiding or
         blocked, not a pilot mode)."""
-        self._own_reach_m = None
+        self._own_step = None
         self.decision_wanted = False
         self.episode_decisions += 1
         if heading_deg is None:
@@ -355,8 +353,7 @@ class Pilot:
         (ideal ``mixed`` 68: 1,600 s). Flown for the whole 2 m of an avoid step, a step checked
         for its first 0.5 m passed a corner at 0.71 m (ideal ``corners`` 33)."""
         self.on_answer(heading_deg, "avoiding", state)
-        self._own_reach_m = reach_m
-        self._own_step_m = length_m
+        self._own_step = (reach_m, length_m)
 
     # --- per step ----------------------------------------------------------------------------
 
@@ -401,8 +398,8 @@ class Pilot:
         if self.mode == Mode.AVOID:
             assert self.desired_deg is not None
             travelled = distance_m(*self._avoid_from, state.x_m, state.y_m)
-            own = self._own_reach_m is not None
-            if travelled >= (self._own_step_m if own else self.motion.avoid_step_m):
+            own = self._own_step
+            if travelled >= (self.motion.avoid_step_m if own is None else own[1]):
                 self.restart_sweep(state, target)
                 return self.command(state, target, near_m)
             if self._should_look_unseen(state, self.desired_deg):
@@ -581,10 +578,10 @@ class Pilot:
         self._at = (state.x_m, state.y_m)
         self._note_drift(ping, state)
         kind = classify(ping.range_m, self.sweep)
-        own = self._own_reach_m
+        own = self._own_step
         if kind == "danger" and self.mode == Mode.AVOID and own is not None:
             assert ping.range_m is not None  # (danger is an echo)
-            if ping.range_m >= own:
+            if ping.range_m >= own[0]:
                 kind = "detected"
         if kind == "danger" and beyond_leg and (self.mode != Mode.AVOID or self._answer_free):
             # (Avoiding on B2's own heading, the vehicle is off the straight line to the
